@@ -1,0 +1,68 @@
+cmake_minimum_required(VERSION 3.20)
+project(btfkit VERSION 0.1.0 LANGUAGES CXX)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(BTF_NATIVE "Optimise for this machine's CPU (-march=native); for benchmarks only" OFF)
+option(BTF_BUILD_TESTS "Build the unit and end-to-end tests" ON)
+option(BTF_BUILD_BENCH "Build the benchmarks" ON)
+
+add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+if(BTF_NATIVE)
+  add_compile_options(-march=native)
+endif()
+
+find_package(Threads REQUIRED)
+find_package(fmt REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(Eigen3 REQUIRED NO_MODULE)
+find_package(TBB REQUIRED)
+find_package(embree 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(SERIALPORT REQUIRED IMPORTED_TARGET libserialport)
+# Debian 12's OpenImageIOConfig.cmake lists /usr/include/opencv4 (absent without OpenCV)
+# as an include directory, which CMake rejects; its pkg-config file is clean.
+pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
+
+if(BTF_BUILD_TESTS)
+  enable_testing()
+  find_package(Catch2 2 REQUIRED)
+  include(Catch)
+  add_library(btf_catch_main STATIC tests/catch_main.cpp)
+  target_link_libraries(btf_catch_main PUBLIC Catch2::Catch2)
+endif()
+
+# btf_add_tests(<name> <sources...> LIBS <libs...>): one Catch2 binary per library,
+# each test case registered with ctest so `ctest -j` spreads them over the cores.
+function(btf_add_tests name)
+  if(NOT BTF_BUILD_TESTS)
+    return()
+  endif()
+  cmake_parse_arguments(T "" "" "LIBS" ${ARGN})
+  add_executable(${name} ${T_UNPARSED_ARGUMENTS})
+  target_link_libraries(${name} PRIVATE btf_catch_main ${T_LIBS})
+  target_compile_definitions(${name} PRIVATE BTF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                             BTF_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  catch_discover_tests(${name} TEST_PREFIX "${name}:" PROPERTIES TIMEOUT 300)
+endfunction()
+
+add_subdirectory(core)
+add_subdirectory(rig)
+add_subdirectory(simulator)
+add_subdirectory(acquisition)
+add_subdirectory(fitting)
+add_subdirectory(cli)
+if(BTF_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+if(BTF_BUILD_TESTS)
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,1 @@
+# acquisition/ is built here once it has sources.

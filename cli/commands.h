@@ -1,0 +1,15 @@
+// The btf subcommands: one setup function each, binding options into a plain struct and
+// calling into the libraries. No logic lives here beyond argument handling.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+namespace btf::cli {
+
+/// Options every subcommand sees.
+struct GlobalOptions {
+    bool quiet = false;
+};
+
+
+}  // namespace btf::cli

@@ -1,0 +1,40 @@
+// btf: the btfkit command-line program (plan, render, rig, capture, fit, synth, ...).
+#include <fmt/format.h>
+
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <exception>
+
+#include "cli/commands.h"
+#include "core/error.h"
+
+int main(int argc, char** argv) {
+    CLI::App app{
+        "btfkit: acquire bidirectional texture functions and learn TensorTextures.\n"
+        "Run `btf <command> --help` for the options of each command."};
+    app.name("btf");
+    app.require_subcommand(1);
+    app.fallthrough();
+    btf::cli::GlobalOptions global;
+    app.add_flag("-q,--quiet", global.quiet, "No progress output on stderr");
+
+
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::CallForHelp& e) {
+        return app.exit(e);
+    } catch (const CLI::CallForAllHelp& e) {
+        return app.exit(e);
+    } catch (const CLI::ParseError& e) {
+        // Bad command-line input: one line, exit 2 like every other input error.
+        std::fprintf(stderr, "btf: error: %s\n", e.what());
+        return 2;
+    } catch (const btf::Error& e) {
+        std::fprintf(stderr, "btf: error: %s\n", e.what());
+        return e.exit_code();
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "btf: internal error: %s\n", e.what());
+        return 1;
+    }
+    return 0;
+}

@@ -1,0 +1,131 @@
+#include "core/image.h"
+
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <OpenImageIO/imageio.h>
+#include <algorithm>
+#include <cmath>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+
+namespace btf {
+
+namespace OIIO = OIIO_NAMESPACE;
+
+Image::Image(int width, int height, int channels, float fill)
+    : width_(width), height_(height), channels_(channels) {
+    if (width <= 0 || height <= 0 || channels <= 0)
+        throw Error(fmt::format("invalid image size {}x{}x{}", width, height, channels),
+                    ErrorKind::Input);
+    data_.assign(size_t(width) * size_t(height) * size_t(channels), fill);
+}
+
+Image read_image(const std::filesystem::path& path, ImageAttributes* attributes) {
+    auto in = OIIO::ImageInput::open(path.string());
+    if (!in) {
+        std::string why = OIIO::geterror();
+        if (!std::filesystem::exists(path)) why = "no such file";
+        throw InputError(path.string(), "cannot read image: " + why);
+    }
+    const OIIO::ImageSpec& spec = in->spec();
+    if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0)
+        throw InputError(path.string(), "image has no pixels");
+    Image image(spec.width, spec.height, spec.nchannels);
+    if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, image.data()))
+        throw InputError(path.string(), "cannot read pixels: " + in->geterror());
+    if (attributes) {
+        for (const auto& p : spec.extra_attribs) {
+            std::string name = p.name().string();
+            if (p.type() == OIIO::TypeDesc::INT)
+                (*attributes)[name] = p.get<int>();
+            else if (p.type() == OIIO::TypeDesc::FLOAT)
+                (*attributes)[name] = double(p.get<float>());
+            else if (p.type() == OIIO::TypeDesc::DOUBLE)
+                (*attributes)[name] = p.get<double>();
+            else if (p.type() == OIIO::TypeDesc::STRING)
+                (*attributes)[name] = std::string(p.get<OIIO::ustring>().string());
+        }
+    }
+    in->close();
+    return image;
+}
+
+namespace {
+
+void write_with_oiio(const std::filesystem::path& tmp, const OIIO::ImageSpec& spec,
+                     OIIO::TypeDesc in_type, const void* pixels,
+                     const std::filesystem::path& final_path) {
+    auto out = OIIO::ImageOutput::create(tmp.string());
+    if (!out)
+        throw Error(fmt::format("{}: cannot create image writer: {}", final_path.string(),
+                                OIIO::geterror()));
+    if (!out->open(tmp.string(), spec))
+        throw Error(fmt::format("{}: cannot open for writing: {}", final_path.string(),
+                                out->geterror()));
+    if (!out->write_image(in_type, pixels))
+        throw Error(fmt::format("{}: cannot write pixels: {}", final_path.string(),
+                                out->geterror()));
+    if (!out->close())
+        throw Error(fmt::format("{}: cannot finish writing: {}", final_path.string(),
+                                out->geterror()));
+}
+
+}  // namespace
+
+void write_image(const std::filesystem::path& path, const Image& image,
+                 const ImageAttributes& attributes, const ImageWriteOptions& options) {
+    if (image.empty()) throw Error(path.string() + ": refusing to write an empty image");
+    OIIO::ImageSpec spec(image.width(), image.height(), image.channels(),
+                         options.format == PixelFormat::Half ? OIIO::TypeDesc::HALF
+                                                             : OIIO::TypeDesc::FLOAT);
+    if (image.channels() == 1) spec.channelnames = {"Y"};
+    if (!options.compression.empty()) spec.attribute("compression", options.compression);
+    for (const auto& [name, value] : attributes) {
+        std::visit([&](const auto& v) {
+            using T = std::decay_t<decltype(v)>;
+            if constexpr (std::is_same_v<T, int>)
+                spec.attribute(name, v);
+            else if constexpr (std::is_same_v<T, double>)
+                spec.attribute(name, float(v));
+            else
+                spec.attribute(name, v);
+        }, value);
+    }
+    AtomicFile file(path);
+    write_with_oiio(file.temp_path(), spec, OIIO::TypeDesc::FLOAT, image.data(), path);
+    file.commit();
+}
+
+std::vector<uint8_t> to_srgb8(const Image& image, float exposure) {
+    int out_c = image.channels() >= 3 ? 3 : 1;
+    std::vector<uint8_t> out(image.pixel_count() * size_t(out_c));
+    for (size_t i = 0; i < image.pixel_count(); ++i) {
+        for (int c = 0; c < out_c; ++c) {
+            float v = image.data()[i * size_t(image.channels()) + size_t(c)] * exposure;
+            if (!std::isfinite(v)) v = 0;
+            v = std::clamp(v, 0.0f, 1.0f);
+            float s = v <= 0.0031308f ? 12.92f * v : 1.055f * std::pow(v, 1.0f / 2.4f) - 0.055f;
+            out[i * size_t(out_c) + size_t(c)] = uint8_t(std::lround(s * 255.0f));
+        }
+    }
+    return out;
+}
+
+void write_png8(const std::filesystem::path& path, int width, int height, int channels,
+                const std::vector<uint8_t>& pixels) {
+    if (pixels.size() != size_t(width) * size_t(height) * size_t(channels))
+        throw Error(path.string() + ": pixel buffer does not match the image size");
+    OIIO::ImageSpec spec(width, height, channels, OIIO::TypeDesc::UINT8);
+    AtomicFile file(path);
+    write_with_oiio(file.temp_path(), spec, OIIO::TypeDesc::UINT8, pixels.data(), path);
+    file.commit();
+}
+
+void write_preview_png(const std::filesystem::path& path, const Image& image, float exposure) {
+    int out_c = image.channels() >= 3 ? 3 : 1;
+    write_png8(path, image.width(), image.height(), out_c, to_srgb8(image, exposure));
+}
+
+}  // namespace btf

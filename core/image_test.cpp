@@ -1,0 +1,71 @@
+#include "core/image.h"
+
+#include <catch2/catch.hpp>
+
+#include <filesystem>
+
+#include "core/error.h"
+
+using namespace btf;
+namespace fs = std::filesystem;
+
+namespace {
+fs::path temp_dir(const std::string& name) {
+    fs::path p = fs::temp_directory_path() / ("btf_core_test_" + name);
+    fs::remove_all(p);
+    fs::create_directories(p);
+    return p;
+}
+}  // namespace
+
+TEST_CASE("Image: float EXR round trip keeps pixels and header attributes") {
+    fs::path dir = temp_dir("exr");
+    Image img(5, 3, 3);
+    for (size_t i = 0; i < img.size(); ++i) img.data()[i] = float(i) * 0.125f;
+    ImageAttributes attrs{{"btf:view_theta_deg", 30.0}, {"btf:seed", 7}, {"btf:surface", std::string("coins")}};
+    write_image(dir / "a.exr", img, attrs, {PixelFormat::Float, "zip"});
+    ImageAttributes back;
+    Image r = read_image(dir / "a.exr", &back);
+    REQUIRE(r.width() == 5);
+    REQUIRE(r.height() == 3);
+    REQUIRE(r.channels() == 3);
+    CHECK(r.values() == img.values());
+    CHECK(std::get<double>(back.at("btf:view_theta_deg")) == Approx(30.0));
+    CHECK(std::get<int>(back.at("btf:seed")) == 7);
+    CHECK(std::get<std::string>(back.at("btf:surface")) == "coins");
+    // no temporary files are left behind
+    int n = 0;
+    for (auto& e : fs::directory_iterator(dir)) n += e.is_regular_file();
+    CHECK(n == 1);
+}
+
+TEST_CASE("Image: reading a missing or corrupt file names the file") {
+    fs::path dir = temp_dir("bad");
+    CHECK_THROWS_WITH(read_image(dir / "nope.exr"), Catch::Contains("nope.exr"));
+    {
+        std::FILE* f = std::fopen((dir / "junk.exr").c_str(), "wb");
+        std::fputs("not an image", f);
+        std::fclose(f);
+    }
+    CHECK_THROWS_AS(read_image(dir / "junk.exr"), InputError);
+}
+
+TEST_CASE("Image: writing into a missing folder fails cleanly") {
+    Image img(2, 2, 1);
+    CHECK_THROWS_WITH(write_image("/nonexistent-btf/x.exr", img), Catch::Contains("does not exist"));
+}
+
+TEST_CASE("Image: sRGB preview encodes the transfer curve") {
+    Image img(3, 1, 1);
+    img.at(0, 0, 0) = 0.0f;
+    img.at(1, 0, 0) = 0.5f;
+    img.at(2, 0, 0) = 2.0f;
+    auto px = to_srgb8(img);
+    CHECK(int(px[0]) == 0);
+    CHECK(int(px[1]) == 188);  // 0.5 linear is 0.735 in sRGB
+    CHECK(int(px[2]) == 255);
+    fs::path dir = temp_dir("png");
+    write_preview_png(dir / "p.png", img);
+    Image back = read_image(dir / "p.png");
+    CHECK(back.width() == 3);
+}

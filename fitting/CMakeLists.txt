@@ -1,0 +1,1 @@
+# fitting/ is built here once it has sources.

@@ -1,0 +1,5 @@
+add_library(btf_rig
+  motion.cpp)
+target_link_libraries(btf_rig PUBLIC btf_core)
+
+btf_add_tests(rig_tests motion_test.cpp LIBS btf_rig)

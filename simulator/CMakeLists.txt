@@ -1,0 +1,1 @@
+# simulator/ is built here once it has sources.
