@@ -1,1 +1,12 @@
-# simulator/ is built here once it has sources.
+add_library(btf_simulator
+  heightfield.cpp
+  procedural.cpp
+  reflectance.cpp
+  renderer.cpp
+  scene.cpp
+  sensor.cpp
+  surface.cpp
+  surface_spec.cpp)
+target_link_libraries(btf_simulator PUBLIC btf_core embree TBB::tbb Eigen3::Eigen)
+
+btf_add_tests(simulator_tests renderer_test.cpp LIBS btf_simulator)
