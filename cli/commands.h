@@ -11,5 +11,7 @@ struct GlobalOptions {
     bool quiet = false;
 };
 
+/// `btf render`: simulated captures (cli/render_command.cpp).
+void setup_render(CLI::App& app, const GlobalOptions& g);
 
 }  // namespace btf::cli

@@ -1,4 +1,5 @@
 add_library(btf_simulator
+  capture_set.cpp
   heightfield.cpp
   procedural.cpp
   reflectance.cpp

@@ -205,7 +205,8 @@ Heightfield make_corn(const CornParams& p) {
     const uint8_t gloss = f.add_lobe({{0.04f, 0.04f, 0.04f}, 0.12f});
     std::vector<double> row_offset(p.rows);
     Rng rng(hash_combine(p.seed, 0xc024));
-    for (double& o : row_offset) o = rng.uniform(0, len);
+    // Neighbouring rows are staggered by about half a kernel, as on a cob.
+    for (int r = 0; r < p.rows; ++r) row_offset[size_t(r)] = (r % 2) * 0.5 * len + rng.uniform(-0.15, 0.15) * len;
 
     // Which kernel covers (x, y), and where in it (u, v in [-1, 1]).
     auto kernel_at = [&](double x, double y, int& row, int& k, double& u, double& v) {
@@ -213,12 +214,13 @@ Heightfield make_corn(const CornParams& p) {
         row = std::min(int(xw / w), p.rows - 1);
         double yw = std::fmod(std::fmod(y - row_offset[row], n) + n, n);
         k = std::min(int(yw / len), p.kernels - 1);
-        u = (xw - (row + 0.5) * w) / (0.46 * w);
-        v = (yw - (k + 0.5) * len) / (0.46 * len);
+        u = (xw - (row + 0.5) * w) / (0.47 * w);
+        v = (yw - (k + 0.5) * len) / (0.47 * len);
     };
+    // Kernels are squarish, packed tight, with flattened rounded crowns.
     auto shape = [](double u, double v) {
-        double r = std::pow(std::pow(std::abs(u), 2.6) + std::pow(std::abs(v), 2.6), 1 / 2.6);
-        return r < 1 ? std::sqrt(1 - r * r) : 0.0;
+        double r = std::pow(std::pow(std::abs(u), 3.5) + std::pow(std::abs(v), 3.5), 1 / 3.5);
+        return r < 1 ? std::pow(1 - std::pow(r, 3), 0.5) : 0.0;
     };
 
     for (int j = 0; j < n; ++j)

@@ -1,0 +1,111 @@
+// `btf render`: simulated captures of a heightfield surface, one view/light pair to a file
+// or every pair of a sampling (or schedule) into a folder.
+#include <fmt/format.h>
+
+#include <charconv>
+#include <cmath>
+#include <optional>
+
+#include "cli/commands.h"
+#include "core/error.h"
+#include "simulator/capture_set.h"
+#include "simulator/renderer.h"
+#include "simulator/surface.h"
+
+namespace btf::cli {
+
+namespace {
+
+struct RenderCommand {
+    std::string surface, view, light, output, preview;
+    int size = 256, spp = 4;
+    uint64_t seed = 0;
+    bool no_shadows = false, interreflection = false, half = false, sensor = false;
+    double light_radius_deg = 0, irradiance = 1;
+    SensorModel sensor_model;
+};
+
+/// "THETA,PHI" in degrees, theta in [0, 90].
+Direction parse_direction(const std::string& text, const std::string& option) {
+    size_t comma = text.find(',');
+    double angles[2];
+    bool ok = comma != std::string::npos;
+    const std::string parts[2] = {text.substr(0, comma), ok ? text.substr(comma + 1) : ""};
+    for (int i = 0; ok && i < 2; ++i) {
+        const std::string& p = parts[i];
+        auto [end, ec] = std::from_chars(p.data(), p.data() + p.size(), angles[i]);
+        ok = !p.empty() && ec == std::errc() && end == p.data() + p.size() && std::isfinite(angles[i]);
+    }
+    if (!ok) throw InputError(option, fmt::format("'{}' is not THETA,PHI in degrees", text));
+    if (angles[0] < 0 || angles[0] > 90)
+        throw InputError(option, fmt::format("theta {} is below the horizon or negative; it must "
+                                             "lie in [0, 90] degrees", angles[0]));
+    return Direction::from_spherical(Degrees(angles[0]), Degrees(angles[1]));
+}
+
+RenderOptions render_options(const RenderCommand& c) {
+    RenderOptions o;
+    o.size = c.size;
+    o.spp = c.spp;
+    o.shadows = !c.no_shadows;
+    o.interreflection = c.interreflection;
+    o.light_radius_deg = c.light_radius_deg;
+    o.irradiance = c.irradiance;
+    if (c.sensor) o.sensor = c.sensor_model;
+    validate(o);
+    return o;
+}
+
+void run_render(const RenderCommand& c, const GlobalOptions& g) {
+    if (c.view.empty() || c.light.empty())
+        throw InputError("btf render", "give --view and --light (THETA,PHI in degrees)");
+    // Check everything before the (slow) surface build and render.
+    Direction view = parse_direction(c.view, "--view");
+    Direction light = parse_direction(c.light, "--light");
+    RenderOptions options = render_options(c);
+    Renderer renderer(make_surface(c.surface), options);
+    CaptureFileOptions file;
+    file.format = c.half ? PixelFormat::Half : PixelFormat::Float;
+    write_capture(renderer, view, light, c.seed, c.output, c.preview, file);
+    if (!g.quiet)
+        fmt::print(stderr, "render: {} ({} x {}, {} spp) -> {}\n", renderer.surface().spec,
+                   renderer.image_width(), renderer.image_height(), options.spp, c.output);
+}
+
+}  // namespace
+
+void setup_render(CLI::App& app, const GlobalOptions& g) {
+    auto c = std::make_shared<RenderCommand>();
+    CLI::App* sub = app.add_subcommand("render", "Render simulated captures of a heightfield surface");
+    sub->add_option("--surface", c->surface,
+                    "Surface spec (coins:seed=7, vgroove:slope_deg=45,period=16, corn, flat, "
+                    "sinusoid, block, heightmap:file=h.png,...) or a surface YAML file")
+        ->required();
+    sub->add_option("--view", c->view, "View direction THETA,PHI in degrees");
+    sub->add_option("--light", c->light, "Light direction THETA,PHI in degrees");
+    sub->add_option("-o,--output", c->output, "Output OpenEXR file")->required();
+    sub->add_option("--preview", c->preview, "Also write an sRGB PNG preview");
+    sub->add_option("--size", c->size, "Image width in texels")->capture_default_str();
+    sub->add_option("--spp", c->spp, "Stratified samples per texel")->capture_default_str();
+    sub->add_option("--seed", c->seed, "Random seed (sampling, sensor noise)")->capture_default_str();
+    sub->add_flag("--no-shadows", c->no_shadows, "No shadow rays");
+    sub->add_flag("--interreflection", c->interreflection, "Add one bounce of interreflection");
+    sub->add_option("--light-radius", c->light_radius_deg,
+                    "Angular radius of the lamp in degrees (soft shadows); 0: directional")
+        ->capture_default_str();
+    sub->add_option("--irradiance", c->irradiance, "Irradiance on a surface facing the light")
+        ->capture_default_str();
+    sub->add_flag("--half", c->half, "Write half-float EXR (default float)");
+    sub->add_flag("--sensor", c->sensor, "Apply the sensor model (noise, clipping, quantisation)");
+    sub->add_option("--exposure", c->sensor_model.exposure, "Sensor: radiance x exposure = full well")
+        ->capture_default_str();
+    sub->add_option("--full-well", c->sensor_model.full_well_electrons, "Sensor: full well in electrons")
+        ->capture_default_str();
+    sub->add_option("--read-noise", c->sensor_model.read_noise_electrons,
+                    "Sensor: read noise in electrons (std. dev.)")
+        ->capture_default_str();
+    sub->add_option("--bits", c->sensor_model.bits, "Sensor: ADC bits (0: unquantised)")->capture_default_str();
+    sub->callback([c, &g] { run_render(*c, g); });
+}
+
+}  // namespace btf::cli
