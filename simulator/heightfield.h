@@ -37,6 +37,17 @@ public:
     uint8_t& lobe_at(int i, int j) { return lobe_[index(i, j)]; }
     uint8_t lobe_at(int i, int j) const { return lobe_[index(i, j)]; }
 
+    /// The texel under a point of the tile, x in [0, width], y in [0, height] (the far edges
+    /// belong to the first texel of the next tile), as an index for the *_of() accessors.
+    size_t cell_of(float x, float y) const {
+        int i = int(x), j = int(y);
+        i = i >= width_ ? i - width_ : (i < 0 ? 0 : i);
+        j = j >= height_ ? j - height_ : (j < 0 ? 0 : j);
+        return size_t(j) * size_t(width_) + size_t(i);
+    }
+    const Rgb& albedo_of(size_t cell) const { return albedo_[cell]; }
+    uint8_t lobe_of(size_t cell) const { return lobe_[cell]; }
+
     /// Registers a glossy lobe and returns its id for lobe_at() (at most 255 lobes).
     uint8_t add_lobe(const GlossyLobe& lobe);
     /// The lobe of id `id` (1-based, as stored by lobe_at()).

@@ -32,7 +32,8 @@ Rgb evaluate_brdf(const Rgb& albedo, const GlossyLobe* lobe, const Eigen::Vector
     Eigen::Vector3f h = (wi + wo).normalized();
     float d = ggx_distribution(n.dot(h), lobe->alpha);
     float g = ggx_smith_g1(cos_i, lobe->alpha) * ggx_smith_g1(cos_o, lobe->alpha);
-    float schlick = std::pow(1 - std::max(0.0f, wi.dot(h)), 5.0f);
+    float m = 1 - std::max(0.0f, wi.dot(h)), m2 = m * m;
+    float schlick = m2 * m2 * m;
     float common = d * g / (4 * cos_i * cos_o);
     for (int c = 0; c < 3; ++c) f[c] += (lobe->f0[c] + (1 - lobe->f0[c]) * schlick) * common;
     return f;

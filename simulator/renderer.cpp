@@ -22,7 +22,7 @@ using Eigen::Vector3f;
 
 namespace {
 constexpr float kPi = float(std::numbers::pi);
-constexpr int kTile = 16;
+constexpr int kTile = 32;
 // A rectified view needs the ray through the base plane to rise; closer to the horizon
 // the capture degenerates.
 constexpr double kMinCosTheta = 1e-3;
@@ -91,10 +91,9 @@ Renderer::Renderer(const Surface& surface, const RenderOptions& options)
                                                 surface_.field.width())));
 }
 
-Rgb Renderer::direct_light(const Frame& f, const SurfaceHit& hit, const Vector3f& wo, Rng& rng,
-                           RenderStats& stats) const {
+bool Renderer::sample_light(const Frame& f, const SurfaceHit& hit, const Vector3f& wo, Rng& rng,
+                            LightSample& out) const {
     Vector3f wi = f.light;
-    float weight = f.lamp_weight;
     if (f.cos_lamp < 1) {
         // Uniform over the lamp's cone; its radiance makes the irradiance E when facing it.
         float cos_t = 1 - rng.uniform() * (1 - f.cos_lamp);
@@ -105,22 +104,23 @@ Rgb Renderer::direct_light(const Frame& f, const SurfaceHit& hit, const Vector3f
                  .normalized();
     }
     float cos_i = hit.normal.dot(wi);
-    if (cos_i <= 0 || weight <= 0) return {0, 0, 0};
-    if (options_.shadows) {
-        ++stats.shadow;
-        if (scene_->occluded(hit.position + hit.normal * scene_->surface_epsilon(), wi)) return {0, 0, 0};
-    }
-    const Heightfield& field = surface_.field;
-    int i = int(std::floor(hit.position.x())), j = int(std::floor(hit.position.y()));
-    uint8_t lobe = field.lobe_at(i, j);
-    Rgb brdf = evaluate_brdf(field.albedo_at(i, j), lobe ? &field.lobe(lobe) : nullptr, hit.normal, wi, wo);
-    float s = cos_i * weight;
-    return {brdf[0] * s, brdf[1] * s, brdf[2] * s};
+    if (cos_i <= 0 || f.lamp_weight <= 0) return false;
+    Rgb brdf = material_brdf(hit, wi, wo);
+    float s = cos_i * f.lamp_weight;
+    out.radiance = {brdf[0] * s, brdf[1] * s, brdf[2] * s};
+    out.origin = hit.position + hit.normal * scene_->surface_epsilon();
+    out.direction = wi;
+    return true;
 }
 
-Rgb Renderer::shade(const Frame& f, const SurfaceHit& hit, Rng& rng, RenderStats& stats) const {
-    Rgb out = direct_light(f, hit, f.view, rng, stats);
-    if (!options_.interreflection) return out;
+Rgb Renderer::material_brdf(const SurfaceHit& hit, const Vector3f& wi, const Vector3f& wo) const {
+    const Heightfield& field = surface_.field;
+    size_t cell = field.cell_of(hit.position.x(), hit.position.y());
+    uint8_t lobe = field.lobe_of(cell);
+    return evaluate_brdf(field.albedo_of(cell), lobe ? &field.lobe(lobe) : nullptr, hit.normal, wi, wo);
+}
+
+Rgb Renderer::bounce_light(const Frame& f, const SurfaceHit& hit, Rng& rng, RenderStats& stats) const {
     // One bounce: a cosine-weighted direction about the normal (pdf cos/pi), so the
     // estimate f * L * cos / pdf is f * L * pi.
     Vector3f t, b;
@@ -132,14 +132,15 @@ Rgb Renderer::shade(const Frame& f, const SurfaceHit& hit, Rng& rng, RenderStats
                      .normalized();
     ++stats.bounce;
     auto second = scene_->intersect(hit.position + hit.normal * scene_->surface_epsilon(), w);
-    if (!second) return out;
-    Rgb incoming = direct_light(f, *second, -w, rng, stats);
-    const Heightfield& field = surface_.field;
-    int i = int(std::floor(hit.position.x())), j = int(std::floor(hit.position.y()));
-    uint8_t lobe = field.lobe_at(i, j);
-    Rgb brdf = evaluate_brdf(field.albedo_at(i, j), lobe ? &field.lobe(lobe) : nullptr, hit.normal, w, f.view);
-    for (int c = 0; c < 3; ++c) out[c] += brdf[c] * kPi * incoming[c];
-    return out;
+    LightSample incoming;
+    if (!second || !sample_light(f, *second, -w, rng, incoming)) return {0, 0, 0};
+    if (options_.shadows) {
+        ++stats.shadow;
+        if (scene_->occluded(incoming.origin, incoming.direction)) return {0, 0, 0};
+    }
+    Rgb brdf = material_brdf(hit, w, f.view);
+    return {brdf[0] * kPi * incoming.radiance[0], brdf[1] * kPi * incoming.radiance[1],
+            brdf[2] * kPi * incoming.radiance[2]};
 }
 
 void Renderer::render_tile(const Frame& f, int x0, int y0, int x1, int y1, Image& image,
@@ -154,30 +155,43 @@ void Renderer::render_tile(const Frame& f, int x0, int y0, int x1, int y1, Image
     struct Sample {
         int x;
         Vector3f origin;
+        uint64_t texel_seed;
+    };
+    struct Pending {
+        LightSample light;
+        int x;
     };
     std::vector<Eigen::Vector2f> positions;
     std::vector<Sample> samples;
     std::vector<std::optional<SurfaceHit>> hits;
+    std::vector<Pending> pending;
     std::vector<Rgb> sums;
+    samples.reserve(size_t(x1 - x0) * size_t(spp));
+    hits.reserve(samples.capacity());
+    pending.reserve(samples.capacity());
+    RayPacket8 packet;
     for (int y = y0; y < y1; ++y) {
-        // Generate the row's primary rays, trace them (as packets), then shade in order.
+        // A row's primary rays are generated, traced (as packets), shaded up to the shadow
+        // test, and the shadow rays traced (as packets) in turn.
         samples.clear();
         for (int x = x0; x < x1; ++x) {
-            Rng rng(hash_combine(f.seed, uint64_t(y) * uint64_t(image_width_) + uint64_t(x)));
+            uint64_t texel_seed = hash_combine(f.seed, uint64_t(y) * uint64_t(image_width_) + uint64_t(x));
+            Rng rng(texel_seed);
             stratified_positions(spp, rng, positions);
             for (const auto& p : positions) {
                 // Row 0 is the top of the image; texture y points up.
                 Vector3f base((float(x) + p.x()) * sx, (float(image_height_ - y) - p.y()) * sy, 0.0f);
-                samples.push_back({x, scene_->primary_origin(base, f.view)});
+                samples.push_back({x, scene_->primary_origin(base, f.view), texel_seed});
             }
         }
         hits.resize(samples.size());
         if (options_.packets) {
-            RayPacket8 packet;
-            packet.direction = down;
             for (size_t k = 0; k < samples.size(); k += 8) {
                 packet.count = int(std::min<size_t>(8, samples.size() - k));
-                for (int q = 0; q < packet.count; ++q) packet.origins[q] = samples[k + size_t(q)].origin;
+                for (int q = 0; q < packet.count; ++q) {
+                    packet.origins[q] = samples[k + size_t(q)].origin;
+                    packet.directions[q] = down;
+                }
                 scene_->intersect(packet, &hits[k]);
             }
         } else {
@@ -186,17 +200,41 @@ void Renderer::render_tile(const Frame& f, int x0, int y0, int x1, int y1, Image
         stats.primary += samples.size();
 
         sums.assign(size_t(x1 - x0), Rgb{0, 0, 0});
+        auto add = [&](int x, const Rgb& l) {
+            Rgb& s = sums[size_t(x - x0)];
+            for (int c = 0; c < 3; ++c) s[c] += l[c];
+        };
+        pending.clear();
         for (size_t k = 0; k < samples.size(); ++k) {
             if (!hits[k]) {
                 ++stats.missed;
                 continue;
             }
             int x = samples[k].x;
-            uint64_t texel = uint64_t(y) * uint64_t(image_width_) + uint64_t(x);
-            Rng rng(hash_combine(hash_combine(f.seed, texel), k % size_t(spp) + 1));
-            Rgb l = shade(f, *hits[k], rng, stats);
-            Rgb& s = sums[size_t(x - x0)];
-            for (int c = 0; c < 3; ++c) s[c] += l[c];
+            Rng rng(hash_combine(samples[k].texel_seed, k % size_t(spp) + 1));
+            LightSample light;
+            if (sample_light(f, *hits[k], f.view, rng, light)) {
+                if (options_.shadows) pending.push_back({light, x});
+                else add(x, light.radiance);
+            }
+            if (options_.interreflection) add(x, bounce_light(f, *hits[k], rng, stats));
+        }
+        stats.shadow += pending.size();
+        if (options_.packets) {
+            bool blocked[8];
+            for (size_t k = 0; k < pending.size(); k += 8) {
+                packet.count = int(std::min<size_t>(8, pending.size() - k));
+                for (int q = 0; q < packet.count; ++q) {
+                    packet.origins[q] = pending[k + size_t(q)].light.origin;
+                    packet.directions[q] = pending[k + size_t(q)].light.direction;
+                }
+                scene_->occluded(packet, blocked);
+                for (int q = 0; q < packet.count; ++q)
+                    if (!blocked[q]) add(pending[k + size_t(q)].x, pending[k + size_t(q)].light.radiance);
+            }
+        } else {
+            for (const Pending& p : pending)
+                if (!scene_->occluded(p.light.origin, p.light.direction)) add(p.x, p.light.radiance);
         }
         for (int x = x0; x < x1; ++x)
             for (int c = 0; c < 3; ++c) image.at(x, y, c) = sums[size_t(x - x0)][c] / float(spp);

@@ -64,11 +64,17 @@ public:
 
 private:
     struct Frame;
+    /// Direct light at a hit before its shadow test: unshadowed radiance and shadow ray.
+    struct LightSample {
+        Rgb radiance;
+        Eigen::Vector3f origin, direction;
+    };
     void render_tile(const Frame& frame, int x0, int y0, int x1, int y1, Image& image,
                      RenderStats& stats) const;
-    Rgb direct_light(const Frame& frame, const SurfaceHit& hit, const Eigen::Vector3f& wo,
-                     Rng& rng, RenderStats& stats) const;
-    Rgb shade(const Frame& frame, const SurfaceHit& hit, Rng& rng, RenderStats& stats) const;
+    bool sample_light(const Frame& frame, const SurfaceHit& hit, const Eigen::Vector3f& wo, Rng& rng,
+                      LightSample& out) const;
+    Rgb material_brdf(const SurfaceHit& hit, const Eigen::Vector3f& wi, const Eigen::Vector3f& wo) const;
+    Rgb bounce_light(const Frame& frame, const SurfaceHit& hit, Rng& rng, RenderStats& stats) const;
 
     Surface surface_;
     RenderOptions options_;

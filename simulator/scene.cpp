@@ -188,26 +188,35 @@ std::optional<SurfaceHit> HeightfieldScene::intersect(Vector3f origin, const Vec
     return std::nullopt;
 }
 
+namespace {
+/// Fills lane k of a packet (rays of RTCRayHit8 and RTCRay8 share their layout).
+void set_lane(RTCRay8& r, int k, const Vector3f& o, const Vector3f& d, float tfar) {
+    r.org_x[k] = o.x();
+    r.org_y[k] = o.y();
+    r.org_z[k] = o.z();
+    r.dir_x[k] = d.x();
+    r.dir_y[k] = d.y();
+    r.dir_z[k] = d.z();
+    r.tnear[k] = 0.0f;
+    r.tfar[k] = tfar;
+    r.time[k] = 0.0f;
+    r.mask[k] = 0xFFFFFFFFu;
+    r.id[k] = unsigned(k);
+    r.flags[k] = 0;
+}
+}  // namespace
+
 void HeightfieldScene::intersect(const RayPacket8& rays, std::optional<SurfaceHit>* hits) const {
     alignas(32) int valid[8];
     alignas(32) RTCRayHit8 rh;
     Segment segments[8];
     for (int k = 0; k < 8; ++k) {
-        valid[k] = k < rays.count ? -1 : 0;
-        Vector3f o = k < rays.count ? wrap(rays.origins[k]) : Vector3f::Zero();
-        segments[k] = segment(o, rays.direction);
-        rh.ray.org_x[k] = o.x();
-        rh.ray.org_y[k] = o.y();
-        rh.ray.org_z[k] = o.z();
-        rh.ray.dir_x[k] = rays.direction.x();
-        rh.ray.dir_y[k] = rays.direction.y();
-        rh.ray.dir_z[k] = rays.direction.z();
-        rh.ray.tnear[k] = 0.0f;
-        rh.ray.tfar[k] = segments[k].tfar;
-        rh.ray.time[k] = 0.0f;
-        rh.ray.mask[k] = 0xFFFFFFFFu;
-        rh.ray.id[k] = unsigned(k);
-        rh.ray.flags[k] = 0;
+        bool used = k < rays.count;
+        valid[k] = used ? -1 : 0;
+        Vector3f o = used ? wrap(rays.origins[k]) : Vector3f::Zero();
+        Vector3f d = used ? rays.directions[k] : Vector3f(0, 0, -1);
+        segments[k] = segment(o, d);
+        set_lane(rh.ray, k, o, d, segments[k].tfar);
         rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
         rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
     }
@@ -217,16 +226,47 @@ void HeightfieldScene::intersect(const RayPacket8& rays, std::optional<SurfaceHi
     rtcIntersect8(valid, scene_, &context, &rh);
     for (int k = 0; k < rays.count; ++k) {
         const Segment& s = segments[k];
+        const Vector3f& d = rays.directions[k];
         if (rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID) {
-            hits[k] = make_hit(s.origin, rays.direction, rh.ray.tfar[k], rh.hit.Ng_x[k],
-                               rh.hit.Ng_y[k], rh.hit.Ng_z[k], 0.0f);
+            hits[k] = make_hit(s.origin, d, rh.ray.tfar[k], rh.hit.Ng_x[k], rh.hit.Ng_y[k],
+                               rh.hit.Ng_z[k], 0.0f);
         } else if (s.last) {
             hits[k] = std::nullopt;
         } else {
             Vector3f o = s.origin;
-            wrap_at_exit(o, rays.direction, s.exit);
-            hits[k] = intersect(o, rays.direction);
+            wrap_at_exit(o, d, s.exit);
+            hits[k] = intersect(o, d);
             if (hits[k]) hits[k]->distance += s.exit;
+        }
+    }
+}
+
+void HeightfieldScene::occluded(const RayPacket8& rays, bool* blocked) const {
+    alignas(32) int valid[8];
+    alignas(32) RTCRay8 r;
+    Segment segments[8];
+    for (int k = 0; k < 8; ++k) {
+        bool used = k < rays.count && rays.directions[k].z() > 0;
+        valid[k] = used ? -1 : 0;
+        Vector3f o = used ? wrap(rays.origins[k]) : Vector3f::Zero();
+        Vector3f d = used ? rays.directions[k] : Vector3f(0, 0, 1);
+        segments[k] = segment(o, d);
+        set_lane(r, k, o, d, segments[k].tfar);
+    }
+    RTCIntersectContext context;
+    rtcInitIntersectContext(&context);
+    context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+    rtcOccluded8(valid, scene_, &context, &r);
+    for (int k = 0; k < rays.count; ++k) {
+        const Segment& s = segments[k];
+        if (!valid[k] || r.tfar[k] < 0) {
+            blocked[k] = true;  // below the horizon, or hit in the first tile
+        } else if (s.last) {
+            blocked[k] = false;
+        } else {
+            Vector3f o = s.origin;
+            wrap_at_exit(o, rays.directions[k], s.exit);
+            blocked[k] = occluded(o, rays.directions[k]);
         }
     }
 }

@@ -43,11 +43,11 @@ struct SurfaceHit {
     float distance = 0;        ///< along the ray from its origin
 };
 
-/// Up to eight rays sharing one direction, traced as one Embree packet.
+/// Up to eight rays traced as one Embree packet (coherent: nearby, near-parallel rays).
 struct RayPacket8 {
     int count = 0;
     Eigen::Vector3f origins[8];
-    Eigen::Vector3f direction;
+    Eigen::Vector3f directions[8];
 };
 
 class HeightfieldScene {
@@ -64,6 +64,8 @@ public:
     /// Whether anything blocks origin + t * direction, t > 0 (directions at or below the
     /// horizon are always blocked: the surface is infinite).
     bool occluded(Eigen::Vector3f origin, const Eigen::Vector3f& direction) const;
+    /// The same for a packet: rtcOccluded8 for the first tile, single rays for the rest.
+    void occluded(const RayPacket8& rays, bool* blocked) const;
 
     int width() const { return width_; }
     int height() const { return height_; }
