@@ -1,0 +1,62 @@
+// Hemisphere sampling sets: the view and light directions a BTF is measured at, built from
+// rings of constant polar angle (the tensortextures-777 default, bonn-81, or a YAML file).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "core/angle.h"
+#include "core/direction.h"
+
+namespace btf {
+
+/// One sample direction with its id (its index in the sampling's list).
+struct SampleDirection {
+    int id = 0;
+    Direction direction;
+};
+
+/// A ring of `count` directions at polar angle `theta`, azimuths evenly spaced from
+/// phi = phi_offset. A ring at theta = 0 holds exactly one direction (the normal).
+struct Ring {
+    Degrees theta;
+    int count = 1;
+    Degrees phi_offset;
+};
+
+/// A named set of view directions and light directions; every (view, light) pair is a sample.
+struct Sampling {
+    std::string name;
+    std::vector<SampleDirection> views, lights;  ///< ids 0..n-1 in ring order
+
+    /// Number of (view, light) pairs.
+    size_t pair_count() const { return views.size() * lights.size(); }
+};
+
+/// The directions of one ring, in order of increasing azimuth from the offset.
+std::vector<Direction> ring_directions(const Ring& ring);
+
+/// Builds a sampling from ring lists (ids in ring order). Throws btf::Error for a ring
+/// with theta outside [0, 90), count < 1, or more than one direction at theta = 0.
+Sampling make_ring_sampling(std::string name, const std::vector<Ring>& views,
+                            const std::vector<Ring>& lights);
+
+/// The built-in presets: "tensortextures-777", "bonn-81".
+std::vector<std::string> sampling_preset_names();
+
+/// The rings of a preset (views and lights); throws InputError for an unknown name.
+struct RingLists {
+    std::vector<Ring> views, lights;
+};
+RingLists sampling_preset_rings(const std::string& name);
+
+/// Parses a YAML ring-list document (strict; `source` names it in messages):
+///   name: my-set            # optional, default: the file's stem
+///   views:  [{theta_deg: 0, count: 1}, {theta_deg: 30, count: 6, phi_offset_deg: 15}]
+///   lights: [{theta_deg: 45, count: 8}]
+Sampling parse_sampling_yaml(const std::string& text, const std::string& source);
+
+/// A preset name, or a YAML ring-list file. Throws InputError naming the file, line and key.
+Sampling load_sampling(const std::string& name_or_file);
+
+}  // namespace btf
