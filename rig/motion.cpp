@@ -18,8 +18,7 @@ double TrapezoidProfile::distance_at(double t) const {
 }
 
 TrapezoidProfile trapezoid_profile(double distance, double rate, double accel) {
-    if (!(rate > 0) || !(accel > 0))
-        throw std::invalid_argument("rate and acceleration must be > 0");
+    if (!(rate > 0) || !(accel > 0)) throw std::invalid_argument("rate and acceleration must be > 0");
     TrapezoidProfile p;
     p.distance = std::max(distance, 0.0);
     p.accel = accel;
