@@ -1,0 +1,347 @@
+#include "acquisition/dataset.h"
+
+#include <fmt/format.h>
+
+#include <charconv>
+#include <map>
+#include <utility>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/yaml_fields.h"
+
+namespace btf {
+
+namespace fs = std::filesystem;
+
+std::string_view sample_status_name(SampleStatus status) {
+    switch (status) {
+        case SampleStatus::Captured: return "captured";
+        case SampleStatus::Missing: return "missing";
+        case SampleStatus::Excluded: return "excluded";
+    }
+    return "missing";
+}
+
+const DatasetEntry* Dataset::find(int view, int light) const {
+    return const_cast<Dataset*>(this)->find(view, light);
+}
+
+DatasetEntry* Dataset::find(int view, int light) {
+    int nl = int(sampling.lights.size());
+    if (view < 0 || light < 0 || view >= int(sampling.views.size()) || light >= nl) return nullptr;
+    size_t i = size_t(view) * size_t(nl) + size_t(light);
+    // Entries are kept view-major; fall back to a search if someone reordered them.
+    if (i < entries.size() && entries[i].view == view && entries[i].light == light)
+        return &entries[i];
+    for (auto& e : entries)
+        if (e.view == view && e.light == light) return &e;
+    return nullptr;
+}
+
+size_t Dataset::count(SampleStatus status) const {
+    size_t n = 0;
+    for (const auto& e : entries) n += e.status == status;
+    return n;
+}
+
+Dataset make_dataset(fs::path dir, Sampling sampling, std::string rig_name, std::string camera,
+                     uint64_t seed, int width, int height, int channels) {
+    Dataset d;
+    d.dir = std::move(dir);
+    d.sampling = std::move(sampling);
+    d.rig_name = std::move(rig_name);
+    d.camera = std::move(camera);
+    d.seed = seed;
+    d.width = width;
+    d.height = height;
+    d.channels = channels;
+    d.entries.reserve(d.sampling.views.size() * d.sampling.lights.size());
+    for (const auto& v : d.sampling.views) {
+        for (const auto& l : d.sampling.lights) {
+            DatasetEntry e;
+            e.view = v.id;
+            e.light = l.id;
+            e.view_requested = e.view_achieved = v.direction;
+            e.light_requested = e.light_achieved = l.direction;
+            d.entries.push_back(std::move(e));
+        }
+    }
+    return d;
+}
+
+std::string sample_file_name(int view, int light) {
+    return fmt::format("images/v{:03d}_l{:03d}.exr", view, light);
+}
+
+ImageAttributes sample_attributes(const Dataset& d, const DatasetEntry& e) {
+    return {
+        {"btf:view", e.view},
+        {"btf:light", e.light},
+        {"btf:view_theta_deg", e.view_achieved.theta_deg().value},
+        {"btf:view_phi_deg", e.view_achieved.phi_deg().value},
+        {"btf:light_theta_deg", e.light_achieved.theta_deg().value},
+        {"btf:light_phi_deg", e.light_achieved.phi_deg().value},
+        {"btf:view_requested_theta_deg", e.view_requested.theta_deg().value},
+        {"btf:view_requested_phi_deg", e.view_requested.phi_deg().value},
+        {"btf:light_requested_theta_deg", e.light_requested.theta_deg().value},
+        {"btf:light_requested_phi_deg", e.light_requested.phi_deg().value},
+        {"btf:seed", std::to_string(d.seed)},
+        {"btf:camera", d.camera},
+    };
+}
+
+// ---- writing ----------------------------------------------------------------------------
+
+std::string format_degrees(Degrees angle) {
+    // 12 significant digits (1e-10 degree near 90) hide the last-bit noise of acos/atan2, so
+    // text -> Direction -> text gives back the same text and resumed runs write the same bytes.
+    double v = angle.value;
+    if (v == 0) v = 0;  // no "-0"
+    std::string s = fmt::format("{:.12g}", v);
+    // An azimuth a hair below 360 prints as 360, which reads back as 0 (or 360 - 1e-14).
+    return s == "-0" || s == "360" ? "0" : s;
+}
+
+namespace {
+
+/// A YAML double-quoted scalar.
+std::string yaml_quoted(std::string_view s) {
+    std::string out = "\"";
+    for (char c : s) {
+        switch (c) {
+            case '"': out += "\\\""; break;
+            case '\\': out += "\\\\"; break;
+            case '\n': out += "\\n"; break;
+            case '\t': out += "\\t"; break;
+            case '\r': out += "\\r"; break;
+            default:
+                if (static_cast<unsigned char>(c) < 0x20)
+                    out += fmt::format("\\x{:02x}", static_cast<unsigned char>(c));
+                else
+                    out += c;
+        }
+    }
+    return out + "\"";
+}
+
+/// {theta: .., phi: ..} in degrees.
+std::string angles(const Direction& d) {
+    return fmt::format("{{theta: {}, phi: {}}}", format_degrees(d.theta_deg()),
+                       format_degrees(d.phi_deg()));
+}
+
+void format_directions(std::string& out, const char* key,
+                       const std::vector<SampleDirection>& dirs) {
+    out += fmt::format("  {}:\n", key);
+    if (dirs.empty()) out.pop_back(), out += " []\n";
+    for (const auto& s : dirs)
+        out += fmt::format("    - {{id: {}, theta: {}, phi: {}}}\n", s.id,
+                           format_degrees(s.direction.theta_deg()),
+                           format_degrees(s.direction.phi_deg()));
+}
+
+}  // namespace
+
+std::string format_dataset_manifest(const Dataset& d) {
+    std::string out;
+    out += fmt::format("format: {}\n", kDatasetFormat);
+    out += fmt::format("rig: {}\n", yaml_quoted(d.rig_name));
+    out += fmt::format("camera: {}\n", yaml_quoted(d.camera));
+    out += fmt::format("seed: {}\n", d.seed);
+    out += fmt::format("image: {{width: {}, height: {}, channels: {}}}\n", d.width, d.height,
+                       d.channels);
+    out += fmt::format("summary: {{captured: {}, missing: {}, excluded: {}}}\n",
+                       d.count(SampleStatus::Captured), d.count(SampleStatus::Missing),
+                       d.count(SampleStatus::Excluded));
+    out += "sampling:\n";
+    out += fmt::format("  name: {}\n", yaml_quoted(d.sampling.name));
+    format_directions(out, "views", d.sampling.views);
+    format_directions(out, "lights", d.sampling.lights);
+    out += "entries:";
+    out += d.entries.empty() ? " []\n" : "\n";
+    for (const auto& e : d.entries) {
+        out += fmt::format(
+            "  - {{view: {}, light: {}, status: {}, view_requested: {}, light_requested: {}, "
+            "view_achieved: {}, light_achieved: {}",
+            e.view, e.light, sample_status_name(e.status), angles(e.view_requested),
+            angles(e.light_requested), angles(e.view_achieved), angles(e.light_achieved));
+        if (!e.file.empty()) out += fmt::format(", file: {}", yaml_quoted(e.file));
+        if (!e.checksum.empty()) out += fmt::format(", checksum: {}", yaml_quoted(e.checksum));
+        if (!e.reason.empty()) out += fmt::format(", reason: {}", yaml_quoted(e.reason));
+        out += "}\n";
+    }
+    return out;
+}
+
+void write_dataset_manifest(const Dataset& d) {
+    std::error_code ec;
+    fs::create_directories(d.dir / "images", ec);
+    if (ec)
+        throw Error(fmt::format("{}: cannot create the dataset folder: {}", d.dir.string(),
+                                ec.message()));
+    write_file_atomically(d.dir / "dataset.yaml", format_dataset_manifest(d));
+}
+
+// ---- reading ----------------------------------------------------------------------------
+
+namespace {
+
+Direction read_angles(YamlMap& parent, const std::string& key) {
+    YamlMap m = parent.map(key);
+    double theta = m.required<double>("theta");
+    double phi = m.required<double>("phi");
+    m.finish();
+    if (theta < 0 || theta > 180) m.fail("theta", fmt::format("{} is outside 0..180 degrees", theta));
+    return Direction::from_spherical(Degrees(theta), Degrees(phi));
+}
+
+std::vector<SampleDirection> read_directions(YamlMap& sampling, const std::string& key) {
+    YAML::Node list = sampling.child(key);
+    std::string path = sampling.key_path(key);
+    if (!list.IsSequence())
+        throw InputError(yaml_where(sampling.source(), list),
+                         fmt::format("key '{}': expected a list", path));
+    std::vector<SampleDirection> out;
+    for (size_t i = 0; i < list.size(); ++i) {
+        YamlMap m(list[i], sampling.source(), fmt::format("{}[{}]", path, i));
+        int id = m.required<int>("id");
+        if (id != int(i)) m.fail("id", fmt::format("expected {} (ids count up from 0)", i));
+        double theta = m.required<double>("theta");
+        double phi = m.required<double>("phi");
+        if (theta < 0 || theta > 90)
+            m.fail("theta", fmt::format("{} is outside the hemisphere (0..90 degrees)", theta));
+        m.finish();
+        out.push_back(SampleDirection{id, Direction::from_spherical(Degrees(theta), Degrees(phi))});
+    }
+    if (out.empty())
+        throw InputError(yaml_where(sampling.source(), list),
+                         fmt::format("key '{}': needs at least one direction", path));
+    return out;
+}
+
+uint64_t read_u64(YamlMap& m, const std::string& key) {
+    std::string s = m.required<std::string>(key);
+    uint64_t v = 0;
+    auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+    if (ec != std::errc() || end != s.data() + s.size())
+        m.fail(key, fmt::format("expected an unsigned 64-bit integer, got '{}'", s));
+    return v;
+}
+
+SampleStatus parse_status(YamlMap& m, const std::string& key) {
+    std::string s = m.required<std::string>(key);
+    if (s == "captured") return SampleStatus::Captured;
+    if (s == "missing") return SampleStatus::Missing;
+    if (s == "excluded") return SampleStatus::Excluded;
+    m.fail(key, fmt::format("'{}' is not one of captured, missing, excluded", s));
+}
+
+/// A relative path inside the dataset folder (no absolute paths, no "..").
+void check_relative_file(YamlMap& m, const std::string& key, const std::string& file) {
+    fs::path p(file);
+    if (file.empty() || p.is_absolute())
+        m.fail(key, fmt::format("'{}' must be a path relative to the dataset folder", file));
+    for (const auto& part : p)
+        if (part == "..") m.fail(key, fmt::format("'{}' leaves the dataset folder", file));
+}
+
+}  // namespace
+
+Dataset read_dataset(const fs::path& dir) {
+    fs::path file = dir / "dataset.yaml";
+    std::error_code ec;
+    if (!fs::is_directory(dir, ec)) throw InputError(dir.string(), "no such dataset folder");
+    if (!fs::exists(file, ec))
+        throw InputError(dir.string(), "not a dataset folder (no dataset.yaml)");
+    std::string source = file.string();
+    YamlMap top(load_yaml_file(file), source, "");
+
+    Dataset d;
+    d.dir = dir;
+    std::string format = top.required<std::string>("format");
+    if (format != kDatasetFormat)
+        top.fail("format", fmt::format("'{}' is not {}", format, kDatasetFormat));
+    d.rig_name = top.required<std::string>("rig");
+    d.camera = top.required<std::string>("camera");
+    d.seed = read_u64(top, "seed");
+    {
+        YamlMap image = top.map("image");
+        d.width = image.required<int>("width");
+        d.height = image.required<int>("height");
+        d.channels = image.required<int>("channels");
+        if (d.width <= 0) image.fail("width", "must be positive");
+        if (d.height <= 0) image.fail("height", "must be positive");
+        if (d.channels <= 0 || d.channels > 4) image.fail("channels", "must be 1 to 4");
+        image.finish();
+    }
+    if (top.has("summary")) top.child("summary");  // derived from the entries; not trusted
+    {
+        YamlMap sampling = top.map("sampling");
+        d.sampling.name = sampling.required<std::string>("name");
+        d.sampling.views = read_directions(sampling, "views");
+        d.sampling.lights = read_directions(sampling, "lights");
+        sampling.finish();
+    }
+
+    size_t nv = d.sampling.views.size(), nl = d.sampling.lights.size();
+    std::vector<DatasetEntry> slots(nv * nl);
+    std::vector<bool> seen(nv * nl, false);
+    YAML::Node entries = top.child("entries");
+    if (!entries.IsSequence())
+        throw InputError(yaml_where(source, entries), "key 'entries': expected a list");
+    for (size_t i = 0; i < entries.size(); ++i) {
+        YamlMap m(entries[i], source, fmt::format("entries[{}]", i));
+        DatasetEntry e;
+        e.view = m.required<int>("view");
+        e.light = m.required<int>("light");
+        if (e.view < 0 || size_t(e.view) >= nv)
+            m.fail("view", fmt::format("{} is not a view id of the sampling (0..{})", e.view, nv - 1));
+        if (e.light < 0 || size_t(e.light) >= nl)
+            m.fail("light",
+                   fmt::format("{} is not a light id of the sampling (0..{})", e.light, nl - 1));
+        size_t slot = size_t(e.view) * nl + size_t(e.light);
+        if (seen[slot])
+            m.fail("view", fmt::format("pair view {} light {} listed twice", e.view, e.light));
+        seen[slot] = true;
+        e.status = parse_status(m, "status");
+        e.view_requested = read_angles(m, "view_requested");
+        e.light_requested = read_angles(m, "light_requested");
+        e.view_achieved = read_angles(m, "view_achieved");
+        e.light_achieved = read_angles(m, "light_achieved");
+        e.file = m.optional<std::string>("file", "");
+        e.checksum = m.optional<std::string>("checksum", "");
+        e.reason = m.optional<std::string>("reason", "");
+        if (e.status == SampleStatus::Captured) {
+            if (e.file.empty()) m.fail("file", "a captured entry needs a file");
+            if (e.checksum.empty()) m.fail("checksum", "a captured entry needs a checksum");
+        }
+        if (!e.file.empty()) check_relative_file(m, "file", e.file);
+        m.finish();
+        slots[slot] = std::move(e);
+    }
+    for (size_t s = 0; s < slots.size(); ++s)
+        if (!seen[s])
+            throw InputError(yaml_where(source, entries),
+                             fmt::format("key 'entries': no entry for view {} light {}", s / nl,
+                                         s % nl));
+    d.entries = std::move(slots);
+    top.finish();
+    return d;
+}
+
+Image load_sample_image(const Dataset& d, const DatasetEntry& e) {
+    std::string where = (d.dir / "dataset.yaml").string();
+    if (e.status != SampleStatus::Captured || e.file.empty())
+        throw InputError(where, fmt::format("view {} light {} is {}, it has no image", e.view,
+                                            e.light, sample_status_name(e.status)));
+    fs::path path = d.dir / e.file;
+    Image img = read_image(path);
+    if (img.width() != d.width || img.height() != d.height || img.channels() != d.channels)
+        throw InputError(path.string(),
+                         fmt::format("image is {}x{}x{}, the dataset says {}x{}x{}", img.width(),
+                                     img.height(), img.channels(), d.width, d.height, d.channels));
+    return img;
+}
+
+}  // namespace btf

@@ -1,0 +1,21 @@
+// Helpers shared by acquisition's tests: fresh temporary folders and small samplings.
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+#include "acquisition/dataset.h"
+
+namespace btf::test {
+
+/// An empty folder under the system temp dir, unique per test name and process.
+std::filesystem::path fresh_dir(const std::string& name);
+
+/// A small sampling: `views` directions on a ring at 30 degrees and `lights` at 45 degrees
+/// (plus the pole first), ids in order.
+Sampling small_sampling(int views, int lights);
+
+/// Reads a whole file as bytes.
+std::string read_bytes(const std::filesystem::path& path);
+
+}  // namespace btf::test
