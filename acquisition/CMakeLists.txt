@@ -1,11 +1,17 @@
 add_library(btf_acquisition
+  bonn_import.cpp
   checksum.cpp
   dataset.cpp
-  journal.cpp)
-target_link_libraries(btf_acquisition PUBLIC btf_core)
+  dataset_inspect.cpp
+  journal.cpp
+  npy_export.cpp)
+target_link_libraries(btf_acquisition PUBLIC btf_core TBB::tbb)
 
 btf_add_tests(acquisition_tests
   test_support.cpp
+  bonn_import_test.cpp
+  dataset_inspect_test.cpp
   dataset_test.cpp
   journal_test.cpp
+  npy_export_test.cpp
   LIBS btf_acquisition)

@@ -11,5 +11,8 @@ struct GlobalOptions {
     bool quiet = false;
 };
 
+/// btf dataset info|verify|import|export (acquisition/).
+void setup_dataset(CLI::App& app, const GlobalOptions& g);
+
 
 }  // namespace btf::cli

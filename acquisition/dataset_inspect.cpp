@@ -1,0 +1,97 @@
+#include "acquisition/dataset_inspect.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <set>
+
+#include "acquisition/checksum.h"
+#include "core/error.h"
+#include "core/progress.h"
+
+namespace btf {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+/// "0:1 30:6 45:8" rings of a direction list (theta in degrees : count), for the summary.
+std::string rings(const std::vector<SampleDirection>& dirs) {
+    std::vector<std::pair<std::string, int>> out;
+    for (const auto& d : dirs) {
+        std::string t = format_degrees(d.direction.theta_deg());
+        if (out.empty() || out.back().first != t)
+            out.push_back({t, 1});
+        else
+            ++out.back().second;
+    }
+    std::string s;
+    for (const auto& [t, n] : out) s += fmt::format("{}{}:{}", s.empty() ? "" : " ", t, n);
+    return s;
+}
+
+}  // namespace
+
+std::string describe_dataset(const Dataset& d) {
+    size_t total = d.entries.size();
+    std::string s;
+    s += fmt::format("dataset   {}\n", d.dir.string());
+    s += fmt::format("sampling  {}: {} views x {} lights = {} pairs\n", d.sampling.name,
+                     d.sampling.views.size(), d.sampling.lights.size(), total);
+    s += fmt::format("  views   theta:count {}\n", rings(d.sampling.views));
+    s += fmt::format("  lights  theta:count {}\n", rings(d.sampling.lights));
+    s += fmt::format("images    {}x{}, {} channels\n", d.width, d.height, d.channels);
+    s += fmt::format("rig       {}\n", d.rig_name);
+    s += fmt::format("camera    {}\n", d.camera);
+    s += fmt::format("seed      {}\n", d.seed);
+    s += fmt::format("captured  {} ({:.1f} %)\n", d.count(SampleStatus::Captured),
+                     total ? 100.0 * double(d.count(SampleStatus::Captured)) / double(total) : 0.0);
+    s += fmt::format("missing   {}\n", d.count(SampleStatus::Missing));
+    s += fmt::format("excluded  {}\n", d.count(SampleStatus::Excluded));
+    return s;
+}
+
+VerifyReport verify_dataset(const Dataset& d, const VerifyOptions& options) {
+    VerifyReport report;
+    report.captured = d.count(SampleStatus::Captured);
+    report.missing = d.count(SampleStatus::Missing);
+    report.excluded = d.count(SampleStatus::Excluded);
+    ProgressBar bar("verify", report.captured, options.quiet);
+    std::set<std::string> listed;
+    for (const auto& e : d.entries) {
+        if (!e.file.empty()) listed.insert(fs::path(e.file).lexically_normal().string());
+        if (e.status != SampleStatus::Captured) continue;
+        fs::path path = d.dir / e.file;
+        std::string where = fmt::format("{} (view {} light {})", path.string(), e.view, e.light);
+        ++report.checked;
+        bar.advance();
+        std::error_code ec;
+        if (!fs::is_regular_file(path, ec)) {
+            report.problems.push_back(where + ": file is missing");
+            continue;
+        }
+        try {
+            std::string sum = file_checksum(path);
+            if (sum != e.checksum) {
+                report.problems.push_back(
+                    fmt::format("{}: checksum {} differs from the manifest's {}", where, sum,
+                                e.checksum));
+                continue;
+            }
+            if (options.decode_images) load_sample_image(d, e);
+        } catch (const Error& err) {
+            report.problems.push_back(fmt::format("{}: {}", where, err.what()));
+        }
+    }
+    bar.finish();
+    std::error_code ec;
+    for (const auto& f : fs::directory_iterator(d.dir / "images", ec)) {
+        if (!f.is_regular_file()) continue;
+        std::string rel = (fs::path("images") / f.path().filename()).string();
+        if (!listed.count(rel)) report.stray_files.push_back(rel);
+    }
+    std::sort(report.stray_files.begin(), report.stray_files.end());
+    return report;
+}
+
+}  // namespace btf

@@ -1,0 +1,36 @@
+// Inspecting a dataset folder: a summary for people (`btf dataset info`) and a verification
+// of every captured file against its checksum and the manifest (`btf dataset verify`).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "acquisition/dataset.h"
+
+namespace btf {
+
+/// A human-readable summary: sampling, image size, counts by status, camera, seed.
+std::string describe_dataset(const Dataset& dataset);
+
+struct VerifyOptions {
+    /// Also decode every image and check its size against the manifest (slower).
+    bool decode_images = false;
+    bool quiet = false;  ///< no progress bar
+};
+
+/// What verification found; one line per problem, naming the file.
+struct VerifyReport {
+    size_t checked = 0;  ///< captured entries whose file was checked
+    size_t captured = 0, missing = 0, excluded = 0;
+    std::vector<std::string> problems;  ///< bad or absent files (the dataset is damaged)
+    /// Captured files present but never listed in the manifest (left by an interrupted run).
+    std::vector<std::string> stray_files;
+    bool intact() const { return problems.empty(); }
+    bool complete() const { return intact() && missing == 0; }
+};
+
+/// Checks every captured entry's file: present, checksum equal (and decodable at the
+/// manifest's size when asked). Never throws for a bad sample file: it is reported.
+VerifyReport verify_dataset(const Dataset& dataset, const VerifyOptions& options = {});
+
+}  // namespace btf

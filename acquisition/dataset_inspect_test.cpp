@@ -1,0 +1,65 @@
+#include "acquisition/dataset_inspect.h"
+
+#include <catch2/catch.hpp>
+
+#include <fstream>
+
+#include "acquisition/checksum.h"
+#include "acquisition/test_support.h"
+
+using namespace btf;
+namespace fs = std::filesystem;
+
+namespace {
+Dataset three_captured(const fs::path& dir) {
+    Dataset d = make_dataset(dir, test::small_sampling(2, 2), "arm4", "test camera", 9, 3, 2, 3);
+    write_dataset_manifest(d);
+    int n = 0;
+    for (auto& e : d.entries) {
+        if (n++ == 3) break;
+        e.file = sample_file_name(e.view, e.light);
+        write_image(dir / e.file, Image(3, 2, 3, float(n)), sample_attributes(d, e));
+        e.checksum = file_checksum(dir / e.file);
+        e.status = SampleStatus::Captured;
+    }
+    write_dataset_manifest(d);
+    return read_dataset(dir);
+}
+}  // namespace
+
+TEST_CASE("inspect: info summarises sampling, size and counts") {
+    fs::path dir = test::fresh_dir("info");
+    std::string info = describe_dataset(three_captured(dir));
+    CHECK_THAT(info, Catch::Contains("small: 2 views x 2 lights = 4 pairs"));
+    CHECK_THAT(info, Catch::Contains("views   theta:count 0:1 30:1"));
+    CHECK_THAT(info, Catch::Contains("images    3x2, 3 channels"));
+    CHECK_THAT(info, Catch::Contains("captured  3 (75.0 %)"));
+    CHECK_THAT(info, Catch::Contains("missing   1"));
+    CHECK_THAT(info, Catch::Contains("seed      9"));
+}
+
+TEST_CASE("inspect: verify finds changed, absent, undecodable and stray files") {
+    fs::path dir = test::fresh_dir("verify");
+    Dataset d = three_captured(dir);
+    VerifyOptions options;
+    options.quiet = true;
+    options.decode_images = true;
+    VerifyReport ok = verify_dataset(d, options);
+    CHECK(ok.intact());
+    CHECK_FALSE(ok.complete());
+    CHECK(ok.checked == 3);
+    CHECK(ok.missing == 1);
+
+    // one flipped byte, one deleted file, a stray temporary left by a crash
+    std::string bytes = test::read_bytes(dir / "images/v000_l000.exr");
+    bytes[bytes.size() / 2] ^= 1;
+    std::ofstream(dir / "images/v000_l000.exr", std::ios::binary) << bytes;
+    fs::remove(dir / "images/v000_l001.exr");
+    std::ofstream(dir / "images/.v001_l001.tmp-1-0.exr") << "half";
+    VerifyReport bad = verify_dataset(d, options);
+    REQUIRE(bad.problems.size() == 2);
+    CHECK_THAT(bad.problems[0], Catch::Contains("v000_l000.exr (view 0 light 0): checksum"));
+    CHECK_THAT(bad.problems[1], Catch::Contains("v000_l001.exr (view 0 light 1): file is missing"));
+    REQUIRE(bad.stray_files.size() == 1);
+    CHECK(bad.stray_files[0] == "images/.v001_l001.tmp-1-0.exr");
+}
