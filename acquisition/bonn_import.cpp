@@ -9,6 +9,7 @@
 #include <map>
 
 #include "acquisition/checksum.h"
+#include "acquisition/srgb.h"
 #include "core/error.h"
 #include "core/progress.h"
 
@@ -34,7 +35,8 @@ std::optional<BonnAngles> parse_bonn_name(const fs::path& file) {
             auto [ptr, ec] = std::from_chars(b, e, v);
             if (ec != std::errc() || ptr != e || !(*b >= '0' && *b <= '9')) continue;
             if (values[k])
-                throw InputError(file.string(), fmt::format("'{}' appears twice in the name", keys[k]));
+                throw InputError(file.string(),
+                                 fmt::format("'{}' appears twice in the name", keys[k]));
             values[k] = v;
         }
     }
@@ -45,9 +47,9 @@ std::optional<BonnAngles> parse_bonn_name(const fs::path& file) {
         std::string absent;
         for (int k = 0; k < 4; ++k)
             if (!values[k]) absent += fmt::format("{}{}", absent.empty() ? "" : ", ", keys[k]);
-        throw InputError(file.string(),
-                         fmt::format("Bonn-style name lacks {} (expected ..._tlTTT_plPPP_tvTTT_pvPPP)",
-                                     absent));
+        throw InputError(
+            file.string(),
+            fmt::format("Bonn-style name lacks {} (expected ..._tlTTT_plPPP_tvTTT_pvPPP)", absent));
     }
     for (int k : {0, 2})
         if (*values[k] > 90)
@@ -78,10 +80,6 @@ std::vector<SampleDirection> directions(std::map<std::pair<double, double>, int>
     return out;
 }
 
-float srgb_to_linear(float s) {
-    return s <= 0.04045f ? s / 12.92f : std::pow((s + 0.055f) / 1.055f, 2.4f);
-}
-
 }  // namespace
 
 Dataset import_bonn_folder(const fs::path& source, const fs::path& dest,
@@ -99,7 +97,8 @@ Dataset import_bonn_folder(const fs::path& source, const fs::path& dest,
     if (found.empty())
         throw InputError(source.string(),
                          "no images named in the Bonn style (..._tl015_pl000_tv030_pv120.png)");
-    std::sort(found.begin(), found.end(), [](const Found& a, const Found& b) { return a.path < b.path; });
+    std::sort(found.begin(), found.end(),
+              [](const Found& a, const Found& b) { return a.path < b.path; });
 
     std::map<std::pair<double, double>, int> view_ids, light_ids;
     for (const auto& f : found) {
@@ -124,8 +123,8 @@ Dataset import_bonn_folder(const fs::path& source, const fs::path& dest,
 
     Image first = read_image(found.front().path);
     Dataset d = make_dataset(dest, sampling, options.rig_name,
-                             "imported from " + fs::absolute(source).lexically_normal().string(),
-                             0, first.width(), first.height(), first.channels());
+                             "imported from " + fs::absolute(source).lexically_normal().string(), 0,
+                             first.width(), first.height(), first.channels());
     for (auto& e : d.entries) e.reason = "not in the imported folder";
     write_dataset_manifest(d);  // creates dest/images
 
@@ -134,19 +133,12 @@ Dataset import_bonn_folder(const fs::path& source, const fs::path& dest,
         const Found& f = found[i];
         Image img = read_image(f.path);
         if (img.width() != d.width || img.height() != d.height || img.channels() != d.channels)
-            throw InputError(f.path.string(),
-                             fmt::format("image is {}x{}x{}, the first ({}) is {}x{}x{}",
-                                         img.width(), img.height(), img.channels(),
-                                         found.front().path.filename().string(), d.width,
-                                         d.height, d.channels));
-        if (options.srgb) {
-            int colour = std::min(img.channels(), 3);
-            for (size_t p = 0; p < img.pixel_count(); ++p)
-                for (int c = 0; c < colour; ++c) {
-                    float& v = img.data()[p * size_t(img.channels()) + size_t(c)];
-                    v = srgb_to_linear(v);
-                }
-        }
+            throw InputError(
+                f.path.string(),
+                fmt::format("image is {}x{}x{}, the first ({}) is {}x{}x{}", img.width(),
+                            img.height(), img.channels(), found.front().path.filename().string(),
+                            d.width, d.height, d.channels));
+        if (options.srgb) srgb_decode(img);
         // Each task owns its entry; entries are not resized, so no lock is needed.
         DatasetEntry& e = *d.find(f.view, f.light);
         e.file = sample_file_name(f.view, f.light);

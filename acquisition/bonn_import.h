@@ -22,9 +22,9 @@ struct BonnAngles {
 std::optional<BonnAngles> parse_bonn_name(const std::filesystem::path& file);
 
 struct BonnImportOptions {
-    std::string sampling_name;     ///< default: "imported:<folder name>"
+    std::string sampling_name;  ///< default: "imported:<folder name>"
     std::string rig_name = "imported";
-    bool srgb = false;             ///< decode sRGB-encoded pixels (8-bit JPEG/PNG) to linear
+    bool srgb = false;  ///< decode sRGB-encoded pixels (8-bit JPEG/PNG) to linear
     PixelFormat format = PixelFormat::Half;
     bool quiet = false;
 };

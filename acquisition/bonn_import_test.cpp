@@ -7,8 +7,8 @@
 #include <fmt/format.h>
 
 #include "acquisition/dataset_inspect.h"
-#include "core/atomic_file.h"
 #include "acquisition/test_support.h"
+#include "core/atomic_file.h"
 #include "core/error.h"
 
 using namespace btf;
@@ -38,9 +38,11 @@ TEST_CASE("bonn: names parse in any token order; partial names are errors") {
 TEST_CASE("bonn: a folder imports into a verified dataset with missing pairs") {
     fs::path src = test::fresh_dir("bonn_src"), dst = test::fresh_dir("bonn_dst") / "ds";
     // views: (0,0) (30,0) (30,180); lights: (15,0) (45,90); one pair absent
-    struct P { int tv, pv, tl, pl; };
-    std::vector<P> pairs = {{0, 0, 15, 0},  {0, 0, 45, 90},  {30, 0, 15, 0},
-                            {30, 0, 45, 90}, {30, 180, 15, 0}};
+    struct P {
+        int tv, pv, tl, pl;
+    };
+    std::vector<P> pairs = {
+        {0, 0, 15, 0}, {0, 0, 45, 90}, {30, 0, 15, 0}, {30, 0, 45, 90}, {30, 180, 15, 0}};
     for (const P& p : pairs) {
         std::vector<uint8_t> px(4 * 2 * 3);
         for (size_t i = 0; i < px.size(); ++i) px[i] = uint8_t((p.tv + p.pv / 10 + p.tl + i) % 256);
@@ -75,7 +77,8 @@ TEST_CASE("bonn: a folder imports into a verified dataset with missing pairs") {
     CHECK(v.intact());
     CHECK_FALSE(v.complete());
     CHECK(v.checked == 5);
-    CHECK_THROWS_WITH(import_bonn_folder(src, dst, options), Catch::Contains("not an empty folder"));
+    CHECK_THROWS_WITH(import_bonn_folder(src, dst, options),
+                      Catch::Contains("not an empty folder"));
 
     write_png8(src / "wool_tl045_pl090_tv030_pv180.png", 3, 2, 3, std::vector<uint8_t>(18));
     CHECK_THROWS_WITH(import_bonn_folder(src, test::fresh_dir("bonn_dst2") / "ds", options),

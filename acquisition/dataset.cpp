@@ -16,9 +16,12 @@ namespace fs = std::filesystem;
 
 std::string_view sample_status_name(SampleStatus status) {
     switch (status) {
-        case SampleStatus::Captured: return "captured";
-        case SampleStatus::Missing: return "missing";
-        case SampleStatus::Excluded: return "excluded";
+        case SampleStatus::Captured:
+            return "captured";
+        case SampleStatus::Missing:
+            return "missing";
+        case SampleStatus::Excluded:
+            return "excluded";
     }
     return "missing";
 }
@@ -110,11 +113,21 @@ std::string yaml_quoted(std::string_view s) {
     std::string out = "\"";
     for (char c : s) {
         switch (c) {
-            case '"': out += "\\\""; break;
-            case '\\': out += "\\\\"; break;
-            case '\n': out += "\\n"; break;
-            case '\t': out += "\\t"; break;
-            case '\r': out += "\\r"; break;
+            case '"':
+                out += "\\\"";
+                break;
+            case '\\':
+                out += "\\\\";
+                break;
+            case '\n':
+                out += "\\n";
+                break;
+            case '\t':
+                out += "\\t";
+                break;
+            case '\r':
+                out += "\\r";
+                break;
             default:
                 if (static_cast<unsigned char>(c) < 0x20)
                     out += fmt::format("\\x{:02x}", static_cast<unsigned char>(c));
@@ -178,8 +191,8 @@ void write_dataset_manifest(const Dataset& d) {
     std::error_code ec;
     fs::create_directories(d.dir / "images", ec);
     if (ec)
-        throw Error(fmt::format("{}: cannot create the dataset folder: {}", d.dir.string(),
-                                ec.message()));
+        throw Error(
+            fmt::format("{}: cannot create the dataset folder: {}", d.dir.string(), ec.message()));
     write_file_atomically(d.dir / "dataset.yaml", format_dataset_manifest(d));
 }
 
@@ -192,7 +205,8 @@ Direction read_angles(YamlMap& parent, const std::string& key) {
     double theta = m.required<double>("theta");
     double phi = m.required<double>("phi");
     m.finish();
-    if (theta < 0 || theta > 180) m.fail("theta", fmt::format("{} is outside 0..180 degrees", theta));
+    if (theta < 0 || theta > 180)
+        m.fail("theta", fmt::format("{} is outside 0..180 degrees", theta));
     return Direction::from_spherical(Degrees(theta), Degrees(phi));
 }
 
@@ -296,7 +310,8 @@ Dataset read_dataset(const fs::path& dir) {
         e.view = m.required<int>("view");
         e.light = m.required<int>("light");
         if (e.view < 0 || size_t(e.view) >= nv)
-            m.fail("view", fmt::format("{} is not a view id of the sampling (0..{})", e.view, nv - 1));
+            m.fail("view",
+                   fmt::format("{} is not a view id of the sampling (0..{})", e.view, nv - 1));
         if (e.light < 0 || size_t(e.light) >= nl)
             m.fail("light",
                    fmt::format("{} is not a light id of the sampling (0..{})", e.light, nl - 1));
@@ -322,9 +337,9 @@ Dataset read_dataset(const fs::path& dir) {
     }
     for (size_t s = 0; s < slots.size(); ++s)
         if (!seen[s])
-            throw InputError(yaml_where(source, entries),
-                             fmt::format("key 'entries': no entry for view {} light {}", s / nl,
-                                         s % nl));
+            throw InputError(
+                yaml_where(source, entries),
+                fmt::format("key 'entries': no entry for view {} light {}", s / nl, s % nl));
     d.entries = std::move(slots);
     top.finish();
     return d;

@@ -73,9 +73,8 @@ VerifyReport verify_dataset(const Dataset& d, const VerifyOptions& options) {
         try {
             std::string sum = file_checksum(path);
             if (sum != e.checksum) {
-                report.problems.push_back(
-                    fmt::format("{}: checksum {} differs from the manifest's {}", where, sum,
-                                e.checksum));
+                report.problems.push_back(fmt::format(
+                    "{}: checksum {} differs from the manifest's {}", where, sum, e.checksum));
                 continue;
             }
             if (options.decode_images) load_sample_image(d, e);

@@ -168,7 +168,7 @@ TEST_CASE("dataset: angle text is stable through a Direction") {
         state = state * 6364136223846793005ull + 1442695040888963407ull;
         return double(state >> 11) / double(1ull << 53);
     };
-    std::vector<std::pair<double, double>> angles = {{0, 0}, {90, 0}, {30, 359.999999999999},
+    std::vector<std::pair<double, double>> angles = {{0, 0},      {90, 0},  {30, 359.999999999999},
                                                      {75, 337.5}, {15, 60}, {45, 22.5}};
     for (int i = 0; i < 2000; ++i) angles.push_back({next() * 90, next() * 360});
     for (auto [theta, phi] : angles) {

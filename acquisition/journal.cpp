@@ -131,9 +131,9 @@ std::vector<JournalRecord> read_journal(const fs::path& dir) {
 JournalWriter::JournalWriter(const fs::path& dir) : path_(dir / "journal.log") {
     fd_ = ::open(path_.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
     if (fd_ < 0)
-        throw Error(fmt::format("{}: cannot open for appending: {}", path_.string(),
-                                std::strerror(errno)),
-                    errno == EACCES || errno == ENOENT ? ErrorKind::Input : ErrorKind::Runtime);
+        throw Error(
+            fmt::format("{}: cannot open for appending: {}", path_.string(), std::strerror(errno)),
+            errno == EACCES || errno == ENOENT ? ErrorKind::Input : ErrorKind::Runtime);
     // Cut a torn last line (no newline) so the next record starts cleanly.
     off_t size = ::lseek(fd_, 0, SEEK_END);
     off_t keep = size;
@@ -164,16 +164,17 @@ void JournalWriter::append(const JournalRecord& record) {
         left -= size_t(n);
     }
     if (::fsync(fd_) != 0)
-        throw Error(fmt::format("{}: cannot flush to disk: {}", path_.string(), std::strerror(errno)));
+        throw Error(
+            fmt::format("{}: cannot flush to disk: {}", path_.string(), std::strerror(errno)));
 }
 
 void apply_journal(Dataset& dataset, const std::vector<JournalRecord>& records) {
     for (const auto& r : records) {
         DatasetEntry* e = dataset.find(r.view, r.light);
         if (!e)
-            throw InputError((dataset.dir / "journal.log").string(),
-                             fmt::format("view {} light {} is not a pair of the sampling", r.view,
-                                         r.light));
+            throw InputError(
+                (dataset.dir / "journal.log").string(),
+                fmt::format("view {} light {} is not a pair of the sampling", r.view, r.light));
         e->status = r.status;
         e->view_achieved = r.view_achieved;
         e->light_achieved = r.light_achieved;

@@ -35,7 +35,7 @@ std::vector<JournalRecord> read_journal(const std::filesystem::path& dir);
 /// Appends records to DIR/journal.log, fsyncing each line. Opening truncates a torn last line
 /// so that new records start on a line of their own.
 class JournalWriter {
-public:
+  public:
     explicit JournalWriter(const std::filesystem::path& dir);
     ~JournalWriter();
     JournalWriter(const JournalWriter&) = delete;
@@ -45,7 +45,7 @@ public:
     /// with at most a torn last line.
     void append(const JournalRecord& record);
 
-private:
+  private:
     std::filesystem::path path_;
     int fd_ = -1;
 };

@@ -19,8 +19,10 @@ static_assert(std::endian::native == std::endian::little, "npy export writes lit
 std::string npy_header(const std::string& descr, const std::vector<size_t>& shape) {
     std::string dims;
     for (size_t n : shape) dims += fmt::format("{}, ", n);
-    if (shape.size() > 1) dims.resize(dims.size() - 2);  // (3,) keeps its comma, (3, 4) not
-    else if (!shape.empty()) dims.pop_back();
+    if (shape.size() > 1)
+        dims.resize(dims.size() - 2);  // (3,) keeps its comma, (3, 4) not
+    else if (!shape.empty())
+        dims.pop_back();
     std::string dict =
         fmt::format("{{'descr': '{}', 'fortran_order': False, 'shape': ({}), }}", descr, dims);
     size_t unpadded = 10 + dict.size() + 1;  // magic(6) version(2) length(2) dict '\n'
@@ -38,7 +40,7 @@ namespace {
 
 /// An .npy file being written under a temporary name.
 class NpyWriter {
-public:
+  public:
     NpyWriter(const fs::path& path, const std::string& descr, const std::vector<size_t>& shape)
         : file_(path), out_(file_.temp_path(), std::ios::binary) {
         if (!out_) throw Error(fmt::format("{}: cannot open for writing", path.string()));
@@ -55,7 +57,7 @@ public:
         file_.commit();
     }
 
-private:
+  private:
     AtomicFile file_;
     std::ofstream out_;
 };
@@ -82,7 +84,8 @@ std::vector<fs::path> export_npy(const Dataset& d, const fs::path& out_dir,
                                  const NpyExportOptions& options) {
     std::error_code ec;
     fs::create_directories(out_dir, ec);
-    if (ec) throw Error(fmt::format("{}: cannot create folder: {}", out_dir.string(), ec.message()));
+    if (ec)
+        throw Error(fmt::format("{}: cannot create folder: {}", out_dir.string(), ec.message()));
     size_t nv = d.sampling.views.size(), nl = d.sampling.lights.size();
     std::vector<fs::path> written;
 
@@ -103,8 +106,7 @@ std::vector<fs::path> export_npy(const Dataset& d, const fs::path& out_dir,
     {
         fs::path path = out_dir / "data.npy";
         size_t pixels = size_t(d.width) * size_t(d.height) * size_t(d.channels);
-        NpyWriter w(path, "<f4",
-                    {nv, nl, size_t(d.height), size_t(d.width), size_t(d.channels)});
+        NpyWriter w(path, "<f4", {nv, nl, size_t(d.height), size_t(d.width), size_t(d.channels)});
         std::vector<float> nan(pixels, std::numeric_limits<float>::quiet_NaN());
         ProgressBar bar("export", nv * nl, options.quiet);
         for (int v = 0; v < int(nv); ++v) {

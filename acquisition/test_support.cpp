@@ -10,8 +10,8 @@ namespace btf::test {
 namespace fs = std::filesystem;
 
 fs::path fresh_dir(const std::string& name) {
-    fs::path p = fs::temp_directory_path() /
-                 ("btf_acq_test_" + std::to_string(::getpid()) + "_" + name);
+    fs::path p =
+        fs::temp_directory_path() / ("btf_acq_test_" + std::to_string(::getpid()) + "_" + name);
     fs::remove_all(p);
     fs::create_directories(p);
     return p;
@@ -23,8 +23,8 @@ Sampling small_sampling(int views, int lights) {
     auto ring = [](std::vector<SampleDirection>& out, int n, double theta) {
         out.push_back({0, Direction()});
         for (int i = 1; i < n; ++i)
-            out.push_back({i, Direction::from_spherical(Degrees(theta),
-                                                        Degrees(360.0 * (i - 1) / (n - 1)))});
+            out.push_back(
+                {i, Direction::from_spherical(Degrees(theta), Degrees(360.0 * (i - 1) / (n - 1)))});
     };
     ring(s.views, views, 30);
     ring(s.lights, lights, 45);

@@ -54,7 +54,8 @@ void setup_dataset(CLI::App& app, const GlobalOptions& g) {
     verify->callback([opt, &g] { run_verify(*opt, g); });
 
     CLI::App* import = ds->add_subcommand(
-        "import", "Make a dataset from a folder of Bonn-style images (..._tl015_pl000_tv030_pv120.png)");
+        "import",
+        "Make a dataset from a folder of Bonn-style images (..._tl015_pl000_tv030_pv120.png)");
     import->add_option("SOURCE", opt->source, "Folder of images")->required();
     import->add_option("DIR", opt->dir, "New dataset folder (must not exist)")->required();
     import->add_flag("--srgb", opt->srgb, "Pixels are sRGB-encoded (8-bit JPEG/PNG): linearise");
@@ -62,26 +63,26 @@ void setup_dataset(CLI::App& app, const GlobalOptions& g) {
     import->add_option("--name", opt->name, "Sampling name (default imported:<folder>)");
     import->callback([opt, &g] {
         BonnImportOptions io;
-        io.sampling_name = opt->name;
-        io.srgb = opt->srgb;
-        io.format = opt->float_pixels ? PixelFormat::Float : PixelFormat::Half;
-        io.quiet = g.quiet;
-        Dataset d = import_bonn_folder(opt->source, opt->dir, io);
-        fmt::print("imported {} images into {} ({} views x {} lights, {} missing)\n",
-                   d.count(SampleStatus::Captured), opt->dir, d.sampling.views.size(),
-                   d.sampling.lights.size(), d.count(SampleStatus::Missing));
-    });
+    io.sampling_name = opt->name;
+    io.srgb = opt->srgb;
+    io.format = opt->float_pixels ? PixelFormat::Float : PixelFormat::Half;
+    io.quiet = g.quiet;
+    Dataset d = import_bonn_folder(opt->source, opt->dir, io);
+    fmt::print("imported {} images into {} ({} views x {} lights, {} missing)\n",
+               d.count(SampleStatus::Captured), opt->dir, d.sampling.views.size(),
+               d.sampling.lights.size(), d.count(SampleStatus::Missing));
+});
 
-    CLI::App* exp = ds->add_subcommand("export", "Export a dataset as NumPy .npy files");
-    exp->add_option("DIR", opt->dir, "Dataset folder")->required();
-    exp->add_option("--npy", opt->npy, "Output folder for data.npy and the direction tables")
-        ->required();
-    exp->callback([opt, &g] {
-        NpyExportOptions no;
-        no.quiet = g.quiet;
-        for (const auto& f : export_npy(read_dataset(opt->dir), opt->npy, no))
-            fmt::print("wrote {}\n", f.string());
-    });
-}
+CLI::App* exp = ds->add_subcommand("export", "Export a dataset as NumPy .npy files");
+exp->add_option("DIR", opt->dir, "Dataset folder")->required();
+exp->add_option("--npy", opt->npy, "Output folder for data.npy and the direction tables")
+    ->required();
+exp->callback([opt, &g] {
+    NpyExportOptions no;
+    no.quiet = g.quiet;
+    for (const auto& f : export_npy(read_dataset(opt->dir), opt->npy, no))
+        fmt::print("wrote {}\n", f.string());
+});
+}  // namespace btf::cli
 
 }  // namespace btf::cli
