@@ -1,5 +1,11 @@
 add_library(btf_rig
-  motion.cpp)
-target_link_libraries(btf_rig PUBLIC btf_core)
+  motion.cpp
+  transport.cpp
+  grbl_protocol.cpp
+  grbl_streamer.cpp)
+target_link_libraries(btf_rig PUBLIC btf_core PkgConfig::SERIALPORT)
 
-btf_add_tests(rig_tests motion_test.cpp LIBS btf_rig)
+btf_add_tests(rig_tests motion_test.cpp
+  transport_test.cpp
+  grbl_protocol_test.cpp
+  LIBS btf_rig)
