@@ -3,7 +3,17 @@ add_library(btf_rig
   kinematics.cpp
   rig_model.cpp
   sampling.cpp
-  yaml_text.cpp)
-target_link_libraries(btf_rig PUBLIC btf_core)
+  yaml_text.cpp
+  transport.cpp
+  grbl_protocol.cpp
+  grbl_streamer.cpp)
+target_link_libraries(btf_rig PUBLIC btf_core PkgConfig::SERIALPORT)
 
-btf_add_tests(rig_tests kinematics_test.cpp motion_test.cpp rig_model_test.cpp sampling_test.cpp LIBS btf_rig)
+btf_add_tests(rig_tests
+  kinematics_test.cpp
+  motion_test.cpp
+  rig_model_test.cpp
+  sampling_test.cpp
+  transport_test.cpp
+  grbl_protocol_test.cpp
+  LIBS btf_rig)
