@@ -1,0 +1,75 @@
+#include "fitting/block_kernels.h"
+
+#include <catch2/catch.hpp>
+#include <random>
+#include <vector>
+
+using namespace btf;
+
+namespace {
+std::vector<float> random_values(size_t n, unsigned seed) {
+    std::mt19937 rng(seed);
+    std::normal_distribution<float> g;
+    std::vector<float> x(n);
+    for (float& v : x) v = g(rng);
+    return x;
+}
+}  // namespace
+
+TEST_CASE("add_gram matches a direct double sum for odd shapes and strides") {
+    for (int n : {1, 2, 3, 5, 7, 12, 13, 37}) {
+        for (size_t length : {size_t(1), size_t(7), size_t(8), size_t(100), size_t(1029)}) {
+            const size_t stride = length + 5;
+            std::vector<float> A = random_values(size_t(n) * stride, unsigned(n * 1000 + length));
+            std::vector<double> G(size_t(n) * n, 0.0);
+            GramScratch scratch;
+            add_gram(A.data(), n, stride, length, G.data(), scratch);
+            add_gram(A.data(), n, stride, length, G.data(), scratch);  // accumulates
+            symmetrize_upper(G.data(), n);
+            for (int i = 0; i < n; ++i)
+                for (int j = 0; j < n; ++j) {
+                    double s = 0;
+                    for (size_t k = 0; k < length; ++k)
+                        s += double(A[i * stride + k]) * A[j * stride + k];
+                    INFO("n=" << n << " length=" << length << " i=" << i << " j=" << j);
+                    REQUIRE(G[size_t(i) * n + j] == Approx(2 * s).margin(1e-3 * std::sqrt(double(length))));
+                }
+        }
+    }
+}
+
+TEST_CASE("project_rows and combine_rows match direct sums") {
+    for (int m : {1, 5, 6, 8, 13}) {
+        for (int n : {1, 4, 37}) {
+            for (size_t length : {size_t(3), size_t(16), size_t(130), size_t(515)}) {
+                const size_t xs = length + 3, ys = length + 1;
+                std::vector<float> M = random_values(size_t(m) * n, 7);
+                std::vector<float> X = random_values(size_t(n) * xs, 8);
+                std::vector<float> Y(size_t(m) * ys, -99.0f);
+                project_rows(M.data(), m, n, X.data(), xs, Y.data(), ys, length);
+                for (int s = 0; s < m; ++s)
+                    for (size_t k = 0; k < length; ++k) {
+                        double v = 0;
+                        for (int i = 0; i < n; ++i) v += double(M[s * n + i]) * X[i * xs + k];
+                        REQUIRE(Y[s * ys + k] == Approx(v).margin(1e-4));
+                    }
+                // Padding past each output row is left alone.
+                if (ys > length) REQUIRE(Y[length] == -99.0f);
+                std::vector<float> y(length);
+                combine_rows(M.data(), n, X.data(), xs, y.data(), length);
+                for (size_t k = 0; k < length; ++k) {
+                    double v = 0;
+                    for (int i = 0; i < n; ++i) v += double(M[i]) * X[i * xs + k];
+                    REQUIRE(y[k] == Approx(v).margin(1e-4));
+                }
+            }
+        }
+    }
+}
+
+TEST_CASE("sum_squares is a double-accurate sum") {
+    std::vector<float> x = random_values(100003, 3);
+    double s = 0;
+    for (float v : x) s += double(v) * v;
+    CHECK(sum_squares(x.data(), x.size()) == Approx(s).epsilon(1e-6));
+}

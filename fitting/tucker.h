@@ -1,0 +1,104 @@
+// Tucker decomposition of the data tensor (N-mode SVD, Vasilescu & Terzopoulos):
+// D ≈ T ×_view U_view ×_light U_light, with T = Z ×_pixel U_pixel the TensorTexture basis.
+// Mode Gram matrices are accumulated block by block over pixel ranges (never unfolding D),
+// factors come from symmetric eigensolvers, truncation is sequential (view, light, pixel;
+// ST-HOSVD), optionally refined by HOOI sweeps, and missing samples are filled by
+// alternating fit and reconstruction (tensor completion).
+#pragma once
+
+#include <Eigen/Dense>
+#include <optional>
+#include <vector>
+
+#include "fitting/data_tensor.h"
+
+namespace btf {
+
+/// Ranks of the decomposition. pixel = 0 keeps the pixel mode untruncated (T stored whole).
+struct TuckerRanks {
+    int view = 0, light = 0, pixel = 0;
+};
+
+struct TuckerOptions {
+    /// Ranks given; when absent they are chosen per mode by `energy`.
+    std::optional<TuckerRanks> ranks;
+    /// Fraction of each mode Gram's trace to retain when choosing ranks.
+    double energy = 0.999;
+    /// HOOI refinement sweeps over the view and light modes after the ST-HOSVD.
+    int hooi_sweeps = 0;
+    /// Tensor completion: stop when the relative change of the filled samples is below this,
+    /// or after this many fits.
+    double completion_tolerance = 1e-4;
+    int completion_max_iterations = 100;
+    /// Pixels per parallel work item (a multiple of 16 keeps the kernels on their fast path).
+    size_t block_pixels = 512;
+};
+
+/// A fitted decomposition (float factors for the kernels, double spectra for reporting).
+struct TuckerModel {
+    int views = 0, lights = 0;
+    size_t pixels = 0;
+    Eigen::MatrixXf U_view, U_light;  ///< views × Rv, lights × Rl; orthonormal columns
+    /// Without pixel truncation: the basis T as Rv·Rl images of `pixels` values,
+    /// image r·Rl + s belonging to view factor r and light factor s.
+    std::vector<float> basis;
+    /// With pixel truncation (pixel rank Rp > 0): U_pixel as Rp orthonormal images and
+    /// Z (Rp × Rv·Rl) such that basis image k = sum_q Z(q, k) · U_pixel[q]; `basis` is empty.
+    std::vector<float> U_pixel;
+    Eigen::MatrixXf Z;
+    /// Eigenvalues (descending) of the view Gram, the light Gram after view truncation, and
+    /// the pixel Gram of the basis (empty without pixel truncation).
+    Eigen::VectorXd spectrum_view, spectrum_light, spectrum_pixel;
+
+    int view_rank() const { return int(U_view.cols()); }
+    int light_rank() const { return int(U_light.cols()); }
+    int pixel_rank() const { return int(Z.rows()); }
+    bool pixel_truncated() const { return pixel_rank() > 0; }
+    /// The coefficients c (Rv·Rl) for view/light factor rows a, b: c[r·Rl + s] = a[r]·b[s].
+    std::vector<float> coefficients(const float* a, const float* b) const;
+    /// image = sum_k c[k] · basis image k (any pixel truncation applied). `out` has `pixels`.
+    void synthesize(const std::vector<float>& c, float* out) const;
+    /// The model's reconstruction of sample (view, light).
+    void reconstruct(int view, int light, float* out) const;
+    /// Basis image k (k < Rv·Rl) into `out`.
+    void basis_image(int k, float* out) const;
+    /// Floats stored: factors plus basis (or U_pixel and Z).
+    size_t stored_values() const;
+};
+
+/// What a fit did and how well it fits.
+struct FitReport {
+    TuckerRanks ranks;
+    double data_energy = 0;       ///< ||D||² over the tensor as fitted (filled samples incl.)
+    double residual_energy = 0;   ///< ||D − D̂||² over the same tensor
+    double discarded_energy = 0;  ///< sum of discarded mode eigenvalues (ST-HOSVD: equals it)
+    size_t missing = 0;           ///< samples filled by completion
+    int completion_iterations = 0;
+    double completion_change = 0;  ///< last relative change of the filled samples
+};
+
+/// Eigen-decomposition of a symmetric matrix, eigenvalues descending; each eigenvector's
+/// largest-magnitude entry made positive so results are deterministic.
+struct SymmetricEigen {
+    Eigen::VectorXd values;
+    Eigen::MatrixXd vectors;
+};
+SymmetricEigen symmetric_eigen(const Eigen::MatrixXd& G);
+
+/// Smallest rank whose leading eigenvalues hold at least `energy` of the total (>= 1).
+int rank_for_energy(const Eigen::VectorXd& values, double energy);
+
+/// Mode Gram matrices of D: G_view = D_(view) D_(view)ᵀ (views × views), likewise lights.
+Eigen::MatrixXd view_gram(const DataTensor& D, size_t block_pixels = 512);
+Eigen::MatrixXd light_gram(const DataTensor& D, size_t block_pixels = 512);
+
+/// ST-HOSVD (and HOOI sweeps if asked) of D as it is (missing samples already filled).
+TuckerModel fit_tucker(const DataTensor& D, const TuckerOptions& options,
+                       FitReport* report = nullptr);
+
+/// Fits D, first filling its missing samples by iterating fit → reconstruct → refill until
+/// the filled values change by less than the tolerance; D holds the filled values after.
+TuckerModel fit_with_completion(DataTensor& D, const TuckerOptions& options,
+                                FitReport* report = nullptr);
+
+}  // namespace btf
