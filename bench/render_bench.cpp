@@ -3,7 +3,7 @@
 //     loop tracing the same primary and shadow rays through the same Embree scene without
 //     sampling or shading, and against raw rtcIntersect1/rtcOccluded1 calls without the
 //     tile wrapping; packets of 8 against single primary rays.
-//  2. The full default 777-pair capture set (tensortextures-777 rings), rendered in memory
+//  2. The full default 777-pair capture set (tensortextures-777), rendered in memory
 //     and rendered + written as half-float EXR.
 // Prints medians over repetitions and the ratios, measured in the same run.
 #include <embree3/rtcore.h>
@@ -25,6 +25,7 @@
 #include <string>
 #include <vector>
 
+#include "rig/sampling.h"
 #include "simulator/capture_set.h"
 #include "simulator/renderer.h"
 
@@ -64,15 +65,6 @@ double median(std::vector<double> v) {
 }
 
 Vector3f vec(const Direction& d) { return Vector3f(float(d.x()), float(d.y()), float(d.z())); }
-
-/// The tensortextures-777 rings of DESIGN.md (theta : count, offset).
-std::vector<Direction> rings(const std::vector<std::array<double, 3>>& spec) {
-    std::vector<Direction> out;
-    for (auto [theta, count, offset] : spec)
-        for (int k = 0; k < int(count); ++k)
-            out.push_back(Direction::from_spherical(Degrees(theta), Degrees(offset + 360.0 * k / count)));
-    return out;
-}
 
 struct Pair {
     Direction view, light;
@@ -202,9 +194,10 @@ int main(int argc, char** argv) {
     }
     tbb::global_control limit(tbb::global_control::max_allowed_parallelism, size_t(threads));
 
-    const std::vector<Direction> views =
-        rings({{0, 1, 0}, {15, 6, 0}, {30, 6, 30}, {45, 8, 0}, {60, 8, 22.5}, {75, 8, 0}});
-    const std::vector<Direction> lights = rings({{0, 1, 0}, {25, 4, 45}, {50, 8, 0}, {75, 8, 22.5}});
+    const Sampling sampling = load_sampling("tensortextures-777");
+    std::vector<Direction> views, lights;
+    for (const SampleDirection& v : sampling.views) views.push_back(v.direction);
+    for (const SampleDirection& l : sampling.lights) lights.push_back(l.direction);
 
     auto t_build = Clock::now();
     Surface surface = make_surface("coins");

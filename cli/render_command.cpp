@@ -8,6 +8,7 @@
 
 #include "cli/commands.h"
 #include "core/error.h"
+#include "rig/sampling.h"
 #include "simulator/capture_set.h"
 #include "simulator/renderer.h"
 #include "simulator/surface.h"
@@ -17,7 +18,7 @@ namespace btf::cli {
 namespace {
 
 struct RenderCommand {
-    std::string surface, view, light, output, preview;
+    std::string surface, view, light, output, preview, sampling;
     int size = 256, spp = 4;
     uint64_t seed = 0;
     bool no_shadows = false, interreflection = false, half = false, sensor = false;
@@ -56,9 +57,36 @@ RenderOptions render_options(const RenderCommand& c) {
     return o;
 }
 
+/// Every (view, light) pair of a sampling, view-major, as capture jobs.
+std::vector<CaptureJob> sampling_jobs(const Sampling& sampling) {
+    std::vector<CaptureJob> jobs;
+    for (const SampleDirection& v : sampling.views)
+        for (const SampleDirection& l : sampling.lights) jobs.push_back({v.id, l.id, v.direction, l.direction});
+    return jobs;
+}
+
+void run_render_set(const RenderCommand& c, const GlobalOptions& g) {
+    if (!c.view.empty() || !c.light.empty())
+        throw InputError("--sampling", "renders a whole set; --view/--light are for a single capture");
+    if (!c.preview.empty()) throw InputError("--preview", "is for a single capture");
+    Sampling sampling = load_sampling(c.sampling);
+    std::vector<CaptureJob> jobs = sampling_jobs(sampling);
+    int light_count = int(sampling.lights.size());
+    RenderOptions options = render_options(c);
+    Renderer renderer(make_surface(c.surface), options);
+    CaptureFileOptions file;
+    file.format = c.half ? PixelFormat::Half : PixelFormat::Float;
+    CaptureSetResult r = write_capture_set(renderer, jobs, light_count, c.seed, c.output, file, g.quiet);
+    if (!g.quiet)
+        fmt::print(stderr, "render: {} captures of {} ({}) in {:.1f} s, {:.1f} Mrays/s -> {}\n", r.images,
+                   renderer.surface().spec, sampling.name, r.seconds,
+                   double(r.stats.rays()) / r.seconds / 1e6, c.output);
+}
+
 void run_render(const RenderCommand& c, const GlobalOptions& g) {
+    if (!c.sampling.empty()) return run_render_set(c, g);
     if (c.view.empty() || c.light.empty())
-        throw InputError("btf render", "give --view and --light (THETA,PHI in degrees)");
+        throw InputError("btf render", "give --view and --light (THETA,PHI in degrees), or --sampling");
     // Check everything before the (slow) surface build and render.
     Direction view = parse_direction(c.view, "--view");
     Direction light = parse_direction(c.light, "--light");
@@ -83,7 +111,10 @@ void setup_render(CLI::App& app, const GlobalOptions& g) {
         ->required();
     sub->add_option("--view", c->view, "View direction THETA,PHI in degrees");
     sub->add_option("--light", c->light, "Light direction THETA,PHI in degrees");
-    sub->add_option("-o,--output", c->output, "Output OpenEXR file")->required();
+    sub->add_option("--sampling", c->sampling,
+                    "Render every view/light pair of a sampling (preset name or YAML file) into "
+                    "the folder given by -o");
+    sub->add_option("-o,--output", c->output, "Output OpenEXR file (a folder with --sampling)")->required();
     sub->add_option("--preview", c->preview, "Also write an sRGB PNG preview");
     sub->add_option("--size", c->size, "Image width in texels")->capture_default_str();
     sub->add_option("--spp", c->spp, "Stratified samples per texel")->capture_default_str();
