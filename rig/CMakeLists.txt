@@ -2,10 +2,13 @@ add_library(btf_rig
   motion.cpp
   transport.cpp
   grbl_protocol.cpp
-  grbl_streamer.cpp)
+  grbl_streamer.cpp
+  grbl_simulator.cpp
+  grbl_controller.cpp)
 target_link_libraries(btf_rig PUBLIC btf_core PkgConfig::SERIALPORT)
 
 btf_add_tests(rig_tests motion_test.cpp
   transport_test.cpp
   grbl_protocol_test.cpp
+  grbl_controller_test.cpp
   LIBS btf_rig)

@@ -36,7 +36,7 @@ struct GrblStatus {
 struct GrblBanner {
     std::string firmware;  ///< "Grbl" or "GrblHAL" (as printed)
     std::string version;   ///< "1.1h"
-    bool grblhal() const { return firmware == "GrblHAL"; }
+    bool grblhal() const { return firmware == "GrblHAL" || firmware == "grblHAL"; }
 };
 
 /// A bracketed feedback line "[TAG:body]" (MSG, GC, VER, OPT, HLP, echo, PRB, G54, ...).

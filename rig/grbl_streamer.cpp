@@ -182,6 +182,32 @@ void GrblStreamer::drain_finished() {
     }
 }
 
+void GrblStreamer::enqueue(const std::string& line) {
+    if (options_.mode == StreamMode::SendAndWait) {
+        command(line);
+        return;
+    }
+    if (line.size() + 1 > static_cast<size_t>(options_.rx_buffer_bytes))
+        throw Error(fmt::format("{}: line '{}' is longer than the controller's {}-byte "
+                                "receive buffer",
+                                options_.name, line, options_.rx_buffer_bytes));
+    while (!pending_.empty() &&
+           bytes_in_flight() + line.size() + 1 > static_cast<size_t>(options_.rx_buffer_bytes)) {
+        size_t before = pending_.size();
+        if (!pump(Clock::now() + options_.reply_timeout, [&] { return pending_.size() < before; }))
+            throw GrblLinkError(fmt::format("{}: no reply to '{}' within {:.1f} s", options_.name,
+                                            pending_.front().line,
+                                            seconds(options_.reply_timeout)),
+                                GrblLinkError::Kind::Timeout);
+    }
+    for (const auto& f : finished_)
+        if (f.error) {
+            wait_all(options_.reply_timeout);
+            return;  // wait_all threw
+        }
+    send_line(line);
+}
+
 void GrblStreamer::stream(const std::vector<std::string>& lines) {
     if (!pending_.empty()) wait_all(options_.reply_timeout);
     finished_.clear();

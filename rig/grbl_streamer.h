@@ -93,6 +93,10 @@ public:
 
     /// Sends a line without waiting; its reply is collected by later waits (wait_all, pump).
     void send_async(const std::string& line);
+    /// Sends one line in the configured mode without waiting for motion: send-and-wait waits
+    /// for its ok; character counting waits only until it fits the receive buffer. Throws on
+    /// an error:N that has arrived by then (for this or an earlier line).
+    void enqueue(const std::string& line);
     /// Waits for every line in flight; throws like stream() on an error.
     void wait_all(std::chrono::milliseconds timeout);
 
@@ -118,6 +122,8 @@ public:
     bool banner_seen() const { return banner_.has_value(); }
     const std::optional<GrblBanner>& banner() const { return banner_; }
     void forget_banner() { banner_.reset(); }
+    /// Whether a banner is expected (a reset we asked for) or means an unexpected reset.
+    void expect_banner(bool expected) { expect_banner_ = expected; }
 
     /// The most recent status report, and how many have arrived so far.
     const std::optional<GrblStatus>& last_status() const { return status_; }
