@@ -8,7 +8,8 @@ add_library(btf_rig
   grbl_protocol.cpp
   grbl_streamer.cpp
   grbl_simulator.cpp
-  grbl_controller.cpp)
+  grbl_controller.cpp
+  rig_driver.cpp)
 target_link_libraries(btf_rig PUBLIC btf_core PkgConfig::SERIALPORT)
 
 btf_add_tests(rig_tests
@@ -19,4 +20,5 @@ btf_add_tests(rig_tests
   transport_test.cpp
   grbl_protocol_test.cpp
   grbl_controller_test.cpp
+  rig_driver_test.cpp
   LIBS btf_rig)

@@ -102,6 +102,40 @@ std::vector<GrblFault> parse_fault_spec(const std::string& spec) {
     return faults;
 }
 
+GrblSimulatorOptions simulator_for_rig(const RigModel& rig, const std::string& controller,
+                                       const std::string& letters) {
+    if (!rig.controller(controller)) {
+        std::string known;
+        for (const auto& c : rig.controllers) known += (known.empty() ? "" : ", ") + c.name;
+        throw InputError("--controller", fmt::format("rig '{}' has no controller '{}' (known: {})",
+                                                     rig.name, controller, known));
+    }
+    GrblSimulatorOptions o;
+    for (Axis a : kAllAxes) {
+        const AxisSpec& s = rig.axis(a);
+        if (s.controller != controller) continue;
+        if (!letters.empty() && letters.find(s.letter) == std::string::npos) continue;
+        SimulatedAxis sa;
+        sa.letter = s.letter;
+        sa.steps_per_deg = s.steps_per_deg;
+        sa.max_rate_deg_per_min = s.max_rate_deg_per_min;
+        sa.accel_deg_per_s2 = s.accel_deg_per_s2;
+        sa.travel_deg = s.max_deg - s.min_deg;
+        o.axes.push_back(sa);
+    }
+    for (char c : letters) {
+        if (std::string_view("XYZABC").find(c) == std::string_view::npos)
+            throw InputError("--axes", fmt::format("'{}' is not a GRBL axis letter (XYZABC)", c));
+        bool have = false;
+        for (const auto& a : o.axes) have |= a.letter == c;
+        if (!have) o.axes.push_back(SimulatedAxis{c});
+    }
+    if (o.axes.empty())
+        throw InputError("--controller", fmt::format("controller '{}' drives no axis of rig '{}'",
+                                                     controller, rig.name));
+    return o;
+}
+
 // ---------------------------------------------------------------------------------------------
 // The controller
 

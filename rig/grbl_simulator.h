@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "rig/grbl_protocol.h"
+#include "rig/rig_model.h"
 
 namespace btf {
 
@@ -72,6 +73,13 @@ struct GrblSimulatorOptions {
     int tcp_port = 0;         ///< 0: any free port
     std::vector<GrblFault> faults;
 };
+
+/// The board `controller` of a rig: its axes with the rig's steps, rates, accelerations and
+/// travel (max - min), so that a driver for that rig finds matching settings. `letters`, if
+/// not empty, limits or extends the board to those axis letters (`--axes XYZA`). Throws
+/// InputError for an unknown controller.
+GrblSimulatorOptions simulator_for_rig(const RigModel& rig, const std::string& controller,
+                                       const std::string& letters = "");
 
 /// A change of an output, for tests and logs: "flood", "mist" or "aux<N>".
 struct SimulatedOutputEvent {

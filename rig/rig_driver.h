@@ -1,0 +1,65 @@
+// Drives a whole rig through its GRBL controllers: one GrblController per board named in the
+// rig model, each axis sent to its board by letter. A move goes to every board whose axes
+// change and waits for all of them; positions come back as AxisPositions.
+#pragma once
+
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "rig/grbl_controller.h"
+#include "rig/kinematics.h"
+#include "rig/rig_model.h"
+
+namespace btf {
+
+struct RigDriverOptions {
+    /// Controller addresses that replace the rig file's (`--controller NAME=ADDRESS`).
+    std::map<std::string, std::string> addresses;
+    StreamMode mode = StreamMode::SendAndWait;
+    bool ignore_settings_mismatch = false;
+    bool trust_position = false;
+    /// Timeouts and polling copied into every controller (the other fields are ignored).
+    GrblControllerConfig timing;
+};
+
+/// Parses "NAME=ADDRESS" (the --controller option); throws InputError("--controller").
+std::pair<std::string, std::string> parse_controller_override(const std::string& text);
+
+/// The controller configurations for a rig: its axes grouped by board, addresses overridden.
+/// Throws InputError for an override naming no controller of the rig.
+std::vector<GrblControllerConfig> controller_configs(const RigModel& rig,
+                                                     const RigDriverOptions& options);
+
+class RigDriver {
+public:
+    RigDriver(RigModel rig, RigDriverOptions options = {});
+
+    void connect();
+    void disconnect();
+    void home();
+    /// Moves every axis to `target` (boards in parallel) and waits for all of them.
+    void move_to(const AxisPositions& target);
+    /// Actual axis positions, read from the controllers.
+    AxisPositions position();
+    /// Fires the camera trigger on every board that has one.
+    void trigger();
+    void feed_hold();
+    void resume();
+    void soft_reset();
+    bool positions_trusted() const;
+
+    const RigModel& rig() const { return rig_; }
+    std::vector<GrblController*> controllers();
+    /// The board an axis is wired to.
+    GrblController& controller_of(Axis axis);
+
+private:
+    RigModel rig_;
+    std::vector<std::unique_ptr<GrblController>> controllers_;
+    std::array<size_t, kAxisCount> board_of_{};
+    std::optional<AxisPositions> known_;  ///< last commanded/read position
+};
+
+}  // namespace btf
