@@ -14,5 +14,8 @@ struct GlobalOptions {
 /// btf dataset info|verify|import|export (acquisition/).
 void setup_dataset(CLI::App& app, const GlobalOptions& g);
 
+/// btf rig ports|status|home|goto|simulate (rig/: GRBL drivers and the simulated controller).
+void setup_rig(CLI::App& app, const GlobalOptions& g);
+
 
 }  // namespace btf::cli

@@ -9,7 +9,8 @@ add_library(btf_rig
   grbl_streamer.cpp
   grbl_simulator.cpp
   grbl_controller.cpp
-  rig_driver.cpp)
+  rig_driver.cpp
+  rig_operations.cpp)
 target_link_libraries(btf_rig PUBLIC btf_core PkgConfig::SERIALPORT)
 
 btf_add_tests(rig_tests

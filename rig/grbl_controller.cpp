@@ -157,13 +157,14 @@ void GrblController::connect() {
         banner_ = streamer_->banner();
 
         // Build info: firmware and the receive-buffer size for character counting.
+        std::string firmware = "Grbl";
         try {
             GrblReply info = streamer_->command("$I");
             for (const auto& line : info.body) {
                 auto f = parse_feedback(line);
                 if (!f) continue;
                 if (f->tag == "VER") version_ = f->body;
-                if (f->tag == "FIRMWARE" && !banner_) banner_ = GrblBanner{f->body, ""};
+                if (f->tag == "FIRMWARE") firmware = f->body;
                 if (f->tag == "OPT")
                     if (auto o = parse_build_options(f->body); o && o->rx_buffer_bytes)
                         rx_buffer_bytes_ = *o->rx_buffer_bytes;
@@ -171,6 +172,10 @@ void GrblController::connect() {
         } catch (const GrblCommandError&) {
             // GRBL before 1.1 has no $I; the settings check below still applies.
         }
+        // Without a banner (flushed, or a board that does not reset on connect) name the
+        // firmware from $I: "[VER:1.1f.20240101:...]" and grblHAL's "[FIRMWARE:grblHAL]".
+        if (!banner_ && !version_.empty())
+            banner_ = GrblBanner{firmware, version_.substr(0, version_.find('.', 2))};
         streamer_->set_rx_buffer_bytes(rx_buffer_bytes_);
 
         GrblReply all = streamer_->command("$$");

@@ -1,0 +1,89 @@
+#!/usr/bin/env bash
+# End-to-end test of `btf rig`: a simulated controller served by `btf rig simulate` on a pty
+# and loopback TCP, driven by `btf rig status|home|goto` as separate processes.
+set -euo pipefail
+BTF=$1
+work=$(mktemp -d)
+link=$work/grbl
+pids=()
+cleanup() {
+    for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; wait "$p" 2>/dev/null || true; done
+    rm -rf "$work"
+}
+trap cleanup EXIT
+fail() { echo "FAIL: $*" >&2; exit 1; }
+
+"$BTF" -q rig simulate --pty-link "$link" --tcp 127.0.0.1:0 --time-scale 50 >"$work/sim.out" &
+pids+=($!)
+for _ in $(seq 100); do grep -q '^tcp ' "$work/sim.out" 2>/dev/null && break; sleep 0.05; done
+tcp=$(sed -n 's/^tcp //p' "$work/sim.out")
+[ -L "$link" ] || fail "no pty link"
+[ -n "$tcp" ] || fail "no tcp address"
+
+out=$("$BTF" rig status --connect-wait 0.2 --controller "main=$link")
+grep -q "state Alarm" <<<"$out" || fail "status: $out"
+grep -q "settings match the rig" <<<"$out" || fail "status: $out"
+
+# A fresh connection does not trust positions: goto refuses (exit 1) until homed.
+if "$BTF" rig goto --connect-wait 0.2 --controller "main=$link" --view 45,30 --light 30,200 2>"$work/err"; then
+    fail "goto moved without homing"
+fi
+grep -q "not trusted" "$work/err" || fail "$(cat "$work/err")"
+
+"$BTF" rig home --connect-wait 0.2 --controller "main=$tcp" | grep -q "^homed" || fail "home over TCP"
+out=$("$BTF" rig goto --connect-wait 0.2 --controller "main=$link" --home --view 45,30 --light 30,200)
+grep -q "view  theta=45.00 phi=30.00 (off by 0.000 deg)" <<<"$out" || fail "goto: $out"
+out=$("$BTF" rig goto --connect-wait 0.2 --controller "main=$tcp" --trust-position --view 60,90 --light 25,0)
+grep -q "light theta=25.00 phi=0.00 (off by 0.000 deg)" <<<"$out" || fail "goto tcp: $out"
+
+# Bad input exits 2 with a one-line message naming the option.
+set +e
+"$BTF" rig goto --connect-wait 0.2 --controller "main=$link" --view 95,0 --light 0,0 2>"$work/err"; rc=$?
+set -e
+[ "$rc" -eq 2 ] || fail "bad --view gave exit $rc"
+grep -q -- "--view: theta 95 is outside" "$work/err" || fail "$(cat "$work/err")"
+set +e
+"$BTF" rig status --connect-wait 0.2 --controller "side=$link" 2>"$work/err"; rc=$?
+set -e
+[ "$rc" -eq 2 ] || fail "unknown controller gave exit $rc"
+
+# A board whose settings differ from the rig: status reports it, home refuses (exit 1).
+sed 's/steps_per_deg: 80}/steps_per_deg: 100}/' >"$work/rig.yaml" <<'YAML'
+name: other
+kinematics: arm4
+camera_azimuth_deg: 0
+min_separation_deg: 6
+settle_s: 0.25
+exposure_s: 0.1
+axes:
+  turntable:     {min: -360, max: 360, max_rate_deg_per_min: 3600, accel_deg_per_s2: 90, home: 0, controller: main, letter: X, steps_per_deg: 80}
+  camera_tilt:   {min: 0, max: 80, max_rate_deg_per_min: 1200, accel_deg_per_s2: 40, home: 0, controller: main, letter: Y, steps_per_deg: 80}
+  light_azimuth: {min: 0, max: 360, max_rate_deg_per_min: 2400, accel_deg_per_s2: 60, home: 0, controller: main, letter: Z, steps_per_deg: 80}
+  light_tilt:    {min: 0, max: 85, max_rate_deg_per_min: 1200, accel_deg_per_s2: 40, home: 0, controller: main, letter: A, steps_per_deg: 80}
+controllers:
+  main: {address: /dev/ttyUSB0, baud: 115200, trigger: coolant, trigger_pulse_s: 0.05}
+YAML
+out=$("$BTF" rig status --connect-wait 0.2 --rig "$work/rig.yaml" --controller "main=$link")
+grep -q 'settings mismatch: \$100=80 but the rig has steps per degree 100' <<<"$out" || fail "$out"
+set +e
+"$BTF" rig home --connect-wait 0.2 --rig "$work/rig.yaml" --controller "main=$link" 2>"$work/err"; rc=$?
+set -e
+[ "$rc" -eq 1 ] || fail "mismatch gave exit $rc"
+grep -q "settings differ from the rig file" "$work/err" || fail "$(cat "$work/err")"
+
+# An injected alarm is reported in words.
+"$BTF" -q rig simulate --pty-link "$work/faulty" --time-scale 50 --fault "alarm:match=G53,code=1" \
+    >/dev/null &
+pids+=($!)
+for _ in $(seq 100); do [ -L "$work/faulty" ] && break; sleep 0.05; done
+set +e
+"$BTF" rig goto --connect-wait 0.2 --controller "main=$work/faulty" --home --view 45,30 --light 30,200 2>"$work/err"
+rc=$?
+set -e
+[ "$rc" -eq 1 ] || fail "alarm gave exit $rc"
+grep -q "ALARM:1 (Hard limit triggered" "$work/err" || fail "$(cat "$work/err")"
+set +e
+"$BTF" rig simulate --fault "explode:line=1" 2>"$work/err"; rc=$?
+set -e
+[ "$rc" -eq 2 ] || fail "bad --fault gave exit $rc"
+echo "rig CLI end-to-end: ok"
