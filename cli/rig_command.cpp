@@ -1,4 +1,4 @@
-// btf rig ports|status|home|goto|simulate: talk to the rig's GRBL controllers, or be one.
+// btf rig show|ports|status|home|goto|simulate: talk to the rig's GRBL controllers, or be one.
 #include <fmt/format.h>
 
 #include <csignal>
@@ -128,6 +128,11 @@ void setup_rig(CLI::App& app, const GlobalOptions& g) {
     CLI::App* rig = app.add_subcommand("rig", "Drive the rig's GRBL/grblHAL controllers, or "
                                               "simulate one");
     rig->require_subcommand(1);
+
+    CLI::App* show = rig->add_subcommand("show", "Print a rig as YAML (a start for your own)");
+    show->add_option("--rig", o->rig, "Rig: a built-in name (arm4) or a YAML rig file")
+        ->capture_default_str();
+    show->callback([o] { fmt::print("{}", rig_to_yaml(load_rig(o->rig))); });
 
     CLI::App* ports = rig->add_subcommand("ports", "List serial ports");
     ports->callback([] { run_ports(); });

@@ -48,21 +48,8 @@ set -e
 [ "$rc" -eq 2 ] || fail "unknown controller gave exit $rc"
 
 # A board whose settings differ from the rig: status reports it, home refuses (exit 1).
-sed 's/steps_per_deg: 80}/steps_per_deg: 100}/' >"$work/rig.yaml" <<'YAML'
-name: other
-kinematics: arm4
-camera_azimuth_deg: 0
-min_separation_deg: 6
-settle_s: 0.25
-exposure_s: 0.1
-axes:
-  turntable:     {min: -360, max: 360, max_rate_deg_per_min: 3600, accel_deg_per_s2: 90, home: 0, controller: main, letter: X, steps_per_deg: 80}
-  camera_tilt:   {min: 0, max: 80, max_rate_deg_per_min: 1200, accel_deg_per_s2: 40, home: 0, controller: main, letter: Y, steps_per_deg: 80}
-  light_azimuth: {min: 0, max: 360, max_rate_deg_per_min: 2400, accel_deg_per_s2: 60, home: 0, controller: main, letter: Z, steps_per_deg: 80}
-  light_tilt:    {min: 0, max: 85, max_rate_deg_per_min: 1200, accel_deg_per_s2: 40, home: 0, controller: main, letter: A, steps_per_deg: 80}
-controllers:
-  main: {address: /dev/ttyUSB0, baud: 115200, trigger: coolant, trigger_pulse_s: 0.05}
-YAML
+"$BTF" rig show --rig arm4 | sed 's/steps_per_deg: 80}/steps_per_deg: 100}/' >"$work/rig.yaml"
+grep -q "steps_per_deg: 100" "$work/rig.yaml" || fail "btf rig show: $(cat "$work/rig.yaml")"
 out=$("$BTF" rig status --connect-wait 0.2 --rig "$work/rig.yaml" --controller "main=$link")
 grep -q 'settings mismatch: \$100=80 but the rig has steps per degree 100' <<<"$out" || fail "$out"
 set +e
