@@ -1,6 +1,7 @@
 add_library(btf_fitting
   block_kernels.cpp
   data_tensor.cpp
+  float_buffer.cpp
   tucker.cpp)
 target_link_libraries(btf_fitting PUBLIC btf_core Eigen3::Eigen TBB::tbb)
 

@@ -16,22 +16,33 @@ std::vector<float> random_values(size_t n, unsigned seed) {
 }
 }  // namespace
 
+namespace {
+std::vector<KernelIsa> isas() {
+    std::vector<KernelIsa> all;
+    for (KernelIsa isa : {KernelIsa::Generic, KernelIsa::Avx2, KernelIsa::Avx512})
+        if (kernel_isa_supported(isa)) all.push_back(isa);
+    return all;
+}
+}  // namespace
+
 TEST_CASE("add_gram matches a direct double sum for odd shapes and strides") {
+    for (KernelIsa isa : isas())
     for (int n : {1, 2, 3, 5, 7, 12, 13, 37}) {
         for (size_t length : {size_t(1), size_t(7), size_t(8), size_t(100), size_t(1029)}) {
-            const size_t stride = length + 5;
+            // Near and far rows (far ones take the packing path).
+            const size_t stride = length + (n % 2 ? 5 : 40000);
             std::vector<float> A = random_values(size_t(n) * stride, unsigned(n * 1000 + length));
             std::vector<double> G(size_t(n) * n, 0.0);
-            GramScratch scratch;
-            add_gram(A.data(), n, stride, length, G.data(), scratch);
-            add_gram(A.data(), n, stride, length, G.data(), scratch);  // accumulates
+            KernelScratch scratch;
+            add_gram(A.data(), n, stride, length, G.data(), scratch, isa);
+            add_gram(A.data(), n, stride, length, G.data(), scratch, isa);  // accumulates
             symmetrize_upper(G.data(), n);
             for (int i = 0; i < n; ++i)
                 for (int j = 0; j < n; ++j) {
                     double s = 0;
                     for (size_t k = 0; k < length; ++k)
                         s += double(A[i * stride + k]) * A[j * stride + k];
-                    INFO("n=" << n << " length=" << length << " i=" << i << " j=" << j);
+                    INFO(kernel_isa_name(isa) << " n=" << n << " length=" << length << " i=" << i << " j=" << j);
                     REQUIRE(G[size_t(i) * n + j] == Approx(2 * s).margin(1e-3 * std::sqrt(double(length))));
                 }
         }
@@ -39,14 +50,17 @@ TEST_CASE("add_gram matches a direct double sum for odd shapes and strides") {
 }
 
 TEST_CASE("project_rows and combine_rows match direct sums") {
-    for (int m : {1, 5, 6, 8, 13}) {
+    KernelScratch scratch;
+    for (KernelIsa isa : isas())
+    for (int m : {1, 4, 5, 6, 8, 13}) {
         for (int n : {1, 4, 37}) {
             for (size_t length : {size_t(3), size_t(16), size_t(130), size_t(515)}) {
-                const size_t xs = length + 3, ys = length + 1;
+                const size_t xs = length + (m % 2 ? 3 : 40000), ys = length + (n % 2 ? 1 : 50000);
                 std::vector<float> M = random_values(size_t(m) * n, 7);
                 std::vector<float> X = random_values(size_t(n) * xs, 8);
                 std::vector<float> Y(size_t(m) * ys, -99.0f);
-                project_rows(M.data(), m, n, X.data(), xs, Y.data(), ys, length);
+                project_rows(M.data(), m, n, X.data(), xs, Y.data(), ys, length, scratch, isa);
+                INFO(kernel_isa_name(isa) << " m=" << m << " n=" << n << " length=" << length);
                 for (int s = 0; s < m; ++s)
                     for (size_t k = 0; k < length; ++k) {
                         double v = 0;
@@ -56,7 +70,7 @@ TEST_CASE("project_rows and combine_rows match direct sums") {
                 // Padding past each output row is left alone.
                 if (ys > length) REQUIRE(Y[length] == -99.0f);
                 std::vector<float> y(length);
-                combine_rows(M.data(), n, X.data(), xs, y.data(), length);
+                combine_rows(M.data(), n, X.data(), xs, y.data(), length, isa);
                 for (size_t k = 0; k < length; ++k) {
                     double v = 0;
                     for (int i = 0; i < n; ++i) v += double(M[i]) * X[i * xs + k];
@@ -71,5 +85,5 @@ TEST_CASE("sum_squares is a double-accurate sum") {
     std::vector<float> x = random_values(100003, 3);
     double s = 0;
     for (float v : x) s += double(v) * v;
-    CHECK(sum_squares(x.data(), x.size()) == Approx(s).epsilon(1e-6));
+    for (KernelIsa isa : isas()) CHECK(sum_squares(x.data(), x.size(), isa) == Approx(s).epsilon(1e-6));
 }

@@ -18,15 +18,38 @@ std::vector<PixelRange> pixel_blocks(size_t pixels, size_t block) {
     return ranges;
 }
 
-DataTensor::DataTensor(int views, int lights, int width, int height, int channels)
+DataTensor::DataTensor(int views, int lights, int width, int height, int channels,
+                       size_t block_pixels)
     : views_(views), lights_(lights), width_(width), height_(height), channels_(channels) {
     if (views <= 0 || lights <= 0 || width <= 0 || height <= 0 || channels <= 0)
         throw Error(fmt::format("invalid data tensor size: {} views, {} lights, {}x{}x{}", views,
                                 lights, width, height, channels),
                     ErrorKind::Input);
     pixels_ = size_t(width) * size_t(height) * size_t(channels);
-    data_.assign(size_t(views) * size_t(lights) * pixels_, 0.0f);
+    block_ = std::min((std::max<size_t>(block_pixels, 16) + 15) / 16 * 16, (pixels_ + 15) / 16 * 16);
+    blocks_ = (pixels_ + block_ - 1) / block_;
+    stride_ = block_ + 16;  // one cache line more than the block: no 4 KiB aliasing of rows
+    data_ = FloatBuffer(blocks_ * size_t(lights) * size_t(views) * stride_);
     present_.assign(size_t(views) * size_t(lights), 1);
+}
+
+PixelRange DataTensor::block_range(size_t b) const {
+    return {b * block_, std::min(pixels_, (b + 1) * block_)};
+}
+
+void DataTensor::set_image(int view, int light, const float* values) {
+    for (size_t b = 0; b < blocks_; ++b) {
+        const PixelRange r = block_range(b);
+        std::copy(values + r.begin, values + r.end, run(b, view, light));
+    }
+}
+
+void DataTensor::get_image(int view, int light, float* out) const {
+    for (size_t b = 0; b < blocks_; ++b) {
+        const PixelRange r = block_range(b);
+        const float* src = run(b, view, light);
+        std::copy(src, src + r.size(), out + r.begin);
+    }
 }
 
 size_t DataTensor::missing_count() const {
@@ -34,10 +57,11 @@ size_t DataTensor::missing_count() const {
 }
 
 double DataTensor::energy() const {
+    const size_t per_block = size_t(lights_) * size_t(views_) * stride_;
     return tbb::parallel_reduce(
-        tbb::blocked_range<size_t>(0, data_.size(), 1 << 16), 0.0,
+        tbb::blocked_range<size_t>(0, blocks_, 8), 0.0,
         [&](const tbb::blocked_range<size_t>& r, double acc) {
-            return acc + sum_squares(data_.data() + r.begin(), r.size());
+            return acc + sum_squares(data_.data() + r.begin() * per_block, r.size() * per_block);
         },
         [](double a, double b) { return a + b; });
 }

@@ -1,11 +1,14 @@
 // DataTensor: the BTF data tensor D (pixels × views × lights) in float32, held once, with a
-// presence mask for samples that were never captured. Each (view, light) image is one
-// contiguous run of pixels, so the mode kernels can walk it in pixel blocks.
+// presence mask for samples that were never captured. Stored as a sequence of pixel blocks
+// — the unit an out-of-core source would stream — and inside a block, for each light, the
+// views' runs of that block one after another: every mode kernel reads contiguous panels.
 #pragma once
 
 #include <cstddef>
 #include <cstdint>
 #include <vector>
+
+#include "fitting/float_buffer.h"
 
 namespace btf {
 
@@ -18,13 +21,18 @@ struct PixelRange {
 /// Splits [0, pixels) into consecutive ranges of at most `block` pixels.
 std::vector<PixelRange> pixel_blocks(size_t pixels, size_t block);
 
-/// D[v, l, p]: memory order view, light, pixel (p fastest); "pixel" counts texel × channel
-/// values (texel-major, channels interleaved as in btf::Image).
+/// D[v, l, p], where "pixel" counts texel × channel values (texel-major, channels
+/// interleaved as in btf::Image). Memory: block b, light l, view v, then the block's pixels;
+/// runs are row_stride() floats apart (a little more than the block, so rows do not alias
+/// in the cache) and zero past the block's end.
 class DataTensor {
 public:
+    static constexpr size_t kDefaultBlock = 512;
+
     DataTensor() = default;
-    /// All samples start present and zero.
-    DataTensor(int views, int lights, int width, int height, int channels);
+    /// All samples start present and zero. `block_pixels` is rounded up to a multiple of 16.
+    DataTensor(int views, int lights, int width, int height, int channels,
+               size_t block_pixels = kDefaultBlock);
 
     int views() const { return views_; }
     int lights() const { return lights_; }
@@ -33,20 +41,29 @@ public:
     int channels() const { return channels_; }
     /// Values per image: width × height × channels.
     size_t pixels() const { return pixels_; }
-    size_t size() const { return data_.size(); }
 
-    /// The contiguous image of sample (view, light).
-    float* image(int view, int light) { return data_.data() + offset(view, light); }
-    const float* image(int view, int light) const { return data_.data() + offset(view, light); }
-    float* data() { return data_.data(); }
-    const float* data() const { return data_.data(); }
-    float& at(int view, int light, size_t p) { return data_[offset(view, light) + p]; }
-    float at(int view, int light, size_t p) const { return data_[offset(view, light) + p]; }
+    size_t block_pixels() const { return block_; }
+    size_t block_count() const { return blocks_; }
+    PixelRange block_range(size_t b) const;
+    /// Floats between the runs of consecutive views in a block (same light).
+    size_t row_stride() const { return stride_; }
+    /// Floats between the runs of consecutive lights in a block (same view).
+    size_t light_row_stride() const { return stride_ * size_t(views_); }
+    /// The run of sample (view, light) in block b: block_range(b).size() values.
+    float* run(size_t b, int view, int light) { return data_.data() + run_offset(b, view, light); }
+    const float* run(size_t b, int view, int light) const {
+        return data_.data() + run_offset(b, view, light);
+    }
 
-    /// Distance in floats between the images of consecutive views (same light).
-    size_t view_stride() const { return size_t(lights_) * pixels_; }
-    /// Distance in floats between the images of consecutive lights (same view).
-    size_t light_stride() const { return pixels_; }
+    float& at(int view, int light, size_t p) {
+        return run(p / block_, view, light)[p % block_];
+    }
+    float at(int view, int light, size_t p) const {
+        return run(p / block_, view, light)[p % block_];
+    }
+    /// Copies an image of pixels() values in or out.
+    void set_image(int view, int light, const float* values);
+    void get_image(int view, int light, float* out) const;
 
     bool present(int view, int light) const { return present_[index(view, light)] != 0; }
     void set_present(int view, int light, bool present) {
@@ -54,16 +71,20 @@ public:
     }
     size_t missing_count() const;
 
-    /// Sum of squares of all values, in double, read in parallel.
+    /// Sum of squares of all values, in double: one parallel read of the tensor.
     double energy() const;
+    /// Floats held, padding included.
+    size_t stored_floats() const { return data_.size(); }
 
 private:
     size_t index(int view, int light) const { return size_t(view) * lights_ + size_t(light); }
-    size_t offset(int view, int light) const { return index(view, light) * pixels_; }
+    size_t run_offset(size_t b, int view, int light) const {
+        return ((b * size_t(lights_) + size_t(light)) * size_t(views_) + size_t(view)) * stride_;
+    }
 
     int views_ = 0, lights_ = 0, width_ = 0, height_ = 0, channels_ = 0;
-    size_t pixels_ = 0;
-    std::vector<float> data_;
+    size_t pixels_ = 0, block_ = 0, blocks_ = 0, stride_ = 0;
+    FloatBuffer data_;
     std::vector<uint8_t> present_;
 };
 

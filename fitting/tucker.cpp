@@ -6,7 +6,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numeric>
 
 #include "core/error.h"
 #include "fitting/block_kernels.h"
@@ -15,28 +14,24 @@ namespace btf {
 
 namespace {
 
-// A thread's private Gram sum.
-struct GramPart {
+// A thread's private Gram sum and scratch.
+struct Work {
     std::vector<double> G;
-    GramScratch scratch;
+    std::vector<float> block;  // a projected block (D ×_mode Uᵀ restricted to the block)
+    KernelScratch scratch;
 };
 
-// Runs `add(range, G, scratch)` over pixel blocks in parallel and sums the n × n results.
-template <class AddBlock>
-Eigen::MatrixXd parallel_gram(int n, size_t pixels, size_t block, AddBlock add) {
-    tbb::enumerable_thread_specific<GramPart> parts(
-        [n] { return GramPart{std::vector<double>(size_t(n) * size_t(n), 0.0), {}}; });
-    const std::vector<PixelRange> blocks = pixel_blocks(pixels, block);
-    tbb::parallel_for(size_t(0), blocks.size(), [&](size_t b) {
-        GramPart& part = parts.local();
-        add(blocks[b], part.G.data(), part.scratch);
-    });
+// Runs `add(item, work)` for items [0, count) in parallel and sums the n × n Grams.
+template <class AddItem>
+Eigen::MatrixXd parallel_gram(int n, size_t count, AddItem add) {
+    tbb::enumerable_thread_specific<Work> works(
+        [n] { return Work{std::vector<double>(size_t(n) * size_t(n), 0.0), {}, {}}; });
+    tbb::parallel_for(size_t(0), count, [&](size_t i) { add(i, works.local()); });
     std::vector<double> G(size_t(n) * size_t(n), 0.0);
-    for (const GramPart& part : parts)
-        for (size_t i = 0; i < G.size(); ++i) G[i] += part.G[i];
+    for (const Work& w : works)
+        for (size_t i = 0; i < G.size(); ++i) G[i] += w.G[i];
     symmetrize_upper(G.data(), n);
-    // Row-major n × n equals its transpose once symmetric.
-    return Eigen::Map<Eigen::MatrixXd>(G.data(), n, n);
+    return Eigen::Map<Eigen::MatrixXd>(G.data(), n, n);  // symmetric: layout does not matter
 }
 
 // The transpose of the leading `rank` eigenvectors, row-major rank × n, as float.
@@ -61,49 +56,55 @@ int choose_rank(int given, const Eigen::VectorXd& values, double energy, int lim
     return given > 0 ? given : rank_for_energy(values, energy);
 }
 
-// D1 = D ×_view Uᵀ (layout [r][l][p]) and its light Gram, in one pass over D.
-Eigen::MatrixXd project_views_and_light_gram(const DataTensor& D, const std::vector<float>& UvT,
-                                             int rv, std::vector<float>& D1, size_t block) {
+// Block b of D ×_view Uᵀ into w.block: row (r, l) at (r·L + l)·stride.
+void project_views(const DataTensor& D, size_t b, const std::vector<float>& UvT, int rv,
+                   Work& w) {
     const int V = D.views(), L = D.lights();
-    const size_t P = D.pixels();
-    D1.resize(size_t(rv) * size_t(L) * P);
-    return parallel_gram(L, P, block, [&](PixelRange pr, double* G, GramScratch& scratch) {
-        for (int l = 0; l < L; ++l)
-            project_rows(UvT.data(), rv, V, D.image(0, l) + pr.begin, D.view_stride(),
-                         D1.data() + size_t(l) * P + pr.begin, size_t(L) * P, pr.size());
+    const size_t S = D.row_stride(), len = D.block_range(b).size();
+    w.block.resize(size_t(rv) * L * S);
+    for (int l = 0; l < L; ++l)
+        project_rows(UvT.data(), rv, V, D.run(b, 0, l), S, w.block.data() + size_t(l) * S,
+                     size_t(L) * S, len, w.scratch);
+}
+
+// Light Gram of D ×_view Uᵀ, one pass over D; the projection lives one block at a time.
+Eigen::MatrixXd light_gram_after_views(const DataTensor& D, const std::vector<float>& UvT,
+                                       int rv) {
+    const int L = D.lights();
+    const size_t S = D.row_stride();
+    return parallel_gram(L, D.block_count(), [&](size_t b, Work& w) {
+        project_views(D, b, UvT, rv, w);
+        const size_t len = D.block_range(b).size();
         for (int r = 0; r < rv; ++r)
-            add_gram(D1.data() + size_t(r) * L * P + pr.begin, L, P, pr.size(), G, scratch);
+            add_gram(w.block.data() + size_t(r) * L * S, L, S, len, w.G.data(), w.scratch);
     });
 }
 
-// Y = D ×_light Uᵀ (layout [v][s][p]) and its view Gram, in one pass over D (HOOI).
-Eigen::MatrixXd project_lights_and_view_gram(const DataTensor& D, const std::vector<float>& UlT,
-                                             int rl, std::vector<float>& Y, size_t block) {
+// View Gram of D ×_light Uᵀ (HOOI), one pass over D.
+Eigen::MatrixXd view_gram_after_lights(const DataTensor& D, const std::vector<float>& UlT,
+                                       int rl) {
     const int V = D.views(), L = D.lights();
-    const size_t P = D.pixels();
-    Y.resize(size_t(V) * size_t(rl) * P);
-    return parallel_gram(V, P, block, [&](PixelRange pr, double* G, GramScratch& scratch) {
+    const size_t S = D.row_stride();
+    return parallel_gram(V, D.block_count(), [&](size_t b, Work& w) {
+        const size_t len = D.block_range(b).size();
+        w.block.resize(size_t(rl) * V * S);  // row (s, v) at (s·V + v)·S
         for (int v = 0; v < V; ++v)
-            project_rows(UlT.data(), rl, L, D.image(v, 0) + pr.begin, P,
-                         Y.data() + size_t(v) * rl * P + pr.begin, P, pr.size());
+            project_rows(UlT.data(), rl, L, D.run(b, v, 0), D.light_row_stride(),
+                         w.block.data() + size_t(v) * S, size_t(V) * S, len, w.scratch);
         for (int s = 0; s < rl; ++s)
-            add_gram(Y.data() + size_t(s) * P + pr.begin, V, size_t(rl) * P, pr.size(), G,
-                     scratch);
+            add_gram(w.block.data() + size_t(s) * V * S, V, S, len, w.G.data(), w.scratch);
     });
 }
-
-Eigen::MatrixXf to_float(const Eigen::MatrixXd& m) { return m.cast<float>(); }
 
 }  // namespace
 
 SymmetricEigen symmetric_eigen(const Eigen::MatrixXd& G) {
     Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> solver(G);
     if (solver.info() != Eigen::Success) throw Error("symmetric eigensolver did not converge");
-    const int n = int(G.rows());
     SymmetricEigen e;
     e.values = solver.eigenvalues().reverse();
     e.vectors = solver.eigenvectors().rowwise().reverse();
-    for (int c = 0; c < n; ++c) {
+    for (Eigen::Index c = 0; c < e.vectors.cols(); ++c) {
         Eigen::Index at;
         e.vectors.col(c).cwiseAbs().maxCoeff(&at);
         if (e.vectors(at, c) < 0) e.vectors.col(c) *= -1.0;
@@ -125,51 +126,45 @@ int rank_for_energy(const Eigen::VectorXd& values, double energy) {
     return int(values.size());
 }
 
-Eigen::MatrixXd view_gram(const DataTensor& D, size_t block) {
-    return parallel_gram(D.views(), D.pixels(), block,
-                         [&](PixelRange pr, double* G, GramScratch& scratch) {
-                             for (int l = 0; l < D.lights(); ++l)
-                                 add_gram(D.image(0, l) + pr.begin, D.views(), D.view_stride(),
-                                          pr.size(), G, scratch);
-                         });
+Eigen::MatrixXd view_gram(const DataTensor& D) {
+    return parallel_gram(D.views(), D.block_count(), [&](size_t b, Work& w) {
+        const size_t len = D.block_range(b).size();
+        for (int l = 0; l < D.lights(); ++l)
+            add_gram(D.run(b, 0, l), D.views(), D.row_stride(), len, w.G.data(), w.scratch);
+    });
 }
 
-Eigen::MatrixXd light_gram(const DataTensor& D, size_t block) {
-    return parallel_gram(D.lights(), D.pixels(), block,
-                         [&](PixelRange pr, double* G, GramScratch& scratch) {
-                             for (int v = 0; v < D.views(); ++v)
-                                 add_gram(D.image(v, 0) + pr.begin, D.lights(),
-                                          D.light_stride(), pr.size(), G, scratch);
-                         });
+Eigen::MatrixXd light_gram(const DataTensor& D) {
+    return parallel_gram(D.lights(), D.block_count(), [&](size_t b, Work& w) {
+        const size_t len = D.block_range(b).size();
+        for (int v = 0; v < D.views(); ++v)
+            add_gram(D.run(b, v, 0), D.lights(), D.light_row_stride(), len, w.G.data(),
+                     w.scratch);
+    });
 }
 
 TuckerModel fit_tucker(const DataTensor& D, const TuckerOptions& options, FitReport* report) {
     const int V = D.views(), L = D.lights();
-    const size_t P = D.pixels();
-    const size_t block = options.block_pixels;
+    const size_t P = D.pixels(), S = D.row_stride();
     const TuckerRanks given = options.ranks.value_or(TuckerRanks{});
+    if (given.pixel < 0)
+        throw InputError("--ranks", fmt::format("pixel rank {} is negative", given.pixel));
 
-    // Mode 1 (view) from D itself.
-    const Eigen::MatrixXd Gv = view_gram(D, block);
+    // Mode 1 (view), from D itself: one read.
+    const Eigen::MatrixXd Gv = view_gram(D);
     SymmetricEigen ev = symmetric_eigen(Gv);
     const int rv = choose_rank(given.view, ev.values, options.energy, V, "view");
 
-    // Mode 2 (light) from D ×_view U_viewᵀ.
-    std::vector<float> D1;
-    SymmetricEigen el = symmetric_eigen(
-        project_views_and_light_gram(D, leading_transposed(ev, rv), rv, D1, block));
+    // Mode 2 (light), from D ×_view U_viewᵀ: one read.
+    SymmetricEigen el = symmetric_eigen(light_gram_after_views(D, leading_transposed(ev, rv), rv));
     const int rl = choose_rank(given.light, el.values, options.energy, L, "light");
     double discarded = tail_sum(ev.values, rv) + tail_sum(el.values, rl);
 
-    // HOOI: alternately re-solve each of the two small modes with the other one fixed.
+    // HOOI: re-solve each small mode with the other one fixed (two reads per sweep).
     for (int sweep = 0; sweep < options.hooi_sweeps; ++sweep) {
-        std::vector<float> Y;
-        ev = symmetric_eigen(
-            project_lights_and_view_gram(D, leading_transposed(el, rl), rl, Y, block));
-        Y = {};
-        el = symmetric_eigen(
-            project_views_and_light_gram(D, leading_transposed(ev, rv), rv, D1, block));
-        // With both modes refined the error is ||D||² minus the retained light energy.
+        ev = symmetric_eigen(view_gram_after_lights(D, leading_transposed(el, rl), rl));
+        el = symmetric_eigen(light_gram_after_views(D, leading_transposed(ev, rv), rv));
+        // Both modes refined: the error is ||D||² less the energy the light factor keeps.
         discarded = std::max(0.0, Gv.trace() - el.values.head(rl).sum());
     }
 
@@ -177,38 +172,42 @@ TuckerModel fit_tucker(const DataTensor& D, const TuckerOptions& options, FitRep
     model.views = V;
     model.lights = L;
     model.pixels = P;
-    model.U_view = to_float(ev.vectors.leftCols(rv));
-    model.U_light = to_float(el.vectors.leftCols(rl));
+    model.U_view = ev.vectors.leftCols(rv).cast<float>();
+    model.U_light = el.vectors.leftCols(rl).cast<float>();
     model.spectrum_view = ev.values;
     model.spectrum_light = el.values;
 
-    // Mode 3 (pixel): the basis T = D1 ×_light U_lightᵀ, images r·Rl + s.
+    // Mode 3 (pixel): the basis T = D ×_view U_viewᵀ ×_light U_lightᵀ, image r·Rl + s:
+    // one more read, the view projection recomputed block by block instead of stored.
     const int M = rv * rl;
-    model.basis.resize(size_t(M) * P);
+    model.basis = FloatBuffer(size_t(M) * P);
     {
-        const std::vector<float> UlT = leading_transposed(el, rl);
-        const std::vector<PixelRange> blocks = pixel_blocks(P, block);
-        tbb::parallel_for(size_t(0), blocks.size(), [&](size_t b) {
-            const PixelRange pr = blocks[b];
+        const std::vector<float> UvT = leading_transposed(ev, rv), UlT = leading_transposed(el, rl);
+        tbb::enumerable_thread_specific<Work> works;
+        tbb::parallel_for(size_t(0), D.block_count(), [&](size_t b) {
+            Work& w = works.local();
+            project_views(D, b, UvT, rv, w);
+            const PixelRange pr = D.block_range(b);
             for (int r = 0; r < rv; ++r)
-                project_rows(UlT.data(), rl, L, D1.data() + size_t(r) * L * P + pr.begin, P,
-                             model.basis.data() + size_t(r) * rl * P + pr.begin, P, pr.size());
+                project_rows(UlT.data(), rl, L, w.block.data() + size_t(r) * L * S, S,
+                             model.basis.data() + size_t(r) * rl * P + pr.begin, P, pr.size(),
+                             w.scratch);
         });
     }
-    D1 = {};
 
     int rp = given.pixel;
-    if (rp < 0) throw InputError("--ranks", fmt::format("pixel rank {} is negative", rp));
     if (rp > 0 && rp < M) {
-        // Pixel-mode truncation: the M × M Gram of the basis images, T ≈ Zᵀ U_pixel.
-        const Eigen::MatrixXd K = parallel_gram(
-            M, P, block, [&](PixelRange pr, double* G, GramScratch& scratch) {
-                add_gram(model.basis.data() + pr.begin, M, P, pr.size(), G, scratch);
-            });
+        // Pixel-mode truncation: eigen-decompose the M × M Gram of the basis images,
+        // K = W Λ Wᵀ; U_pixel = Λ^-½ Wᵀ T (orthonormal), Z = Λ^½ Wᵀ, so T ≈ Zᵀ U_pixel.
+        const std::vector<PixelRange> ranges = pixel_blocks(P, DataTensor::kDefaultBlock);
+        const Eigen::MatrixXd K = parallel_gram(M, ranges.size(), [&](size_t i, Work& w) {
+            add_gram(model.basis.data() + ranges[i].begin, M, P, ranges[i].size(), w.G.data(),
+                     w.scratch);
+        });
         const SymmetricEigen ep = symmetric_eigen(K);
         model.spectrum_pixel = ep.values;
         discarded += tail_sum(ep.values, rp);
-        std::vector<float> W(size_t(rp) * M);  // Λ^-½ Wᵀ
+        std::vector<float> W(size_t(rp) * M);
         model.Z.resize(rp, M);
         for (int q = 0; q < rp; ++q) {
             const double sigma = std::sqrt(std::max(ep.values[q], 0.0));
@@ -217,14 +216,14 @@ TuckerModel fit_tucker(const DataTensor& D, const TuckerOptions& options, FitRep
                 model.Z(q, k) = float(ep.vectors(k, q) * sigma);
             }
         }
-        model.U_pixel.resize(size_t(rp) * P);
-        const std::vector<PixelRange> blocks = pixel_blocks(P, block);
-        tbb::parallel_for(size_t(0), blocks.size(), [&](size_t b) {
-            const PixelRange pr = blocks[b];
-            project_rows(W.data(), rp, M, model.basis.data() + pr.begin, P,
-                         model.U_pixel.data() + pr.begin, P, pr.size());
+        model.U_pixel = FloatBuffer(size_t(rp) * P);
+        tbb::enumerable_thread_specific<KernelScratch> scratch;
+        tbb::parallel_for(size_t(0), ranges.size(), [&](size_t i) {
+            project_rows(W.data(), rp, M, model.basis.data() + ranges[i].begin, P,
+                         model.U_pixel.data() + ranges[i].begin, P, ranges[i].size(),
+                         scratch.local());
         });
-        model.basis = {};
+        model.basis = FloatBuffer();
     } else {
         rp = 0;
     }
@@ -233,10 +232,11 @@ TuckerModel fit_tucker(const DataTensor& D, const TuckerOptions& options, FitRep
         report->ranks = {rv, rl, rp};
         report->data_energy = Gv.trace();
         report->discarded_energy = discarded;
-        // Orthonormal factors: ||D − D̂||² = ||D||² − ||core||², and ||core||² is the
-        // retained light energy less the discarded pixel energy.
-        const double retained = el.values.head(rl).sum() - (rp ? tail_sum(model.spectrum_pixel, rp) : 0);
-        report->residual_energy = std::max(0.0, Gv.trace() - retained);
+        // Orthonormal factors: ||D − D̂||² = ||D||² − ||core||², where ||core||² is the
+        // energy the light factor keeps less what the pixel truncation drops.
+        const double kept =
+            el.values.head(rl).sum() - (rp ? tail_sum(model.spectrum_pixel, rp) : 0.0);
+        report->residual_energy = std::max(0.0, Gv.trace() - kept);
     }
     return model;
 }
@@ -251,13 +251,15 @@ TuckerModel fit_with_completion(DataTensor& D, const TuckerOptions& options, Fit
     if (missing.size() == size_t(V) * size_t(L))
         throw InputError("", "no captured samples to fit");
 
-    // Start from the mean of the captured images sharing the view or the light.
+    // Start from the mean of the captured images sharing the view or the light (of all
+    // captured images if there are none).
+    std::vector<float> image(P);
     for (auto [v, l] : missing) {
         std::vector<double> sum(P, 0.0);
         int count = 0;
         auto add = [&](int vv, int ll) {
-            const float* img = D.image(vv, ll);
-            for (size_t p = 0; p < P; ++p) sum[p] += img[p];
+            D.get_image(vv, ll, image.data());
+            for (size_t p = 0; p < P; ++p) sum[p] += image[p];
             ++count;
         };
         for (int ll = 0; ll < L; ++ll)
@@ -268,26 +270,26 @@ TuckerModel fit_with_completion(DataTensor& D, const TuckerOptions& options, Fit
             for (int vv = 0; vv < V; ++vv)
                 for (int ll = 0; ll < L; ++ll)
                     if (D.present(vv, ll)) add(vv, ll);
-        float* out = D.image(v, l);
-        for (size_t p = 0; p < P; ++p) out[p] = float(sum[p] / count);
+        for (size_t p = 0; p < P; ++p) image[p] = float(sum[p] / count);
+        D.set_image(v, l, image.data());
     }
 
     FitReport fit;
     TuckerModel model = fit_tucker(D, options, &fit);
     int iterations = 1;
     double change = 0;
-    std::vector<float> image(P);
+    std::vector<float> old(P);
     while (!missing.empty()) {
         double diff = 0, norm = 0;
         for (auto [v, l] : missing) {
             model.reconstruct(v, l, image.data());
-            float* old = D.image(v, l);
+            D.get_image(v, l, old.data());
             for (size_t p = 0; p < P; ++p) {
                 const double d = double(image[p]) - old[p];
                 diff += d * d;
                 norm += double(image[p]) * image[p];
-                old[p] = image[p];
             }
+            D.set_image(v, l, image.data());
         }
         change = norm > 0 ? std::sqrt(diff / norm) : std::sqrt(diff);
         if (change < options.completion_tolerance ||
@@ -316,28 +318,24 @@ std::vector<float> TuckerModel::coefficients(const float* a, const float* b) con
 void TuckerModel::synthesize(const std::vector<float>& c, float* out) const {
     const int M = view_rank() * light_rank();
     if (int(c.size()) != M) throw Error("synthesize: coefficient count does not match the ranks");
-    if (!pixel_truncated()) {
-        combine_rows(c.data(), M, basis.data(), pixels, out, pixels);
-        return;
-    }
-    Eigen::VectorXf cz = Z * Eigen::Map<const Eigen::VectorXf>(c.data(), M);
+    if (!pixel_truncated()) return combine_rows(c.data(), M, basis.data(), pixels, out, pixels);
+    const Eigen::VectorXf cz = Z * Eigen::Map<const Eigen::VectorXf>(c.data(), M);
     combine_rows(cz.data(), pixel_rank(), U_pixel.data(), pixels, out, pixels);
 }
 
 void TuckerModel::reconstruct(int view, int light, float* out) const {
-    Eigen::VectorXf a = U_view.row(view).transpose(), b = U_light.row(light).transpose();
+    const Eigen::VectorXf a = U_view.row(view).transpose(), b = U_light.row(light).transpose();
     synthesize(coefficients(a.data(), b.data()), out);
 }
 
 void TuckerModel::basis_image(int k, float* out) const {
-    const int M = view_rank() * light_rank();
-    std::vector<float> c(size_t(M), 0.0f);
+    std::vector<float> c(size_t(view_rank() * light_rank()), 0.0f);
     c[size_t(k)] = 1.0f;
     synthesize(c, out);
 }
 
 size_t TuckerModel::stored_values() const {
-    size_t n = size_t(U_view.size()) + size_t(U_light.size());
+    const size_t n = size_t(U_view.size()) + size_t(U_light.size());
     if (pixel_truncated()) return n + U_pixel.size() + size_t(Z.size());
     return n + basis.size();
 }

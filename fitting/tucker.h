@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "fitting/data_tensor.h"
+#include "fitting/float_buffer.h"
 
 namespace btf {
 
@@ -30,8 +31,6 @@ struct TuckerOptions {
     /// or after this many fits.
     double completion_tolerance = 1e-4;
     int completion_max_iterations = 100;
-    /// Pixels per parallel work item (a multiple of 16 keeps the kernels on their fast path).
-    size_t block_pixels = 512;
 };
 
 /// A fitted decomposition (float factors for the kernels, double spectra for reporting).
@@ -41,10 +40,10 @@ struct TuckerModel {
     Eigen::MatrixXf U_view, U_light;  ///< views × Rv, lights × Rl; orthonormal columns
     /// Without pixel truncation: the basis T as Rv·Rl images of `pixels` values,
     /// image r·Rl + s belonging to view factor r and light factor s.
-    std::vector<float> basis;
+    FloatBuffer basis;
     /// With pixel truncation (pixel rank Rp > 0): U_pixel as Rp orthonormal images and
     /// Z (Rp × Rv·Rl) such that basis image k = sum_q Z(q, k) · U_pixel[q]; `basis` is empty.
-    std::vector<float> U_pixel;
+    FloatBuffer U_pixel;
     Eigen::MatrixXf Z;
     /// Eigenvalues (descending) of the view Gram, the light Gram after view truncation, and
     /// the pixel Gram of the basis (empty without pixel truncation).
@@ -89,8 +88,8 @@ SymmetricEigen symmetric_eigen(const Eigen::MatrixXd& G);
 int rank_for_energy(const Eigen::VectorXd& values, double energy);
 
 /// Mode Gram matrices of D: G_view = D_(view) D_(view)ᵀ (views × views), likewise lights.
-Eigen::MatrixXd view_gram(const DataTensor& D, size_t block_pixels = 512);
-Eigen::MatrixXd light_gram(const DataTensor& D, size_t block_pixels = 512);
+Eigen::MatrixXd view_gram(const DataTensor& D);
+Eigen::MatrixXd light_gram(const DataTensor& D);
 
 /// ST-HOSVD (and HOOI sweeps if asked) of D as it is (missing samples already filled).
 TuckerModel fit_tucker(const DataTensor& D, const TuckerOptions& options,

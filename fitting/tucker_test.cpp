@@ -7,11 +7,13 @@ using namespace btf;
 
 namespace {
 
-DataTensor random_tensor(int V, int L, int w, int h, int c, unsigned seed) {
-    DataTensor D(V, L, w, h, c);
+DataTensor random_tensor(int V, int L, int w, int h, int c, unsigned seed, size_t block = 48) {
+    DataTensor D(V, L, w, h, c, block);
     std::mt19937 rng(seed);
     std::normal_distribution<float> g;
-    for (size_t i = 0; i < D.size(); ++i) D.data()[i] = g(rng);
+    for (int v = 0; v < V; ++v)
+        for (int l = 0; l < L; ++l)
+            for (size_t p = 0; p < D.pixels(); ++p) D.at(v, l, p) = g(rng);
     return D;
 }
 
@@ -23,13 +25,14 @@ DataTensor low_rank_tensor(int V, int L, int w, int h, int rv, int rl, unsigned 
     Eigen::MatrixXf A(V, rv), B(L, rl);
     for (int i = 0; i < A.size(); ++i) A.data()[i] = g(rng);
     for (int i = 0; i < B.size(); ++i) B.data()[i] = g(rng);
-    DataTensor D(V, L, w, h, 1);
+    DataTensor D(V, L, w, h, 1, 32);
     const size_t P = D.pixels();
+    std::vector<float> img(P);
     std::vector<float> core(size_t(rv) * rl * P);
     for (float& v : core) v = g(rng);
     for (int v = 0; v < V; ++v)
         for (int l = 0; l < L; ++l) {
-            float* img = D.image(v, l);
+            std::fill(img.begin(), img.end(), 0.0f);
             for (int r = 0; r < rv; ++r)
                 for (int s = 0; s < rl; ++s) {
                     const float w8 = A(v, r) * B(l, s);
@@ -37,6 +40,7 @@ DataTensor low_rank_tensor(int V, int L, int w, int h, int rv, int rl, unsigned 
                     for (size_t p = 0; p < P; ++p) img[p] += w8 * src[p];
                 }
             for (size_t p = 0; p < P; ++p) img[p] += noise * g(rng);
+            D.set_image(v, l, img.data());
         }
     return D;
 }
@@ -62,7 +66,7 @@ double orthogonality_error(const Eigen::MatrixXf& U) {
 }  // namespace
 
 TEST_CASE("Mode Grams equal the Grams of the explicit unfoldings") {
-    DataTensor D = random_tensor(5, 4, 7, 3, 3, 11);
+    DataTensor D = random_tensor(5, 4, 7, 3, 3, 11, 16);
     Eigen::MatrixXd Dv(5, 4 * D.pixels()), Dl(4, 5 * D.pixels());
     for (int v = 0; v < 5; ++v)
         for (int l = 0; l < 4; ++l)
@@ -71,15 +75,15 @@ TEST_CASE("Mode Grams equal the Grams of the explicit unfoldings") {
                 Dl(l, v * D.pixels() + p) = D.at(v, l, p);
             }
     Eigen::MatrixXd Gv = Dv * Dv.transpose(), Gl = Dl * Dl.transpose();
-    CHECK((view_gram(D, 16) - Gv).cwiseAbs().maxCoeff() < 1e-4 * Gv.cwiseAbs().maxCoeff());
-    CHECK((light_gram(D, 64) - Gl).cwiseAbs().maxCoeff() < 1e-4 * Gl.cwiseAbs().maxCoeff());
+    CHECK(D.block_count() == 4);  // 63 values in blocks of 16: a short last block
+    CHECK((view_gram(D) - Gv).cwiseAbs().maxCoeff() < 1e-4 * Gv.cwiseAbs().maxCoeff());
+    CHECK((light_gram(D) - Gl).cwiseAbs().maxCoeff() < 1e-4 * Gl.cwiseAbs().maxCoeff());
 }
 
 TEST_CASE("HOSVD at full ranks reconstructs exactly with orthonormal factors") {
     DataTensor D = random_tensor(6, 5, 9, 5, 3, 1);
     TuckerOptions o;
     o.ranks = TuckerRanks{6, 5, 0};
-    o.block_pixels = 32;
     FitReport rep;
     TuckerModel m = fit_tucker(D, o, &rep);
     CHECK(m.view_rank() == 6);
@@ -99,7 +103,6 @@ TEST_CASE("ST-HOSVD truncation error equals the discarded eigenvalue energy") {
     for (TuckerRanks r : {TuckerRanks{3, 2, 0}, TuckerRanks{5, 4, 0}, TuckerRanks{4, 3, 5}}) {
         TuckerOptions o;
         o.ranks = r;
-        o.block_pixels = 48;
         FitReport rep;
         TuckerModel m = fit_tucker(D, o, &rep);
         const double measured = residual(D, m);
@@ -145,7 +148,7 @@ TEST_CASE("Completion fills missing samples of a low-rank tensor") {
     const std::vector<std::pair<int, int>> holes = {{0, 0}, {2, 5}, {4, 1}, {8, 6}, {5, 3}};
     for (auto [v, l] : holes) {
         D.set_present(v, l, false);
-        std::fill(D.image(v, l), D.image(v, l) + D.pixels(), 123.0f);  // garbage in the hole
+        for (size_t p = 0; p < D.pixels(); ++p) D.at(v, l, p) = 123.0f;  // garbage in the hole
     }
     CHECK(D.missing_count() == holes.size());
     TuckerOptions o;

@@ -1,0 +1,177 @@
+// fit_bench: TensorTexture fitting and synthesis on the default 777 = 37 × 21 ensemble at
+// 256² RGB (611 MB). Prints the time to read the tensor once (a parallel sum), the fit at
+// ranks (12, 8) and its ratio to that read, synthesis ms/frame, and the same ST-HOSVD in
+// numpy (Debian's python3-numpy) on the same data, with the ratio. Medians throughout.
+#include <fmt/format.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "fitting/block_kernels.h"
+#include "fitting/data_tensor.h"
+#include "fitting/tucker.h"
+
+using namespace btf;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+double seconds_since(Clock::time_point t0) {
+    return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+double median(std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+}
+
+uint64_t mix(uint64_t x) {
+    x ^= x >> 33;
+    x *= 0xff51afd7ed558ccdULL;
+    x ^= x >> 33;
+    x *= 0xc4ceb9fe1a85ec53ULL;
+    return x ^ (x >> 33);
+}
+
+// A realistic BTF-like tensor: a (16 × 10)-rank multilinear signal with a decaying spectrum
+// over smooth-ish basis images, plus 1 % noise; deterministic.
+DataTensor make_tensor(int V, int L, int size) {
+    DataTensor D(V, L, size, size, 3);
+    const size_t P = D.pixels();
+    const int rv = 16, rl = 10, M = rv * rl;
+    std::mt19937 rng(1234);
+    std::normal_distribution<float> g;
+    Eigen::MatrixXf A(V, rv), B(L, rl);
+    for (int i = 0; i < A.size(); ++i) A.data()[i] = g(rng);
+    for (int i = 0; i < B.size(); ++i) B.data()[i] = g(rng);
+    A.col(0).array() = A.col(0).array().abs() + 3;  // a strong positive mean image
+    B.col(0).array() = B.col(0).array().abs() + 3;
+    FloatBuffer basis(size_t(M) * P);
+    tbb::parallel_for(0, M, [&](int k) {
+        const double fx = 1 + k % 7, fy = 1 + k % 5, phase = 0.37 * k;
+        float* img = basis.data() + size_t(k) * P;
+        for (int y = 0; y < size; ++y)
+            for (int x = 0; x < size; ++x)
+                for (int c = 0; c < 3; ++c) {
+                    const uint64_t h = mix(uint64_t(k) << 40 ^ uint64_t(y) << 20 ^ uint64_t(x) << 2 ^ c);
+                    const double smooth = std::sin(fx * x * 0.05 + phase + c) * std::cos(fy * y * 0.04);
+                    img[(size_t(y) * size + x) * 3 + c] =
+                        float(0.7 * smooth + 0.3 * (double(h >> 11) * 0x1.0p-53 - 0.5));
+                }
+    });
+    tbb::parallel_for(0, V * L, [&](int i) {
+        const int v = i / L, l = i % L;
+        std::vector<float> c(M);
+        for (int r = 0; r < rv; ++r)
+            for (int s = 0; s < rl; ++s)
+                c[size_t(r) * rl + s] = A(v, r) * B(l, s) / float((1 + r) * (1 + s));
+        std::vector<float> image(P);
+        float* img = image.data();
+        combine_rows(c.data(), M, basis.data(), P, img, P);
+        uint64_t state = mix(uint64_t(i) + 99);
+        for (size_t p = 0; p < P; ++p) {
+            state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+            img[p] += 0.05f * float(double(state >> 11) * 0x1.0p-53 - 0.5);
+        }
+        D.set_image(v, l, img);
+    });
+    return D;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    const int V = 37, L = 21, size = 256;
+    const int repeats = argc > 1 ? std::max(1, std::atoi(argv[1])) : 7;
+    std::printf("fit_bench: %d views x %d lights x %dx%d RGB, kernels: %s\n", V, L, size,
+                size, kernel_isa_name(best_kernel_isa()));
+    auto t0 = Clock::now();
+    DataTensor D = make_tensor(V, L, size);
+    const double bytes = double(D.stored_floats()) * 4.0;
+    std::printf("tensor: %.1f MB (%.1f MB with block padding), generated in %.2f s\n",
+                double(V) * L * D.pixels() * 4.0 / 1e6, bytes / 1e6, seconds_since(t0));
+
+    std::vector<double> reads, fits;
+    double sink = 0;
+    for (int i = 0; i < repeats; ++i) {
+        t0 = Clock::now();
+        sink += D.energy();
+        reads.push_back(seconds_since(t0));
+    }
+    TuckerOptions options;
+    options.ranks = TuckerRanks{12, 8, 0};
+    FitReport report;
+    TuckerModel model;
+    for (int i = 0; i < repeats; ++i) {
+        t0 = Clock::now();
+        model = fit_tucker(D, options, &report);
+        fits.push_back(seconds_since(t0));
+    }
+    const double read_s = median(reads), fit_s = median(fits);
+    std::printf("read once (parallel sum of squares): median %.1f ms (%.1f GB/s)\n", read_s * 1e3,
+                bytes / read_s / 1e9);
+    std::printf("fit ST-HOSVD ranks (12,8): median %.1f ms = %.2f x one read (target <= 7)\n",
+                fit_s * 1e3, fit_s / read_s);
+    std::printf("  residual ||D-D^||^2/||D||^2 = %.4e\n",
+                report.residual_energy / report.data_energy);
+
+    // Synthesis from interpolation-free coefficient rows.
+    {
+        std::vector<float> out(D.pixels());
+        std::vector<double> frames;
+        for (int i = 0; i < 50; ++i) {
+            const int v = i % V, l = (i * 7) % L;
+            t0 = Clock::now();
+            model.reconstruct(v, l, out.data());
+            frames.push_back(seconds_since(t0));
+        }
+        std::printf("synthesis (one thread, %zu basis values): median %.2f ms/frame\n",
+                    model.basis.size(), median(frames) * 1e3);
+    }
+
+    // numpy baseline on the same data.
+    const std::filesystem::path raw = std::filesystem::temp_directory_path() /
+                                      fmt::format("btf_fit_bench_{}.f32", ::getpid());
+    {
+        std::ofstream f(raw, std::ios::binary);
+        std::vector<float> image(D.pixels());
+        for (int v = 0; v < V; ++v)
+            for (int l = 0; l < L; ++l) {
+                D.get_image(v, l, image.data());
+                f.write(reinterpret_cast<const char*>(image.data()),
+                        std::streamsize(image.size() * 4));
+            }
+    }
+    const std::string script = std::string(BTF_SOURCE_DIR) + "/bench/fit_hosvd_numpy.py";
+    const std::string cmd = fmt::format("/usr/bin/python3 {} {} {} {} {} 12 8 3", script,
+                                        raw.string(), V, L, D.pixels());
+    std::vector<double> numpy;
+    if (FILE* p = ::popen(cmd.c_str(), "r")) {
+        char line[256];
+        while (std::fgets(line, sizeof line, p)) {
+            double s, rel;
+            if (std::sscanf(line, "numpy_fit_s %lf residual_rel %lf", &s, &rel) == 2) {
+                numpy.push_back(s);
+                std::printf("  numpy run: %.3f s, residual %.4e\n", s, rel);
+            }
+        }
+        ::pclose(p);
+    }
+    std::filesystem::remove(raw);
+    if (numpy.empty()) {
+        std::printf("numpy baseline: not available (/usr/bin/python3 with numpy)\n");
+    } else {
+        std::printf("numpy ST-HOSVD same ranks: median %.1f ms; btfkit is %.1f x faster\n",
+                    median(numpy) * 1e3, median(numpy) / fit_s);
+    }
+    return sink == 0 ? 1 : 0;
+}
