@@ -1,0 +1,72 @@
+#include "fitting/tensor_texture.h"
+
+#include <fmt/format.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_reduce.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "core/error.h"
+
+namespace btf {
+
+double psnr_db(double peak, double rmse) {
+    if (rmse <= 0) return std::numeric_limits<double>::infinity();
+    return 20.0 * std::log10(peak / rmse);
+}
+
+std::string default_channel_layout(int channels) {
+    switch (channels) {
+        case 1: return "Y";
+        case 2: return "YA";
+        case 3: return "RGB";
+        case 4: return "RGBA";
+        default: return fmt::format("C{}", channels);
+    }
+}
+
+TensorTexture fit_tensor_texture(DataTensor& D, std::vector<Direction> views,
+                                 std::vector<Direction> lights, const TuckerOptions& options) {
+    if (int(views.size()) != D.views() || int(lights.size()) != D.lights())
+        throw Error(fmt::format("fit: {} view and {} light directions for a {} x {} tensor",
+                                views.size(), lights.size(), D.views(), D.lights()));
+    FitReport report;
+    TensorTexture model;
+    model.tucker = fit_with_completion(D, options, &report);
+    model.width = D.width();
+    model.height = D.height();
+    model.channels = D.channels();
+    model.channel_layout = default_channel_layout(D.channels());
+    model.views = std::move(views);
+    model.lights = std::move(lights);
+
+    FitStatistics& s = model.stats;
+    s.data_energy = report.data_energy;
+    s.residual_energy = report.residual_energy;
+    s.discarded_energy = report.discarded_energy;
+    s.missing = report.missing;
+    s.completion_iterations = report.completion_iterations;
+    s.completion_change = report.completion_change;
+    s.hooi_sweeps = options.hooi_sweeps;
+    s.peak = tbb::parallel_reduce(
+        tbb::blocked_range<size_t>(0, D.block_count()), 0.0,
+        [&](const tbb::blocked_range<size_t>& r, double m) {
+            for (size_t b = r.begin(); b < r.end(); ++b)
+                for (int l = 0; l < D.lights(); ++l)
+                    for (int v = 0; v < D.views(); ++v) {
+                        const float* run = D.run(b, v, l);
+                        for (size_t k = 0; k < D.block_range(b).size(); ++k)
+                            m = std::max(m, double(std::abs(run[k])));
+                    }
+            return m;
+        },
+        [](double a, double b) { return std::max(a, b); });
+    const double values = double(D.views()) * D.lights() * double(D.pixels());
+    s.rmse = std::sqrt(s.residual_energy / values);
+    s.psnr_db = psnr_db(s.peak, s.rmse);
+    return model;
+}
+
+}  // namespace btf

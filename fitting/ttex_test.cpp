@@ -1,0 +1,123 @@
+#include "fitting/ttex.h"
+
+#include <fmt/format.h>
+
+#include <catch2/catch.hpp>
+#include <fstream>
+#include <random>
+
+#include "core/error.h"
+
+using namespace btf;
+namespace fs = std::filesystem;
+
+namespace {
+
+TensorTexture small_model(int pixel_rank, unsigned seed) {
+    const int V = 7, L = 5;
+    DataTensor D(V, L, 6, 4, 3, 32);
+    std::mt19937 rng(seed);
+    std::normal_distribution<float> g;
+    for (int v = 0; v < V; ++v)
+        for (int l = 0; l < L; ++l)
+            for (size_t p = 0; p < D.pixels(); ++p) D.at(v, l, p) = 1 + g(rng);
+    D.set_present(3, 2, false);
+    std::vector<Direction> views, lights;
+    for (int v = 0; v < V; ++v)
+        views.push_back(Direction::from_spherical(Degrees(v == 0 ? 0 : 40), Degrees(60.0 * v)));
+    for (int l = 0; l < L; ++l)
+        lights.push_back(Direction::from_spherical(Degrees(l == 0 ? 0 : 50), Degrees(90.0 * l)));
+    TuckerOptions o;
+    o.ranks = TuckerRanks{4, 3, pixel_rank};
+    return fit_tensor_texture(D, views, lights, o);
+}
+
+fs::path temp_file(const std::string& name) {
+    const fs::path dir = fs::path(BTF_BINARY_DIR) / "test_tmp" / "ttex";
+    fs::create_directories(dir);
+    return dir / name;
+}
+
+std::vector<char> slurp(const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    return {std::istreambuf_iterator<char>(in), {}};
+}
+
+void spit(const fs::path& p, const std::vector<char>& bytes) {
+    std::ofstream out(p, std::ios::binary | std::ios::trunc);
+    out.write(bytes.data(), std::streamsize(bytes.size()));
+}
+
+}  // namespace
+
+TEST_CASE("ttex round trip keeps every field, with and without pixel truncation") {
+    for (int rp : {0, 5}) {
+        const TensorTexture m = small_model(rp, 21);
+        const fs::path path = temp_file(fmt::format("model_{}.ttex", rp));
+        write_ttex(path, m);
+        const TensorTexture r = read_ttex(path);
+        CHECK(r.width == 6);
+        CHECK(r.height == 4);
+        CHECK(r.channels == 3);
+        CHECK(r.channel_layout == "RGB");
+        REQUIRE(r.views.size() == m.views.size());
+        for (size_t i = 0; i < m.views.size(); ++i)
+            CHECK(r.views[i].angle_to(m.views[i]).value < 1e-9);
+        CHECK(r.lights[4].angle_to(m.lights[4]).value < 1e-9);
+        CHECK(r.tucker.U_view == m.tucker.U_view);
+        CHECK(r.tucker.U_light == m.tucker.U_light);
+        CHECK(r.tucker.pixel_rank() == rp);
+        if (rp) {
+            CHECK(r.tucker.Z == m.tucker.Z);
+            CHECK(std::equal(m.tucker.U_pixel.begin(), m.tucker.U_pixel.end(),
+                             r.tucker.U_pixel.begin()));
+        } else {
+            CHECK(std::equal(m.tucker.basis.begin(), m.tucker.basis.end(), r.tucker.basis.begin()));
+        }
+        CHECK(r.tucker.spectrum_view == m.tucker.spectrum_view);
+        CHECK(r.tucker.spectrum_pixel.size() == (rp ? 12 : 0));
+        CHECK(r.stats.rmse == m.stats.rmse);
+        CHECK(r.stats.missing == 1);
+        CHECK(r.stats.completion_iterations == m.stats.completion_iterations);
+        CHECK(m.stats.completion_iterations > 1);
+    }
+}
+
+TEST_CASE("ttex loader rejects truncated, corrupt and foreign files with one-line errors") {
+    const fs::path good = temp_file("good.ttex");
+    write_ttex(good, small_model(0, 3));
+    const std::vector<char> bytes = slurp(good);
+    const fs::path bad = temp_file("bad.ttex");
+    auto message = [&](const std::vector<char>& b) {
+        spit(bad, b);
+        try {
+            read_ttex(bad);
+        } catch (const InputError& e) {
+            const std::string m = e.what();
+            CHECK(m.find('\n') == std::string::npos);
+            CHECK(m.rfind(bad.string() + ": ", 0) == 0);
+            return m;
+        }
+        FAIL("no error for a bad file");
+        return std::string();
+    };
+    for (size_t keep : {size_t(0), size_t(10), size_t(60), bytes.size() / 2, bytes.size() - 1})
+        CHECK_THAT(message({bytes.begin(), bytes.begin() + ptrdiff_t(keep)}),
+                   Catch::Contains("truncated") || Catch::Contains("magic") ||
+                       Catch::Contains("checksum"));
+    CHECK_THAT(message({bytes.begin(), bytes.begin() + ptrdiff_t(bytes.size() / 2)}),
+               Catch::Contains("truncated"));
+    std::vector<char> flipped = bytes;
+    flipped[bytes.size() - 200] ^= 0x10;  // inside the basis / statistics
+    CHECK_THAT(message(flipped), Catch::Contains("checksum mismatch"));
+    std::vector<char> foreign = bytes;
+    foreign[0] = 'X';
+    CHECK_THAT(message(foreign), Catch::Contains("not a btfkit TensorTexture"));
+    std::vector<char> future = bytes;
+    future[8] = 9;
+    CHECK_THAT(message(future), Catch::Contains("unsupported .ttex version 9"));
+    std::vector<char> longer = bytes;
+    longer.insert(longer.end() - 8, 4, 0);
+    CHECK_THAT(message(longer), Catch::Contains("unexpected bytes"));
+    CHECK_THROWS_WITH(read_ttex(temp_file("absent.ttex")), Catch::Contains("no such model file"));
+}
