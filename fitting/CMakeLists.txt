@@ -1,13 +1,15 @@
 add_library(btf_fitting
   block_kernels.cpp
   data_tensor.cpp
+  dataset_tensor.cpp
+  evaluation.cpp
   float_buffer.cpp
   interpolation.cpp
   synthesis.cpp
   tensor_texture.cpp
   ttex.cpp
   tucker.cpp)
-target_link_libraries(btf_fitting PUBLIC btf_core Eigen3::Eigen TBB::tbb)
+target_link_libraries(btf_fitting PUBLIC btf_core btf_acquisition Eigen3::Eigen TBB::tbb)
 
-btf_add_tests(fitting_tests block_kernels_test.cpp interpolation_test.cpp synthesis_test.cpp
+btf_add_tests(fitting_tests block_kernels_test.cpp evaluation_test.cpp interpolation_test.cpp synthesis_test.cpp
   ttex_test.cpp tucker_test.cpp LIBS btf_fitting)

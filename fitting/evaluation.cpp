@@ -1,0 +1,280 @@
+#include "fitting/evaluation.h"
+
+#include <fmt/format.h>
+#include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "core/error.h"
+#include "core/progress.h"
+#include "fitting/block_kernels.h"
+#include "fitting/synthesis.h"
+
+namespace btf {
+
+namespace {
+
+double max_abs(const DataTensor& D) {
+    return tbb::parallel_reduce(
+        tbb::blocked_range<size_t>(0, D.block_count()), 0.0,
+        [&](const tbb::blocked_range<size_t>& r, double m) {
+            for (size_t b = r.begin(); b < r.end(); ++b)
+                for (int l = 0; l < D.lights(); ++l)
+                    for (int v = 0; v < D.views(); ++v) {
+                        if (!D.present(v, l)) continue;
+                        const float* run = D.run(b, v, l);
+                        for (size_t k = 0; k < D.block_range(b).size(); ++k)
+                            m = std::max(m, double(std::abs(run[k])));
+                    }
+            return m;
+        },
+        [](double a, double b) { return std::max(a, b); });
+}
+
+// PCA of the training images (rows j = l·V + v): basis images B (k × P) and each image's
+// coefficients, so image j ≈ sum_q coeff(j, q) B_q.
+struct Pca {
+    int k = 0;
+    FloatBuffer basis;
+    Eigen::MatrixXf coeff;  // N × k
+};
+
+Pca fit_pca(const DataTensor& D, int k) {
+    const int N = D.views() * D.lights();
+    const size_t P = D.pixels(), S = D.row_stride();
+    tbb::enumerable_thread_specific<std::pair<std::vector<double>, KernelScratch>> parts(
+        [N] { return std::make_pair(std::vector<double>(size_t(N) * N, 0.0), KernelScratch{}); });
+    tbb::parallel_for(size_t(0), D.block_count(), [&](size_t b) {
+        auto& [G, scratch] = parts.local();
+        add_gram(D.run(b, 0, 0), N, S, D.block_range(b).size(), G.data(), scratch);
+    });
+    std::vector<double> G(size_t(N) * N, 0.0);
+    for (const auto& [g, s] : parts)
+        for (size_t i = 0; i < G.size(); ++i) G[i] += g[i];
+    symmetrize_upper(G.data(), N);
+    const SymmetricEigen e = symmetric_eigen(Eigen::Map<Eigen::MatrixXd>(G.data(), N, N));
+    Pca pca;
+    pca.k = k;
+    pca.coeff.resize(N, k);
+    std::vector<float> W(size_t(k) * N);  // Λ^-½ Eᵀ
+    for (int q = 0; q < k; ++q) {
+        const double sigma = std::sqrt(std::max(e.values[q], 0.0));
+        for (int j = 0; j < N; ++j) {
+            W[size_t(q) * N + j] = sigma > 0 ? float(e.vectors(j, q) / sigma) : 0.0f;
+            pca.coeff(j, q) = float(e.vectors(j, q) * sigma);
+        }
+    }
+    pca.basis = FloatBuffer(size_t(k) * P);
+    tbb::enumerable_thread_specific<KernelScratch> scratch;
+    tbb::parallel_for(size_t(0), D.block_count(), [&](size_t b) {
+        const PixelRange r = D.block_range(b);
+        project_rows(W.data(), k, N, D.run(b, 0, 0), S, pca.basis.data() + r.begin, P, r.size(),
+                     scratch.local());
+    });
+    return pca;
+}
+
+// Pairs (view, light) and weights for a direction pair, restricted to present training
+// samples and renormalised.
+std::vector<std::pair<size_t, double>> blend_weights(const SphericalTriangulation& vm,
+                                                     const SphericalTriangulation& lm,
+                                                     const DataTensor& D, const Direction& view,
+                                                     const Direction& light) {
+    const InterpolationWeights wv = vm.weights(view), wl = lm.weights(light);
+    std::vector<std::pair<size_t, double>> out;
+    double sum = 0;
+    for (int a = 0; a < wv.count; ++a)
+        for (int b = 0; b < wl.count; ++b) {
+            const double w = wv.weight[a] * wl.weight[b];
+            if (w <= 0 || !D.present(wv.index[a], wl.index[b])) continue;
+            out.emplace_back(size_t(wl.index[b]) * D.views() + size_t(wv.index[a]), w);
+            sum += w;
+        }
+    for (auto& p : out) p.second /= sum;
+    return out;
+}
+
+void weighted_images(const DataTensor& D, const std::vector<std::pair<size_t, double>>& w,
+                     float* out) {
+    std::vector<float> c;
+    for (const auto& p : w) c.push_back(float(p.second));
+    tbb::parallel_for(size_t(0), D.block_count(), [&](size_t b) {
+        const PixelRange r = D.block_range(b);
+        float* y = out + r.begin;
+        std::fill(y, y + r.size(), 0.0f);
+        for (size_t i = 0; i < w.size(); ++i) {
+            const size_t j = w[i].first;
+            const float* run = D.run(b, int(j % size_t(D.views())), int(j / size_t(D.views())));
+            for (size_t k = 0; k < r.size(); ++k) y[k] += c[i] * run[k];
+        }
+    });
+}
+
+size_t nearest_present(const DataTensor& D, const std::vector<Direction>& views,
+                       const std::vector<Direction>& lights, const Direction& view,
+                       const Direction& light) {
+    size_t best = 0;
+    double best_angle = std::numeric_limits<double>::infinity();
+    for (int v = 0; v < D.views(); ++v)
+        for (int l = 0; l < D.lights(); ++l) {
+            if (!D.present(v, l)) continue;
+            const double a = view.angle_to(views[size_t(v)]).value +
+                             light.angle_to(lights[size_t(l)]).value;
+            if (a < best_angle) best_angle = a, best = size_t(l) * D.views() + size_t(v);
+        }
+    return best;
+}
+
+double squared_error(const float* a, const float* b, size_t n) {
+    double e = 0;
+    for (size_t i = 0; i < n; ++i) {
+        const double d = double(a[i]) - double(b[i]);
+        e += d * d;
+    }
+    return e;
+}
+
+}  // namespace
+
+Evaluation evaluate_model(const TensorTexture& model, const DatasetTensor& test,
+                          const DatasetTensor* train, const EvaluationOptions& options) {
+    const DataTensor& T = test.tensor;
+    if (T.width() != model.width || T.height() != model.height ||
+        T.channels() != model.channels)
+        throw InputError("--dataset", fmt::format("images are {}x{}x{}, the model's {}x{}x{}",
+                                                  T.width(), T.height(), T.channels(),
+                                                  model.width, model.height, model.channels));
+    const size_t P = model.pixels();
+    Evaluation ev;
+    ev.peak = max_abs(T);
+    ev.baselines = train != nullptr;
+    const Synthesizer synth(model);
+
+    Pca pca;
+    if (train) {
+        const DataTensor& D = train->tensor;
+        if (D.pixels() != P || D.views() != int(model.views.size()) ||
+            D.lights() != int(model.lights.size()))
+            throw InputError("--train", "the training images do not match the model's samples");
+        ev.raw_values = size_t(D.views()) * D.lights() * P;
+        const int N = D.views() * D.lights();
+        pca = fit_pca(D, std::clamp(int(model.tucker.stored_values() / (P + size_t(N))), 1, N));
+        ev.pca_components = pca.k;
+    } else {
+        ev.raw_values = model.views.size() * model.lights.size() * P;
+    }
+    const auto add_method = [&](std::string name, size_t stored) {
+        MethodSummary m;
+        m.name = std::move(name);
+        m.stored_values = stored;
+        m.compression = double(ev.raw_values) / double(stored);
+        ev.methods.push_back(m);
+    };
+    add_method("tensortexture", model.tucker.stored_values());
+    if (train) {
+        const int N = int(model.views.size() * model.lights.size());
+        add_method(fmt::format("pca-{}", pca.k), size_t(pca.k) * (P + size_t(N)));
+        add_method("nearest", ev.raw_values);
+        add_method("blend", ev.raw_values);
+    }
+
+    std::vector<std::pair<int, int>> pairs;
+    for (int v = 0; v < T.views(); ++v)
+        for (int l = 0; l < T.lights(); ++l)
+            if (T.present(v, l)) pairs.emplace_back(v, l);
+    if (pairs.empty()) throw InputError("--dataset", "no captured images to score");
+
+    std::vector<double> total(ev.methods.size(), 0.0);
+    std::vector<float> want(P), got(P);
+    ProgressBar progress("scoring", pairs.size(), options.quiet);
+    for (auto [v, l] : pairs) {
+        const Direction& vd = test.views[size_t(v)];
+        const Direction& ld = test.lights[size_t(l)];
+        T.get_image(v, l, want.data());
+        SampleErrors s{v, l, vd, ld, {}};
+        auto score = [&] {
+            const double e = squared_error(got.data(), want.data(), P);
+            total[s.rmse.size()] += e;
+            s.rmse.push_back(std::sqrt(e / double(P)));
+        };
+        synth.render(vd, ld, got.data());
+        score();
+        if (train) {
+            const DataTensor& D = train->tensor;
+            const auto w = blend_weights(synth.view_mesh(), synth.light_mesh(), D, vd, ld);
+            // PCA: the blended coefficients of the same samples (equal to blending the PCA
+            // reconstructions), then one pass over the PCA basis.
+            Eigen::VectorXf c = Eigen::VectorXf::Zero(pca.k);
+            for (const auto& [j, wt] : w) c += float(wt) * pca.coeff.row(long(j)).transpose();
+            tbb::parallel_for(size_t(0), (P + 16383) / 16384, [&](size_t i) {
+                const size_t begin = i * 16384, len = std::min<size_t>(16384, P - begin);
+                combine_rows(c.data(), pca.k, pca.basis.data() + begin, P, got.data() + begin,
+                             len);
+            });
+            score();
+            weighted_images(D, {{nearest_present(D, train->views, train->lights, vd, ld), 1.0}},
+                            got.data());
+            score();
+            weighted_images(D, w, got.data());
+            score();
+        }
+        ev.samples.push_back(std::move(s));
+        progress.advance();
+    }
+    progress.finish();
+    for (size_t m = 0; m < ev.methods.size(); ++m) {
+        MethodSummary& ms = ev.methods[m];
+        ms.rmse = std::sqrt(total[m] / (double(pairs.size()) * double(P)));
+        ms.psnr_db = psnr_db(ev.peak, ms.rmse);
+        ms.worst_psnr_db = std::numeric_limits<double>::infinity();
+        for (const SampleErrors& s : ev.samples)
+            ms.worst_psnr_db = std::min(ms.worst_psnr_db, psnr_db(ev.peak, s.rmse[m]));
+    }
+    return ev;
+}
+
+std::string format_evaluation(const Evaluation& e, bool per_sample) {
+    std::string out;
+    if (per_sample) {
+        out += fmt::format("{:>5} {:>5} {:>15} {:>15}", "view", "light", "view θ,φ", "light θ,φ");
+        for (const MethodSummary& m : e.methods) out += fmt::format(" {:>14}", m.name + " dB");
+        out += "\n";
+        for (const SampleErrors& s : e.samples) {
+            out += fmt::format("{:>5} {:>5} {:>7.2f},{:>7.2f} {:>7.2f},{:>7.2f}", s.view, s.light,
+                               s.view_dir.theta_deg().value, s.view_dir.phi_deg().value,
+                               s.light_dir.theta_deg().value, s.light_dir.phi_deg().value);
+            for (double r : s.rmse) out += fmt::format(" {:>14.2f}", psnr_db(e.peak, r));
+            out += "\n";
+        }
+        out += "\n";
+    }
+    out += fmt::format("{} samples scored, peak {:.4g} (PSNR reference){}\n", e.samples.size(),
+                       e.peak, e.baselines ? "" : "; no training images: baselines skipped");
+    out += fmt::format("{:<16} {:>14} {:>12} {:>12} {:>10} {:>12}\n", "method", "stored floats",
+                       "compression", "RMSE", "PSNR dB", "worst dB");
+    for (const MethodSummary& m : e.methods)
+        out += fmt::format("{:<16} {:>14} {:>11.1f}x {:>12.4g} {:>10.2f} {:>12.2f}\n", m.name,
+                           m.stored_values, m.compression, m.rmse, m.psnr_db, m.worst_psnr_db);
+    return out;
+}
+
+std::string evaluation_csv(const Evaluation& e) {
+    std::string out = "view,light,view_theta_deg,view_phi_deg,light_theta_deg,light_phi_deg";
+    for (const MethodSummary& m : e.methods) out += fmt::format(",{0}_rmse,{0}_psnr_db", m.name);
+    out += "\n";
+    for (const SampleErrors& s : e.samples) {
+        out += fmt::format("{},{},{:.6g},{:.6g},{:.6g},{:.6g}", s.view, s.light,
+                           s.view_dir.theta_deg().value, s.view_dir.phi_deg().value,
+                           s.light_dir.theta_deg().value, s.light_dir.phi_deg().value);
+        for (double r : s.rmse) out += fmt::format(",{:.6g},{:.4f}", r, psnr_db(e.peak, r));
+        out += "\n";
+    }
+    return out;
+}
+
+}  // namespace btf
