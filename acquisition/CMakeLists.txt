@@ -1,5 +1,6 @@
 add_library(btf_acquisition
   bonn_import.cpp
+  capture_runner.cpp
   checksum.cpp
   command_camera.cpp
   dataset.cpp
@@ -12,6 +13,7 @@ target_link_libraries(btf_acquisition PUBLIC btf_core TBB::tbb)
 btf_add_tests(acquisition_tests
   test_support.cpp
   bonn_import_test.cpp
+  capture_runner_test.cpp
   command_camera_test.cpp
   dataset_inspect_test.cpp
   dataset_test.cpp

@@ -18,7 +18,9 @@ struct CaptureRequest {
     int step = 0;                   ///< position in the schedule (0-based)
     int view = 0, light = 0;        ///< sampling ids
     Direction view_dir, light_dir;  ///< what the rig actually reached (sample frame)
-    uint64_t seed = 0;              ///< deterministic per-sample seed (simulated cameras)
+    /// The dataset's seed and the pair's index (view * lights + light): simulated cameras
+    /// derive the sample's seed from them, so any order or resumption gives the same image.
+    uint64_t seed = 0, sample_index = 0;
     /// Set by the runner when the user asked to stop now: a camera that waits on something
     /// slow should give up and throw CaptureAbandoned.
     const std::atomic<bool>* abandon = nullptr;

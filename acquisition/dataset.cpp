@@ -91,6 +91,9 @@ ImageAttributes sample_attributes(const Dataset& d, const DatasetEntry& e) {
         {"btf:light_requested_phi_deg", e.light_requested.phi_deg().value},
         {"btf:seed", std::to_string(d.seed)},
         {"btf:camera", d.camera},
+        // OpenImageIO stamps the write time unless given one; empty means none, so a
+        // sample's file depends only on its pixels and angles (resumed runs bit-identical).
+        {"DateTime", std::string()},
     };
 }
 

@@ -63,23 +63,26 @@ VerifyReport verify_dataset(const Dataset& d, const VerifyOptions& options) {
         if (e.status != SampleStatus::Captured) continue;
         fs::path path = d.dir / e.file;
         std::string where = fmt::format("{} (view {} light {})", path.string(), e.view, e.light);
+        auto bad = [&](const std::string& what) {
+            report.problems.push_back(where + ": " + what);
+            report.bad_pairs.push_back({e.view, e.light});
+        };
         ++report.checked;
         bar.advance();
         std::error_code ec;
         if (!fs::is_regular_file(path, ec)) {
-            report.problems.push_back(where + ": file is missing");
+            bad("file is missing");
             continue;
         }
         try {
             std::string sum = file_checksum(path);
             if (sum != e.checksum) {
-                report.problems.push_back(fmt::format(
-                    "{}: checksum {} differs from the manifest's {}", where, sum, e.checksum));
+                bad(fmt::format("checksum {} differs from the manifest's {}", sum, e.checksum));
                 continue;
             }
             if (options.decode_images) load_sample_image(d, e);
         } catch (const Error& err) {
-            report.problems.push_back(fmt::format("{}: {}", where, err.what()));
+            bad(err.what());
         }
     }
     bar.finish();

@@ -22,7 +22,8 @@ struct VerifyOptions {
 struct VerifyReport {
     size_t checked = 0;  ///< captured entries whose file was checked
     size_t captured = 0, missing = 0, excluded = 0;
-    std::vector<std::string> problems;  ///< bad or absent files (the dataset is damaged)
+    std::vector<std::string> problems;           ///< bad or absent files (the dataset is damaged)
+    std::vector<std::pair<int, int>> bad_pairs;  ///< (view, light) of each problem
     /// Captured files present but never listed in the manifest (left by an interrupted run).
     std::vector<std::string> stray_files;
     bool intact() const { return problems.empty(); }
