@@ -8,7 +8,7 @@ add_library(btf_acquisition
   journal.cpp
   npy_export.cpp
   srgb.cpp)
-target_link_libraries(btf_acquisition PUBLIC btf_core TBB::tbb)
+target_link_libraries(btf_acquisition PUBLIC btf_core btf_rig TBB::tbb)
 
 btf_add_tests(acquisition_tests
   test_support.cpp

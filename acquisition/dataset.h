@@ -12,23 +12,7 @@
 
 #include "core/direction.h"
 #include "core/image.h"
-
-#if __has_include("rig/sampling.h")
 #include "rig/sampling.h"
-#else
-// rig/sampling.h (planner, issue #2) has not landed on this branch yet: these are the agreed
-// types from the shared interfaces, so code written against them builds unchanged later.
-namespace btf {
-struct SampleDirection {
-    int id;
-    Direction direction;
-};
-struct Sampling {
-    std::string name;
-    std::vector<SampleDirection> views, lights;  // ids 0..n-1 in ring order
-};
-}  // namespace btf
-#endif
 
 namespace btf {
 
