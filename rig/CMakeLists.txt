@@ -1,9 +1,12 @@
 add_library(btf_rig
   motion.cpp
   kinematics.cpp
+  planner.cpp
   rig_model.cpp
   sampling.cpp
+  schedule.cpp
   yaml_text.cpp)
 target_link_libraries(btf_rig PUBLIC btf_core)
 
-btf_add_tests(rig_tests kinematics_test.cpp motion_test.cpp rig_model_test.cpp sampling_test.cpp LIBS btf_rig)
+btf_add_tests(rig_tests kinematics_test.cpp motion_test.cpp planner_test.cpp rig_model_test.cpp
+  sampling_test.cpp schedule_test.cpp LIBS btf_rig)

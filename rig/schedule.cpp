@@ -1,0 +1,227 @@
+#include "rig/schedule.h"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <numeric>
+#include <set>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/yaml_fields.h"
+#include "rig/planner.h"
+#include "rig/yaml_text.h"
+
+namespace btf {
+
+namespace {
+
+constexpr const char* kFormat = "btfkit.schedule/1";
+
+Schedule make_schedule(const PlanProblem& problem, const Sampling& sampling,
+                       std::span<const int> order, const BranchChoice& choice, PlanOrder how) {
+    Schedule s;
+    s.rig = problem.rig;
+    s.sampling = sampling;
+    s.excluded = problem.excluded;
+    s.order = std::string(plan_order_name(how));
+    for (size_t k = 0; k < order.size(); ++k) {
+        const PlanNode& node = problem.nodes[order[k]];
+        s.steps.push_back(
+            {node.view, node.light, node.branches[choice.branch[k]], choice.move_s[k]});
+        s.moves_s += choice.move_s[k];
+    }
+    s.total_s = s.moves_s + double(s.steps.size()) * s.rig.capture_s();
+    return s;
+}
+
+void emit_directions(std::string& out, const char* key, const std::vector<SampleDirection>& dirs) {
+    out += fmt::format("  {}:\n", key);
+    for (const auto& d : dirs)
+        out += fmt::format("    - {{id: {}, theta_deg: {}, phi_deg: {}}}\n", d.id,
+                           yaml_number(d.direction.theta_deg().value),
+                           yaml_number(d.direction.phi_deg().value));
+}
+
+std::vector<SampleDirection> parse_directions(YamlMap& sampling, const std::string& key) {
+    YAML::Node list = sampling.child(key);
+    std::string path = sampling.key_path(key);
+    if (!list.IsSequence())
+        throw InputError(yaml_where(sampling.source(), list),
+                         fmt::format("key '{}': expected a list of directions", path));
+    std::vector<SampleDirection> out;
+    for (size_t i = 0; i < list.size(); ++i) {
+        YamlMap m(list[i], sampling.source(), fmt::format("{}[{}]", path, i));
+        int id = m.required<int>("id");
+        if (id != int(i)) m.fail("id", fmt::format("expected id {} (ids count up from 0)", i));
+        double theta = m.required<double>("theta_deg"), phi = m.required<double>("phi_deg");
+        if (!(theta >= 0 && theta <= 90))
+            m.fail("theta_deg", fmt::format("{} is outside [0, 90]", theta));
+        m.finish();
+        out.push_back({id, Direction::from_spherical(Degrees(theta), Degrees(phi))});
+    }
+    return out;
+}
+
+}  // namespace
+
+std::string_view plan_order_name(PlanOrder order) {
+    return order == PlanOrder::Naive ? "naive" : "optimized";
+}
+
+PlanOrder parse_plan_order(const std::string& text, const std::string& where) {
+    if (text == "optimized") return PlanOrder::Optimized;
+    if (text == "naive") return PlanOrder::Naive;
+    throw InputError(where, fmt::format("'{}' is not an order (optimized, naive)", text));
+}
+
+Schedule plan_schedule(const RigModel& rig, const Sampling& sampling, PlanOptions options) {
+    PlanProblem problem = make_plan_problem(rig, sampling, options.ik);
+    std::vector<int> naive(problem.nodes.size());
+    std::iota(naive.begin(), naive.end(), 0);
+    if (options.order == PlanOrder::Naive)
+        return make_schedule(problem, sampling, naive, greedy_branches(problem, naive),
+                             PlanOrder::Naive);
+    // Order on one turn of the turntable (see one_turn_problem), then let the exact branch
+    // choice over all branches improve on it.
+    const AxisSpec& tt = rig.axis(Axis::Turntable);
+    PlanProblem one_turn = one_turn_problem(problem, 0.5 * (tt.min_deg + tt.max_deg) - 180);
+    NodeCosts costs(one_turn);
+    OrderSearchOptions search;
+    search.seed = options.seed;
+    std::vector<int> order = optimize_order(one_turn, costs, search);
+    return make_schedule(problem, sampling, order, best_branches(problem, order),
+                         PlanOrder::Optimized);
+}
+
+std::string schedule_to_yaml(const Schedule& s) {
+    auto n = yaml_number;
+    std::string out;
+    out += fmt::format("format: {}\n", kFormat);
+    out += fmt::format("order: {}\n", s.order.empty() ? "optimized" : s.order);
+    out += "sampling:\n";
+    out += fmt::format("  name: {}\n", yaml_quoted(s.sampling.name));
+    emit_directions(out, "views", s.sampling.views);
+    emit_directions(out, "lights", s.sampling.lights);
+    out += "rig:\n" + rig_to_yaml(s.rig, "  ");
+    out += s.steps.empty() ? "steps: []\n" : "steps:\n";
+    for (const ScheduleStep& st : s.steps)
+        out += fmt::format(
+            "  - {{view: {}, light: {}, axes: {{turntable: {}, camera_tilt: {}, light_azimuth: {}, "
+            "light_tilt: {}}}, move_s: {}}}\n",
+            st.view, st.light, n(st.axes[Axis::Turntable]), n(st.axes[Axis::CameraTilt]),
+            n(st.axes[Axis::LightAzimuth]), n(st.axes[Axis::LightTilt]), n(st.move_s));
+    out += s.excluded.empty() ? "excluded: []\n" : "excluded:\n";
+    for (const ExcludedPair& e : s.excluded)
+        out += fmt::format("  - {{view: {}, light: {}, reason: {}}}\n", e.view, e.light,
+                           yaml_quoted(e.reason));
+    out += fmt::format("estimate: {{moves_s: {}, total_s: {}, captures: {}}}\n", n(s.moves_s),
+                       n(s.total_s), s.steps.size());
+    return out;
+}
+
+void write_schedule(const std::filesystem::path& path, const Schedule& schedule) {
+    write_file_atomically(path, schedule_to_yaml(schedule));
+}
+
+namespace {
+
+Schedule schedule_from_yaml(const YAML::Node& node, const std::string& source) {
+    YamlMap doc(node, source, "");
+    std::string format = doc.required<std::string>("format");
+    if (format != kFormat) doc.fail("format", fmt::format("'{}' is not {}", format, kFormat));
+    Schedule s;
+    s.order = doc.optional<std::string>("order", "optimized");
+    if (s.order != "optimized" && s.order != "naive")
+        doc.fail("order", fmt::format("'{}' is not an order (optimized, naive)", s.order));
+
+    YamlMap sampling = doc.map("sampling");
+    s.sampling.name = sampling.required<std::string>("name");
+    s.sampling.views = parse_directions(sampling, "views");
+    s.sampling.lights = parse_directions(sampling, "lights");
+    sampling.finish();
+
+    s.rig = rig_from_yaml(doc.child("rig"), source, "rig");
+    const int nv = int(s.sampling.views.size()), nl = int(s.sampling.lights.size());
+    std::set<std::pair<int, int>> seen;
+    auto check_pair = [&](YamlMap& m, int view, int light) {
+        if (view < 0 || view >= nv)
+            m.fail("view", fmt::format("{} is not a view id (0..{})", view, nv - 1));
+        if (light < 0 || light >= nl)
+            m.fail("light", fmt::format("{} is not a light id (0..{})", light, nl - 1));
+        if (!seen.insert({view, light}).second)
+            m.fail("view", fmt::format("pair (view {}, light {}) appears twice", view, light));
+    };
+
+    YAML::Node steps = doc.child("steps");
+    if (!steps.IsSequence())
+        throw InputError(yaml_where(source, steps), "key 'steps': expected a list");
+    for (size_t i = 0; i < steps.size(); ++i) {
+        YamlMap m(steps[i], source, fmt::format("steps[{}]", i));
+        ScheduleStep st;
+        st.view = m.required<int>("view");
+        st.light = m.required<int>("light");
+        check_pair(m, st.view, st.light);
+        YamlMap axes = m.map("axes");
+        for (Axis a : kAllAxes) {
+            std::string key(axis_name(a));
+            st.axes[a] = axes.required<double>(key);
+            const AxisSpec& spec = s.rig.axis(a);
+            if (!spec.contains(st.axes[a], 1e-6))
+                axes.fail(key, fmt::format("{} is outside the rig's limits [{}, {}]", st.axes[a],
+                                           spec.min_deg, spec.max_deg));
+        }
+        axes.finish();
+        st.move_s = m.required<double>("move_s");
+        if (st.move_s < 0) m.fail("move_s", "must not be negative");
+        m.finish();
+        s.moves_s += st.move_s;
+        s.steps.push_back(st);
+    }
+
+    YAML::Node excluded = doc.child("excluded");
+    if (!excluded.IsSequence())
+        throw InputError(yaml_where(source, excluded), "key 'excluded': expected a list");
+    for (size_t i = 0; i < excluded.size(); ++i) {
+        YamlMap m(excluded[i], source, fmt::format("excluded[{}]", i));
+        ExcludedPair e;
+        e.view = m.required<int>("view");
+        e.light = m.required<int>("light");
+        check_pair(m, e.view, e.light);
+        e.reason = m.required<std::string>("reason");
+        m.finish();
+        s.excluded.push_back(e);
+    }
+
+    YamlMap estimate = doc.map("estimate");
+    double moves = estimate.required<double>("moves_s");
+    s.total_s = estimate.required<double>("total_s");
+    int captures = estimate.optional<int>("captures", int(s.steps.size()));
+    if (captures != int(s.steps.size()))
+        estimate.fail("captures",
+                      fmt::format("{} but the schedule has {} steps", captures, s.steps.size()));
+    if (std::abs(moves - s.moves_s) > 1e-6 * std::max(1.0, moves))
+        estimate.fail("moves_s",
+                      fmt::format("{} differs from the steps' sum {}", moves, s.moves_s));
+    estimate.finish();
+    s.moves_s = moves;
+    doc.finish();
+    return s;
+}
+
+}  // namespace
+
+Schedule parse_schedule_yaml(const std::string& text, const std::string& source) {
+    return schedule_from_yaml(load_yaml_string(text, source), source);
+}
+
+Schedule read_schedule(const std::filesystem::path& path) {
+    return schedule_from_yaml(load_yaml_file(path), path.string());
+}
+
+std::string format_hms(double seconds) {
+    long s = std::lround(std::max(seconds, 0.0));
+    return fmt::format("{}:{:02d}:{:02d}", s / 3600, (s / 60) % 60, s % 60);
+}
+
+}  // namespace btf
