@@ -29,14 +29,14 @@ Rgb scale(const Rgb& c, double s) { return {float(c[0] * s), float(c[1] * s), fl
 }  // namespace
 
 Heightfield make_flat(const FlatParams& p) {
-    Heightfield f(p.size, p.size, p.albedo);
+    Heightfield f(p.size, p.size, float(p.albedo));
     for (int j = 0; j < p.size; ++j)
-        for (int i = 0; i < p.size; ++i) f.height_at(i, j) = p.height;
+        for (int i = 0; i < p.size; ++i) f.height_at(i, j) = float(p.height);
     return f;
 }
 
 Heightfield make_vgroove(const VGrooveParams& p) {
-    Heightfield f(p.size, p.size, p.albedo);
+    Heightfield f(p.size, p.size, float(p.albedo));
     double slope = std::tan(p.slope_deg * kPi / 180.0);
     int half = p.period / 2;
     for (int j = 0; j < p.size; ++j)
@@ -49,7 +49,7 @@ Heightfield make_vgroove(const VGrooveParams& p) {
 }
 
 Heightfield make_sinusoid(const SinusoidParams& p) {
-    Heightfield f(p.size, p.size, p.albedo);
+    Heightfield f(p.size, p.size, float(p.albedo));
     for (int j = 0; j < p.size; ++j)
         for (int i = 0; i < p.size; ++i)
             f.height_at(i, j) = float(p.amplitude * std::sin(2 * kPi * i / p.period));
@@ -57,14 +57,14 @@ Heightfield make_sinusoid(const SinusoidParams& p) {
 }
 
 Heightfield make_block(const BlockParams& p) {
-    Heightfield f(p.size, p.size, p.albedo_base);
+    Heightfield f(p.size, p.size, float(p.albedo_base));
     int lo = p.size / 2 - p.width / 2, hi = lo + p.width;
     for (int j = 0; j < p.size; ++j)
         for (int i = 0; i < p.size; ++i) {
             bool top_vertex = i >= lo && i <= hi && j >= lo && j <= hi;
             f.height_at(i, j) = top_vertex ? float(p.height) : 0.0f;
             bool top_cell = i >= lo && i < hi && j >= lo && j < hi;
-            if (top_cell) f.albedo_at(i, j) = Rgb{p.albedo_top, p.albedo_top, p.albedo_top};
+            if (top_cell) f.albedo_at(i, j) = Rgb{float(p.albedo_top), float(p.albedo_top), float(p.albedo_top)};
         }
     return f;
 }

@@ -11,8 +11,8 @@ namespace btf {
 
 struct FlatParams {
     int size = 64;
-    float albedo = 0.8f;
-    float height = 0.0f;
+    double albedo = 0.8;
+    double height = 0.0;
 };
 /// A flat plane at `height`.
 Heightfield make_flat(const FlatParams& p);
@@ -21,7 +21,7 @@ struct VGrooveParams {
     int size = 64;          ///< tile size in texels (a multiple of period)
     int period = 16;        ///< groove period along x in texels (even)
     double slope_deg = 45;  ///< facet slope from the base plane
-    float albedo = 0.8f;
+    double albedo = 0.8;
 };
 /// Symmetric V-grooves running along y: ridges at z = 0 on x = k * period, valleys of
 /// depth period/2 * tan(slope) half way between.
@@ -31,7 +31,7 @@ struct SinusoidParams {
     int size = 64;           ///< tile size (a multiple of period)
     int period = 32;         ///< wavelength along x in texels
     double amplitude = 2.0;  ///< h(x) = amplitude * sin(2 pi x / period)
-    float albedo = 0.8f;
+    double albedo = 0.8;
 };
 Heightfield make_sinusoid(const SinusoidParams& p);
 
@@ -39,7 +39,7 @@ struct BlockParams {
     int size = 64;
     int width = 16;       ///< the block's top is the square [c - width/2, c + width/2]², c = size/2
     double height = 8.0;  ///< top height; the sides slope over one texel
-    float albedo_top = 1.0f, albedo_base = 0.0f;
+    double albedo_top = 1.0, albedo_base = 0.0;
 };
 /// One raised square block on a plane (for parallax tests); the sides get albedo_base.
 Heightfield make_block(const BlockParams& p);

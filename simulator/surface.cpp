@@ -81,8 +81,8 @@ Surface from_procedural(SurfaceSpec& spec) {
     if (name == "flat") {
         FlatParams p;
         p.size = spec.integer("size", p.size, 1, kMaxSize);
-        p.albedo = float(spec.number("albedo", p.albedo, 0, 1));
-        p.height = float(spec.number("height", p.height, -1e6, 1e6));
+        p.albedo = spec.number("albedo", p.albedo, 0, 1);
+        p.height = spec.number("height", p.height, -1e6, 1e6);
         spec.finish();
         s.field = make_flat(p);
     } else if (name == "vgroove") {
@@ -91,7 +91,7 @@ Surface from_procedural(SurfaceSpec& spec) {
         if (p.period % 2) spec.fail("period", fmt::format("{} is odd; the period must be even", p.period));
         p.size = tile_size(spec, p.period, 4);
         p.slope_deg = spec.number("slope_deg", p.slope_deg, 0, 85);
-        p.albedo = float(spec.number("albedo", p.albedo, 0, 1));
+        p.albedo = spec.number("albedo", p.albedo, 0, 1);
         spec.finish();
         s.field = make_vgroove(p);
     } else if (name == "sinusoid") {
@@ -99,7 +99,7 @@ Surface from_procedural(SurfaceSpec& spec) {
         p.period = spec.integer("period", p.period, 2, kMaxSize);
         p.size = tile_size(spec, p.period, 2);
         p.amplitude = spec.number("amplitude", p.amplitude, 0, 1e6);
-        p.albedo = float(spec.number("albedo", p.albedo, 0, 1));
+        p.albedo = spec.number("albedo", p.albedo, 0, 1);
         spec.finish();
         s.field = make_sinusoid(p);
     } else if (name == "block") {
@@ -107,8 +107,8 @@ Surface from_procedural(SurfaceSpec& spec) {
         p.size = spec.integer("size", p.size, 4, kMaxSize);
         p.width = spec.integer("width", p.width, 1, p.size - 2);
         p.height = spec.number("height", p.height, 0, 1e6);
-        p.albedo_top = float(spec.number("albedo_top", p.albedo_top, 0, 1));
-        p.albedo_base = float(spec.number("albedo_base", p.albedo_base, 0, 1));
+        p.albedo_top = spec.number("albedo_top", p.albedo_top, 0, 1);
+        p.albedo_base = spec.number("albedo_base", p.albedo_base, 0, 1);
         spec.finish();
         s.field = make_block(p);
     } else if (name == "coins") {
