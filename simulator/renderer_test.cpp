@@ -64,55 +64,97 @@ double vgroove_mean_closed_form(double slope_deg, double rho, double E, const Di
     return rho * E / (2 * kPi * std::cos(a)) * total;
 }
 
-// The same mean by brute force in 2D: march the camera ray through many base-plane points
-// into the periodic V profile, then cast the light ray from the hit point.
-double vgroove_mean_brute_force(double slope_deg, double rho, double E, const Direction& v,
-                                const Direction& l) {
-    const double P = 2.0, t = std::tan(slope_deg * kPi / 180);
-    auto height = [&](double x) {
+// The V-groove's cross-section (x, z) with exact ray/segment intersection, for brute-force
+// checks that share nothing with the renderer: ridges at x = k P (z = 0), valleys at
+// x = (k + 1/2) P (z = -P/2 tan a).
+struct VProfile2D {
+    double P, t;  // period, facet slope tan a
+    VProfile2D(double period, double slope_deg) : P(period), t(std::tan(slope_deg * kPi / 180)) {}
+
+    double height(double x) const {
         double k = x - P * std::floor(x / P);
         return -t * std::min(k, P - k);
-    };
-    // First crossing of the ray (x0, z0) + s (dx, dz) with the profile, by fine stepping and
-    // bisection; returns false when the ray leaves the groove band upwards.
-    auto first_hit = [&](double x0, double z0, double dx, double dz, double& xh) {
-        const double step = 1e-3;
-        double prev = z0 - height(x0);
-        for (double s = step; s < 200; s += step) {
-            double x = x0 + s * dx, z = z0 + s * dz;
-            if (dz > 0 && z > 1e-9) return false;
-            double g = z - height(x);
-            if (g <= 0 && prev > 0) {
-                double lo = s - step, hi = s;
-                for (int i = 0; i < 50; ++i) {
-                    double mid = 0.5 * (lo + hi);
-                    (z0 + mid * dz - height(x0 + mid * dx) > 0 ? lo : hi) = mid;
-                }
-                xh = x0 + hi * dx;
-                return true;
+    }
+    /// Unit normal (nx, nz) of the facet under x.
+    std::array<double, 2> normal(double x) const {
+        double k = x - P * std::floor(x / P), c = 1 / std::sqrt(1 + t * t);
+        return {(k < P / 2 ? t : -t) * c, c};
+    }
+    /// First hit t > 1e-9 of (x0, z0) + s (dx, dz) with the profile; false if none.
+    bool hit(double x0, double z0, double dx, double dz, double& xh, double& zh) const {
+        double best = INFINITY;
+        long k0 = long(std::floor(x0 / P));
+        for (long k = k0 - 64; k <= k0 + 64; ++k)
+            for (int half = 0; half < 2; ++half) {
+                double xa = (k + 0.5 * half) * P, xb = xa + 0.5 * P;
+                double za = half ? -t * P / 2 : 0, zb = half ? 0 : -t * P / 2;
+                // Solve (x0, z0) + s (dx, dz) = A + u (B - A).
+                double ex = xb - xa, ez = zb - za;
+                double det = dx * (-ez) - dz * (-ex);
+                if (std::abs(det) < 1e-15) continue;
+                double rx = xa - x0, rz = za - z0;
+                double s = (rx * (-ez) - rz * (-ex)) / det;
+                double u = (dx * rz - dz * rx) / det;
+                if (s > 1e-9 && u >= 0 && u <= 1 && s < best) best = s;
             }
-            prev = g;
-        }
-        return false;
-    };
+        if (!std::isfinite(best)) return false;
+        xh = x0 + best * dx;
+        zh = z0 + best * dz;
+        return true;
+    }
+    /// Direct radiance at surface point x (lit Lambertian, 2D shadow test along l).
+    double direct(double x, double rho, double E, const Direction& l) const {
+        auto n = normal(x);
+        double nl = n[0] * l.x() + n[1] * l.z();
+        if (nl <= 0) return 0;
+        double xh, zh, z = height(x);
+        if (hit(x + 1e-9 * n[0], z + 1e-9 * n[1], l.x(), l.z(), xh, zh)) return 0;
+        return rho / kPi * E * nl;
+    }
+    /// The surface point the rectified texel at base-plane xb shows, along view v.
+    double seen_from(double xb, const Direction& v) const {
+        double xh, zh;
+        double x0 = xb + v.x() / v.z() * 0.001, z0 = 0.001;  // just above the ridges
+        bool ok = hit(x0, z0, -v.x(), -v.z(), xh, zh);
+        REQUIRE(ok);
+        return xh;
+    }
+};
+
+// The same mean by brute force in 2D: the point each texel sees, lit or shadowed.
+double vgroove_mean_brute_force(double slope_deg, double rho, double E, const Direction& v,
+                                const Direction& l) {
+    VProfile2D g(2.0, slope_deg);
     const int n = 20000;
     double sum = 0;
-    double vx = v.x() / std::hypot(v.x(), v.z()), vz = v.z() / std::hypot(v.x(), v.z());
-    double lx = l.x() / std::hypot(l.x(), l.z()), lz = l.z() / std::hypot(l.x(), l.z());
+    for (int i = 0; i < n; ++i) sum += g.direct(g.seen_from((i + 0.5) / n * g.P, v), rho, E, l);
+    return sum / n;
+}
+
+// One bounce on top: for a groove invariant along y, the cosine-weighted hemisphere
+// integral of Lambertian radiance over an infinite strip reduces to the cross-section,
+// integral cos(theta) dw = pi/2 integral cos(phi) dphi, so the reflected indirect radiance is
+//   L1(p) = rho/pi * pi/2 * integral_{-pi/2}^{pi/2} L0(q(phi)) cos(phi) dphi,
+// q(phi) the point seen from p at angle phi from its normal in the cross-section.
+double vgroove_mean_one_bounce(double slope_deg, double rho, double E, const Direction& v,
+                               const Direction& l) {
+    VProfile2D g(2.0, slope_deg);
+    const int n = 400, m = 400;
+    double sum = 0;
     for (int i = 0; i < n; ++i) {
-        double xb = (i + 0.5) / n * P;
-        // Start above the groove on the line through (xb, 0) along v.
-        double x0 = xb + vx / vz * 0.01, z0 = 0.01;
-        double xh;
-        if (!first_hit(x0, z0, -vx, -vz, xh)) continue;
-        double k = xh - P * std::floor(xh / P);
-        double nx = (k < P / 2 ? 1 : -1) * std::sin(std::atan(t)), nz = std::cos(std::atan(t));
-        double nl = nx * l.x() + nz * l.z();
-        if (nl <= 0) continue;
-        double xs;
-        double zh = height(xh) + 1e-7;
-        if (first_hit(xh + 1e-7 * nx, zh, lx, lz, xs)) continue;
-        sum += rho / kPi * E * nl;
+        double x = g.seen_from((i + 0.5) / n * g.P, v);
+        auto nrm = g.normal(x);
+        double z = g.height(x), indirect = 0;
+        for (int j = 0; j < m; ++j) {
+            double phi = -kPi / 2 + (j + 0.5) / m * kPi;
+            // Rotate the normal by phi in the cross-section.
+            double dx = nrm[0] * std::cos(phi) + nrm[1] * std::sin(phi);
+            double dz = -nrm[0] * std::sin(phi) + nrm[1] * std::cos(phi);
+            double xh, zh;
+            if (g.hit(x + 1e-9 * nrm[0], z + 1e-9 * nrm[1], dx, dz, xh, zh))
+                indirect += g.direct(xh, rho, E, l) * std::cos(phi) * (kPi / m);
+        }
+        sum += g.direct(x, rho, E, l) + rho / 2 * indirect;
     }
     return sum / n;
 }
@@ -165,6 +207,21 @@ TEST_CASE("Renderer: V-groove mean radiance matches Torrance-Sparrow V-cavity ma
         INFO("view " << v.to_string() << " light " << l.to_string());
         double expected = vgroove_mean_closed_form(45, 0.8, 1, v, l);
         CHECK(mean(r.render(v, l, 11)) == Approx(expected).epsilon(0.004).margin(1e-4));
+    }
+}
+
+TEST_CASE("Renderer: one-bounce interreflection in a V-groove matches the 2D strip integral") {
+    Surface s = make_surface("vgroove:size=32,period=16,slope_deg=50,albedo=0.7");
+    RenderOptions o = options(32, 256);
+    o.interreflection = true;
+    Renderer r(s, o);
+    for (auto [tv, pv, tl, pl] : std::vector<std::array<double, 4>>{{0, 0, 0, 0}, {40, 0, 60, 180}, {30, 60, 35, 0}}) {
+        Direction v = dir(tv, pv), l = dir(tl, pl);
+        INFO("view " << v.to_string() << " light " << l.to_string());
+        double direct = vgroove_mean_closed_form(50, 0.7, 1, v, l);
+        double expected = vgroove_mean_one_bounce(50, 0.7, 1, v, l);
+        REQUIRE(expected > 1.1 * direct);  // the bounce matters here
+        CHECK(mean(r.render(v, l, 2)) == Approx(expected).epsilon(0.01));
     }
 }
 
