@@ -143,3 +143,34 @@ TEST_CASE("btf render --sampling renders every pair into a folder") {
     for ([[maybe_unused]] const auto& e : fs::directory_iterator(dir / "out")) ++files;
     CHECK(files == 6);
 }
+
+TEST_CASE("btf render: shadow, lamp, bounce and sensor options reach the renderer") {
+    fs::path dir = fresh_dir("options");
+    auto mean_of = [&](const std::string& extra) {
+        fs::path out = dir / "o.exr";
+        Result r = run("-q render --surface vgroove:size=16,period=8,slope_deg=50 --view 0,0 --light 70,0 "
+                       "--size 16 --spp 4 -o " + out.string() + " " + extra);
+        INFO(extra << "\n" << r.output);
+        REQUIRE(r.status == 0);
+        Image img = read_image(out);
+        double s = 0;
+        for (float v : img.values()) s += v;
+        return s / double(img.size());
+    };
+    double base = mean_of("");
+    CHECK(mean_of("--no-shadows") > 1.2 * base);
+    CHECK(mean_of("--interreflection") > 1.05 * base);
+    CHECK(mean_of("--irradiance 2") == Approx(2 * base).epsilon(1e-4));
+    CHECK(mean_of("--light-radius 10") != Approx(base).epsilon(1e-3));
+
+    // 6-bit sensor at exposure 2: every value is a multiple of 1 / (2 * 63).
+    mean_of("--sensor --exposure 2 --bits 6 --read-noise 3");
+    Image img = read_image(dir / "o.exr");
+    for (float v : img.values()) REQUIRE(v * 126 == Approx(std::round(v * 126)).margin(1e-3));
+
+    Result bad = run("render --surface flat --view 0,0 --light 0,0 --sensor --exposure -1 -o " +
+                     (dir / "x.exr").string());
+    CHECK(bad.status == 2);
+    CHECK(bad.output.find("exposure") != std::string::npos);
+    CHECK(!fs::exists(dir / "x.exr"));
+}
