@@ -106,7 +106,7 @@ uint64_t bare_loop(const HeightfieldScene& scene, int size, int spp, const Pair&
         local += origins.size();
         std::vector<Vector3f> shadow_origins;
         for (const auto& h : hits)
-            if (h && h->normal.dot(l) > 0) shadow_origins.push_back(h->position + h->normal * scene.surface_epsilon());
+            if (h && h->normal.dot(l) > 0) shadow_origins.push_back(scene.lift(h->position));
         local += shadow_origins.size();
         if (packets) {
             bool blocked[8];
@@ -161,7 +161,7 @@ uint64_t raw_loop(const HeightfieldScene& scene, int size, int spp, const Pair& 
                 Vector3f n = Vector3f(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z).normalized();
                 if (n.z() < 0) n = -n;
                 if (n.dot(l) <= 0) continue;
-                Vector3f p = o - v * rh.ray.tfar + n * scene.surface_epsilon();
+                Vector3f p = scene.lift(o - v * rh.ray.tfar);
                 RTCRay ray;
                 std::memset(&ray, 0, sizeof ray);
                 ray.org_x = p.x(), ray.org_y = p.y(), ray.org_z = p.z();

@@ -72,8 +72,8 @@ struct Renderer::Frame {
 };
 
 void validate(const RenderOptions& o) {
-    if (o.size < 1 || o.size > 16384)
-        throw InputError("size", fmt::format("{} must lie in [1, 16384]", o.size));
+    if (o.size < 1 || o.size > 65536)
+        throw InputError("size", fmt::format("{} must lie in [1, 65536]", o.size));
     if (o.spp < 1 || o.spp > 4096) throw InputError("spp", fmt::format("{} must lie in [1, 4096]", o.spp));
     if (!std::isfinite(o.irradiance) || o.irradiance < 0)
         throw InputError("irradiance", fmt::format("{} must be a finite number >= 0", o.irradiance));
@@ -108,7 +108,7 @@ bool Renderer::sample_light(const Frame& f, const SurfaceHit& hit, const Vector3
     Rgb brdf = material_brdf(hit, wi, wo);
     float s = cos_i * f.lamp_weight;
     out.radiance = {brdf[0] * s, brdf[1] * s, brdf[2] * s};
-    out.origin = hit.position + hit.normal * scene_->surface_epsilon();
+    out.origin = scene_->lift(hit.position);
     out.direction = wi;
     return true;
 }
@@ -131,7 +131,7 @@ Rgb Renderer::bounce_light(const Frame& f, const SurfaceHit& hit, Rng& rng, Rend
                   hit.normal * std::sqrt(std::max(0.0f, 1 - u1)))
                      .normalized();
     ++stats.bounce;
-    auto second = scene_->intersect(hit.position + hit.normal * scene_->surface_epsilon(), w);
+    auto second = scene_->intersect(scene_->lift(hit.position), w);
     LightSample incoming;
     if (!second || !sample_light(f, *second, -w, rng, incoming)) return {0, 0, 0};
     if (options_.shadows) {

@@ -74,8 +74,11 @@ public:
     /// A point on the ray through base-plane point `base` along -`to_camera`, above all
     /// geometry, wrapped into the tile: where primary rays start.
     Eigen::Vector3f primary_origin(const Eigen::Vector3f& base, const Eigen::Vector3f& to_camera) const;
-    /// Offset that lifts secondary-ray origins off the surface.
-    float surface_epsilon() const { return epsilon_; }
+    /// Where secondary rays from a hit start: lifted straight up off the surface. On a
+    /// heightfield "up" is above the surface wherever the hit lies, even when float rounding
+    /// has put it a hair across a concave crease (an offset along the facet normal can then
+    /// land under the neighbouring facet).
+    Eigen::Vector3f lift(const Eigen::Vector3f& p) const { return p + Eigen::Vector3f(0, 0, epsilon_); }
 
     /// The Embree handles, for the benchmark's bare loop.
     RTCScene rtc_scene() const { return scene_; }
