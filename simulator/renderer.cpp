@@ -205,13 +205,16 @@ void Renderer::render_tile(const Frame& f, int x0, int y0, int x1, int y1, Image
             for (int c = 0; c < 3; ++c) s[c] += l[c];
         };
         pending.clear();
+        const bool stochastic_shading = f.cos_lamp < 1 || options_.interreflection;
+        const Rng unused_rng(0);
         for (size_t k = 0; k < samples.size(); ++k) {
             if (!hits[k]) {
                 ++stats.missed;
                 continue;
             }
             int x = samples[k].x;
-            Rng rng(hash_combine(samples[k].texel_seed, k % size_t(spp) + 1));
+            // Only the lamp and the bounce draw random numbers at the hit.
+            Rng rng = stochastic_shading ? Rng(hash_combine(samples[k].texel_seed, k % size_t(spp) + 1)) : unused_rng;
             LightSample light;
             if (sample_light(f, *hits[k], f.view, rng, light)) {
                 if (options_.shadows) pending.push_back({light, x});

@@ -111,6 +111,8 @@ HeightfieldScene::~HeightfieldScene() {
 }
 
 Vector3f HeightfieldScene::wrap(Vector3f p) const {
+    // Most points (hits, lifted shadow origins) already lie in the tile.
+    if (p.x() >= 0 && p.x() <= float(width_) && p.y() >= 0 && p.y() <= float(height_)) return p;
     p.x() -= float(width_) * std::floor(p.x() / float(width_));
     p.y() -= float(height_) * std::floor(p.y() / float(height_));
     // floor() of a tiny negative value can land exactly on the far edge; both edges are valid.
