@@ -22,4 +22,5 @@ btf_add_tests(rig_tests
   grbl_protocol_test.cpp
   grbl_controller_test.cpp
   rig_driver_test.cpp
+  grbl_simulator_test.cpp
   LIBS btf_rig)
