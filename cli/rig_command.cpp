@@ -1,10 +1,10 @@
 // btf rig show|ports|status|home|goto|simulate: talk to the rig's GRBL controllers, or be one.
 #include <fmt/format.h>
 
+#include <pthread.h>
 #include <csignal>
 #include <cstdio>
 #include <memory>
-#include <pthread.h>
 
 #include "cli/commands.h"
 #include "core/error.h"
@@ -67,7 +67,8 @@ void run_ports() {
 }
 
 void run_goto(const RigOptions& o) {
-    ViewLight target{parse_direction_arg(o.view, "--view"), parse_direction_arg(o.light, "--light")};
+    ViewLight target{parse_direction_arg(o.view, "--view"),
+                     parse_direction_arg(o.light, "--light")};
     RigDriver driver = make_driver(o, false);
     driver.connect();
     if (o.home) driver.home();
@@ -95,8 +96,10 @@ void run_simulate(const RigOptions& o, const GlobalOptions& g) {
         auto colon = o.tcp.rfind(':');
         std::string host = colon == std::string::npos ? "" : o.tcp.substr(0, colon);
         if (host != "127.0.0.1" && host != "localhost")
-            throw InputError("--tcp", "the simulator binds loopback only: give 127.0.0.1:PORT, "
-                                      "got '" + o.tcp + "'");
+            throw InputError("--tcp",
+                             "the simulator binds loopback only: give 127.0.0.1:PORT, "
+                             "got '" +
+                                 o.tcp + "'");
         char* end = nullptr;
         long port = std::strtol(o.tcp.c_str() + colon + 1, &end, 10);
         if (*end != '\0' || port < 0 || port > 65535)
@@ -125,8 +128,9 @@ void run_simulate(const RigOptions& o, const GlobalOptions& g) {
 
 void setup_rig(CLI::App& app, const GlobalOptions& g) {
     auto o = std::make_shared<RigOptions>();
-    CLI::App* rig = app.add_subcommand("rig", "Drive the rig's GRBL/grblHAL controllers, or "
-                                              "simulate one");
+    CLI::App* rig = app.add_subcommand("rig",
+                                       "Drive the rig's GRBL/grblHAL controllers, or "
+                                       "simulate one");
     rig->require_subcommand(1);
 
     CLI::App* show = rig->add_subcommand("show", "Print a rig as YAML (a start for your own)");
@@ -164,8 +168,9 @@ void setup_rig(CLI::App& app, const GlobalOptions& g) {
     CLI::App* sim = rig->add_subcommand(
         "simulate", "Run a virtual grblHAL-compatible controller on a pty and/or loopback TCP");
     sim->add_option("--rig", o->rig, "Rig whose settings the board reports")->capture_default_str();
-    sim->add_option("--board", o->board, "Which controller of the rig to simulate (default: the "
-                                         "first)");
+    sim->add_option("--board", o->board,
+                    "Which controller of the rig to simulate (default: the "
+                    "first)");
     sim->add_option("--pty-link", o->pty_link, "Publish the pty as this symlink");
     sim->add_option("--tcp", o->tcp, "Also (or only) serve TCP on 127.0.0.1:PORT (0: any port)");
     sim->add_option("--axes", o->axes, "Board axis letters, e.g. XYZA (default: the rig's)");

@@ -17,13 +17,17 @@ Clock::duration seconds_d(double s) {
 
 ControllerState from_grbl(GrblState s) {
     switch (s) {
-        case GrblState::Alarm: return ControllerState::Alarm;
+        case GrblState::Alarm:
+            return ControllerState::Alarm;
         case GrblState::Run:
         case GrblState::Jog:
-        case GrblState::Home: return ControllerState::Run;
+        case GrblState::Home:
+            return ControllerState::Run;
         case GrblState::Hold:
-        case GrblState::Door: return ControllerState::Hold;
-        default: return ControllerState::Idle;
+        case GrblState::Door:
+            return ControllerState::Hold;
+        default:
+            return ControllerState::Idle;
     }
 }
 
@@ -31,12 +35,18 @@ ControllerState from_grbl(GrblState s) {
 
 std::string_view controller_state_name(ControllerState s) {
     switch (s) {
-        case ControllerState::Disconnected: return "Disconnected";
-        case ControllerState::Init: return "Init";
-        case ControllerState::Idle: return "Idle";
-        case ControllerState::Alarm: return "Alarm";
-        case ControllerState::Run: return "Run";
-        case ControllerState::Hold: return "Hold";
+        case ControllerState::Disconnected:
+            return "Disconnected";
+        case ControllerState::Init:
+            return "Init";
+        case ControllerState::Idle:
+            return "Idle";
+        case ControllerState::Alarm:
+            return "Alarm";
+        case ControllerState::Run:
+            return "Run";
+        case ControllerState::Hold:
+            return "Hold";
     }
     return "?";
 }
@@ -50,18 +60,18 @@ TriggerKind parse_trigger_kind(const std::string& text, const std::string& where
 
 std::string SettingMismatch::describe() const {
     if (!controller)
-        return fmt::format("${} ({} of axis '{}' {}) not reported by the controller", setting,
-                           what, axis, letter);
-    return fmt::format("${}={:g} but the rig has {} {:g} for axis '{}' ({})", setting,
-                       *controller, what, rig, axis, letter);
+        return fmt::format("${} ({} of axis '{}' {}) not reported by the controller", setting, what,
+                           axis, letter);
+    return fmt::format("${}={:g} but the rig has {} {:g} for axis '{}' ({})", setting, *controller,
+                       what, rig, axis, letter);
 }
 
 GrblController::GrblController(GrblControllerConfig config) : config_(std::move(config)) {
     for (const auto& a : config_.axes)
         if (kAxisOrder.find(a.letter) == std::string_view::npos)
-            throw InputError(fmt::format("controller '{}'", config_.name),
-                             fmt::format("axis '{}' has letter '{}', not one of XYZABC", a.name,
-                                         a.letter));
+            throw InputError(
+                fmt::format("controller '{}'", config_.name),
+                fmt::format("axis '{}' has letter '{}', not one of XYZABC", a.name, a.letter));
 }
 
 GrblController::~GrblController() = default;
@@ -189,10 +199,11 @@ void GrblController::connect() {
         std::string list;
         for (const auto& m : mismatches) list += (list.empty() ? "" : "; ") + m.describe();
         disconnect();
-        throw Error(fmt::format("{} at {}: controller settings differ from the rig file: {} "
-                                "(fix the controller with $N=value or the rig file, or pass "
-                                "--ignore-settings)",
-                                config_.name, config_.address, list));
+        throw Error(
+            fmt::format("{} at {}: controller settings differ from the rig file: {} "
+                        "(fix the controller with $N=value or the rig file, or pass "
+                        "--ignore-settings)",
+                        config_.name, config_.address, list));
     }
     trusted_ = config_.trust_position;
 }
@@ -255,10 +266,10 @@ GrblStatus GrblController::query_status() {
             streamer_->realtime('?');
             if (!streamer_->pump(Clock::now() + config_.reply_timeout,
                                  [&] { return streamer_->status_count() > before; }))
-                throw GrblLinkError(fmt::format("{}: no status report within {:.1f} s",
-                                                config_.name,
-                                                config_.reply_timeout.count() / 1000.0),
-                                    GrblLinkError::Kind::Timeout);
+                throw GrblLinkError(
+                    fmt::format("{}: no status report within {:.1f} s", config_.name,
+                                config_.reply_timeout.count() / 1000.0),
+                    GrblLinkError::Kind::Timeout);
             GrblStatus s = *streamer_->last_status();
             if (!s.wco.empty()) wco_ = s.wco;
             if (!s.mpos.empty() || !wco_.empty()) {
@@ -287,9 +298,9 @@ void GrblController::home() {
     require_link();
     guarded([&] {
         streamer_->send_async("$H");
-        bool done = streamer_->pump_watched(Clock::now() + seconds_d(config_.homing_timeout_s),
-                                            [&] { return streamer_->in_flight() == 0; },
-                                            config_.poll, config_.watchdog);
+        bool done = streamer_->pump_watched(
+            Clock::now() + seconds_d(config_.homing_timeout_s),
+            [&] { return streamer_->in_flight() == 0; }, config_.poll, config_.watchdog);
         if (!done)
             throw GrblLinkError(fmt::format("{}: homing did not finish within {:.0f} s",
                                             config_.name, config_.homing_timeout_s),
@@ -311,16 +322,18 @@ void GrblController::start_move(const std::map<char, double>& targets_deg) {
     if (state_ == ControllerState::Alarm)
         throw Error(fmt::format("{}: in Alarm state: home (or unlock) first", config_.name));
     if (!trusted_)
-        throw Error(fmt::format("{}: positions are not trusted after a connect, reset or alarm: "
-                                "home first (btf rig home), or pass --trust-position",
-                                config_.name));
+        throw Error(
+            fmt::format("{}: positions are not trusted after a connect, reset or alarm: "
+                        "home first (btf rig home), or pass --trust-position",
+                        config_.name));
     std::string line = "G90 G53 G0";
     for (auto [letter, deg] : targets_deg) {
         const ControllerAxis& a = axis(letter);
         if (!(deg >= a.min_deg - 1e-9 && deg <= a.max_deg + 1e-9))
-            throw InputError(fmt::format("axis '{}'", a.name),
-                             fmt::format("target {:.3f} deg is outside the rig's range [{:g}, {:g}]",
-                                         deg, a.min_deg, a.max_deg));
+            throw InputError(
+                fmt::format("axis '{}'", a.name),
+                fmt::format("target {:.3f} deg is outside the rig's range [{:g}, {:g}]", deg,
+                            a.min_deg, a.max_deg));
         double machine = deg - a.home_deg;
         if (std::abs(machine) < 5e-4) machine = 0;  // no "-0.000"
         line += fmt::format(" {}{:.3f}", letter, machine);
@@ -335,9 +348,9 @@ void GrblController::wait_motion(double expected_s) {
     guarded([&] {
         streamer_->send_async("G4 P0");  // its ok comes only when all motion has finished
         double limit = expected_s * config_.motion_timeout_factor + config_.motion_timeout_extra_s;
-        bool done = streamer_->pump_watched(Clock::now() + seconds_d(limit),
-                                            [&] { return streamer_->in_flight() == 0; },
-                                            config_.poll, config_.watchdog);
+        bool done = streamer_->pump_watched(
+            Clock::now() + seconds_d(limit), [&] { return streamer_->in_flight() == 0; },
+            config_.poll, config_.watchdog);
         if (!done) {
             auto st = streamer_->last_status();
             throw GrblLinkError(
@@ -353,21 +366,22 @@ void GrblController::wait_motion(double expected_s) {
     GrblStatus s = query_status();
     while (s.state == GrblState::Run && Clock::now() < deadline) s = query_status();
     if (s.state != GrblState::Idle)
-        throw Error(fmt::format("{}: after the motion the controller is {}, not Idle",
-                                config_.name, grbl_state_name(s.state)));
+        throw Error(fmt::format("{}: after the motion the controller is {}, not Idle", config_.name,
+                                grbl_state_name(s.state)));
     for (auto [letter, target] : targets_) {
         const ControllerAxis& a = axis(letter);
         size_t i = kAxisOrder.find(letter);
         if (i >= machine_.size()) continue;
         double tol = std::max(config_.position_tolerance_deg,
-                              a.steps_per_deg > 0 ? 1.0 / a.steps_per_deg : 0.0) + 1e-3;
+                              a.steps_per_deg > 0 ? 1.0 / a.steps_per_deg : 0.0) +
+                     1e-3;
         if (std::abs(machine_[i] - target) > tol) {
             trusted_ = false;
-            throw Error(fmt::format("{}: axis '{}' ({}) stopped at {:.3f} deg, commanded {:.3f} "
-                                    "deg: steps lost or the axis stalled; re-home before "
-                                    "continuing",
-                                    config_.name, a.name, letter, machine_[i] + a.home_deg,
-                                    target + a.home_deg));
+            throw Error(fmt::format(
+                "{}: axis '{}' ({}) stopped at {:.3f} deg, commanded {:.3f} "
+                "deg: steps lost or the axis stalled; re-home before "
+                "continuing",
+                config_.name, a.name, letter, machine_[i] + a.home_deg, target + a.home_deg));
         }
     }
     targets_.clear();
@@ -394,11 +408,11 @@ void GrblController::soft_reset() {
         while (!streamer_->banner_seen()) {
             try {
                 if (!streamer_->pump(deadline, [&] { return streamer_->banner_seen(); }))
-                    throw GrblLinkError(fmt::format("{}: no banner within {:.1f} s after a soft "
-                                                    "reset",
-                                                    config_.name,
-                                                    config_.reply_timeout.count() / 1000.0),
-                                        GrblLinkError::Kind::Timeout);
+                    throw GrblLinkError(
+                        fmt::format("{}: no banner within {:.1f} s after a soft "
+                                    "reset",
+                                    config_.name, config_.reply_timeout.count() / 1000.0),
+                        GrblLinkError::Kind::Timeout);
             } catch (const GrblAlarmError&) {
                 // ALARM:3 (reset while moving) comes before the banner.
             }
@@ -414,8 +428,8 @@ void GrblController::trigger() {
     if (config_.trigger == TriggerKind::None) return;
     require_link();
     std::string dwell = fmt::format("G4 P{:.3f}", config_.trigger_pulse_s);
-    auto timeout = config_.reply_timeout + std::chrono::milliseconds(
-                                               static_cast<long>(config_.trigger_pulse_s * 1000));
+    auto timeout = config_.reply_timeout +
+                   std::chrono::milliseconds(static_cast<long>(config_.trigger_pulse_s * 1000));
     guarded([&] {
         // M8/M9 and G4 wait for motion to finish: the pulse starts only at rest.
         if (config_.trigger == TriggerKind::Coolant) {

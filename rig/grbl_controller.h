@@ -71,7 +71,7 @@ struct SettingMismatch {
 };
 
 class GrblController {
-public:
+  public:
     explicit GrblController(GrblControllerConfig config);
     ~GrblController();
 
@@ -109,7 +109,7 @@ public:
     /// Fires the camera trigger once (and waits for the pulse to end).
     void trigger();
 
-private:
+  private:
     template <class F>
     auto guarded(F&& f) -> decltype(f());
     void require_link() const;

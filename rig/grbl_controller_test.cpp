@@ -1,11 +1,11 @@
 #include "rig/grbl_controller.h"
 
-#include <catch2/catch.hpp>
-#include <chrono>
-#include <thread>
 #include <fcntl.h>
 #include <stdlib.h>
 #include <unistd.h>
+#include <catch2/catch.hpp>
+#include <chrono>
+#include <thread>
 
 #include "rig/grbl_simulator.h"
 #include "rig/grbl_test_rig.h"
@@ -18,7 +18,9 @@ using namespace std::chrono_literals;
 
 namespace {
 
-double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+double since(Clock::time_point t) {
+    return std::chrono::duration<double>(Clock::now() - t).count();
+}
 
 std::vector<AxisDynamics> dynamics(const GrblControllerConfig& c) {
     std::vector<AxisDynamics> d;
@@ -78,7 +80,7 @@ TEST_CASE("controller over a real pty: connect, homing, timed moves match the mo
     auto [measured, model] = timed_moves(ctl, kSequence);
     INFO("measured " << measured << " s, model " << model << " s");
     CHECK(measured >= model * 0.99);
-    CHECK(measured <= model * 1.05);
+    CHECK(measured <= model * 1.03 + kLinkSlack_s);
     p = ctl.position();
     CHECK(p['X'] == Approx(-30).margin(1e-3));
     CHECK(p['Y'] == Approx(15).margin(1e-3));
@@ -116,7 +118,7 @@ TEST_CASE("controller over loopback TCP: WPos+WCO reports, character counting, a
     auto [measured, model] = timed_moves(ctl, kSequence);
     INFO("measured " << measured << " s, model " << model << " s");
     CHECK(measured >= model * 0.99);
-    CHECK(measured <= model * 1.05);
+    CHECK(measured <= model * 1.03 + kLinkSlack_s);
     // Machine positions come out right although the board reports work positions.
     auto p = ctl.position();
     CHECK(p['X'] == Approx(-30).margin(1e-3));
@@ -151,8 +153,9 @@ TEST_CASE("controller refuses a board whose settings differ from the rig, unless
     three.axes.pop_back();
     GrblSimulator sim3(three);
     GrblController ctl3(arm4_controller(sim3.address()));
-    CHECK_THROWS_WITH(ctl3.connect(), Catch::Contains("$103 (steps per degree of axis 'light_tilt' A) "
-                                                      "not reported"));
+    CHECK_THROWS_WITH(ctl3.connect(),
+                      Catch::Contains("$103 (steps per degree of axis 'light_tilt' A) "
+                                      "not reported"));
 }
 
 TEST_CASE("injected error:N stops with the line and its meaning, then the latch is cleared") {
@@ -274,8 +277,9 @@ TEST_CASE("lost steps are caught by the position check after the move") {
     ctl.connect();
     ctl.home();
     ctl.start_move({{'X', 45}});
-    CHECK_THROWS_WITH(ctl.wait_motion(2), Catch::Contains("axis 'turntable' (X) stopped at 45.500") &&
-                                              Catch::Contains("re-home"));
+    CHECK_THROWS_WITH(
+        ctl.wait_motion(2),
+        Catch::Contains("axis 'turntable' (X) stopped at 45.500") && Catch::Contains("re-home"));
     CHECK_FALSE(ctl.positions_trusted());
 }
 

@@ -72,13 +72,21 @@ std::string_view grbl_state_name(GrblState s) {
     return "Unknown";
 }
 
-std::optional<double> GrblSetting::number_value() const { return to_double(value); }
+std::optional<double> GrblSetting::number_value() const {
+    return to_double(value);
+}
 
-bool parse_ok(std::string_view line) { return line == "ok"; }
+bool parse_ok(std::string_view line) {
+    return line == "ok";
+}
 
-std::optional<int> parse_error(std::string_view line) { return code_after(line, "error:"); }
+std::optional<int> parse_error(std::string_view line) {
+    return code_after(line, "error:");
+}
 
-std::optional<int> parse_alarm(std::string_view line) { return code_after(line, "ALARM:"); }
+std::optional<int> parse_alarm(std::string_view line) {
+    return code_after(line, "ALARM:");
+}
 
 std::optional<GrblStatus> parse_status_report(std::string_view line) {
     if (line.size() < 3 || line.front() != '<' || line.back() != '>') return std::nullopt;
@@ -163,7 +171,8 @@ std::optional<GrblSetting> parse_setting(std::string_view line) {
     if (!n || *n < 0) return std::nullopt;
     auto value = line.substr(eq + 1);
     // Some firmwares append a description in parentheses: "$0=10 (step pulse, usec)".
-    if (auto paren = value.find(" ("); paren != std::string_view::npos) value = value.substr(0, paren);
+    if (auto paren = value.find(" ("); paren != std::string_view::npos)
+        value = value.substr(0, paren);
     return GrblSetting{static_cast<int>(*n), std::string(value)};
 }
 
@@ -231,61 +240,133 @@ std::optional<GrblBuildOptions> parse_build_options(std::string_view body) {
 // GRBL 1.1 distribution), as "short name: description".
 std::string grbl_error_text(int code) {
     switch (code) {
-        case 1: return "Expected command letter: G-code words consist of a letter and a value; the letter was not found";
-        case 2: return "Bad number format: missing the expected G-code word value or the number format is not valid";
-        case 3: return "Invalid statement: '$' system command not recognized or supported";
-        case 4: return "Value < 0: negative value received for an expected positive value";
-        case 5: return "Setting disabled: homing cycle failure, homing is not enabled via settings";
-        case 6: return "Value < 3 usec: minimum step pulse time must be greater than 3 usec";
-        case 7: return "EEPROM read fail, using defaults: an EEPROM read failed, affected values restored to defaults";
-        case 8: return "Not idle: '$' command cannot be used unless the controller is IDLE";
-        case 9: return "G-code lock: G-code commands are locked out during alarm or jog state";
-        case 10: return "Homing not enabled: soft limits cannot be enabled without homing also enabled";
-        case 11: return "Line overflow: max characters per line exceeded, the line was not executed";
-        case 12: return "Step rate > 30kHz: the '$' setting value makes the step rate exceed the maximum supported";
-        case 13: return "Check Door: safety door detected as opened and door state initiated";
-        case 14: return "Line length exceeded: build info or startup line exceeds the EEPROM line length limit, not stored";
-        case 15: return "Travel exceeded: jog target exceeds machine travel, jog command ignored";
-        case 16: return "Invalid jog command: jog command has no '=' or contains prohibited g-code";
-        case 17: return "Setting disabled: laser mode requires PWM output";
-        case 20: return "Unsupported command: unsupported or invalid g-code command found in block";
-        case 21: return "Modal group violation: more than one g-code command from the same modal group found in block";
-        case 22: return "Undefined feed rate: feed rate has not yet been set or is undefined";
-        case 23: return "Invalid gcode ID:23: g-code command in block requires an integer value";
-        case 24: return "Invalid gcode ID:24: more than one g-code command that requires axis words found in block";
-        case 25: return "Invalid gcode ID:25: repeated g-code word found in block";
-        case 26: return "Invalid gcode ID:26: no axis words found in block for a g-code command or modal state that requires them";
-        case 27: return "Invalid gcode ID:27: line number value is invalid";
-        case 28: return "Invalid gcode ID:28: g-code command is missing a required value word";
-        case 29: return "Invalid gcode ID:29: G59.x work coordinate systems are not supported";
-        case 30: return "Invalid gcode ID:30: G53 only allowed with G0 and G1 motion modes";
-        case 31: return "Invalid gcode ID:31: axis words found in block when no command or modal state uses them";
-        case 32: return "Invalid gcode ID:32: G2 and G3 arcs require at least one in-plane axis word";
-        case 33: return "Invalid gcode ID:33: motion command target is invalid";
-        case 34: return "Invalid gcode ID:34: arc radius value is invalid";
-        case 35: return "Invalid gcode ID:35: G2 and G3 arcs require at least one in-plane offset word";
-        case 36: return "Invalid gcode ID:36: unused value words found in block";
-        case 37: return "Invalid gcode ID:37: G43.1 dynamic tool length offset is not assigned to the configured tool length axis";
-        case 38: return "Invalid gcode ID:38: tool number greater than max supported value";
-        default: return fmt::format("error {} is not a GRBL 1.1 code (a grblHAL/FluidNC extension; see its documentation)", code);
+        case 1:
+            return "Expected command letter: G-code words consist of a letter and a value; the "
+                   "letter was not found";
+        case 2:
+            return "Bad number format: missing the expected G-code word value or the number format "
+                   "is not valid";
+        case 3:
+            return "Invalid statement: '$' system command not recognized or supported";
+        case 4:
+            return "Value < 0: negative value received for an expected positive value";
+        case 5:
+            return "Setting disabled: homing cycle failure, homing is not enabled via settings";
+        case 6:
+            return "Value < 3 usec: minimum step pulse time must be greater than 3 usec";
+        case 7:
+            return "EEPROM read fail, using defaults: an EEPROM read failed, affected values "
+                   "restored to defaults";
+        case 8:
+            return "Not idle: '$' command cannot be used unless the controller is IDLE";
+        case 9:
+            return "G-code lock: G-code commands are locked out during alarm or jog state";
+        case 10:
+            return "Homing not enabled: soft limits cannot be enabled without homing also enabled";
+        case 11:
+            return "Line overflow: max characters per line exceeded, the line was not executed";
+        case 12:
+            return "Step rate > 30kHz: the '$' setting value makes the step rate exceed the "
+                   "maximum supported";
+        case 13:
+            return "Check Door: safety door detected as opened and door state initiated";
+        case 14:
+            return "Line length exceeded: build info or startup line exceeds the EEPROM line "
+                   "length limit, not stored";
+        case 15:
+            return "Travel exceeded: jog target exceeds machine travel, jog command ignored";
+        case 16:
+            return "Invalid jog command: jog command has no '=' or contains prohibited g-code";
+        case 17:
+            return "Setting disabled: laser mode requires PWM output";
+        case 20:
+            return "Unsupported command: unsupported or invalid g-code command found in block";
+        case 21:
+            return "Modal group violation: more than one g-code command from the same modal group "
+                   "found in block";
+        case 22:
+            return "Undefined feed rate: feed rate has not yet been set or is undefined";
+        case 23:
+            return "Invalid gcode ID:23: g-code command in block requires an integer value";
+        case 24:
+            return "Invalid gcode ID:24: more than one g-code command that requires axis words "
+                   "found in block";
+        case 25:
+            return "Invalid gcode ID:25: repeated g-code word found in block";
+        case 26:
+            return "Invalid gcode ID:26: no axis words found in block for a g-code command or "
+                   "modal state that requires them";
+        case 27:
+            return "Invalid gcode ID:27: line number value is invalid";
+        case 28:
+            return "Invalid gcode ID:28: g-code command is missing a required value word";
+        case 29:
+            return "Invalid gcode ID:29: G59.x work coordinate systems are not supported";
+        case 30:
+            return "Invalid gcode ID:30: G53 only allowed with G0 and G1 motion modes";
+        case 31:
+            return "Invalid gcode ID:31: axis words found in block when no command or modal state "
+                   "uses them";
+        case 32:
+            return "Invalid gcode ID:32: G2 and G3 arcs require at least one in-plane axis word";
+        case 33:
+            return "Invalid gcode ID:33: motion command target is invalid";
+        case 34:
+            return "Invalid gcode ID:34: arc radius value is invalid";
+        case 35:
+            return "Invalid gcode ID:35: G2 and G3 arcs require at least one in-plane offset word";
+        case 36:
+            return "Invalid gcode ID:36: unused value words found in block";
+        case 37:
+            return "Invalid gcode ID:37: G43.1 dynamic tool length offset is not assigned to the "
+                   "configured tool length axis";
+        case 38:
+            return "Invalid gcode ID:38: tool number greater than max supported value";
+        default:
+            return fmt::format(
+                "error {} is not a GRBL 1.1 code (a grblHAL/FluidNC extension; see its "
+                "documentation)",
+                code);
     }
 }
 
 std::string grbl_alarm_text(int code) {
     switch (code) {
-        case 1: return "Hard limit triggered: machine position is likely lost due to the sudden halt; re-homing is highly recommended";
-        case 2: return "Soft limit: G-code motion target exceeds machine travel; machine position safely retained, alarm may be unlocked";
-        case 3: return "Reset while in motion: position cannot be guaranteed, lost steps are likely; re-homing is highly recommended";
-        case 4: return "Probe fail: the probe is not in the expected initial state before starting the probe cycle";
-        case 5: return "Probe fail: the probe did not contact the workpiece within the programmed travel";
-        case 6: return "Homing fail: reset during active homing cycle";
-        case 7: return "Homing fail: safety door was opened during active homing cycle";
-        case 8: return "Homing fail: cycle failed to clear the limit switch when pulling off; try increasing pull-off or check wiring";
-        case 9: return "Homing fail: could not find the limit switch within search distance; check wiring and max travel";
-        default: return fmt::format("alarm {} is not a GRBL 1.1 code (a grblHAL/FluidNC extension; see its documentation)", code);
+        case 1:
+            return "Hard limit triggered: machine position is likely lost due to the sudden halt; "
+                   "re-homing is highly recommended";
+        case 2:
+            return "Soft limit: G-code motion target exceeds machine travel; machine position "
+                   "safely retained, alarm may be unlocked";
+        case 3:
+            return "Reset while in motion: position cannot be guaranteed, lost steps are likely; "
+                   "re-homing is highly recommended";
+        case 4:
+            return "Probe fail: the probe is not in the expected initial state before starting the "
+                   "probe cycle";
+        case 5:
+            return "Probe fail: the probe did not contact the workpiece within the programmed "
+                   "travel";
+        case 6:
+            return "Homing fail: reset during active homing cycle";
+        case 7:
+            return "Homing fail: safety door was opened during active homing cycle";
+        case 8:
+            return "Homing fail: cycle failed to clear the limit switch when pulling off; try "
+                   "increasing pull-off or check wiring";
+        case 9:
+            return "Homing fail: could not find the limit switch within search distance; check "
+                   "wiring and max travel";
+        default:
+            return fmt::format(
+                "alarm {} is not a GRBL 1.1 code (a grblHAL/FluidNC extension; see its "
+                "documentation)",
+                code);
     }
 }
 
-bool grbl_alarm_loses_position(int code) { return code != 2 && code != 4 && code != 5; }
+bool grbl_alarm_loses_position(int code) {
+    return code != 2 && code != 4 && code != 5;
+}
 
 }  // namespace btf

@@ -18,17 +18,17 @@ std::string_view grbl_state_name(GrblState);
 /// One `<...>` real-time status report. Optional fields are present only when reported.
 struct GrblStatus {
     GrblState state = GrblState::Unknown;
-    int substate = -1;                  ///< Hold:0/1, Door:0..3; -1 when absent
-    std::vector<double> mpos, wpos, wco;  ///< empty when absent
-    std::optional<double> feed;         ///< F: or the first value of FS:
-    std::optional<double> spindle;      ///< second value of FS:
-    std::optional<int> planner_free;    ///< Bf: free planner blocks
-    std::optional<int> rx_free;         ///< Bf: free receive-buffer bytes
-    std::optional<long> line_number;    ///< Ln:
-    std::string pins;                   ///< Pn: letters of active input pins (XYZPDHRS...)
-    std::vector<int> overrides;         ///< Ov: feed, rapid, spindle percentages
-    std::string accessories;            ///< A: S, C (spindle), F (flood), M (mist)
-    bool has_accessories = false;       ///< an A: field was present (absent means all off)
+    int substate = -1;                         ///< Hold:0/1, Door:0..3; -1 when absent
+    std::vector<double> mpos, wpos, wco;       ///< empty when absent
+    std::optional<double> feed;                ///< F: or the first value of FS:
+    std::optional<double> spindle;             ///< second value of FS:
+    std::optional<int> planner_free;           ///< Bf: free planner blocks
+    std::optional<int> rx_free;                ///< Bf: free receive-buffer bytes
+    std::optional<long> line_number;           ///< Ln:
+    std::string pins;                          ///< Pn: letters of active input pins (XYZPDHRS...)
+    std::vector<int> overrides;                ///< Ov: feed, rapid, spindle percentages
+    std::string accessories;                   ///< A: S, C (spindle), F (flood), M (mist)
+    bool has_accessories = false;              ///< an A: field was present (absent means all off)
     std::map<std::string, std::string> extra;  ///< other fields (grblHAL: WCS, H, T, ...)
 };
 
@@ -53,9 +53,7 @@ struct GrblSetting {
 };
 
 /// What a controller line is.
-enum class GrblLineKind {
-    Empty, Ok, Error, Alarm, Status, Feedback, Setting, Banner, Unknown
-};
+enum class GrblLineKind { Empty, Ok, Error, Alarm, Status, Feedback, Setting, Banner, Unknown };
 
 /// A classified line with its parsed payload (only the member for `kind` is meaningful).
 struct GrblLine {

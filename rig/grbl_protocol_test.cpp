@@ -49,10 +49,16 @@ TEST_CASE("grbl protocol: status reports with every state and field") {
     CHECK(w->feed == 250);
     CHECK_FALSE(w->spindle);
 
-    for (auto [text, state] : std::vector<std::pair<std::string, GrblState>>{
-             {"Idle", GrblState::Idle},   {"Run", GrblState::Run},     {"Jog", GrblState::Jog},
-             {"Alarm", GrblState::Alarm}, {"Check", GrblState::Check}, {"Home", GrblState::Home},
-             {"Sleep", GrblState::Sleep}, {"Tool", GrblState::Tool},   {"Hold:1", GrblState::Hold}}) {
+    for (auto [text, state] :
+         std::vector<std::pair<std::string, GrblState>>{{"Idle", GrblState::Idle},
+                                                        {"Run", GrblState::Run},
+                                                        {"Jog", GrblState::Jog},
+                                                        {"Alarm", GrblState::Alarm},
+                                                        {"Check", GrblState::Check},
+                                                        {"Home", GrblState::Home},
+                                                        {"Sleep", GrblState::Sleep},
+                                                        {"Tool", GrblState::Tool},
+                                                        {"Hold:1", GrblState::Hold}}) {
         auto r = parse_status_report("<" + text + "|MPos:0.000,0.000,0.000|FS:0,0>");
         REQUIRE(r);
         CHECK(r->state == state);
@@ -116,8 +122,8 @@ TEST_CASE("grbl protocol: feedback, settings, banners, build options") {
 
 TEST_CASE("grbl protocol: every GRBL 1.1 error and alarm code has its own text") {
     std::set<std::string> seen;
-    for (int code : {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 20, 21, 22, 23,
-                     24, 25, 26, 27, 28, 29, 30, 31, 32, 33, 34, 35, 36, 37, 38}) {
+    for (int code : {1,  2,  3,  4,  5,  6,  7,  8,  9,  10, 11, 12, 13, 14, 15, 16, 17, 20,
+                     21, 22, 23, 24, 25, 26, 27, 28, 29, 30, 31, 32, 33, 34, 35, 36, 37, 38}) {
         std::string t = grbl_error_text(code);
         CHECK(t.find("not a GRBL 1.1 code") == std::string::npos);
         CHECK(seen.insert(t).second);

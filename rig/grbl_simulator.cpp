@@ -49,12 +49,18 @@ std::vector<GrblFault> parse_fault_spec(const std::string& spec) {
         };
         std::string kind = item.substr(0, item.find(':'));
         GrblFault f;
-        if (kind == "drop") f.kind = GrblFault::Kind::Drop;
-        else if (kind == "error") f.kind = GrblFault::Kind::Error, f.code = 20;
-        else if (kind == "alarm") f.kind = GrblFault::Kind::Alarm, f.code = 1;
-        else if (kind == "garbage") f.kind = GrblFault::Kind::Garbage;
-        else if (kind == "stall") f.kind = GrblFault::Kind::Stall, f.seconds = 3600;
-        else if (kind == "lose-steps") f.kind = GrblFault::Kind::LoseSteps;
+        if (kind == "drop")
+            f.kind = GrblFault::Kind::Drop;
+        else if (kind == "error")
+            f.kind = GrblFault::Kind::Error, f.code = 20;
+        else if (kind == "alarm")
+            f.kind = GrblFault::Kind::Alarm, f.code = 1;
+        else if (kind == "garbage")
+            f.kind = GrblFault::Kind::Garbage;
+        else if (kind == "stall")
+            f.kind = GrblFault::Kind::Stall, f.seconds = 3600;
+        else if (kind == "lose-steps")
+            f.kind = GrblFault::Kind::LoseSteps;
         else
             fail("unknown fault kind '" + kind +
                  "' (expected drop, error, alarm, garbage, stall or lose-steps)");
@@ -77,7 +83,8 @@ std::vector<GrblFault> parse_fault_spec(const std::string& spec) {
                 f.match = value;
             } else if (key == "line" || key == "nth" || key == "code") {
                 need_number();
-                if (num < 1 || num != std::floor(num)) fail("'" + key + "' must be an integer >= 1");
+                if (num < 1 || num != std::floor(num))
+                    fail("'" + key + "' must be an integer >= 1");
                 (key == "line" ? f.line : key == "nth" ? f.nth : f.code) = static_cast<int>(num);
             } else if (key == "seconds") {
                 need_number();
@@ -87,8 +94,8 @@ std::vector<GrblFault> parse_fault_spec(const std::string& spec) {
                 need_number();
                 f.deg = num;
             } else if (key == "axis") {
-                if (value.size() != 1 || std::string_view("XYZABC").find(value[0]) ==
-                                             std::string_view::npos)
+                if (value.size() != 1 ||
+                    std::string_view("XYZABC").find(value[0]) == std::string_view::npos)
                     fail("'axis' must be one of X Y Z A B C");
                 f.axis = value[0];
             } else {
@@ -156,8 +163,8 @@ struct Block {
     bool rapid = true;
     double feed_deg_per_min = 0;
     bool homing = false;
-    int alarm_code = 0;                            ///< injected ALARM halfway through
-    std::vector<std::pair<size_t, double>> lose;   ///< injected lost steps at the end
+    int alarm_code = 0;                           ///< injected ALARM halfway through
+    std::vector<std::pair<size_t, double>> lose;  ///< injected lost steps at the end
     Clock::time_point queued;
 };
 
@@ -251,7 +258,8 @@ struct GrblSimulator::Impl {
 
     size_t n() const { return letters.size(); }
     AxisDynamics dynamics(size_t i) const {
-        return {settings.at(110 + static_cast<int>(i)) / 60.0, settings.at(120 + static_cast<int>(i))};
+        return {settings.at(110 + static_cast<int>(i)) / 60.0,
+                settings.at(120 + static_cast<int>(i))};
     }
 
     // --- output ---------------------------------------------------------------------------
@@ -260,7 +268,8 @@ struct GrblSimulator::Impl {
             ssize_t r = ::write(master, bytes.data(), bytes.size());
             (void)r;  // a full pty nobody reads: drop, as a UART would
         }
-        if (client_fd >= 0) ::send(client_fd, bytes.data(), bytes.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
+        if (client_fd >= 0)
+            ::send(client_fd, bytes.data(), bytes.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
     }
     void emit(const std::string& line) {
         if (capturing) {
@@ -289,8 +298,7 @@ struct GrblSimulator::Impl {
             throw Error(fmt::format("simulator: cannot create a pseudo-terminal: {}",
                                     std::strerror(errno)));
         char name[128];
-        if (::ptsname_r(master, name, sizeof name) != 0)
-            throw Error("simulator: ptsname failed");
+        if (::ptsname_r(master, name, sizeof name) != 0) throw Error("simulator: ptsname failed");
         slave_path = name;
         // Holding the slave open keeps the master from seeing a hang-up (and spinning in
         // poll) while no client is connected; it also carries the raw settings.
@@ -310,8 +318,8 @@ struct GrblSimulator::Impl {
             fs::create_symlink(slave_path, tmp, ec);
             if (!ec) fs::rename(tmp, link, ec);
             if (ec)
-                throw InputError("--pty-link", fmt::format("cannot link {}: {}", opt.pty_link,
-                                                           ec.message()));
+                throw InputError("--pty-link",
+                                 fmt::format("cannot link {}: {}", opt.pty_link, ec.message()));
         }
     }
     void close_pty() {
@@ -374,8 +382,8 @@ struct GrblSimulator::Impl {
         s.dir.assign(n(), 0.0);
         if (lim.length > 0) {
             for (size_t i = 0; i < n(); ++i) s.dir[i] = delta[i] / lim.length;
-            double rate = b.rapid || b.homing ? lim.rate
-                                              : std::min(lim.rate, b.feed_deg_per_min / 60.0);
+            double rate =
+                b.rapid || b.homing ? lim.rate : std::min(lim.rate, b.feed_deg_per_min / 60.0);
             s.profile = trapezoid_profile(lim.length, rate, lim.accel);
         }
         if (b.alarm_code) s.alarm_at = b.homing ? s.duration() : 0.5 * s.duration();
@@ -417,8 +425,10 @@ struct GrblSimulator::Impl {
                 queue.pop_front();
                 auto t0 = std::max(b.queued, prev_end);
                 start_segment(std::move(b), t0);
-                if (seg->block.homing) state = GrblState::Home;
-                else state = GrblState::Run;
+                if (seg->block.homing)
+                    state = GrblState::Home;
+                else
+                    state = GrblState::Run;
             }
             double t = rig_elapsed(*seg, now);
             if (seg->alarm_at >= 0 && t >= seg->alarm_at) {
@@ -536,9 +546,12 @@ struct GrblSimulator::Impl {
         std::string s;
         bool comment = false;
         for (char c : raw) {
-            if (c == '(') comment = true;
-            else if (c == ')') comment = false;
-            else if (c == ';') break;
+            if (c == '(')
+                comment = true;
+            else if (c == ')')
+                comment = false;
+            else if (c == ';')
+                break;
             else if (!comment && !std::isspace(static_cast<unsigned char>(c)))
                 s += static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
         }
@@ -576,17 +589,23 @@ struct GrblSimulator::Impl {
                 if (v == 0 || v == 1) {
                     if (pl.motion >= 0) pl.error = 21;
                     pl.motion = static_cast<int>(v);
-                } else if (v == 4) pl.g4 = true;
-                else if (v == 53) pl.g53 = true;
+                } else if (v == 4)
+                    pl.g4 = true;
+                else if (v == 53)
+                    pl.g53 = true;
                 else if (v == 90 || v == 91) {
                     if (pl.distance >= 0) pl.error = 21;
                     pl.distance = static_cast<int>(v);
                 } else if (v == 17 || v == 21 || v == 54 || v == 94) {
-                } else pl.error = 20;
+                } else
+                    pl.error = 20;
             } else if (letter == 'M') {
-                if (v == 7 || v == 8 || v == 9) pl.coolant = static_cast<int>(v);
-                else if (v >= 62 && v <= 65 && v == std::floor(v)) pl.aux = static_cast<int>(v);
-                else pl.error = 20;
+                if (v == 7 || v == 8 || v == 9)
+                    pl.coolant = static_cast<int>(v);
+                else if (v >= 62 && v <= 65 && v == std::floor(v))
+                    pl.aux = static_cast<int>(v);
+                else
+                    pl.error = 20;
             } else if (letter == 'F') {
                 pl.f = v;
             } else if (letter == 'P') {
@@ -640,8 +659,10 @@ struct GrblSimulator::Impl {
             int pin = static_cast<int>(*pl.p);
             bool on = pl.aux == 62 || pl.aux == 64;
             if (on != (aux_on.count(pin) > 0)) {
-                if (on) aux_on.insert(pin);
-                else aux_on.erase(pin);
+                if (on)
+                    aux_on.insert(pin);
+                else
+                    aux_on.erase(pin);
                 record(fmt::format("aux{}", pin), on);
             }
         }
@@ -748,9 +769,9 @@ struct GrblSimulator::Impl {
         std::vector<GrblFault> hit;
         for (size_t i = 0; i < opt.faults.size(); ++i) {
             const auto& f = opt.faults[i];
-            bool match = f.line ? f.line == line_no
-                                : clean.find(f.match) != std::string::npos &&
-                                      ++match_counts[i] == f.nth;
+            bool match =
+                f.line ? f.line == line_no
+                       : clean.find(f.match) != std::string::npos && ++match_counts[i] == f.nth;
             if (match) hit.push_back(f);
         }
         return hit;
@@ -767,8 +788,12 @@ struct GrblSimulator::Impl {
         auto faults = faults_for(s);
         for (const auto& f : faults) {
             switch (f.kind) {
-                case GrblFault::Kind::Drop: drop_connection(); return;
-                case GrblFault::Kind::Garbage: raw_write("\x01\xfe#%\x7f\xc3garbage\x02\r\n"); break;
+                case GrblFault::Kind::Drop:
+                    drop_connection();
+                    return;
+                case GrblFault::Kind::Garbage:
+                    raw_write("\x01\xfe#%\x7f\xc3garbage\x02\r\n");
+                    break;
                 case GrblFault::Kind::Error:
                     latched = opt.error_latch ? f.code : 0;
                     emit(fmt::format("error:{}", f.code));
@@ -778,7 +803,8 @@ struct GrblSimulator::Impl {
                     stall_until = now + std::chrono::duration_cast<Clock::duration>(
                                             std::chrono::duration<double>(f.seconds));
                     break;
-                default: break;
+                default:
+                    break;
             }
         }
         execute(s, faults, now);
@@ -854,7 +880,8 @@ struct GrblSimulator::Impl {
     void read_fd(int& fd, bool socket, Clock::time_point now) {
         char buf[512];
         for (;;) {
-            ssize_t r = socket ? ::recv(fd, buf, sizeof buf, MSG_DONTWAIT) : ::read(fd, buf, sizeof buf);
+            ssize_t r =
+                socket ? ::recv(fd, buf, sizeof buf, MSG_DONTWAIT) : ::read(fd, buf, sizeof buf);
             if (r > 0) {
                 on_bytes(buf, static_cast<size_t>(r), now);
                 continue;
@@ -930,16 +957,34 @@ GrblSimulator::GrblSimulator(GrblSimulatorOptions options) : impl_(std::make_uni
     for (const auto& a : options.axes) {
         auto i = kAxisOrder.find(a.letter);
         if (i == std::string_view::npos)
-            throw InputError("--axes", fmt::format("'{}' is not a GRBL axis letter (XYZABC)", a.letter));
+            throw InputError("--axes",
+                             fmt::format("'{}' is not a GRBL axis letter (XYZABC)", a.letter));
         highest = std::max(highest, i);
     }
     s.letters = std::string(kAxisOrder.substr(0, highest + 1));
     s.K = options.time_scale;
-    s.settings = {{0, 10},   {1, 25},  {2, 0},    {3, 0},  {4, 0},   {5, 0},    {6, 0},
-                  {10, options.report_wpos ? 0.0 : 1.0},    {11, 0.010}, {12, 0.002},
-                  {13, 0},   {20, 0},  {21, 0},   {22, options.homing_enabled ? 1.0 : 0.0},
-                  {23, 0},   {24, 100}, {25, options.homing_seek_deg_per_min}, {26, 250},
-                  {27, options.homing_pulloff_deg}, {30, 1000}, {31, 0},  {32, 0}};
+    s.settings = {{0, 10},
+                  {1, 25},
+                  {2, 0},
+                  {3, 0},
+                  {4, 0},
+                  {5, 0},
+                  {6, 0},
+                  {10, options.report_wpos ? 0.0 : 1.0},
+                  {11, 0.010},
+                  {12, 0.002},
+                  {13, 0},
+                  {20, 0},
+                  {21, 0},
+                  {22, options.homing_enabled ? 1.0 : 0.0},
+                  {23, 0},
+                  {24, 100},
+                  {25, options.homing_seek_deg_per_min},
+                  {26, 250},
+                  {27, options.homing_pulloff_deg},
+                  {30, 1000},
+                  {31, 0},
+                  {32, 0}};
     SimulatedAxis fallback;
     s.phys_off.assign(s.n(), fallback.start_offset_deg);
     for (size_t i = 0; i < s.n(); ++i) {
@@ -995,7 +1040,9 @@ std::string GrblSimulator::pty_path() const {
     return impl_->opt.pty_link.empty() ? impl_->slave_path : impl_->opt.pty_link;
 }
 
-int GrblSimulator::tcp_port() const { return impl_->port; }
+int GrblSimulator::tcp_port() const {
+    return impl_->port;
+}
 
 std::string GrblSimulator::tcp_address() const {
     return fmt::format("tcp:127.0.0.1:{}", impl_->port);

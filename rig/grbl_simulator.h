@@ -18,10 +18,10 @@ namespace btf {
 /// One simulated axis, in degrees (GRBL's "mm" are the rig's degrees).
 struct SimulatedAxis {
     char letter = 'X';
-    double steps_per_deg = 80;          ///< $100..
-    double max_rate_deg_per_min = 3600; ///< $110..
-    double accel_deg_per_s2 = 90;       ///< $120..
-    double travel_deg = 720;            ///< $130..
+    double steps_per_deg = 80;           ///< $100..
+    double max_rate_deg_per_min = 3600;  ///< $110..
+    double accel_deg_per_s2 = 90;        ///< $120..
+    double travel_deg = 720;             ///< $130..
     /// Where the axis really sits at power-up, measured from its home position (what homing
     /// has to travel to find the switch).
     double start_offset_deg = 5;
@@ -63,14 +63,14 @@ struct GrblSimulatorOptions {
     double homing_pulloff_deg = 1;          ///< $27
     int rx_buffer_bytes = 128;              ///< serial receive buffer (GRBL 1.1: 128)
     int planner_blocks = 16;
-    bool report_wpos = false;          ///< $10=0: WPos + WCO instead of MPos
-    std::vector<double> work_offset;   ///< G54 offset per axis (for WPos/G90 without G53)
-    bool error_latch = true;           ///< grblHAL: repeat an error until a blank line/$/reset
+    bool report_wpos = false;         ///< $10=0: WPos + WCO instead of MPos
+    std::vector<double> work_offset;  ///< G54 offset per axis (for WPos/G90 without G53)
+    bool error_latch = true;          ///< grblHAL: repeat an error until a blank line/$/reset
     std::string banner = "GrblHAL 1.1f ['$' or '$HELP' for help]";
-    bool pty = true;          ///< serve a pseudo-terminal
-    std::string pty_link;     ///< optional symlink to the pty slave
-    bool tcp = false;         ///< serve TCP on 127.0.0.1
-    int tcp_port = 0;         ///< 0: any free port
+    bool pty = true;       ///< serve a pseudo-terminal
+    std::string pty_link;  ///< optional symlink to the pty slave
+    bool tcp = false;      ///< serve TCP on 127.0.0.1
+    int tcp_port = 0;      ///< 0: any free port
     std::vector<GrblFault> faults;
 };
 
@@ -89,7 +89,7 @@ struct SimulatedOutputEvent {
 };
 
 class GrblSimulator {
-public:
+  public:
     /// Opens the pty/TCP endpoints and starts the controller thread. Throws btf::Error.
     explicit GrblSimulator(GrblSimulatorOptions options);
     ~GrblSimulator();  ///< stops the thread, closes the endpoints, removes the pty link
@@ -110,7 +110,7 @@ public:
     long lines_received() const;
     int connections_dropped() const;
 
-private:
+  private:
     struct Impl;
     std::unique_ptr<Impl> impl_;
 };

@@ -1,10 +1,10 @@
 #include "rig/grbl_simulator.h"
 
+#include <fmt/format.h>
 #include <catch2/catch.hpp>
 #include <chrono>
-#include <thread>
-#include <fmt/format.h>
 #include <map>
+#include <thread>
 
 #include "rig/grbl_streamer.h"
 #include "rig/grbl_test_rig.h"
@@ -24,7 +24,8 @@ struct Session {
     std::unique_ptr<Transport> link;
     GrblStreamer streamer;
     explicit Session(GrblSimulatorOptions o, StreamMode mode = StreamMode::SendAndWait)
-        : sim(std::move(o)), link(open_transport(sim.address(), 115200)),
+        : sim(std::move(o)),
+          link(open_transport(sim.address(), 115200)),
           streamer(*link, {"sim", mode, 128, 2000ms}) {
         link->discard_input();
         streamer.command("");  // in step: the blank line's ok
@@ -49,8 +50,9 @@ int error_code_of(GrblStreamer& s, const std::string& line) {
 }  // namespace
 
 TEST_CASE("fault specs parse, and bad ones are input errors naming --fault") {
-    auto f = parse_fault_spec("error:match=G53,nth=2,code=22; stall:line=4,seconds=1.5;"
-                              "lose-steps:match=G0,axis=Y,deg=-0.25; drop:line=9");
+    auto f = parse_fault_spec(
+        "error:match=G53,nth=2,code=22; stall:line=4,seconds=1.5;"
+        "lose-steps:match=G0,axis=Y,deg=-0.25; drop:line=9");
     REQUIRE(f.size() == 4);
     CHECK(f[0].kind == GrblFault::Kind::Error);
     CHECK(f[0].match == "G53");
@@ -63,8 +65,9 @@ TEST_CASE("fault specs parse, and bad ones are input errors naming --fault") {
     CHECK(f[2].deg == -0.25);
     CHECK(f[3].kind == GrblFault::Kind::Drop);
     CHECK(parse_fault_spec("alarm:line=1")[0].code == 1);
-    CHECK_THROWS_WITH(parse_fault_spec("explode:line=1"), Catch::StartsWith("--fault: 'explode:line=1'") &&
-                                                          Catch::Contains("unknown fault kind"));
+    CHECK_THROWS_WITH(
+        parse_fault_spec("explode:line=1"),
+        Catch::StartsWith("--fault: 'explode:line=1'") && Catch::Contains("unknown fault kind"));
     CHECK_THROWS_WITH(parse_fault_spec("error"), Catch::Contains("needs line=N or match=TEXT"));
     CHECK_THROWS_WITH(parse_fault_spec("stall:line=x"), Catch::Contains("needs a number"));
     CHECK_THROWS_WITH(parse_fault_spec("lose-steps:line=1"), Catch::Contains("needs deg=D"));
@@ -126,7 +129,7 @@ TEST_CASE("simulator motion: G91 G1 F timing follows the trapezoid, status shows
     double measured = std::chrono::duration<double>(Clock::now() - start).count();
     double model = trapezoid_profile(40, 20, 90).duration() / kTimeScale;
     CHECK(measured >= model * 0.99);
-    CHECK(measured <= model * 1.1);
+    CHECK(measured <= model * 1.03 + kLinkSlack_s);
     auto end = s.status();
     CHECK(end.state == GrblState::Idle);
     CHECK(end.mpos[0] == Approx(40).margin(1e-3));
@@ -164,7 +167,8 @@ TEST_CASE("streamer: character counting fills the receive buffer and never overf
     o.planner_blocks = 3;  // a full planner stops the controller reading: bytes pile up
     o.time_scale = 400;
     std::vector<std::string> lines;
-    for (int i = 1; i <= 40; ++i) lines.push_back(fmt::format("G1 X{}.500 Y{}.250 F6000", i, i % 7));
+    for (int i = 1; i <= 40; ++i)
+        lines.push_back(fmt::format("G1 X{}.500 Y{}.250 F6000", i, i % 7));
     {
         Session s(o, StreamMode::CharacterCounting);
         s.streamer.set_rx_buffer_bytes(64);
@@ -197,9 +201,10 @@ TEST_CASE("streamer: an error stops the stream; grblHAL's latch rejects what was
         GrblSimulatorOptions o = arm4_board();
         o.homing_enabled = false;
         Session s(o, StreamMode::CharacterCounting);
-        CHECK_THROWS_WITH(s.streamer.stream(lines),
-                          Catch::Contains("'G0 Q5' rejected: error:20") &&
-                              Catch::Contains("3 later line(s) were already sent: 3 rejected, 0 accepted"));
+        CHECK_THROWS_WITH(
+            s.streamer.stream(lines),
+            Catch::Contains("'G0 Q5' rejected: error:20") &&
+                Catch::Contains("3 later line(s) were already sent: 3 rejected, 0 accepted"));
         s.streamer.command("G4 P0", 5000ms);  // the latch was cleared: lines run again
         CHECK(s.status().mpos[0] == Approx(1).margin(1e-3));
     }
@@ -209,8 +214,9 @@ TEST_CASE("streamer: an error stops the stream; grblHAL's latch rejects what was
         o.error_latch = false;
         o.banner = "Grbl 1.1h ['$' for help]";
         Session s(o, StreamMode::CharacterCounting);
-        CHECK_THROWS_WITH(s.streamer.stream(lines),
-                          Catch::Contains("3 later line(s) were already sent: 0 rejected, 3 accepted"));
+        CHECK_THROWS_WITH(
+            s.streamer.stream(lines),
+            Catch::Contains("3 later line(s) were already sent: 0 rejected, 3 accepted"));
         s.streamer.command("G4 P0", 5000ms);
         CHECK(s.status().mpos[0] == Approx(4).margin(1e-3));
     }

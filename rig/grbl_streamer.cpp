@@ -7,7 +7,9 @@ namespace btf {
 namespace {
 using std::chrono::milliseconds;
 
-double seconds(milliseconds ms) { return static_cast<double>(ms.count()) / 1000.0; }
+double seconds(milliseconds ms) {
+    return static_cast<double>(ms.count()) / 1000.0;
+}
 }  // namespace
 
 GrblStreamer::GrblStreamer(Transport& transport, Options options)
@@ -27,9 +29,13 @@ void GrblStreamer::send_line(const std::string& line) {
     pending_.push_back(Pending{line, line.size() + 1, false, 0, {}});
 }
 
-void GrblStreamer::send_async(const std::string& line) { send_line(line); }
+void GrblStreamer::send_async(const std::string& line) {
+    send_line(line);
+}
 
-void GrblStreamer::realtime(char c) { transport_.write(std::string_view(&c, 1)); }
+void GrblStreamer::realtime(char c) {
+    transport_.write(std::string_view(&c, 1));
+}
 
 void GrblStreamer::dispatch(const std::string& text) {
     ++lines_received_;
@@ -131,8 +137,8 @@ bool GrblStreamer::pump_watched(Clock::time_point deadline, const std::function<
 
 void GrblStreamer::throw_command_error(const Pending& p, const std::string& suffix) {
     clear_error_latch();
-    throw GrblCommandError(fmt::format("{}: '{}' rejected: error:{} ({}){}", options_.name,
-                                       p.line, p.error, grbl_error_text(p.error), suffix),
+    throw GrblCommandError(fmt::format("{}: '{}' rejected: error:{} ({}){}", options_.name, p.line,
+                                       p.error, grbl_error_text(p.error), suffix),
                            p.error, p.line);
 }
 
@@ -142,8 +148,8 @@ GrblReply GrblStreamer::command(const std::string& line, milliseconds timeout) {
     send_line(line);
     if (!pump(Clock::now() + timeout, [&] { return pending_.empty(); })) {
         pending_.clear();
-        throw GrblLinkError(fmt::format("{}: no reply to '{}' within {:.1f} s", options_.name,
-                                        line, seconds(timeout)),
+        throw GrblLinkError(fmt::format("{}: no reply to '{}' within {:.1f} s", options_.name, line,
+                                        seconds(timeout)),
                             GrblLinkError::Kind::Timeout);
     }
     Pending p = std::move(finished_.back());
@@ -159,8 +165,8 @@ void GrblStreamer::wait_all(milliseconds timeout) {
         if (!pump(Clock::now() + timeout, [&] { return pending_.size() < before; })) {
             std::string line = pending_.front().line;
             pending_.clear();
-            throw GrblLinkError(fmt::format("{}: no reply to '{}' within {:.1f} s",
-                                            options_.name, line, seconds(timeout)),
+            throw GrblLinkError(fmt::format("{}: no reply to '{}' within {:.1f} s", options_.name,
+                                            line, seconds(timeout)),
                                 GrblLinkError::Kind::Timeout);
         }
     }
@@ -188,16 +194,16 @@ void GrblStreamer::enqueue(const std::string& line) {
         return;
     }
     if (line.size() + 1 > static_cast<size_t>(options_.rx_buffer_bytes))
-        throw Error(fmt::format("{}: line '{}' is longer than the controller's {}-byte "
-                                "receive buffer",
-                                options_.name, line, options_.rx_buffer_bytes));
+        throw Error(
+            fmt::format("{}: line '{}' is longer than the controller's {}-byte "
+                        "receive buffer",
+                        options_.name, line, options_.rx_buffer_bytes));
     while (!pending_.empty() &&
            bytes_in_flight() + line.size() + 1 > static_cast<size_t>(options_.rx_buffer_bytes)) {
         size_t before = pending_.size();
         if (!pump(Clock::now() + options_.reply_timeout, [&] { return pending_.size() < before; }))
             throw GrblLinkError(fmt::format("{}: no reply to '{}' within {:.1f} s", options_.name,
-                                            pending_.front().line,
-                                            seconds(options_.reply_timeout)),
+                                            pending_.front().line, seconds(options_.reply_timeout)),
                                 GrblLinkError::Kind::Timeout);
     }
     for (const auto& f : finished_)
@@ -214,9 +220,10 @@ void GrblStreamer::stream(const std::vector<std::string>& lines) {
     for (const auto& line : lines) {
         if (options_.mode == StreamMode::CharacterCounting &&
             line.size() + 1 > static_cast<size_t>(options_.rx_buffer_bytes))
-            throw Error(fmt::format("{}: line '{}' is longer than the controller's {}-byte "
-                                    "receive buffer",
-                                    options_.name, line, options_.rx_buffer_bytes));
+            throw Error(
+                fmt::format("{}: line '{}' is longer than the controller's {}-byte "
+                            "receive buffer",
+                            options_.name, line, options_.rx_buffer_bytes));
         auto fits = [&] {
             if (options_.mode == StreamMode::SendAndWait) return pending_.empty();
             return bytes_in_flight() + line.size() + 1 <=
@@ -226,10 +233,10 @@ void GrblStreamer::stream(const std::vector<std::string>& lines) {
             size_t before = pending_.size();
             if (!pump(Clock::now() + options_.reply_timeout,
                       [&] { return pending_.size() < before; }))
-                throw GrblLinkError(fmt::format("{}: no reply to '{}' within {:.1f} s",
-                                                options_.name, pending_.front().line,
-                                                seconds(options_.reply_timeout)),
-                                    GrblLinkError::Kind::Timeout);
+                throw GrblLinkError(
+                    fmt::format("{}: no reply to '{}' within {:.1f} s", options_.name,
+                                pending_.front().line, seconds(options_.reply_timeout)),
+                    GrblLinkError::Kind::Timeout);
         }
         bool failed = false;
         for (const auto& f : finished_) failed |= f.error != 0;

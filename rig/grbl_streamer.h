@@ -23,35 +23,35 @@ enum class StreamMode { SendAndWait, CharacterCounting };
 
 /// A line the controller rejected with error:N.
 class GrblCommandError : public Error {
-public:
+  public:
     GrblCommandError(const std::string& message, int code, std::string line)
         : Error(message), code_(code), line_(std::move(line)) {}
     int code() const { return code_; }
     const std::string& line() const { return line_; }
 
-private:
+  private:
     int code_;
     std::string line_;
 };
 
 /// The controller raised ALARM:N.
 class GrblAlarmError : public Error {
-public:
+  public:
     GrblAlarmError(const std::string& message, int code) : Error(message), code_(code) {}
     int code() const { return code_; }
 
-private:
+  private:
     int code_;
 };
 
 /// The link failed: no reply in time, the peer hung up, or the controller reset by itself.
 class GrblLinkError : public Error {
-public:
+  public:
     enum class Kind { Timeout, HangUp, Reset };
     GrblLinkError(const std::string& message, Kind kind) : Error(message), kind_(kind) {}
     Kind kind() const { return kind_; }
 
-private:
+  private:
     Kind kind_;
 };
 
@@ -63,7 +63,7 @@ struct GrblReply {
 };
 
 class GrblStreamer {
-public:
+  public:
     using Clock = std::chrono::steady_clock;
     using Listener = std::function<void(const GrblLine&)>;
 
@@ -132,7 +132,7 @@ public:
     const std::string& last_message() const { return last_message_; }
     size_t in_flight() const { return pending_.size(); }
 
-private:
+  private:
     struct Pending {
         std::string line;
         size_t bytes = 0;

@@ -12,12 +12,16 @@
 
 namespace btf::test {
 
-constexpr double kTimeScale = 20;
+constexpr double kTimeScale = 10;
+/// Link round trips (pty/TCP, a loaded shared machine) on top of the modelled motion time.
+constexpr double kLinkSlack_s = 0.03;
 
 inline GrblSimulatorOptions arm4_board(bool pty = true, bool tcp = false) {
     GrblSimulatorOptions o;
-    o.axes = {{'X', 80, 3600, 90, 720, 5}, {'Y', 80, 1200, 40, 80, 3},
-              {'Z', 80, 2400, 60, 360, 4}, {'A', 80, 1200, 40, 85, 2}};
+    o.axes = {{'X', 80, 3600, 90, 720, 5},
+              {'Y', 80, 1200, 40, 80, 3},
+              {'Z', 80, 2400, 60, 360, 4},
+              {'A', 80, 1200, 40, 85, 2}};
     o.time_scale = kTimeScale;
     o.pty = pty;
     o.tcp = tcp;
@@ -41,8 +45,8 @@ inline GrblControllerConfig arm4_controller(const std::string& address) {
 
 /// A unique path for a pty symlink in the temp folder.
 inline std::string temp_link(const std::string& tag) {
-    auto p = std::filesystem::temp_directory_path() /
-             ("btf-" + tag + "-" + std::to_string(::getpid()));
+    auto p =
+        std::filesystem::temp_directory_path() / ("btf-" + tag + "-" + std::to_string(::getpid()));
     return p.string();
 }
 

@@ -63,7 +63,9 @@ std::vector<GrblController*> RigDriver::controllers() {
     return v;
 }
 
-GrblController& RigDriver::controller_of(Axis axis) { return *controllers_[board_of_[size_t(axis)]]; }
+GrblController& RigDriver::controller_of(Axis axis) {
+    return *controllers_[board_of_[size_t(axis)]];
+}
 
 void RigDriver::connect() {
     known_.reset();
@@ -98,9 +100,10 @@ AxisPositions RigDriver::position() {
 void RigDriver::move_to(const AxisPositions& target) {
     for (auto& c : controllers_)
         if (!c->positions_trusted())
-            throw Error(fmt::format("{}: positions are not trusted after a connect, reset or "
-                                    "alarm: home first (btf rig home), or pass --trust-position",
-                                    c->config().name));
+            throw Error(
+                fmt::format("{}: positions are not trusted after a connect, reset or "
+                            "alarm: home first (btf rig home), or pass --trust-position",
+                            c->config().name));
     AxisPositions from = known_ ? *known_ : position();
     // Start every board first, then wait: boards move at the same time.
     std::vector<double> expected(controllers_.size(), -1);

@@ -33,7 +33,7 @@ std::vector<GrblControllerConfig> controller_configs(const RigModel& rig,
                                                      const RigDriverOptions& options);
 
 class RigDriver {
-public:
+  public:
     RigDriver(RigModel rig, RigDriverOptions options = {});
 
     void connect();
@@ -55,7 +55,7 @@ public:
     /// The board an axis is wired to.
     GrblController& controller_of(Axis axis);
 
-private:
+  private:
     RigModel rig_;
     std::vector<std::unique_ptr<GrblController>> controllers_;
     std::array<size_t, kAxisCount> board_of_{};

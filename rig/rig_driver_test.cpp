@@ -64,7 +64,7 @@ TEST_CASE("the built-in arm4 rig against its simulated board: home, move, trigge
     double measured = std::chrono::duration<double>(Clock::now() - start).count();
     double model = move_time(rig, from, target) / kTimeScale;
     CHECK(measured >= model * 0.99);
-    CHECK(measured <= model * 1.08);  // a single move: one round trip of overhead
+    CHECK(measured <= model * 1.03 + kLinkSlack_s);
     auto p = driver.position();
     for (Axis a : kAllAxes) CHECK(p[a] == Approx(target[a]).margin(1e-3));
     driver.trigger();
@@ -95,9 +95,9 @@ TEST_CASE("a rig spread over two boards (pty and TCP): a move goes to both and w
     driver.home();
 
     AxisPositions target;
-    target[Axis::Turntable] = 90;     // main: 90 deg at 60 deg/s
+    target[Axis::Turntable] = 90;  // main: 90 deg at 60 deg/s
     target[Axis::CameraTilt] = 10;
-    target[Axis::LightAzimuth] = 300; // arm: 300 deg at 40 deg/s, the longer move
+    target[Axis::LightAzimuth] = 300;  // arm: 300 deg at 40 deg/s, the longer move
     target[Axis::LightTilt] = 70;
     auto start = Clock::now();
     driver.move_to(target);
@@ -106,9 +106,10 @@ TEST_CASE("a rig spread over two boards (pty and TCP): a move goes to both and w
     std::vector<double> main_delta{90, 10}, arm_delta{300, 70};
     std::vector<AxisDynamics> main_dyn{d[0], d[1]}, arm_dyn{d[2], d[3]};
     double slowest = std::max(coordinated_move_time(main_delta, main_dyn),
-                              coordinated_move_time(arm_delta, arm_dyn)) / kTimeScale;
+                              coordinated_move_time(arm_delta, arm_dyn)) /
+                     kTimeScale;
     CHECK(measured >= slowest * 0.99);
-    CHECK(measured <= slowest * 1.08);
+    CHECK(measured <= slowest * 1.03 + kLinkSlack_s);
     CHECK(sim_b.machine_position()[0] == Approx(300).margin(1e-3));
     CHECK(sim_a.machine_position()[0] == Approx(90).margin(1e-3));
     auto p = driver.position();

@@ -44,8 +44,8 @@ std::string axis_lines(const RigModel& rig, const AxisPositions& p) {
     std::string s;
     for (Axis a : kAllAxes) {
         const AxisSpec& spec = rig.axis(a);
-        s += fmt::format("  {:<14} {:>9.3f} deg  ({} {}, range [{:g}, {:g}])\n", axis_name(a),
-                         p[a], spec.controller, spec.letter, spec.min_deg, spec.max_deg);
+        s += fmt::format("  {:<14} {:>9.3f} deg  ({} {}, range [{:g}, {:g}])\n", axis_name(a), p[a],
+                         spec.controller, spec.letter, spec.min_deg, spec.max_deg);
     }
     return s;
 }
@@ -57,11 +57,12 @@ std::string rig_status(RigDriver& driver) {
     for (GrblController* c : driver.controllers()) {
         c->connect();
         const auto& b = c->banner();
-        out += fmt::format("controller {} at {}: {} {}{}, state {}, positions {}\n",
-                           c->config().name, c->config().address, b ? b->firmware : "GRBL",
-                           b ? b->version : "", c->version_info().empty() ? "" : " [" + c->version_info() + "]",
-                           controller_state_name(c->state()),
-                           c->positions_trusted() ? "trusted" : "not trusted (home first)");
+        out +=
+            fmt::format("controller {} at {}: {} {}{}, state {}, positions {}\n", c->config().name,
+                        c->config().address, b ? b->firmware : "GRBL", b ? b->version : "",
+                        c->version_info().empty() ? "" : " [" + c->version_info() + "]",
+                        controller_state_name(c->state()),
+                        c->positions_trusted() ? "trusted" : "not trusted (home first)");
         auto mismatches = c->check_settings();
         if (mismatches.empty()) out += "  settings match the rig\n";
         for (const auto& m : mismatches) out += "  settings mismatch: " + m.describe() + "\n";
@@ -80,8 +81,8 @@ std::string GotoReport::describe() const {
     return fmt::format(
         "moved {} -> {} (estimated {:.2f} s)\nview  {} (off by {:.3f} deg)\nlight {} (off by "
         "{:.3f} deg)\n",
-        to_string(from), to_string(reached), estimated_s, achieved.view.to_string(),
-        view_error_deg, achieved.light.to_string(), light_error_deg);
+        to_string(from), to_string(reached), estimated_s, achieved.view.to_string(), view_error_deg,
+        achieved.light.to_string(), light_error_deg);
 }
 
 GotoReport rig_goto(RigDriver& driver, const ViewLight& target) {

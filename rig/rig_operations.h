@@ -27,8 +27,8 @@ std::string rig_home(RigDriver& driver);
 
 struct GotoReport {
     AxisPositions from, to, reached;
-    ViewLight achieved;        ///< forward kinematics of the reached axes
-    double estimated_s = 0;    ///< coordinated-move estimate
+    ViewLight achieved;      ///< forward kinematics of the reached axes
+    double estimated_s = 0;  ///< coordinated-move estimate
     double view_error_deg = 0, light_error_deg = 0;
     std::string describe() const;
 };

@@ -33,7 +33,9 @@ int remaining_ms(Clock::time_point deadline) {
     return static_cast<int>(std::min<long long>(left.count(), std::numeric_limits<int>::max()));
 }
 
-std::string errno_text() { return std::strerror(errno); }
+std::string errno_text() {
+    return std::strerror(errno);
+}
 
 }  // namespace
 
@@ -199,30 +201,39 @@ namespace {
 
 speed_t termios_speed(int baud) {
     switch (baud) {
-        case 9600: return B9600;
-        case 19200: return B19200;
-        case 38400: return B38400;
-        case 57600: return B57600;
-        case 115200: return B115200;
-        case 230400: return B230400;
-        case 460800: return B460800;
-        case 921600: return B921600;
-        default: return B0;
+        case 9600:
+            return B9600;
+        case 19200:
+            return B19200;
+        case 38400:
+            return B38400;
+        case 57600:
+            return B57600;
+        case 115200:
+            return B115200;
+        case 230400:
+            return B230400;
+        case 460800:
+            return B460800;
+        case 921600:
+            return B921600;
+        default:
+            return B0;
     }
 }
 
 class TermiosTransport : public FdTransport {
-public:
+  public:
     TermiosTransport(std::string address, int fd) : FdTransport(std::move(address), fd) {}
 };
 
 class SerialPortTransport : public FdTransport {
-public:
+  public:
     SerialPortTransport(std::string address, sp_port* port, int fd)
         : FdTransport(std::move(address), fd), port_(port) {}
     ~SerialPortTransport() override { SerialPortTransport::release_fd(); }
 
-protected:
+  protected:
     void release_fd() override {
         if (port_) {
             sp_close(port_);
@@ -232,12 +243,12 @@ protected:
         fd_ = -1;
     }
 
-private:
+  private:
     sp_port* port_ = nullptr;
 };
 
 class TcpTransport : public FdTransport {
-public:
+  public:
     TcpTransport(std::string address, int fd) : FdTransport(std::move(address), fd) {}
 };
 
@@ -321,9 +332,15 @@ std::vector<SerialPortInfo> list_serial_ports() {
         const char* d = sp_get_port_description(ports[i]);
         info.description = d ? d : "";
         switch (sp_get_port_transport(ports[i])) {
-            case SP_TRANSPORT_USB: info.transport = "usb"; break;
-            case SP_TRANSPORT_BLUETOOTH: info.transport = "bluetooth"; break;
-            default: info.transport = "native"; break;
+            case SP_TRANSPORT_USB:
+                info.transport = "usb";
+                break;
+            case SP_TRANSPORT_BLUETOOTH:
+                info.transport = "bluetooth";
+                break;
+            default:
+                info.transport = "native";
+                break;
         }
         out.push_back(std::move(info));
     }
@@ -385,9 +402,12 @@ std::unique_ptr<Transport> open_transport(const std::string& address, int baud,
                                           std::chrono::milliseconds connect_timeout) {
     ControllerAddress a = parse_controller_address(address);
     switch (a.kind) {
-        case AddressKind::Tcp: return open_tcp(a.host, a.port, connect_timeout);
-        case AddressKind::Pty: return open_termios(a.path, baud);
-        case AddressKind::Serial: break;
+        case AddressKind::Tcp:
+            return open_tcp(a.host, a.port, connect_timeout);
+        case AddressKind::Pty:
+            return open_termios(a.path, baud);
+        case AddressKind::Serial:
+            break;
     }
     return open_serial_port(a.path, baud);
 }

@@ -21,7 +21,7 @@ struct ReadResult {
 
 /// A bidirectional byte link read line by line. Not thread-safe; one owner at a time.
 class Transport {
-public:
+  public:
     virtual ~Transport() = default;
     /// Writes all bytes; throws btf::Error if the link is gone or the write stalls.
     virtual void write(std::string_view bytes) = 0;
@@ -39,7 +39,7 @@ public:
 /// A transport over a POSIX file descriptor (serial device, pty, socket): poll/read/write and
 /// the line assembly shared by the backends.
 class FdTransport : public Transport {
-public:
+  public:
     ~FdTransport() override;
     void write(std::string_view bytes) override;
     ReadResult read_line(std::chrono::milliseconds timeout) override;
@@ -48,7 +48,7 @@ public:
     bool is_open() const override { return fd_ >= 0; }
     const std::string& address() const override { return address_; }
 
-protected:
+  protected:
     FdTransport(std::string address, int fd) : address_(std::move(address)), fd_(fd) {}
     /// Backends that own the descriptor elsewhere (libserialport) release it here.
     virtual void release_fd();
@@ -57,7 +57,7 @@ protected:
     std::string address_;
     int fd_ = -1;
 
-private:
+  private:
     bool take_line(std::string& line);
     std::string buffer_;
     bool last_was_cr_ = false;

@@ -32,7 +32,9 @@ struct PtyPair {
     ~PtyPair() {
         if (master >= 0) ::close(master);
     }
-    void send(const std::string& s) const { REQUIRE(::write(master, s.data(), s.size()) == (ssize_t)s.size()); }
+    void send(const std::string& s) const {
+        REQUIRE(::write(master, s.data(), s.size()) == (ssize_t)s.size());
+    }
     std::string receive() const {
         char buf[256];
         for (int i = 0; i < 100; ++i) {
@@ -55,15 +57,18 @@ TEST_CASE("parse_controller_address: tcp, serial paths, ptys and bad input") {
     CHECK(v6.host == "::1");
     CHECK(v6.port == 23);
     CHECK(parse_controller_address("/dev/ttyUSB0").kind == AddressKind::Serial);
-    CHECK_THROWS_WITH(parse_controller_address("tcp:host:0"), Catch::Contains("port must be 1..65535"));
-    CHECK_THROWS_WITH(parse_controller_address("tcp:host"), Catch::Contains("expected tcp:HOST:PORT"));
+    CHECK_THROWS_WITH(parse_controller_address("tcp:host:0"),
+                      Catch::Contains("port must be 1..65535"));
+    CHECK_THROWS_WITH(parse_controller_address("tcp:host"),
+                      Catch::Contains("expected tcp:HOST:PORT"));
     CHECK_THROWS_WITH(parse_controller_address("COM3"), Catch::Contains("address 'COM3'"));
 
     PtyPair pty;
     CHECK(is_pseudo_terminal(pty.slave));
     CHECK(parse_controller_address(pty.slave).kind == AddressKind::Pty);
     // Through a symlink, as `btf rig simulate --pty-link` publishes it.
-    auto link = std::filesystem::temp_directory_path() / ("btf-pty-link-" + std::to_string(getpid()));
+    auto link =
+        std::filesystem::temp_directory_path() / ("btf-pty-link-" + std::to_string(getpid()));
     std::filesystem::remove(link);
     std::filesystem::create_symlink(pty.slave, link);
     CHECK(parse_controller_address(link.string()).kind == AddressKind::Pty);
