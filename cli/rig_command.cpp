@@ -28,8 +28,8 @@ struct RigOptions {
     bool no_homing = false, wpos = false;
 };
 
-RigDriver make_driver(const RigOptions& o, bool ignore_settings) {
-    RigDriverOptions d;
+GrblRig make_driver(const RigOptions& o, bool ignore_settings) {
+    GrblRigOptions d;
     for (const auto& c : o.controllers) d.addresses.insert(parse_controller_override(c));
     d.mode = o.char_counting ? StreamMode::CharacterCounting : StreamMode::SendAndWait;
     d.ignore_settings_mismatch = ignore_settings || o.ignore_settings;
@@ -38,7 +38,7 @@ RigDriver make_driver(const RigOptions& o, bool ignore_settings) {
     d.timing.reply_timeout = std::chrono::milliseconds(static_cast<long>(o.reply_timeout_s * 1000));
     if (!(o.connect_wait_s >= 0)) throw InputError("--connect-wait", "must be >= 0");
     d.timing.banner_wait = std::chrono::milliseconds(static_cast<long>(o.connect_wait_s * 1000));
-    return RigDriver(load_rig(o.rig), d);
+    return GrblRig(load_rig(o.rig), d);
 }
 
 void add_common(CLI::App* cmd, RigOptions& o) {
@@ -69,7 +69,7 @@ void run_ports() {
 void run_goto(const RigOptions& o) {
     ViewLight target{parse_direction_arg(o.view, "--view"),
                      parse_direction_arg(o.light, "--light")};
-    RigDriver driver = make_driver(o, false);
+    GrblRig driver = make_driver(o, false);
     driver.connect();
     if (o.home) driver.home();
     fmt::print("{}", rig_goto(driver, target).describe());
@@ -145,14 +145,14 @@ void setup_rig(CLI::App& app, const GlobalOptions& g) {
         "status", "Connect, check settings against the rig, report state and positions");
     add_common(status, *o);
     status->callback([o] {
-        RigDriver d = make_driver(*o, true);
+        GrblRig d = make_driver(*o, true);
         fmt::print("{}", rig_status(d));
     });
 
     CLI::App* home = rig->add_subcommand("home", "Home every controller ($H)");
     add_common(home, *o);
     home->callback([o] {
-        RigDriver d = make_driver(*o, false);
+        GrblRig d = make_driver(*o, false);
         fmt::print("{}", rig_home(d));
     });
 

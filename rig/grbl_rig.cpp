@@ -1,4 +1,4 @@
-#include "rig/rig_driver.h"
+#include "rig/grbl_rig.h"
 
 #include <fmt/format.h>
 
@@ -14,7 +14,7 @@ std::pair<std::string, std::string> parse_controller_override(const std::string&
 }
 
 std::vector<GrblControllerConfig> controller_configs(const RigModel& rig,
-                                                     const RigDriverOptions& options) {
+                                                     const GrblRigOptions& options) {
     for (const auto& [name, address] : options.addresses)
         if (!rig.controller(name)) {
             std::string known;
@@ -49,7 +49,7 @@ std::vector<GrblControllerConfig> controller_configs(const RigModel& rig,
     return out;
 }
 
-RigDriver::RigDriver(RigModel rig, RigDriverOptions options) : rig_(std::move(rig)) {
+GrblRig::GrblRig(RigModel rig, GrblRigOptions options) : rig_(std::move(rig)) {
     for (auto& c : controller_configs(rig_, options))
         controllers_.push_back(std::make_unique<GrblController>(std::move(c)));
     for (Axis a : kAllAxes)
@@ -57,38 +57,59 @@ RigDriver::RigDriver(RigModel rig, RigDriverOptions options) : rig_(std::move(ri
             if (controllers_[i]->config().name == rig_.axis(a).controller) board_of_[size_t(a)] = i;
 }
 
-std::vector<GrblController*> RigDriver::controllers() {
+std::vector<GrblController*> GrblRig::controllers() {
     std::vector<GrblController*> v;
     for (auto& c : controllers_) v.push_back(c.get());
     return v;
 }
 
-GrblController& RigDriver::controller_of(Axis axis) {
+GrblController& GrblRig::controller_of(Axis axis) {
     return *controllers_[board_of_[size_t(axis)]];
 }
 
-void RigDriver::connect() {
+void GrblRig::connect() {
     known_.reset();
     for (auto& c : controllers_) c->connect();
 }
 
-void RigDriver::disconnect() {
+void GrblRig::disconnect() {
     for (auto& c : controllers_) c->disconnect();
     known_.reset();
 }
 
-void RigDriver::home() {
-    for (auto& c : controllers_) c->home();
+void GrblRig::reconnect() {
+    disconnect();
+    connect();
+}
+
+void GrblRig::home() {
+    for (auto& c : controllers_) {
+        if (c->state() == ControllerState::Disconnected) c->connect();
+        if (c->state() == ControllerState::Alarm || c->state() == ControllerState::Init)
+            c->soft_reset();
+        c->home();
+    }
     known_ = position();
 }
 
-bool RigDriver::positions_trusted() const {
+std::string GrblRig::description() const {
+    std::string s;
+    for (const auto& c : controllers_) {
+        const auto& b = c->banner();
+        s += fmt::format("{}{}: {} at {} ({})", s.empty() ? "" : "; ", c->config().name,
+                         b ? b->firmware + " " + b->version : "GRBL", c->config().address,
+                         controller_state_name(c->state()));
+    }
+    return s;
+}
+
+bool GrblRig::positions_trusted() const {
     for (const auto& c : controllers_)
         if (!c->positions_trusted()) return false;
     return !controllers_.empty();
 }
 
-AxisPositions RigDriver::position() {
+AxisPositions GrblRig::position() {
     AxisPositions p;
     std::vector<std::map<char, double>> per_board;
     for (auto& c : controllers_) per_board.push_back(c->position());
@@ -97,7 +118,7 @@ AxisPositions RigDriver::position() {
     return p;
 }
 
-void RigDriver::move_to(const AxisPositions& target) {
+void GrblRig::move_to(const AxisPositions& target) {
     for (auto& c : controllers_)
         if (!c->positions_trusted())
             throw Error(
@@ -129,20 +150,20 @@ void RigDriver::move_to(const AxisPositions& target) {
     known_ = target;
 }
 
-void RigDriver::trigger() {
+void GrblRig::trigger() {
     for (auto& c : controllers_)
         if (c->config().trigger != TriggerKind::None) c->trigger();
 }
 
-void RigDriver::feed_hold() {
+void GrblRig::feed_hold() {
     for (auto& c : controllers_) c->feed_hold();
 }
 
-void RigDriver::resume() {
+void GrblRig::resume() {
     for (auto& c : controllers_) c->resume();
 }
 
-void RigDriver::soft_reset() {
+void GrblRig::soft_reset() {
     for (auto& c : controllers_) c->soft_reset();
     known_.reset();
 }

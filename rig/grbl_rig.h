@@ -1,6 +1,11 @@
-// Drives a whole rig through its GRBL controllers: one GrblController per board named in the
+// A whole rig driven through its GRBL controllers: one GrblController per board named in the
 // rig model, each axis sent to its board by letter. A move goes to every board whose axes
 // change and waits for all of them; positions come back as AxisPositions.
+//
+// Errors, for callers that recover (the capture runner): GrblLinkError (hang-up, silence,
+// unexpected reset) and GrblAlarmError are recoverable by reconnect() + home(); so is a
+// position check failure after a move (btf::Error mentioning re-homing). GrblCommandError (a
+// rejected line) and a settings mismatch are not: they need a person.
 #pragma once
 
 #include <map>
@@ -14,7 +19,7 @@
 
 namespace btf {
 
-struct RigDriverOptions {
+struct GrblRigOptions {
     /// Controller addresses that replace the rig file's (`--controller NAME=ADDRESS`).
     std::map<std::string, std::string> addresses;
     StreamMode mode = StreamMode::SendAndWait;
@@ -30,15 +35,21 @@ std::pair<std::string, std::string> parse_controller_override(const std::string&
 /// The controller configurations for a rig: its axes grouped by board, addresses overridden.
 /// Throws InputError for an override naming no controller of the rig.
 std::vector<GrblControllerConfig> controller_configs(const RigModel& rig,
-                                                     const RigDriverOptions& options);
+                                                     const GrblRigOptions& options);
 
-class RigDriver {
+class GrblRig {
   public:
-    RigDriver(RigModel rig, RigDriverOptions options = {});
+    GrblRig(RigModel rig, GrblRigOptions options = {});
 
     void connect();
     void disconnect();
+    /// Drops every link and connects again (positions are untrusted until home()).
+    void reconnect();
+    /// Connects boards that are not connected, resets those in Alarm (a hard-limit alarm
+    /// ignores everything until a reset), then homes every board.
     void home();
+    /// "main: grblHAL 1.1f at /dev/pts/3 (Idle); arm: ..." for logs.
+    std::string description() const;
     /// Moves every axis to `target` (boards in parallel) and waits for all of them.
     void move_to(const AxisPositions& target);
     /// Actual axis positions, read from the controllers.

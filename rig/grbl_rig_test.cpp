@@ -1,4 +1,4 @@
-#include "rig/rig_driver.h"
+#include "rig/grbl_rig.h"
 
 #include <catch2/catch.hpp>
 #include <chrono>
@@ -12,8 +12,8 @@ using Clock = std::chrono::steady_clock;
 
 namespace {
 
-RigDriverOptions fast_options() {
-    RigDriverOptions o;
+GrblRigOptions fast_options() {
+    GrblRigOptions o;
     o.timing = arm4_controller("");
     return o;
 }
@@ -26,7 +26,7 @@ TEST_CASE("controller overrides parse and must name a controller of the rig") {
     CHECK(address == "tcp:127.0.0.1:2000");
     CHECK_THROWS_WITH(parse_controller_override("main"), Catch::Contains("expected NAME=ADDRESS"));
     RigModel rig = load_rig("arm4");
-    RigDriverOptions o;
+    GrblRigOptions o;
     o.addresses["side"] = "/dev/ttyUSB1";
     CHECK_THROWS_WITH(controller_configs(rig, o),
                       Catch::Contains("rig 'arm4' has no controller 'side' (known: main)"));
@@ -46,9 +46,9 @@ TEST_CASE("the built-in arm4 rig against its simulated board: home, move, trigge
     GrblSimulatorOptions so = simulator_for_rig(rig, "main");
     so.time_scale = kTimeScale;
     GrblSimulator sim(so);
-    RigDriverOptions o = fast_options();
+    GrblRigOptions o = fast_options();
     o.addresses["main"] = sim.address();
-    RigDriver driver(rig, o);
+    GrblRig driver(rig, o);
     driver.connect();
     CHECK_FALSE(driver.positions_trusted());
     driver.home();
@@ -87,9 +87,9 @@ TEST_CASE("a rig spread over two boards (pty and TCP): a move goes to both and w
     b.pty = false;
     b.tcp = true;
     GrblSimulator sim_a(a), sim_b(b);
-    RigDriverOptions o = fast_options();
+    GrblRigOptions o = fast_options();
     o.addresses = {{"main", sim_a.address()}, {"arm", sim_b.address()}};
-    RigDriver driver(rig, o);
+    GrblRig driver(rig, o);
     REQUIRE(driver.controllers().size() == 2);
     driver.connect();
     driver.home();
@@ -117,4 +117,33 @@ TEST_CASE("a rig spread over two boards (pty and TCP): a move goes to both and w
     driver.trigger();  // only main has a trigger
     CHECK(sim_a.output_events().size() == 2);
     CHECK(sim_b.output_events().empty());
+}
+
+TEST_CASE("rig recovery as the capture runner does it: reconnect and home after faults") {
+    RigModel rig = load_rig("arm4");
+    GrblSimulatorOptions so = simulator_for_rig(rig, "main");
+    so.time_scale = kTimeScale;
+    so.pty_link = temp_link("rig-recover");
+    so.faults = parse_fault_spec("alarm:match=G53,nth=1,code=1; drop:match=G53,nth=3");
+    GrblSimulator sim(so);
+    GrblRigOptions o = fast_options();
+    o.addresses["main"] = sim.address();
+    GrblRig driver(rig, o);
+    driver.home();  // connects on demand
+    CHECK_THAT(driver.description(), Catch::StartsWith("main: grblHAL 1.1f at " + so.pty_link));
+    AxisPositions a;
+    a[Axis::Turntable] = 90;
+    a[Axis::CameraTilt] = 30;
+    CHECK_THROWS_AS(driver.move_to(a), GrblAlarmError);
+    CHECK_FALSE(driver.positions_trusted());
+    driver.home();  // resets the hard-limit lock, homes
+    driver.move_to(a);
+    AxisPositions b = a;
+    b[Axis::LightTilt] = 40;
+    CHECK_THROWS_AS(driver.move_to(b), GrblLinkError);  // the board dropped the link
+    driver.reconnect();
+    CHECK_FALSE(driver.positions_trusted());
+    driver.home();
+    driver.move_to(b);
+    CHECK(driver.position()[Axis::LightTilt] == Approx(40).margin(1e-3));
 }
