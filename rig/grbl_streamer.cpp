@@ -64,12 +64,14 @@ void GrblStreamer::dispatch(const std::string& text) {
             return;
         case GrblLineKind::Banner: {
             banner_ = l.banner;
-            size_t lost = pending_.size();
-            pending_.clear();
             if (expect_banner_) {
+                // A reset we asked for: begin_reset() already dropped the lines it cut off;
+                // lines sent since are answered after the banner.
                 expect_banner_ = false;
                 return;
             }
+            size_t lost = pending_.size();
+            pending_.clear();
             throw GrblLinkError(
                 fmt::format("{}: the controller reset unexpectedly ('{}'){}; positions are "
                             "no longer trusted",
@@ -152,6 +154,9 @@ GrblReply GrblStreamer::command(const std::string& line, milliseconds timeout) {
                                         seconds(timeout)),
                             GrblLinkError::Kind::Timeout);
     }
+    if (finished_.empty())
+        throw GrblLinkError(fmt::format("{}: the reply to '{}' was lost", options_.name, line),
+                            GrblLinkError::Kind::Reset);
     Pending p = std::move(finished_.back());
     finished_.clear();
     if (p.error) throw_command_error(p, "");
