@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "rig/grbl_controller.h"
+#include "rig/grbl_rig.h"
 #include "rig/grbl_simulator.h"
 #include "rig/grbl_streamer.h"
 #include "rig/motion.h"
@@ -30,11 +31,7 @@ double seconds_since(Clock::time_point t) {
 }
 
 GrblSimulatorOptions board(bool tcp, double time_scale) {
-    GrblSimulatorOptions o;
-    o.axes = {{'X', 80, 3600, 90, 720, 5},
-              {'Y', 80, 1200, 40, 80, 3},
-              {'Z', 80, 2400, 60, 360, 4},
-              {'A', 80, 1200, 40, 85, 2}};
+    GrblSimulatorOptions o = simulator_for_rig(load_rig("arm4"), "main");
     o.homing_enabled = false;
     o.time_scale = time_scale;
     o.pty = !tcp;
@@ -79,12 +76,9 @@ double timing_ratio(bool tcp) {
     const double K = 10;
     GrblSimulatorOptions o = board(tcp, K);
     GrblSimulator sim(o);
-    GrblControllerConfig c;
-    c.address = sim.address();
-    c.axes = {{"turntable", 'X', 80, 3600, 90, -360, 360, 0},
-              {"camera_tilt", 'Y', 80, 1200, 40, 0, 80, 0},
-              {"light_azimuth", 'Z', 80, 2400, 60, 0, 360, 0},
-              {"light_tilt", 'A', 80, 1200, 40, 0, 85, 0}};
+    GrblRigOptions ro;
+    ro.addresses["main"] = sim.address();
+    GrblControllerConfig c = controller_configs(load_rig("arm4"), ro).at(0);
     c.banner_wait = 200ms;
     c.trust_position = true;
     GrblController ctl(c);
