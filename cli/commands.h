@@ -11,6 +11,8 @@ struct GlobalOptions {
     bool quiet = false;
 };
 
+/// `btf render`: simulated captures (cli/render_command.cpp).
+void setup_render(CLI::App& app, const GlobalOptions& g);
 /// btf dataset info|verify|import|export (acquisition/).
 void setup_dataset(CLI::App& app, const GlobalOptions& g);
 
