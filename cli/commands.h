@@ -16,7 +16,7 @@ void setup_render(CLI::App& app, const GlobalOptions& g);
 /// btf dataset info|verify|import|export (acquisition/).
 void setup_dataset(CLI::App& app, const GlobalOptions& g);
 
-/// btf rig ports|status|home|goto|simulate (rig/: GRBL drivers and the simulated controller).
+/// btf rig show|ports|status|home|goto|simulate (rig/: GRBL drivers and the simulated controller).
 void setup_rig(CLI::App& app, const GlobalOptions& g);
 
 
