@@ -60,15 +60,9 @@ Pca fit_pca(const DataTensor& D, int k) {
     const SymmetricEigen e = symmetric_eigen(Eigen::Map<Eigen::MatrixXd>(G.data(), N, N));
     Pca pca;
     pca.k = k;
-    pca.coeff.resize(N, k);
-    std::vector<float> W(size_t(k) * N);  // Λ^-½ Eᵀ
-    for (int q = 0; q < k; ++q) {
-        const double sigma = std::sqrt(std::max(e.values[q], 0.0));
-        for (int j = 0; j < N; ++j) {
-            W[size_t(q) * N + j] = sigma > 0 ? float(e.vectors(j, q) / sigma) : 0.0f;
-            pca.coeff(j, q) = float(e.vectors(j, q) * sigma);
-        }
-    }
+    const GramFactors f = gram_factors(e, k);
+    const std::vector<float>& W = f.whiten;
+    pca.coeff = f.coefficients.transpose();
     pca.basis = FloatBuffer(size_t(k) * P);
     tbb::enumerable_thread_specific<KernelScratch> scratch;
     tbb::parallel_for(size_t(0), D.block_count(), [&](size_t b) {

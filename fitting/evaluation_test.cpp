@@ -30,14 +30,18 @@ DatasetTensor measure(const std::vector<Direction>& views, const std::vector<Dir
     return d;
 }
 
+TensorTexture fitted(const DatasetTensor& train, int rv, int rl) {
+    TuckerOptions o;
+    o.ranks = TuckerRanks{rv, rl, 0};
+    DataTensor copy = train.tensor;
+    return fit_tensor_texture(copy, train.views, train.lights, o);
+}
+
 }  // namespace
 
 TEST_CASE("Evaluation at the training samples: exact baselines, PCA at equal storage") {
     DatasetTensor train = measure(ring_set(30, 6, 60, 8, 0), ring_set(40, 5, 70, 6, 10));
-    TuckerOptions o;
-    o.ranks = TuckerRanks{4, 3, 0};
-    DataTensor copy = train.tensor;
-    const TensorTexture model = fit_tensor_texture(copy, train.views, train.lights, o);
+    const TensorTexture model = fitted(train, 4, 3);
     const Evaluation e = evaluate_model(model, train, &train);
     REQUIRE(e.methods.size() == 4);
     CHECK(e.samples.size() == 15 * 12);
@@ -59,10 +63,7 @@ TEST_CASE("Evaluation at the training samples: exact baselines, PCA at equal sto
 
 TEST_CASE("Held-out directions: a full-rank model synthesises exactly the blend") {
     DatasetTensor train = measure(ring_set(30, 6, 60, 8, 0), ring_set(40, 5, 70, 6, 10));
-    TuckerOptions o;
-    o.ranks = TuckerRanks{15, 12, 0};
-    DataTensor copy = train.tensor;
-    const TensorTexture model = fit_tensor_texture(copy, train.views, train.lights, o);
+    const TensorTexture model = fitted(train, 15, 12);
     // Novel directions between and beyond the samples.
     const DatasetTensor test = measure(ring_set(20, 3, 75, 4, 17), ring_set(55, 3, 80, 2, 33));
     const Evaluation e = evaluate_model(model, test, &train);

@@ -112,6 +112,21 @@ SymmetricEigen symmetric_eigen(const Eigen::MatrixXd& G) {
     return e;
 }
 
+GramFactors gram_factors(const SymmetricEigen& e, int k) {
+    const int n = int(e.vectors.rows());
+    GramFactors f;
+    f.whiten.resize(size_t(k) * n);
+    f.coefficients.resize(k, n);
+    for (int q = 0; q < k; ++q) {
+        const double sigma = std::sqrt(std::max(e.values[q], 0.0));
+        for (int j = 0; j < n; ++j) {
+            f.whiten[size_t(q) * n + j] = sigma > 0 ? float(e.vectors(j, q) / sigma) : 0.0f;
+            f.coefficients(q, j) = float(e.vectors(j, q) * sigma);
+        }
+    }
+    return f;
+}
+
 int rank_for_energy(const Eigen::VectorXd& values, double energy) {
     if (!(energy > 0 && energy <= 1))
         throw InputError("--energy", fmt::format("{} is not in (0, 1]", energy));
@@ -207,15 +222,9 @@ TuckerModel fit_tucker(const DataTensor& D, const TuckerOptions& options, FitRep
         const SymmetricEigen ep = symmetric_eigen(K);
         model.spectrum_pixel = ep.values;
         discarded += tail_sum(ep.values, rp);
-        std::vector<float> W(size_t(rp) * M);
-        model.Z.resize(rp, M);
-        for (int q = 0; q < rp; ++q) {
-            const double sigma = std::sqrt(std::max(ep.values[q], 0.0));
-            for (int k = 0; k < M; ++k) {
-                W[size_t(q) * M + k] = sigma > 0 ? float(ep.vectors(k, q) / sigma) : 0.0f;
-                model.Z(q, k) = float(ep.vectors(k, q) * sigma);
-            }
-        }
+        GramFactors f = gram_factors(ep, rp);
+        const std::vector<float>& W = f.whiten;
+        model.Z = std::move(f.coefficients);
         model.U_pixel = FloatBuffer(size_t(rp) * P);
         tbb::enumerable_thread_specific<KernelScratch> scratch;
         tbb::parallel_for(size_t(0), ranges.size(), [&](size_t i) {

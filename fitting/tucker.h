@@ -84,6 +84,16 @@ struct SymmetricEigen {
 };
 SymmetricEigen symmetric_eigen(const Eigen::MatrixXd& G);
 
+/// For the leading k eigenpairs (λ_q, e_q) of the Gram matrix of n rows X: `whiten`
+/// = Λ^-½ Eᵀ (k × n, row-major), mapping X to k orthonormal rows, and `coefficients`
+/// = Λ^½ Eᵀ (k × n), the weights that rebuild each row of X from those: X ≈ coefficientsᵀ ·
+/// (whiten · X).
+struct GramFactors {
+    std::vector<float> whiten;
+    Eigen::MatrixXf coefficients;
+};
+GramFactors gram_factors(const SymmetricEigen& e, int k);
+
 /// Smallest rank whose leading eigenvalues hold at least `energy` of the total (>= 1).
 int rank_for_energy(const Eigen::VectorXd& values, double energy);
 
