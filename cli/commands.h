@@ -14,5 +14,11 @@ struct GlobalOptions {
 /// btf dataset info|verify|import|export (acquisition/).
 void setup_dataset(CLI::App& app, const GlobalOptions& g);
 
+/// btf fit | synth | basis | eval (fitting/).
+void setup_fit(CLI::App& app, const GlobalOptions& g);
+void setup_synth(CLI::App& app, const GlobalOptions& g);
+void setup_basis(CLI::App& app, const GlobalOptions& g);
+void setup_eval(CLI::App& app, const GlobalOptions& g);
+
 
 }  // namespace btf::cli

@@ -18,6 +18,10 @@ int main(int argc, char** argv) {
     btf::cli::GlobalOptions global;
     app.add_flag("-q,--quiet", global.quiet, "No progress output on stderr");
     btf::cli::setup_dataset(app, global);
+    btf::cli::setup_fit(app, global);
+    btf::cli::setup_synth(app, global);
+    btf::cli::setup_basis(app, global);
+    btf::cli::setup_eval(app, global);
 
 
     try {

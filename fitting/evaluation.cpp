@@ -232,6 +232,16 @@ Evaluation evaluate_model(const TensorTexture& model, const DatasetTensor& test,
     return ev;
 }
 
+bool same_samples(const TensorTexture& model, const DatasetTensor& data) {
+    auto same = [](const std::vector<Direction>& a, const std::vector<Direction>& b) {
+        if (a.size() != b.size()) return false;
+        for (size_t i = 0; i < a.size(); ++i)
+            if (a[i].angle_to(b[i]).value > 1e-6) return false;
+        return true;
+    };
+    return same(model.views, data.views) && same(model.lights, data.lights);
+}
+
 std::string format_evaluation(const Evaluation& e, bool per_sample) {
     std::string out;
     if (per_sample) {

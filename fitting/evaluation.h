@@ -48,6 +48,10 @@ struct EvaluationOptions {
 Evaluation evaluate_model(const TensorTexture& model, const DatasetTensor& test,
                           const DatasetTensor* train, const EvaluationOptions& options = {});
 
+/// True when the dataset was sampled at exactly the model's directions (same counts, each
+/// within 1e-6 rad): the images the model was (presumably) fitted on.
+bool same_samples(const TensorTexture& model, const DatasetTensor& data);
+
 /// The summary table (and one line per sample when asked), as printed by `btf eval`.
 std::string format_evaluation(const Evaluation& e, bool per_sample);
 

@@ -1,0 +1,85 @@
+// btf fit: learn a TensorTexture model from a dataset folder.
+#include <fmt/format.h>
+
+#include <chrono>
+#include <filesystem>
+#include <memory>
+
+#include "acquisition/dataset.h"
+#include "cli/commands.h"
+#include "core/error.h"
+#include "fitting/cli_parse.h"
+#include "fitting/dataset_tensor.h"
+#include "fitting/ttex.h"
+
+namespace btf::cli {
+
+namespace {
+
+struct FitOptions {
+    std::string dataset, output, ranks;
+    double energy = 0.999;
+    int hooi = 0, max_iterations = 100;
+    double tolerance = 1e-4;
+};
+
+void run_fit(const FitOptions& o, const GlobalOptions& g) {
+    const Dataset dataset = read_dataset(o.dataset);
+    DatasetTensor data = load_dataset_tensor(dataset, g.quiet);
+    TuckerOptions options;
+    if (!o.ranks.empty()) options.ranks = parse_ranks(o.ranks);
+    options.energy = o.energy;
+    options.hooi_sweeps = o.hooi;
+    options.completion_tolerance = o.tolerance;
+    options.completion_max_iterations = o.max_iterations;
+    const auto t0 = std::chrono::steady_clock::now();
+    const TensorTexture model =
+        fit_tensor_texture(data.tensor, std::move(data.views), std::move(data.lights), options);
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    write_ttex(o.output, model);
+    const FitStatistics& s = model.stats;
+    const TuckerModel& t = model.tucker;
+    fmt::print("fitted {} views x {} lights of {}x{}x{} in {:.2f} s: ranks ({}, {}{})\n",
+               model.views.size(), model.lights.size(), model.width, model.height,
+               model.channels, seconds, t.view_rank(), t.light_rank(),
+               t.pixel_truncated() ? fmt::format(", {}", t.pixel_rank()) : "");
+    if (s.missing > 0)
+        fmt::print("completed {} missing samples in {} fits (last change {:.2e})\n", s.missing,
+                   s.completion_iterations, s.completion_change);
+    fmt::print("relative error {:.3e}, RMSE {:.4g}, PSNR {:.2f} dB (peak {:.4g})\n",
+               s.data_energy > 0 ? std::sqrt(s.residual_energy / s.data_energy) : 0.0, s.rmse,
+               s.psnr_db, s.peak);
+    fmt::print("wrote {} ({:.1f} MB, {:.1f}x smaller than the images)\n", o.output,
+               double(std::filesystem::file_size(o.output)) / 1e6,
+               double(model.views.size() * model.lights.size() * model.pixels()) /
+                   double(t.stored_values()));
+}
+
+}  // namespace
+
+void setup_fit(CLI::App& app, const GlobalOptions& g) {
+    auto o = std::make_shared<FitOptions>();
+    CLI::App* cmd = app.add_subcommand("fit", "Learn a TensorTexture model from a dataset");
+    cmd->add_option("--dataset", o->dataset, "Dataset folder")->required();
+    cmd->add_option("-o,--output", o->output, "Model file to write (.ttex)")->required();
+    auto* ranks = cmd->add_option("--ranks", o->ranks,
+                                  "View,light[,pixel] ranks (default: chosen by --energy)");
+    cmd->add_option("--energy", o->energy,
+                    "Fraction of each mode's energy to keep when choosing ranks")
+        ->capture_default_str()
+        ->excludes(ranks);
+    cmd->add_option("--hooi", o->hooi, "HOOI refinement sweeps after the ST-HOSVD")
+        ->capture_default_str()
+        ->check(CLI::NonNegativeNumber);
+    cmd->add_option("--completion-tolerance", o->tolerance,
+                    "Stop filling missing samples when they change by less than this")
+        ->capture_default_str()
+        ->check(CLI::PositiveNumber);
+    cmd->add_option("--completion-iterations", o->max_iterations,
+                    "At most this many fits when filling missing samples")
+        ->capture_default_str()
+        ->check(CLI::PositiveNumber);
+    cmd->callback([o, &g] { run_fit(*o, g); });
+}
+
+}  // namespace btf::cli
