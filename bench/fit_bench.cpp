@@ -18,7 +18,9 @@
 
 #include "fitting/block_kernels.h"
 #include "fitting/data_tensor.h"
+#include "fitting/synthesis.h"
 #include "fitting/tucker.h"
+#include "rig/sampling.h"
 
 using namespace btf;
 using Clock = std::chrono::steady_clock;
@@ -111,31 +113,61 @@ int main(int argc, char** argv) {
     options.ranks = TuckerRanks{12, 8, 0};
     FitReport report;
     TuckerModel model;
+    std::vector<double> pass[3];
     for (int i = 0; i < repeats; ++i) {
+        model = TuckerModel();  // the basis is allocated (page faults included) in every fit
         t0 = Clock::now();
         model = fit_tucker(D, options, &report);
         fits.push_back(seconds_since(t0));
+        pass[0].push_back(report.seconds_view);
+        pass[1].push_back(report.seconds_light);
+        pass[2].push_back(report.seconds_basis);
     }
     const double read_s = median(reads), fit_s = median(fits);
     std::printf("read once (parallel sum of squares): median %.1f ms (%.1f GB/s)\n", read_s * 1e3,
                 bytes / read_s / 1e9);
     std::printf("fit ST-HOSVD ranks (12,8): median %.1f ms = %.2f x one read (target <= 7)\n",
                 fit_s * 1e3, fit_s / read_s);
+    // Useful flops per pass (symmetric Grams counted once per pair).
+    const double P = double(D.pixels());
+    const double flop[3] = {double(V) * (V + 1) / 2 * L * P * 2,
+                            (12.0 * V * L + double(L) * (L + 1) / 2 * 12) * P * 2,
+                            (12.0 * V * L + 8.0 * L * 12) * P * 2};
+    const char* names[3] = {"view Gram", "view projection + light Gram",
+                            "view + light projection (basis)"};
+    for (int k = 0; k < 3; ++k)
+        std::printf("  pass %d, %s: median %.1f ms, %.0f GFLOP/s\n", k + 1, names[k],
+                    median(pass[k]) * 1e3, flop[k] / median(pass[k]) / 1e9);
     std::printf("  residual ||D-D^||^2/||D||^2 = %.4e\n",
                 report.residual_energy / report.data_energy);
 
-    // Synthesis from interpolation-free coefficient rows.
+    // Synthesis at random directions over the sampled cap: interpolation + contraction.
     {
-        std::vector<float> out(D.pixels());
+        const Sampling sampling = load_sampling("tensortextures-777");
+        TensorTexture tt;
+        tt.width = tt.height = size;
+        tt.channels = 3;
+        tt.channel_layout = "RGB";
+        for (const SampleDirection& s : sampling.views) tt.views.push_back(s.direction);
+        for (const SampleDirection& s : sampling.lights) tt.lights.push_back(s.direction);
+        tt.tucker = std::move(model);
+        const Synthesizer synth(tt);
+        std::mt19937 rng(5);
+        std::uniform_real_distribution<double> theta(0, 75), phi(0, 360);
+        std::vector<float> out(tt.pixels());
         std::vector<double> frames;
-        for (int i = 0; i < 50; ++i) {
-            const int v = i % V, l = (i * 7) % L;
+        for (int i = 0; i < 200; ++i) {
+            const Direction v = Direction::from_spherical(Degrees(theta(rng)), Degrees(phi(rng)));
+            const Direction l = Direction::from_spherical(Degrees(theta(rng)), Degrees(phi(rng)));
             t0 = Clock::now();
-            model.reconstruct(v, l, out.data());
+            synth.render(v, l, out.data());
             frames.push_back(seconds_since(t0));
         }
-        std::printf("synthesis (one thread, %zu basis values): median %.2f ms/frame\n",
-                    model.basis.size(), median(frames) * 1e3);
+        const double basis_mb = double(tt.tucker.basis.size()) * 4.0 / 1e6;
+        std::printf("synthesis 256^2 RGB at ranks (12,8), random directions: median %.2f ms/frame "
+                    "(target <= 3; basis %.1f MB read once = %.1f GB/s)\n",
+                    median(frames) * 1e3, basis_mb, basis_mb / 1e3 / median(frames));
+        model = std::move(tt.tucker);
     }
 
     // numpy baseline on the same data.

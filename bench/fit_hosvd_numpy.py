@@ -35,12 +35,13 @@ def main():
     path = sys.argv[1]
     V, L, P, rv, rl, repeats = (int(a) for a in sys.argv[2:8])
     D = np.fromfile(path, dtype=np.float32).reshape(V, L, P)
+    Dv = D.reshape(V, L * P)
+    total = sum(float(np.dot(Dv[v].astype(np.float64), Dv[v].astype(np.float64))) for v in range(V))
     for _ in range(repeats):
         t0 = time.perf_counter()
         Uv, Ul, T, wv, wl = st_hosvd(D, rv, rl)
         t1 = time.perf_counter()
-        total = float(wv.sum())
-        resid = (total - float(wl[:rl].sum())) / total
+        resid = (total - float(np.square(T, dtype=np.float64).sum())) / total
         print(f"numpy_fit_s {t1 - t0:.4f} residual_rel {resid:.6e}", flush=True)
 
 

@@ -5,6 +5,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 
 #include "core/error.h"
@@ -165,10 +166,21 @@ TuckerModel fit_tucker(const DataTensor& D, const TuckerOptions& options, FitRep
     if (given.pixel < 0)
         throw InputError("--ranks", fmt::format("pixel rank {} is negative", given.pixel));
 
+    using Clock = std::chrono::steady_clock;
+    auto t0 = Clock::now();
+    const auto lap = [&t0] {
+        const auto now = Clock::now();
+        const double s = std::chrono::duration<double>(now - t0).count();
+        t0 = now;
+        return s;
+    };
+    double times[4] = {0, 0, 0, 0};
+
     // Mode 1 (view), from D itself: one read.
     const Eigen::MatrixXd Gv = view_gram(D);
     SymmetricEigen ev = symmetric_eigen(Gv);
     const int rv = choose_rank(given.view, ev.values, options.energy, V, "view");
+    times[0] = lap();
 
     // Mode 2 (light), from D ×_view U_viewᵀ: one read.
     SymmetricEigen el = symmetric_eigen(light_gram_after_views(D, leading_transposed(ev, rv), rv));
@@ -182,6 +194,7 @@ TuckerModel fit_tucker(const DataTensor& D, const TuckerOptions& options, FitRep
         // Both modes refined: the error is ||D||² less the energy the light factor keeps.
         discarded = std::max(0.0, Gv.trace() - el.values.head(rl).sum());
     }
+    times[1] = lap();
 
     TuckerModel model;
     model.views = V;
@@ -210,6 +223,8 @@ TuckerModel fit_tucker(const DataTensor& D, const TuckerOptions& options, FitRep
         });
     }
 
+    times[2] = lap();
+
     int rp = given.pixel;
     if (rp > 0 && rp < M) {
         // Pixel-mode truncation: eigen-decompose the M × M Gram of the basis images,
@@ -236,6 +251,7 @@ TuckerModel fit_tucker(const DataTensor& D, const TuckerOptions& options, FitRep
     } else {
         rp = 0;
     }
+    times[3] = lap();
 
     if (report) {
         report->ranks = {rv, rl, rp};
@@ -246,6 +262,10 @@ TuckerModel fit_tucker(const DataTensor& D, const TuckerOptions& options, FitRep
         const double kept =
             el.values.head(rl).sum() - (rp ? tail_sum(model.spectrum_pixel, rp) : 0.0);
         report->residual_energy = std::max(0.0, Gv.trace() - kept);
+        report->seconds_view = times[0];
+        report->seconds_light = times[1];
+        report->seconds_basis = times[2];
+        report->seconds_pixel = times[3];
     }
     return model;
 }

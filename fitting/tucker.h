@@ -74,6 +74,8 @@ struct FitReport {
     size_t missing = 0;           ///< samples filled by completion
     int completion_iterations = 0;
     double completion_change = 0;  ///< last relative change of the filled samples
+    /// Wall time of the last fit's passes: view Gram, light Gram (+ HOOI), basis, pixel mode.
+    double seconds_view = 0, seconds_light = 0, seconds_basis = 0, seconds_pixel = 0;
 };
 
 /// Eigen-decomposition of a symmetric matrix, eigenvalues descending; each eigenvector's
