@@ -20,6 +20,10 @@ int main(int argc, char** argv) {
     btf::cli::setup_render(app, global);
     btf::cli::setup_dataset(app, global);
     btf::cli::setup_rig(app, global);
+    btf::cli::setup_fit(app, global);
+    btf::cli::setup_synth(app, global);
+    btf::cli::setup_basis(app, global);
+    btf::cli::setup_eval(app, global);
 
 
     try {

@@ -5,6 +5,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 
 #include "core/error.h"
@@ -112,6 +113,21 @@ SymmetricEigen symmetric_eigen(const Eigen::MatrixXd& G) {
     return e;
 }
 
+GramFactors gram_factors(const SymmetricEigen& e, int k) {
+    const int n = int(e.vectors.rows());
+    GramFactors f;
+    f.whiten.resize(size_t(k) * n);
+    f.coefficients.resize(k, n);
+    for (int q = 0; q < k; ++q) {
+        const double sigma = std::sqrt(std::max(e.values[q], 0.0));
+        for (int j = 0; j < n; ++j) {
+            f.whiten[size_t(q) * n + j] = sigma > 0 ? float(e.vectors(j, q) / sigma) : 0.0f;
+            f.coefficients(q, j) = float(e.vectors(j, q) * sigma);
+        }
+    }
+    return f;
+}
+
 int rank_for_energy(const Eigen::VectorXd& values, double energy) {
     if (!(energy > 0 && energy <= 1))
         throw InputError("--energy", fmt::format("{} is not in (0, 1]", energy));
@@ -150,10 +166,21 @@ TuckerModel fit_tucker(const DataTensor& D, const TuckerOptions& options, FitRep
     if (given.pixel < 0)
         throw InputError("--ranks", fmt::format("pixel rank {} is negative", given.pixel));
 
+    using Clock = std::chrono::steady_clock;
+    auto t0 = Clock::now();
+    const auto lap = [&t0] {
+        const auto now = Clock::now();
+        const double s = std::chrono::duration<double>(now - t0).count();
+        t0 = now;
+        return s;
+    };
+    double times[4] = {0, 0, 0, 0};
+
     // Mode 1 (view), from D itself: one read.
     const Eigen::MatrixXd Gv = view_gram(D);
     SymmetricEigen ev = symmetric_eigen(Gv);
     const int rv = choose_rank(given.view, ev.values, options.energy, V, "view");
+    times[0] = lap();
 
     // Mode 2 (light), from D ×_view U_viewᵀ: one read.
     SymmetricEigen el = symmetric_eigen(light_gram_after_views(D, leading_transposed(ev, rv), rv));
@@ -167,6 +194,7 @@ TuckerModel fit_tucker(const DataTensor& D, const TuckerOptions& options, FitRep
         // Both modes refined: the error is ||D||² less the energy the light factor keeps.
         discarded = std::max(0.0, Gv.trace() - el.values.head(rl).sum());
     }
+    times[1] = lap();
 
     TuckerModel model;
     model.views = V;
@@ -195,6 +223,8 @@ TuckerModel fit_tucker(const DataTensor& D, const TuckerOptions& options, FitRep
         });
     }
 
+    times[2] = lap();
+
     int rp = given.pixel;
     if (rp > 0 && rp < M) {
         // Pixel-mode truncation: eigen-decompose the M × M Gram of the basis images,
@@ -207,15 +237,9 @@ TuckerModel fit_tucker(const DataTensor& D, const TuckerOptions& options, FitRep
         const SymmetricEigen ep = symmetric_eigen(K);
         model.spectrum_pixel = ep.values;
         discarded += tail_sum(ep.values, rp);
-        std::vector<float> W(size_t(rp) * M);
-        model.Z.resize(rp, M);
-        for (int q = 0; q < rp; ++q) {
-            const double sigma = std::sqrt(std::max(ep.values[q], 0.0));
-            for (int k = 0; k < M; ++k) {
-                W[size_t(q) * M + k] = sigma > 0 ? float(ep.vectors(k, q) / sigma) : 0.0f;
-                model.Z(q, k) = float(ep.vectors(k, q) * sigma);
-            }
-        }
+        GramFactors f = gram_factors(ep, rp);
+        const std::vector<float>& W = f.whiten;
+        model.Z = std::move(f.coefficients);
         model.U_pixel = FloatBuffer(size_t(rp) * P);
         tbb::enumerable_thread_specific<KernelScratch> scratch;
         tbb::parallel_for(size_t(0), ranges.size(), [&](size_t i) {
@@ -227,6 +251,7 @@ TuckerModel fit_tucker(const DataTensor& D, const TuckerOptions& options, FitRep
     } else {
         rp = 0;
     }
+    times[3] = lap();
 
     if (report) {
         report->ranks = {rv, rl, rp};
@@ -237,6 +262,10 @@ TuckerModel fit_tucker(const DataTensor& D, const TuckerOptions& options, FitRep
         const double kept =
             el.values.head(rl).sum() - (rp ? tail_sum(model.spectrum_pixel, rp) : 0.0);
         report->residual_energy = std::max(0.0, Gv.trace() - kept);
+        report->seconds_view = times[0];
+        report->seconds_light = times[1];
+        report->seconds_basis = times[2];
+        report->seconds_pixel = times[3];
     }
     return model;
 }

@@ -74,6 +74,8 @@ struct FitReport {
     size_t missing = 0;           ///< samples filled by completion
     int completion_iterations = 0;
     double completion_change = 0;  ///< last relative change of the filled samples
+    /// Wall time of the last fit's passes: view Gram, light Gram (+ HOOI), basis, pixel mode.
+    double seconds_view = 0, seconds_light = 0, seconds_basis = 0, seconds_pixel = 0;
 };
 
 /// Eigen-decomposition of a symmetric matrix, eigenvalues descending; each eigenvector's
@@ -83,6 +85,16 @@ struct SymmetricEigen {
     Eigen::MatrixXd vectors;
 };
 SymmetricEigen symmetric_eigen(const Eigen::MatrixXd& G);
+
+/// For the leading k eigenpairs (λ_q, e_q) of the Gram matrix of n rows X: `whiten`
+/// = Λ^-½ Eᵀ (k × n, row-major), mapping X to k orthonormal rows, and `coefficients`
+/// = Λ^½ Eᵀ (k × n), the weights that rebuild each row of X from those: X ≈ coefficientsᵀ ·
+/// (whiten · X).
+struct GramFactors {
+    std::vector<float> whiten;
+    Eigen::MatrixXf coefficients;
+};
+GramFactors gram_factors(const SymmetricEigen& e, int k);
 
 /// Smallest rank whose leading eigenvalues hold at least `energy` of the total (>= 1).
 int rank_for_energy(const Eigen::VectorXd& values, double energy);
