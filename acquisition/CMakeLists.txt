@@ -10,13 +10,25 @@ add_library(btf_acquisition
   srgb.cpp)
 target_link_libraries(btf_acquisition PUBLIC btf_core btf_rig TBB::tbb)
 
+# The `btf capture` workflow and the simulator as a camera: kept apart so that readers of
+# datasets (fitting/) do not link Embree.
+add_library(btf_capture
+  capture_job.cpp
+  capture_session.cpp
+  simulated_camera.cpp)
+target_link_libraries(btf_capture PUBLIC btf_acquisition btf_simulator)
+
 btf_add_tests(acquisition_tests
   test_support.cpp
   bonn_import_test.cpp
+  capture_e2e_test.cpp
   capture_runner_test.cpp
   command_camera_test.cpp
   dataset_inspect_test.cpp
   dataset_test.cpp
   journal_test.cpp
   npy_export_test.cpp
-  LIBS btf_acquisition)
+  LIBS btf_capture)
+if(TARGET acquisition_tests)
+  add_dependencies(acquisition_tests btf)  # the end-to-end tests run the btf program
+endif()

@@ -327,7 +327,8 @@ Dataset open_capture_dataset(Dataset base, bool resume,
                              "or choose a new folder");
         fs::create_directories(dir / "images", ec);
         if (ec) throw InputError(dir.string(), "cannot create the dataset folder: " + ec.message());
-    } else if (!fs::exists(dir / "dataset.yaml", ec)) {
+    } else if (!fs::exists(dir / "dataset.yaml", ec) && !fs::exists(dir / "capture.yaml", ec)) {
+        // (capture.yaml without a manifest: a run killed before its first manifest write)
         throw InputError(dir.string(), "no capture to resume here (no dataset.yaml)");
     }
     // Unwritable folders are found now, not after the first (possibly hour-long) sample.

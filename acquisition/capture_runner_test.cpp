@@ -144,16 +144,6 @@ CaptureOptions quiet_options(Logged& log) {
     return o;
 }
 
-/// Every file of a finished dataset that must match byte for byte (not the journal, whose
-/// lines record the run's history).
-std::map<std::string, std::string> dataset_bytes(const fs::path& dir) {
-    std::map<std::string, std::string> out;
-    out["dataset.yaml"] = test::read_bytes(dir / "dataset.yaml");
-    for (const auto& f : fs::directory_iterator(dir / "images"))
-        out[f.path().filename().string()] = test::read_bytes(f.path());
-    return out;
-}
-
 CaptureReport capture(const fs::path& dir, bool resume, ScriptedCamera& cam, ScriptedRig* rig,
                       const CaptureOptions& o) {
     Dataset d = open_capture_dataset(base(dir), resume, o.log);
@@ -184,7 +174,7 @@ TEST_CASE("runner: render-only captures every pair, deterministic in any order")
     vo.decode_images = true;
     CHECK(verify_dataset(d, vo).complete());
     CHECK(read_journal(a).size() == 11);
-    CHECK(dataset_bytes(a) == dataset_bytes(b));  // parallel and sequential: same bytes
+    CHECK(test::dataset_bytes(a) == test::dataset_bytes(b));  // parallel and sequential: same bytes
     ImageAttributes attrs;
     read_image(a / "images/v002_l001.exr", &attrs);
     CHECK(std::get<double>(attrs.at("btf:view_theta_deg")) == Approx(30));
@@ -268,7 +258,7 @@ TEST_CASE("runner: stopped runs resume to the same bytes as an uninterrupted run
         CHECK(r2.already == size_t(stop_after));
         CHECK(r2.captured == size_t(11 - stop_after));
         CHECK(rig2.events.front() == "home");  // re-homed before moving
-        CHECK(dataset_bytes(dir) == dataset_bytes(whole));
+        CHECK(test::dataset_bytes(dir) == test::dataset_bytes(whole));
     }
 }
 
@@ -402,7 +392,7 @@ TEST_CASE("runner: resume redoes damaged files and survives a torn journal and t
     CHECK_FALSE(fs::exists(dir / "images/.v003_l002.tmp-99-0.exr"));
     CaptureReport r = run_capture(d, {}, cam2, nullptr, o);
     CHECK(r.captured == 1);
-    CHECK(dataset_bytes(dir) == dataset_bytes(whole));
+    CHECK(test::dataset_bytes(dir) == test::dataset_bytes(whole));
 }
 
 TEST_CASE("runner: no space or an unusable folder stops before any work") {

@@ -9,6 +9,7 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/yaml_fields.h"
+#include "rig/yaml_text.h"
 
 namespace btf {
 
@@ -110,36 +111,6 @@ std::string format_degrees(Degrees angle) {
 }
 
 namespace {
-
-/// A YAML double-quoted scalar.
-std::string yaml_quoted(std::string_view s) {
-    std::string out = "\"";
-    for (char c : s) {
-        switch (c) {
-            case '"':
-                out += "\\\"";
-                break;
-            case '\\':
-                out += "\\\\";
-                break;
-            case '\n':
-                out += "\\n";
-                break;
-            case '\t':
-                out += "\\t";
-                break;
-            case '\r':
-                out += "\\r";
-                break;
-            default:
-                if (static_cast<unsigned char>(c) < 0x20)
-                    out += fmt::format("\\x{:02x}", static_cast<unsigned char>(c));
-                else
-                    out += c;
-        }
-    }
-    return out + "\"";
-}
 
 /// {theta: .., phi: ..} in degrees.
 std::string angles(const Direction& d) {
@@ -287,9 +258,12 @@ Dataset read_dataset(const fs::path& dir) {
         d.width = image.required<int>("width");
         d.height = image.required<int>("height");
         d.channels = image.required<int>("channels");
-        if (d.width <= 0) image.fail("width", "must be positive");
-        if (d.height <= 0) image.fail("height", "must be positive");
-        if (d.channels <= 0 || d.channels > 4) image.fail("channels", "must be 1 to 4");
+        // 0 x 0 x 0: not known yet (a camera that reports its size with the first picture)
+        bool unknown = d.width == 0 && d.height == 0 && d.channels == 0;
+        if (d.width <= 0 && !unknown) image.fail("width", "must be positive");
+        if (d.height <= 0 && !unknown) image.fail("height", "must be positive");
+        if ((d.channels <= 0 || d.channels > 4) && !unknown)
+            image.fail("channels", "must be 1 to 4");
         image.finish();
     }
     if (top.has("summary")) top.child("summary");  // derived from the entries; not trusted
@@ -331,6 +305,7 @@ Dataset read_dataset(const fs::path& dir) {
         e.checksum = m.optional<std::string>("checksum", "");
         e.reason = m.optional<std::string>("reason", "");
         if (e.status == SampleStatus::Captured) {
+            if (d.width == 0) m.fail("status", "captured, but the image size is 0 x 0");
             if (e.file.empty()) m.fail("file", "a captured entry needs a file");
             if (e.checksum.empty()) m.fail("checksum", "a captured entry needs a checksum");
         }

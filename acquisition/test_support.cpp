@@ -38,4 +38,12 @@ std::string read_bytes(const fs::path& path) {
     return ss.str();
 }
 
+std::map<std::string, std::string> dataset_bytes(const fs::path& dir) {
+    std::map<std::string, std::string> out;
+    out["dataset.yaml"] = read_bytes(dir / "dataset.yaml");
+    for (const auto& f : fs::directory_iterator(dir / "images"))
+        out[f.path().filename().string()] = read_bytes(f.path());
+    return out;
+}
+
 }  // namespace btf::test

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <filesystem>
+#include <map>
 #include <string>
 
 #include "acquisition/dataset.h"
@@ -14,6 +15,10 @@ std::filesystem::path fresh_dir(const std::string& name);
 /// A small sampling: `views` directions on a ring at 30 degrees and `lights` at 45 degrees
 /// (plus the pole first), ids in order.
 Sampling small_sampling(int views, int lights);
+
+/// The bytes of every file of a finished dataset that must match between runs:
+/// dataset.yaml and each image (not the journal, whose lines record the run's history).
+std::map<std::string, std::string> dataset_bytes(const std::filesystem::path& dir);
 
 /// Reads a whole file as bytes.
 std::string read_bytes(const std::filesystem::path& path);

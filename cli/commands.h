@@ -13,6 +13,8 @@ struct GlobalOptions {
 
 /// btf dataset info|verify|import|export (acquisition/).
 void setup_dataset(CLI::App& app, const GlobalOptions& g);
+/// btf capture (acquisition/).
+void setup_capture(CLI::App& app, const GlobalOptions& g);
 
 
 }  // namespace btf::cli

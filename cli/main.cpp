@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
     btf::cli::GlobalOptions global;
     app.add_flag("-q,--quiet", global.quiet, "No progress output on stderr");
     btf::cli::setup_dataset(app, global);
+    btf::cli::setup_capture(app, global);
 
 
     try {

@@ -1,0 +1,180 @@
+// End-to-end: the real `btf capture` program, killed with SIGKILL at seeded points and
+// resumed, must end with the same bytes as an uninterrupted run; SIGINT stops it cleanly.
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <catch2/catch.hpp>
+
+#include <chrono>
+#include <fstream>
+#include <map>
+#include <random>
+#include <thread>
+
+#include "acquisition/dataset_inspect.h"
+#include "acquisition/test_support.h"
+#include "core/atomic_file.h"
+
+using namespace btf;
+namespace fs = std::filesystem;
+
+namespace {
+
+const std::string kBtf = std::string(BTF_BINARY_DIR) + "/bin/btf";
+
+/// Starts `btf args...` with stdout/stderr into `log`; returns its pid.
+pid_t spawn(const std::vector<std::string>& args, const fs::path& log) {
+    std::vector<std::string> all = {kBtf};
+    all.insert(all.end(), args.begin(), args.end());
+    std::vector<char*> argv;
+    for (auto& a : all) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    pid_t pid = ::fork();
+    REQUIRE(pid >= 0);
+    if (pid == 0) {
+        int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+        ::dup2(fd, 1);
+        ::dup2(fd, 2);
+        ::execv(kBtf.c_str(), argv.data());
+        ::_exit(127);
+    }
+    return pid;
+}
+
+/// Waits for the process; returns its exit status, or 128 + signal.
+int wait_for(pid_t pid) {
+    int status = 0;
+    ::waitpid(pid, &status, 0);
+    return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+int run_btf(const std::vector<std::string>& args, const fs::path& log) {
+    return wait_for(spawn(args, log));
+}
+
+size_t journal_lines(const fs::path& dir) {
+    std::ifstream in(dir / "journal.log", std::ios::binary);
+    size_t n = 0;
+    for (char c; in.get(c);) n += c == '\n';
+    return n;
+}
+
+/// Runs until the capture is set up and its journal has `lines` complete lines (plus
+/// `extra_us`), then SIGKILLs.
+/// Returns false if the run finished first.
+bool kill_at(const std::vector<std::string>& args, const fs::path& dir, size_t lines, int extra_us,
+             const fs::path& log) {
+    pid_t pid = spawn(args, log);
+    for (;;) {
+        int status;
+        if (::waitpid(pid, &status, WNOHANG) == pid) return false;
+        if (fs::exists(dir / "capture.yaml") && journal_lines(dir) >= lines) break;
+        std::this_thread::sleep_for(std::chrono::microseconds(200));
+    }
+    std::this_thread::sleep_for(std::chrono::microseconds(extra_us));
+    ::kill(pid, SIGKILL);
+    wait_for(pid);
+    return true;
+}
+
+fs::path small_sampling_file(const fs::path& dir) {
+    fs::path p = dir / "small.yaml";
+    write_file_atomically(p,
+                          "name: small\n"
+                          "views: [{theta_deg: 0, count: 1}, {theta_deg: 30, count: 4}, "
+                          "{theta_deg: 60, count: 4}]\n"
+                          "lights: [{theta_deg: 0, count: 1}, {theta_deg: 45, count: 4}]\n");
+    return p;
+}
+
+std::vector<std::string> render_args(const fs::path& sampling, const fs::path& out) {
+    return {"-q",     "capture", "--no-rig", "--sampling", sampling.string(), "--out", out.string(),
+            "--size", "32",      "--spp",    "2",          "--seed",          "7"};
+}
+
+}  // namespace
+
+TEST_CASE("e2e: render-only capture killed with SIGKILL and resumed is bit-identical") {
+    fs::path root = test::fresh_dir("e2e_kill");
+    fs::path sampling = small_sampling_file(root);
+    fs::path ref = root / "ref", dir = root / "killed", log = root / "log.txt";
+    REQUIRE(run_btf(render_args(sampling, ref), log) == 0);
+    REQUIRE(read_dataset(ref).count(SampleStatus::Captured) == 45);
+
+    // Kill points: journal line counts from a seeded generator, increasing, plus a kill
+    // before the first sample is recorded.
+    std::mt19937 rng(20261215);
+    std::vector<size_t> points = {0};
+    for (int i = 0; i < 4; ++i) points.push_back(std::uniform_int_distribution<size_t>(1, 44)(rng));
+    std::sort(points.begin(), points.end());
+    int kills = 0;
+    std::vector<std::string> resume = {"-q", "capture", "--resume", dir.string()};
+    for (size_t k = 0; k < points.size(); ++k) {
+        int extra_us = std::uniform_int_distribution<int>(0, 3000)(rng);
+        INFO("kill point " << points[k] << " + " << extra_us << " us");
+        kills +=
+            kill_at(k == 0 ? render_args(sampling, dir) : resume, dir, points[k], extra_us, log);
+    }
+    CHECK(kills >= 3);
+    REQUIRE(run_btf(resume, log) == 0);
+    Dataset d = read_dataset(dir);
+    CHECK(d.count(SampleStatus::Captured) == 45);
+    VerifyOptions vo;
+    vo.quiet = true;
+    VerifyReport v = verify_dataset(d, vo);
+    CHECK(v.complete());
+    CHECK(v.stray_files.empty());
+    CHECK(test::dataset_bytes(dir) == test::dataset_bytes(ref));
+}
+
+TEST_CASE("e2e: SIGINT stops cleanly with a resume hint; the resumed run completes") {
+    fs::path root = test::fresh_dir("e2e_sigint");
+    fs::path sampling = small_sampling_file(root);
+    fs::path dir = root / "ds", log = root / "log.txt";
+    // A slow command camera (0.05 s per picture) so the signal lands mid-run.
+    fs::path frame = root / "frame.png";
+    write_png8(frame, 4, 4, 3, std::vector<uint8_t>(48, 100));
+    std::string cmd = "sleep 0.05; cp " + frame.string() + " {path}";
+    std::vector<std::string> args = {
+        "capture",      "--no-rig", "--sampling", sampling.string(),  "--out",
+        dir.string(),   "--camera", "command",    "--camera-command", cmd,
+        "--camera-ext", "png"};
+    pid_t pid = spawn(args, log);
+    while (journal_lines(dir) < 3) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    ::kill(pid, SIGINT);
+    int rc = wait_for(pid);
+    CHECK(rc == 130);
+    std::string said = test::read_bytes(log);
+    CHECK_THAT(said, Catch::Contains("stopping after the current sample"));
+    CHECK_THAT(said, Catch::Contains("resume with: btf capture --resume " + dir.string()));
+    Dataset part = read_dataset(dir);
+    size_t done = part.count(SampleStatus::Captured);
+    CHECK(done >= 3);
+    CHECK(done < 45);
+    CHECK(done == journal_lines(dir));  // the manifest was written on the way out
+    CHECK(part.width == 4);
+
+    REQUIRE(run_btf({"-q", "capture", "--resume", dir.string()}, log) == 0);
+    Dataset d = read_dataset(dir);
+    CHECK(d.count(SampleStatus::Captured) == 45);
+    Image img = load_sample_image(d, d.entries.back());
+    CHECK(img.at(0, 0, 0) == Approx(std::pow((100 / 255.0 + 0.055) / 1.055, 2.4)).epsilon(1e-3));
+}
+
+TEST_CASE("e2e: capture input errors exit 2 with one line naming the option or file") {
+    fs::path root = test::fresh_dir("e2e_errors");
+    fs::path log = root / "log.txt";
+    CHECK(run_btf({"capture", "--no-rig", "--sampling", "nope-42", "--out", (root / "a").string()},
+                  log) == 2);
+    CHECK(run_btf({"capture", "--no-rig", "--sampling", "bonn-81", "--out", (root / "b").string(),
+                   "--surface", "coins:radius=-1"},
+                  log) == 2);
+    CHECK(run_btf({"capture", "--resume", (root / "none").string()}, log) == 2);
+    std::string said = test::read_bytes(log);
+    CHECK_THAT(said, Catch::Contains("btf: error: sampling 'nope-42'"));
+    CHECK_THAT(said, Catch::Contains("btf: error: ") && Catch::Contains("radius"));
+    CHECK_THAT(said, Catch::Contains("no capture.yaml"));
+    CHECK_FALSE(fs::exists(root / "a"));  // nothing written for a bad start
+}

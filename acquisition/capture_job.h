@@ -1,0 +1,50 @@
+// CaptureJob: everything a `btf capture` run needs to be repeated or resumed, stored as
+// DIR/capture.yaml (format btfkit.capture/1) beside the dataset, with its input files
+// (sampling or schedule) copied into DIR/inputs/ so a resume reads exactly the same bytes.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+
+#include "core/image.h"
+
+namespace btf {
+
+/// Which camera takes the pictures, and its settings.
+struct CameraSpec {
+    std::string kind = "simulated";  ///< simulated | command
+    // simulated
+    std::string surface = "coins";
+    int size = 256, spp = 4;
+    bool shadows = true;
+    // command
+    std::string command;
+    std::string extension = "jpg";
+    double timeout_s = 30;
+    bool srgb = true;
+};
+
+struct CaptureJob {
+    /// render-only: no rig, every pair of the sampling rendered in parallel.
+    bool render_only = true;
+    /// A sampling preset name, or the name of a file in DIR/inputs/ (sampling_is_file).
+    std::string sampling = "tensortextures-777";
+    bool sampling_is_file = false;
+    uint64_t seed = 1;
+    PixelFormat pixel_format = PixelFormat::Half;
+    CameraSpec camera;
+    int camera_attempts = 3;
+    bool stop_on_camera_failure = false;
+};
+
+/// capture.yaml's text.
+std::string format_capture_job(const CaptureJob& job);
+/// Reads DIR/capture.yaml strictly (InputError "capture.yaml:line: key ...").
+CaptureJob read_capture_job(const std::filesystem::path& dir);
+
+/// "half" / "float"; parse_pixel_format throws InputError(where, ...) otherwise.
+std::string pixel_format_name(PixelFormat format);
+PixelFormat parse_pixel_format(const std::string& text, const std::string& where);
+
+}  // namespace btf

@@ -1,0 +1,152 @@
+// btf capture: run a capture into a dataset folder (render-only with the simulated or an
+// external camera), or continue one with --resume. SIGINT finishes the current sample and
+// stops (a second SIGINT abandons it); SIGTERM abandons it at once. Either way the folder
+// is left consistent and the command says how to resume.
+#include <fmt/format.h>
+#include <signal.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <cstring>
+#include <memory>
+
+#include "acquisition/capture_session.h"
+#include "cli/commands.h"
+#include "core/error.h"
+
+namespace btf::cli {
+
+namespace {
+
+struct CaptureCliOptions {
+    std::string sampling, out, resume;
+    bool no_rig = false, no_shadows = false, linear = false;
+    std::string camera = "simulated", surface = "coins", camera_command, camera_ext = "jpg";
+    int size = 256, spp = 4, camera_attempts = 3;
+    double camera_timeout = 30;
+    uint64_t seed = 1;
+    std::string pixel_format = "half";
+    bool stop_on_camera_failure = false;
+};
+
+// Signal handlers can reach only globals; this is the one the capture command installs
+// for the duration of a run (lock-free atomics are async-signal-safe).
+RunControl* g_control = nullptr;
+volatile sig_atomic_t g_signal = 0;
+
+void on_signal(int sig) {
+    if (!g_control) return;
+    g_signal = sig;
+    const char* msg;
+    if (sig == SIGINT && !g_control->stop) {
+        g_control->stop = true;
+        msg = "\nbtf: stopping after the current sample (Ctrl-C again to abandon it)\n";
+    } else {
+        g_control->stop = true;
+        g_control->abandon = true;
+        msg = "\nbtf: abandoning the current sample and stopping\n";
+    }
+    ssize_t ignored = ::write(2, msg, std::strlen(msg));
+    (void)ignored;
+}
+
+/// Installs the handlers for one run and removes them afterwards.
+class SignalScope {
+  public:
+    explicit SignalScope(RunControl& control) {
+        g_control = &control;
+        struct sigaction sa {};
+        sa.sa_handler = on_signal;
+        sigemptyset(&sa.sa_mask);
+        ::sigaction(SIGINT, &sa, &old_int_);
+        ::sigaction(SIGTERM, &sa, &old_term_);
+    }
+    ~SignalScope() {
+        ::sigaction(SIGINT, &old_int_, nullptr);
+        ::sigaction(SIGTERM, &old_term_, nullptr);
+        g_control = nullptr;
+    }
+
+  private:
+    struct sigaction old_int_ {
+    }, old_term_{};
+};
+
+void run(const CaptureCliOptions& o, const GlobalOptions& g) {
+    RunControl control;
+    SessionOptions so;
+    so.quiet = g.quiet;
+    so.control = &control;
+    std::string dir = o.resume.empty() ? o.out : o.resume;
+    CaptureReport r;
+    {
+        SignalScope signals(control);
+        if (!o.resume.empty()) {
+            r = resume_capture(o.resume, so);
+        } else {
+            if (o.out.empty()) throw InputError("--out", "the dataset folder is required");
+            if (o.sampling.empty()) throw InputError("--sampling", "required with --no-rig");
+            if (!o.no_rig)
+                throw InputError("--no-rig",
+                                 "capturing on a rig needs a schedule; for a "
+                                 "render-only capture pass --no-rig");
+            CaptureJob job;
+            job.seed = o.seed;
+            job.pixel_format = parse_pixel_format(o.pixel_format, "--pixel-format");
+            job.camera.kind = o.camera;
+            job.camera.surface = o.surface;
+            job.camera.size = o.size;
+            job.camera.spp = o.spp;
+            job.camera.shadows = !o.no_shadows;
+            job.camera.command = o.camera_command;
+            job.camera.extension = o.camera_ext;
+            job.camera.timeout_s = o.camera_timeout;
+            job.camera.srgb = !o.linear;
+            job.camera_attempts = o.camera_attempts;
+            job.stop_on_camera_failure = o.stop_on_camera_failure;
+            r = start_capture(job, o.sampling, o.out, so);
+        }
+    }
+    fmt::print("{} captured in {:.1f} s ({} already there, {} missing){}\n", r.captured,
+               r.elapsed_s, r.already, r.missing,
+               r.redone ? fmt::format(", {} damaged files redone", r.redone) : "");
+    if (r.stopped) {
+        std::fprintf(stderr, "btf: capture stopped; %s\n",
+                     fmt::format("resume with: btf capture --resume {}", dir).c_str());
+        std::fflush(stdout);
+        std::exit(g_signal == SIGTERM ? 143 : 130);
+    }
+}
+
+}  // namespace
+
+void setup_capture(CLI::App& app, const GlobalOptions& g) {
+    auto o = std::make_shared<CaptureCliOptions>();
+    CLI::App* cmd = app.add_subcommand(
+        "capture", "Capture a dataset (render-only with --no-rig), or continue one with --resume");
+    cmd->add_option("--resume", o->resume, "Continue the capture in this dataset folder");
+    cmd->add_option("-o,--out", o->out, "New dataset folder");
+    cmd->add_option("--sampling", o->sampling,
+                    "Sampling preset (tensortextures-777, bonn-81) or ring-list YAML file");
+    cmd->add_flag("--no-rig", o->no_rig, "Render-only: no motion, all pairs in parallel");
+    cmd->add_option("--camera", o->camera, "simulated | command")
+        ->check(CLI::IsMember({"simulated", "command"}));
+    cmd->add_option("--surface", o->surface, "Simulated camera: surface spec (coins:seed=7, ...)");
+    cmd->add_option("--size", o->size, "Simulated camera: image width in texels");
+    cmd->add_option("--spp", o->spp, "Simulated camera: samples per texel");
+    cmd->add_flag("--no-shadows", o->no_shadows, "Simulated camera: no shadow rays");
+    cmd->add_option("--camera-command", o->camera_command,
+                    "Command camera: template with {path} {view} {light} {step}");
+    cmd->add_option("--camera-ext", o->camera_ext, "Command camera: extension of its files");
+    cmd->add_option("--camera-timeout", o->camera_timeout, "Command camera: seconds per capture");
+    cmd->add_flag("--linear", o->linear, "Command camera: files are linear (not sRGB)");
+    cmd->add_option("--camera-attempts", o->camera_attempts, "Tries per sample before missing");
+    cmd->add_flag("--stop-on-camera-failure", o->stop_on_camera_failure,
+                  "Stop the run when a sample fails every attempt (default: mark it missing)");
+    cmd->add_option("--seed", o->seed, "Seed of the simulated captures");
+    cmd->add_option("--pixel-format", o->pixel_format, "half | float EXR")
+        ->check(CLI::IsMember({"half", "float"}));
+    cmd->callback([o, &g] { run(*o, g); });
+}
+
+}  // namespace btf::cli
