@@ -6,7 +6,11 @@ add_library(btf_rig
   yaml_text.cpp
   transport.cpp
   grbl_protocol.cpp
-  grbl_streamer.cpp)
+  grbl_streamer.cpp
+  grbl_simulator.cpp
+  grbl_controller.cpp
+  rig_driver.cpp
+  rig_operations.cpp)
 target_link_libraries(btf_rig PUBLIC btf_core PkgConfig::SERIALPORT)
 
 btf_add_tests(rig_tests
@@ -16,4 +20,6 @@ btf_add_tests(rig_tests
   sampling_test.cpp
   transport_test.cpp
   grbl_protocol_test.cpp
+  grbl_controller_test.cpp
+  rig_driver_test.cpp
   LIBS btf_rig)
