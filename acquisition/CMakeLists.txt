@@ -5,6 +5,7 @@ add_library(btf_acquisition
   command_camera.cpp
   dataset.cpp
   dataset_inspect.cpp
+  grbl_capture_rig.cpp
   journal.cpp
   npy_export.cpp
   srgb.cpp)
@@ -26,6 +27,7 @@ btf_add_tests(acquisition_tests
   command_camera_test.cpp
   dataset_inspect_test.cpp
   dataset_test.cpp
+  grbl_capture_test.cpp
   journal_test.cpp
   npy_export_test.cpp
   LIBS btf_capture)

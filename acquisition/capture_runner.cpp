@@ -266,14 +266,14 @@ bool stop_requested(const CaptureOptions& o) {
 
 /// Moves to a step, recovering from rig faults by reconnecting and re-homing with back-off.
 /// nullopt: stopped on request while waiting to reconnect.
-std::optional<AxisDegrees> move_with_recovery(RigDriver& driver, const CaptureStep& s,
-                                              const CaptureOptions& o, const Dataset& d,
-                                              const std::function<void(const std::string&)>& log) {
+std::optional<AxisPositions> move_with_recovery(
+    CaptureRig& driver, const CaptureStep& s, const CaptureOptions& o, const Dataset& d,
+    const std::function<void(const std::string&)>& log) {
     double backoff = o.rig_backoff_s;
     int reconnects = 0;
     for (;;) {
         try {
-            return driver.move_to(s.axes_deg);
+            return driver.move_to(s.axes);
         } catch (const RigFault& f) {
             log(fmt::format("rig: {} (moving to view {} light {})", f.what(), s.view, s.light));
             if (!f.reconnect_safe())
@@ -427,7 +427,8 @@ CaptureReport run_capture(Dataset& d, const std::vector<CaptureStep>& steps, Cam
                     break;
                 }
                 auto t0 = Clock::now();
-                std::optional<AxisDegrees> reached = move_with_recovery(*rig->driver, s, o, d, log);
+                std::optional<AxisPositions> reached =
+                    move_with_recovery(*rig->driver, s, o, d, log);
                 report.move_s += seconds_since(t0);
                 if (!reached) {
                     report.stopped = true;

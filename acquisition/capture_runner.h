@@ -10,16 +10,16 @@
 #include <vector>
 
 #include "acquisition/camera.h"
+#include "acquisition/capture_rig.h"
 #include "acquisition/dataset.h"
-#include "acquisition/rig_driver.h"
 
 namespace btf {
 
 /// One step of a schedule as the runner sees it.
 struct CaptureStep {
     int view = 0, light = 0;
-    AxisDegrees axes_deg{};  ///< rig mode: every axis target
-    double move_s = 0;       ///< the schedule's estimate of the move into this step
+    AxisPositions axes;  ///< rig mode: every axis target
+    double move_s = 0;   ///< the schedule's estimate of the move into this step
 };
 
 /// Set from another thread (a signal handler's watcher): `stop` finishes the current sample
@@ -31,8 +31,8 @@ struct RunControl {
 /// The rig side of a capture: the driver and the forward kinematics that turn the reported
 /// positions into the directions the camera and light actually have.
 struct RigConnection {
-    RigDriver* driver = nullptr;
-    std::function<std::pair<Direction, Direction>(const AxisDegrees&)> forward;
+    CaptureRig* driver = nullptr;
+    std::function<std::pair<Direction, Direction>(const AxisPositions&)> forward;
 };
 
 struct CaptureOptions {

@@ -55,7 +55,7 @@ class ScriptedCamera : public Camera {
 
 /// An in-memory rig: arrives exactly (or off by `error_deg` on the turntable), and fails
 /// moves as scripted: `faults[k]` is thrown by the k-th move_to call (0-based).
-class ScriptedRig : public RigDriver {
+class ScriptedRig : public CaptureRig {
   public:
     std::map<int, RigFault> faults;
     int moves = 0, homes = 0, reconnects = 0, triggers = 0;
@@ -67,7 +67,7 @@ class ScriptedRig : public RigDriver {
         ++homes;
         events.push_back("home");
     }
-    AxisDegrees move_to(const AxisDegrees& t) override {
+    AxisPositions move_to(const AxisPositions& t) override {
         int k = moves++;
         auto it = faults.find(k);
         if (it != faults.end()) {
@@ -75,8 +75,8 @@ class ScriptedRig : public RigDriver {
             throw it->second;
         }
         events.push_back("move");
-        AxisDegrees r = t;
-        r[0] += error_deg;
+        AxisPositions r = t;
+        r.deg[0] += error_deg;
         return r;
     }
     void trigger() override { ++triggers; }
@@ -87,9 +87,9 @@ class ScriptedRig : public RigDriver {
 };
 
 /// Forward kinematics of the test rig: axes 0/1 are the view's phi/theta, 2/3 the light's.
-std::pair<Direction, Direction> test_forward(const AxisDegrees& a) {
-    return {Direction::from_spherical(Degrees(a[1]), Degrees(a[0])),
-            Direction::from_spherical(Degrees(a[3]), Degrees(a[2]))};
+std::pair<Direction, Direction> test_forward(const AxisPositions& a) {
+    return {Direction::from_spherical(Degrees(a.deg[1]), Degrees(a.deg[0])),
+            Direction::from_spherical(Degrees(a.deg[3]), Degrees(a.deg[2]))};
 }
 
 Dataset base(const fs::path& dir) {
@@ -109,7 +109,7 @@ std::vector<CaptureStep> steps_for(const Dataset& d) {
             CaptureStep s;
             s.view = v.id;
             s.light = l.id;
-            s.axes_deg = {v.direction.phi_deg().value, v.direction.theta_deg().value,
+            s.axes.deg = {v.direction.phi_deg().value, v.direction.theta_deg().value,
                           l.direction.phi_deg().value, l.direction.theta_deg().value};
             s.move_s = 1.5;
             steps.push_back(s);

@@ -1,17 +1,14 @@
-// RigDriver: what the capture runner needs from a motion rig (home, move and wait, trigger,
+// CaptureRig: what the capture runner needs from a motion rig (home, move and wait, trigger,
 // reconnect), so the runner is the same for GRBL boards on serial/pty/TCP and for tests.
-// The GRBL implementation adapts rig/'s controller layer (acquisition/grbl_rig_driver.h).
+// The GRBL implementation adapts rig/rig_driver.h (acquisition/grbl_capture_rig.h).
 #pragma once
 
-#include <array>
 #include <string>
 
 #include "core/error.h"
+#include "rig/kinematics.h"
 
 namespace btf {
-
-/// Axis targets or reported positions in degrees, in rig/rig_model.h's Axis order.
-using AxisDegrees = std::array<double, 4>;
 
 /// A rig problem, explained in words. `reconnect_safe`: the runner may reconnect, re-home and
 /// retry the move (a dropped link, a reset, a recoverable alarm); otherwise it stops.
@@ -25,16 +22,16 @@ class RigFault : public Error {
     bool reconnect_safe_;
 };
 
-class RigDriver {
+class CaptureRig {
   public:
-    virtual ~RigDriver() = default;
+    virtual ~CaptureRig() = default;
     /// "GRBL at /dev/pts/3 (grblHAL 1.1f)", for logs.
     virtual std::string description() const = 0;
     /// Connects if needed, clears alarms and homes; positions are trusted only afterwards.
     virtual void home() = 0;
     /// Moves every axis to its target, waits until motion has finished, and returns the
     /// positions the controller reports. Throws RigFault.
-    virtual AxisDegrees move_to(const AxisDegrees& targets) = 0;
+    virtual AxisPositions move_to(const AxisPositions& targets) = 0;
     /// Fires the camera trigger output (a pulse); does nothing on a rig without one.
     virtual void trigger() = 0;
     /// Drops the connection and opens it again (positions are untrusted until home()).

@@ -1,0 +1,78 @@
+#include "acquisition/grbl_capture_rig.h"
+
+#include <fmt/format.h>
+
+#include "rig/grbl_streamer.h"
+
+namespace btf {
+
+bool alarm_allows_reconnect(int code) {
+    // 1 hard limit, 2 soft limit (the target is outside the travel: it would repeat),
+    // 6-9 homing failed (switches): a person has to look. 3 (reset in motion), 4/5 (probe),
+    // 10+ (grblHAL: e-stop released, ...) only cost the position.
+    return !(code == 1 || code == 2 || (code >= 6 && code <= 9));
+}
+
+GrblCaptureRig::GrblCaptureRig(RigModel rig, RigDriverOptions options)
+    : driver_(std::move(rig), std::move(options)) {
+    std::string boards;
+    for (const GrblController* c : driver_.controllers())
+        boards += fmt::format("{}{} at {}", boards.empty() ? "" : ", ", c->config().name,
+                              c->config().address);
+    description_ = fmt::format("rig '{}' ({})", driver_.rig().name, boards);
+}
+
+std::string GrblCaptureRig::description() const {
+    return description_;
+}
+
+template <class F>
+auto GrblCaptureRig::guarded(const char* doing, F&& f) -> decltype(f()) {
+    try {
+        return f();
+    } catch (const GrblAlarmError& e) {
+        throw RigFault(fmt::format("{}: {}", doing, e.what()), alarm_allows_reconnect(e.code()));
+    } catch (const GrblLinkError& e) {
+        connected_ = false;
+        throw RigFault(fmt::format("{}: {}", doing, e.what()), true);
+    } catch (const GrblCommandError& e) {
+        throw RigFault(fmt::format("{}: {}", doing, e.what()), true);
+    } catch (const RigFault&) {
+        throw;
+    } catch (const Error& e) {
+        // Bad rig files and mismatched controller settings do not mend by reconnecting.
+        throw RigFault(fmt::format("{}: {}", doing, e.what()), e.kind() != ErrorKind::Input);
+    }
+}
+
+void GrblCaptureRig::home() {
+    guarded("homing", [&] {
+        if (!connected_) {
+            driver_.connect();
+            connected_ = true;
+        }
+        driver_.home();
+    });
+}
+
+AxisPositions GrblCaptureRig::move_to(const AxisPositions& targets) {
+    return guarded("moving", [&] {
+        driver_.move_to(targets);
+        return driver_.position();
+    });
+}
+
+void GrblCaptureRig::trigger() {
+    guarded("triggering the camera", [&] { driver_.trigger(); });
+}
+
+void GrblCaptureRig::reconnect() {
+    guarded("reconnecting", [&] {
+        connected_ = false;
+        driver_.disconnect();
+        driver_.connect();
+        connected_ = true;
+    });
+}
+
+}  // namespace btf

@@ -1,0 +1,167 @@
+// The capture runner on the arm4 rig through the simulated grblHAL board on a real
+// pseudo-terminal, with the simulated camera rendering the directions the rig reached.
+#include "acquisition/grbl_capture_rig.h"
+
+#include <catch2/catch.hpp>
+
+#include "acquisition/capture_runner.h"
+#include "acquisition/simulated_camera.h"
+#include "acquisition/test_support.h"
+#include "rig/grbl_simulator.h"
+
+using namespace btf;
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr double kTimeScale = 40;
+
+/// A board for the rig, served on a pty behind a stable symlink (a dropped connection
+/// gets a new pty; the link follows it).
+GrblSimulatorOptions board(const RigModel& rig, const std::string& tag,
+                           std::vector<GrblFault> faults = {}) {
+    GrblSimulatorOptions o = simulator_for_rig(rig, "main");
+    o.time_scale = kTimeScale;
+    o.pty_link = (fs::temp_directory_path() / ("btf-acq-" + tag + "-" + std::to_string(::getpid())))
+                     .string();
+    o.faults = std::move(faults);
+    return o;
+}
+
+RigDriverOptions fast(const std::string& address) {
+    RigDriverOptions o;
+    o.addresses["main"] = address;
+    o.timing.banner_wait = std::chrono::milliseconds(300);
+    o.timing.reply_timeout = std::chrono::milliseconds(2000);
+    o.timing.watchdog = std::chrono::milliseconds(1000);
+    o.timing.poll = std::chrono::milliseconds(30);
+    return o;
+}
+
+/// Views on the pole and a 30-degree ring, lights on a 50-degree ring: every pair reachable.
+Sampling sampling() {
+    return make_ring_sampling("grbl-test",
+                              {{Degrees(0), 1, Degrees(0)}, {Degrees(30), 3, Degrees(0)}},
+                              {{Degrees(50), 3, Degrees(0)}});
+}
+
+/// The pairs in view-major order, each on its first inverse-kinematics branch.
+std::vector<CaptureStep> steps(const RigModel& rig, const Sampling& s) {
+    std::vector<CaptureStep> out;
+    for (const auto& v : s.views)
+        for (const auto& l : s.lights) {
+            auto branches = inverse_kinematics(rig, {v.direction, l.direction});
+            REQUIRE_FALSE(branches.empty());
+            CaptureStep step;
+            step.view = v.id;
+            step.light = l.id;
+            step.axes = branches.front();
+            step.move_s = 2;
+            out.push_back(step);
+        }
+    return out;
+}
+
+struct Run {
+    Dataset dataset;
+    CaptureReport report;
+};
+
+Run capture(const fs::path& dir, GrblSimulator& sim, const RigModel& rig, bool resume,
+            std::vector<std::string>* log_lines) {
+    Sampling s = sampling();
+    SimulatedCamera camera("coins:seed=3", [] {
+        RenderOptions r;
+        r.size = 16;
+        r.spp = 1;
+        return r;
+    }());
+    Dataset base = make_dataset(dir, s, rig.name, camera.description(), 11, camera.width(),
+                                camera.height(), 3);
+    auto log = [&](const std::string& line) {
+        if (log_lines) log_lines->push_back(line);
+    };
+    Dataset d = open_capture_dataset(std::move(base), resume, log);
+    GrblCaptureRig grbl(rig, fast(sim.address()));
+    RigConnection conn{&grbl, [&](const AxisPositions& p) {
+                           ViewLight vl = forward_kinematics(rig, p);
+                           return std::pair{vl.view, vl.light};
+                       }};
+    CaptureOptions o;
+    o.quiet = true;
+    o.keep_free_bytes = 0;
+    o.rig_backoff_s = 0.05;
+    o.settle_wait_s = rig.settle_s / kTimeScale;
+    o.exposure_wait_s = rig.exposure_s / kTimeScale;
+    o.log = log;
+    CaptureReport r = run_capture(d, steps(rig, s), camera, &conn, o);
+    return {d, r};
+}
+
+}  // namespace
+
+TEST_CASE("grbl capture: arm4 on a simulated board over a pty, triggers and reached angles") {
+    RigModel rig = load_rig("arm4");
+    GrblSimulator sim(board(rig, "plain"));
+    fs::path dir = test::fresh_dir("grbl_plain");
+    Run r = capture(dir, sim, rig, false, nullptr);
+    CHECK(r.report.captured == 12);
+    CHECK(r.report.missing == 0);
+    Dataset d = read_dataset(dir);
+    CHECK(d.count(SampleStatus::Captured) == 12);
+    // one coolant pulse (on + off) per sample
+    CHECK(sim.output_events().size() == 24);
+    for (const auto& e : d.entries) {
+        INFO("view " << e.view << " light " << e.light);
+        // the controller reports whole steps (1/80 degree): reached = requested to a step
+        CHECK(e.view_achieved.angle_to(e.view_requested).degrees().value < 0.02);
+        CHECK(e.light_achieved.angle_to(e.light_requested).degrees().value < 0.02);
+    }
+}
+
+TEST_CASE("grbl capture: a dropped link is reconnected and re-homed; the data are the same") {
+    RigModel rig = load_rig("arm4");
+    fs::path ref_dir = test::fresh_dir("grbl_ref"), dir = test::fresh_dir("grbl_drop");
+    {
+        GrblSimulator sim(board(rig, "ref"));
+        capture(ref_dir, sim, rig, false, nullptr);
+    }
+    GrblFault drop;
+    drop.kind = GrblFault::Kind::Drop;
+    drop.match = "G0";
+    drop.nth = 5;
+    GrblSimulator sim(board(rig, "drop", {drop}));
+    std::vector<std::string> log;
+    Run r = capture(dir, sim, rig, false, &log);
+    CHECK(r.report.captured == 12);
+    CHECK(sim.connections_dropped() == 1);
+    std::string all;
+    for (const auto& l : log) all += l + "\n";
+    CHECK_THAT(all, Catch::Contains("rig: moving: "));
+    CHECK_THAT(all, Catch::Contains("then homing again before any move"));
+    CHECK_THAT(all, Catch::Contains("rig: reconnected and homed; continuing"));
+    CHECK(test::dataset_bytes(dir) == test::dataset_bytes(ref_dir));
+}
+
+TEST_CASE("grbl capture: a hard-limit alarm stops the run with words and a resume hint") {
+    RigModel rig = load_rig("arm4");
+    GrblFault alarm;
+    alarm.kind = GrblFault::Kind::Alarm;
+    alarm.code = 1;
+    alarm.match = "G0";
+    alarm.nth = 3;
+    GrblSimulator sim(board(rig, "alarm", {alarm}));
+    fs::path dir = test::fresh_dir("grbl_alarm");
+    std::vector<std::string> log;
+    CHECK_THROWS_WITH(capture(dir, sim, rig, false, &log),
+                      Catch::Contains("ALARM:1") && Catch::Contains("needs a person at the rig") &&
+                          Catch::Contains("resume with: btf capture --resume"));
+    Dataset d = read_dataset(dir);
+    CHECK(d.count(SampleStatus::Captured) == 2);
+
+    // After the person has looked: a resume re-homes (clearing the alarm) and completes.
+    GrblSimulator fixed(board(rig, "fixed"));
+    Run r = capture(dir, fixed, rig, true, &log);
+    CHECK(r.report.already == 2);
+    CHECK(r.report.captured == 10);
+}
