@@ -27,7 +27,7 @@ double median(std::vector<double> v) {
     return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-void run(const std::string& sampling_name, int runs) {
+void run(const std::string& sampling_name, int runs, int bound_iterations) {
     RigModel rig = load_rig("arm4");
     Sampling sampling = load_sampling(sampling_name);
 
@@ -52,7 +52,7 @@ void run(const std::string& sampling_name, int runs) {
     std::vector<int> order = optimize_order(costs);
     double node_path = path_cost(costs, order);
     t0 = std::chrono::steady_clock::now();
-    LowerBound bound = path_lower_bound(costs, node_path, 2000);
+    LowerBound bound = path_lower_bound(costs, node_path, bound_iterations);
     double bound_time = seconds_since(t0);
 
     fmt::print("sampling {}: {} pairs, {} scheduled, {} excluded\n", sampling_name,
@@ -78,8 +78,12 @@ void run(const std::string& sampling_name, int runs) {
 }  // namespace
 
 int main(int argc, char** argv) {
-    int runs = argc > 1 ? std::stoi(argv[1]) : 5;
-    run("tensortextures-777", runs);
-    run("bonn-81", argc > 2 ? std::stoi(argv[2]) : 1);
+    std::setvbuf(stdout, nullptr, _IOLBF, 0);
+    // Usage: bench_planner [runs of the default] [runs of bonn-81, 0 to skip]
+    int runs = argc > 1 ? std::max(1, std::stoi(argv[1])) : 5;
+    int bonn_runs = argc > 2 ? std::stoi(argv[2]) : 1;
+    run("tensortextures-777", runs, 2000);
+    // bonn-81 has 6561 pairs: each spanning tree of the bound costs ~43 M edge looks.
+    if (bonn_runs > 0) run("bonn-81", bonn_runs, 150);
     return 0;
 }

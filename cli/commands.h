@@ -11,5 +11,8 @@ struct GlobalOptions {
     bool quiet = false;
 };
 
+/// `btf plan`: schedule planning (rig/schedule.h).
+void setup_plan(CLI::App& app, const GlobalOptions& g);
+
 
 }  // namespace btf::cli

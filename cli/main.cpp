@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
     app.fallthrough();
     btf::cli::GlobalOptions global;
     app.add_flag("-q,--quiet", global.quiet, "No progress output on stderr");
+    btf::cli::setup_plan(app, global);
 
 
     try {

@@ -1,6 +1,8 @@
 add_library(btf_rig
   motion.cpp
+  drawing.cpp
   kinematics.cpp
+  plan_plot.cpp
   planner.cpp
   rig_model.cpp
   sampling.cpp

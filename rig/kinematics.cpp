@@ -14,6 +14,12 @@ constexpr double kPoleDeg = 1e-9;
 // Slack for limit checks and duplicate detection, degrees.
 constexpr double kTolDeg = 1e-9;
 
+// Axis targets are snapped to 1e-9 degree: far below any controller's resolution, and the
+// schedule shows 30 rather than 30.000000000000057.
+double snap(double deg) {
+    return std::round(deg / kTolDeg) * kTolDeg;
+}
+
 // Every angle equivalent to `deg` (mod 360) inside [lo, hi], ascending.
 std::vector<double> equivalents_in(double deg, double lo, double hi) {
     std::vector<double> out;
@@ -98,10 +104,10 @@ std::vector<AxisPositions> inverse_kinematics(const RigModel& rig, const ViewLig
                                : equivalents_in(phi_l + tau + light_offset, la.min_deg, la.max_deg);
                 for (double lambda : lambdas) {
                     AxisPositions p;
-                    p[Axis::Turntable] = tau;
-                    p[Axis::CameraTilt] = cam_tilt;
-                    p[Axis::LightAzimuth] = lambda;
-                    p[Axis::LightTilt] = light_tilt;
+                    p[Axis::Turntable] = snap(tau);
+                    p[Axis::CameraTilt] = snap(cam_tilt);
+                    p[Axis::LightAzimuth] = snap(lambda);
+                    p[Axis::LightTilt] = snap(light_tilt);
                     bool dup = std::any_of(out.begin(), out.end(), [&](const AxisPositions& q) {
                         for (int i = 0; i < kAxisCount; ++i)
                             if (std::abs(q.deg[i] - p.deg[i]) > kTolDeg) return false;

@@ -39,8 +39,8 @@ void emit_directions(std::string& out, const char* key, const std::vector<Sample
     out += fmt::format("  {}:\n", key);
     for (const auto& d : dirs)
         out += fmt::format("    - {{id: {}, theta_deg: {}, phi_deg: {}}}\n", d.id,
-                           yaml_number(d.direction.theta_deg().value),
-                           yaml_number(d.direction.phi_deg().value));
+                           yaml_angle(d.direction.theta_deg().value),
+                           yaml_angle(d.direction.phi_deg().value));
 }
 
 std::vector<SampleDirection> parse_directions(YamlMap& sampling, const std::string& key) {
@@ -217,6 +217,29 @@ Schedule parse_schedule_yaml(const std::string& text, const std::string& source)
 
 Schedule read_schedule(const std::filesystem::path& path) {
     return schedule_from_yaml(load_yaml_file(path), path.string());
+}
+
+std::string schedule_summary(const Schedule& s, std::optional<double> naive_total_s) {
+    size_t separation = 0;
+    for (const auto& e : s.excluded)
+        separation += e.reason.find("minimum separation") != std::string::npos;
+    std::string out =
+        fmt::format("sampling {} ({} views x {} lights) on rig {}, {} order\n", s.sampling.name,
+                    s.sampling.views.size(), s.sampling.lights.size(), s.rig.name, s.order);
+    out += fmt::format("  pairs requested  {}\n", s.sampling.pair_count());
+    out += fmt::format("  pairs scheduled  {}\n", s.steps.size());
+    out += fmt::format(
+        "  pairs excluded   {} ({} below the minimum separation of {} deg, {} unreachable)\n",
+        s.excluded.size(), separation, s.rig.min_separation_deg, s.excluded.size() - separation);
+    double captures = double(s.steps.size()) * s.rig.capture_s();
+    out +=
+        fmt::format("  estimated total  {} ({:.1f} s: moves {:.1f} s + settle/exposure {:.1f} s)\n",
+                    format_hms(s.total_s), s.total_s, s.moves_s, captures);
+    if (naive_total_s)
+        out += fmt::format("  naive order      {} ({:.1f} s, {:.2f}x the planned total)\n",
+                           format_hms(*naive_total_s), *naive_total_s,
+                           s.total_s > 0 ? *naive_total_s / s.total_s : 1.0);
+    return out;
 }
 
 std::string format_hms(double seconds) {

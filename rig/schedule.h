@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -63,6 +64,10 @@ std::string schedule_to_yaml(const Schedule& schedule);
 /// totals are checked): InputError "file:line: key 'steps[3].view': ...".
 Schedule read_schedule(const std::filesystem::path& path);
 Schedule parse_schedule_yaml(const std::string& text, const std::string& source);
+
+/// The human summary `btf plan` prints: pairs requested / scheduled / excluded (by reason),
+/// the estimated total time, and the naive order's total when given.
+std::string schedule_summary(const Schedule& schedule, std::optional<double> naive_total_s = {});
 
 /// Hours:minutes:seconds, "1:02:03".
 std::string format_hms(double seconds);

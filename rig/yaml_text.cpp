@@ -3,6 +3,8 @@
 #include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
 
+#include <cmath>
+
 namespace btf {
 
 std::string yaml_quoted(const std::string& s) {
@@ -14,6 +16,10 @@ std::string yaml_quoted(const std::string& s) {
 std::string yaml_number(double v) {
     if (v == 0) return "0";  // no "-0"
     return fmt::format("{}", v);
+}
+
+std::string yaml_angle(double deg) {
+    return yaml_number(std::round(deg * 1e9) / 1e9);
 }
 
 }  // namespace btf

@@ -12,4 +12,8 @@ std::string yaml_quoted(const std::string& s);
 /// A double in the shortest form that reads back to the same value ("0.25", "3600").
 std::string yaml_number(double v);
 
+/// An angle in degrees rounded to 1e-9 degree, so trigonometric round-off does not show
+/// (14.999999999999998 -> "15").
+std::string yaml_angle(double deg);
+
 }  // namespace btf
