@@ -270,7 +270,9 @@ std::vector<uint8_t> Drawing::rasterize() const {
 
 namespace {
 std::string lower_extension(const std::filesystem::path& path) {
-    std::string ext = lower_extension(path);
+    std::string ext = path.extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(),
+                   [](unsigned char c) { return std::tolower(c); });
     return ext;
 }
 }  // namespace
