@@ -10,5 +10,5 @@ add_library(btf_rig
   yaml_text.cpp)
 target_link_libraries(btf_rig PUBLIC btf_core)
 
-btf_add_tests(rig_tests kinematics_test.cpp motion_test.cpp planner_test.cpp rig_model_test.cpp
+btf_add_tests(rig_tests drawing_test.cpp kinematics_test.cpp motion_test.cpp planner_test.cpp rig_model_test.cpp
   sampling_test.cpp schedule_test.cpp LIBS btf_rig)
