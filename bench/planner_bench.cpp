@@ -54,15 +54,21 @@ void run(const std::string& sampling_name, int runs, int bound_iterations) {
     t0 = std::chrono::steady_clock::now();
     LowerBound bound = path_lower_bound(costs, node_path, bound_iterations);
     double bound_time = seconds_since(t0);
+    // The same bound with free axes continuous (moves touching a free node ignore them).
+    LowerBound relaxed = path_lower_bound(NodeCosts(problem, true), node_path, bound_iterations);
 
     fmt::print("sampling {}: {} pairs, {} scheduled, {} excluded\n", sampling_name,
                sampling.pair_count(), optimized.steps.size(), optimized.excluded.size());
     fmt::print("  lower bound (moves)        {:10.2f} s   ({} subgradient iterations, {:.2f} s)\n",
                bound.value, bound.iterations, bound_time);
+    fmt::print("  lower bound, free axes continuous {:.2f} s   ({} iterations)\n", relaxed.value,
+               relaxed.iterations);
     fmt::print("  optimized order (moves)    {:10.2f} s   node-level path {:.2f} s\n",
                optimized.moves_s, node_path);
     fmt::print("  naive order (moves)        {:10.2f} s\n", naive.moves_s);
     fmt::print("  ratio optimized / bound    {:10.4f}\n", optimized.moves_s / bound.value);
+    fmt::print("  ratio optimized / bound with free axes continuous {:.4f}\n",
+               optimized.moves_s / relaxed.value);
     fmt::print("  ratio naive / optimized    {:10.4f}\n", naive.moves_s / optimized.moves_s);
     fmt::print("  total incl. settle+exposure: optimized {} ({:.1f} s), naive {} ({:.1f} s)\n",
                format_hms(optimized.total_s), optimized.total_s, format_hms(naive.total_s),

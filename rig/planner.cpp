@@ -57,7 +57,8 @@ PlanProblem make_plan_problem(const RigModel& rig, const Sampling& sampling, con
                 p.excluded.push_back({v.id, l.id, unreachable_reason(rig, vl)});
                 continue;
             }
-            p.nodes.push_back({v.id, l.id, std::move(branches)});
+            p.nodes.push_back(
+                {v.id, l.id, std::move(branches), at_pole(vl.view), at_pole(vl.light)});
         }
     }
     return p;
@@ -96,12 +97,21 @@ double MoveTimer::operator()(const AxisPositions& from, const AxisPositions& to)
     return kv * kv >= ka ? kv + ka / kv : 2 * std::sqrt(ka);
 }
 
-NodeCosts::NodeCosts(const PlanProblem& problem) : n_(int(problem.nodes.size()) + 1) {
+NodeCosts::NodeCosts(const PlanProblem& problem, bool relax_free_axes)
+    : n_(int(problem.nodes.size()) + 1) {
     MoveTimer timer(problem.rig);
     std::vector<AxisPositions> home = {problem.home};
     std::vector<const std::vector<AxisPositions>*> branches(n_);
     branches[0] = &home;
     for (int i = 1; i < n_; ++i) branches[i] = &problem.nodes[i - 1].branches;
+    // Per index: which axes a relaxed move ignores.
+    std::vector<std::array<bool, kAxisCount>> ignore(n_, std::array<bool, kAxisCount>{});
+    if (relax_free_axes)
+        for (int i = 1; i < n_; ++i) {
+            const PlanNode& node = problem.nodes[i - 1];
+            ignore[i][size_t(Axis::Turntable)] = node.free_turntable;
+            ignore[i][size_t(Axis::LightAzimuth)] = node.free_turntable || node.free_light_azimuth;
+        }
     c_.assign(size_t(n_) * size_t(n_), 0.0f);
     // Rows are shared out to threads; each cell pair (a, b), (b, a) is written by one.
     std::atomic<int> next_row{0};
@@ -110,8 +120,11 @@ NodeCosts::NodeCosts(const PlanProblem& problem) : n_(int(problem.nodes.size()) 
             for (int b = a + 1; b < n_; ++b) {
                 double best = kInf;
                 for (const AxisPositions& pa : *branches[a])
-                    for (const AxisPositions& pb : *branches[b])
+                    for (AxisPositions pb : *branches[b]) {
+                        for (int k = 0; k < kAxisCount; ++k)
+                            if (ignore[a][k] || ignore[b][k]) pb.deg[k] = pa.deg[k];
                         best = std::min(best, timer(pa, pb));
+                    }
                 c_[size_t(a) * n_ + b] = c_[size_t(b) * n_ + a] = float(best);
             }
         }

@@ -18,6 +18,8 @@ namespace btf {
 struct PlanNode {
     int view = 0, light = 0;
     std::vector<AxisPositions> branches;
+    /// Free axes (view or light at the pole): their branches are candidates on a grid.
+    bool free_turntable = false, free_light_azimuth = false;
 };
 
 /// The pairs to schedule (views by id, then lights by id) and the ones left out.
@@ -52,7 +54,10 @@ class MoveTimer {
 /// the cheapest move over every pairing of the two ends' branches.
 class NodeCosts {
   public:
-    explicit NodeCosts(const PlanProblem& problem);
+    /// With `relax_free_axes`, a move touching a free node ignores the free axes' travel
+    /// (and the light azimuth's, which follows a free turntable): a lower bound on the move
+    /// for any value of the free axes, not only the grid candidates.
+    explicit NodeCosts(const PlanProblem& problem, bool relax_free_axes = false);
     int size() const { return n_; }
     double operator()(int a, int b) const { return c_[size_t(a) * size_t(n_) + size_t(b)]; }
     const float* row(int a) const { return c_.data() + size_t(a) * size_t(n_); }

@@ -158,3 +158,26 @@ TEST_CASE("the branch-aware order is close to the lower bound on a small samplin
     std::iota(naive.begin(), naive.end(), 0);
     CHECK(moves < 0.8 * greedy_branches(p, naive).moves_s);
 }
+
+TEST_CASE("relaxed node costs ignore free axes and stay below the grid costs") {
+    PlanProblem p = make_plan_problem(load_rig("arm4"), small_sampling());
+    NodeCosts grid(p), relaxed(p, true);
+    for (int a = 0; a < grid.size(); ++a)
+        for (int b = 0; b < grid.size(); ++b) CHECK(relaxed(a, b) <= grid(a, b) + 1e-6);
+    // A view at the pole frees the turntable (and the light azimuth with it): between two
+    // lights on one ring under that view nothing else moves. (Node 0 is view 0, light 1.)
+    REQUIRE(p.nodes[0].view == 0);
+    REQUIRE(p.nodes[0].light == 1);
+    CHECK(p.nodes[0].free_turntable);
+    CHECK_FALSE(p.nodes[0].free_light_azimuth);
+    CHECK(grid(1, 2) > 1);
+    CHECK(relaxed(1, 2) == 0);
+    // From home (all axes 0) to view 0 / light 1 only the light tilt moves: 45 deg at
+    // 20 deg/s and 40 deg/s^2 takes 45/20 + 20/40 = 2.75 s.
+    CHECK(relaxed(0, 1) == Approx(2.75));
+    // A light at the pole frees the light azimuth only.
+    const PlanNode& pole_light = p.nodes[4];
+    CHECK(pole_light.light == 0);
+    CHECK(pole_light.free_light_azimuth);
+    CHECK_FALSE(pole_light.free_turntable);
+}
