@@ -1,6 +1,8 @@
 add_library(btf_rig
   motion.cpp
+  drawing.cpp
   kinematics.cpp
+  plan_plot.cpp
   planner.cpp
   rig_model.cpp
   sampling.cpp
@@ -16,6 +18,7 @@ add_library(btf_rig
 target_link_libraries(btf_rig PUBLIC btf_core PkgConfig::SERIALPORT)
 
 btf_add_tests(rig_tests
+  drawing_test.cpp
   kinematics_test.cpp
   motion_test.cpp
   planner_test.cpp
