@@ -9,6 +9,7 @@
 #include "cli/commands.h"
 #include "core/error.h"
 #include "rig/sampling.h"
+#include "rig/schedule.h"
 #include "simulator/capture_set.h"
 #include "simulator/renderer.h"
 #include "simulator/surface.h"
@@ -18,7 +19,7 @@ namespace btf::cli {
 namespace {
 
 struct RenderCommand {
-    std::string surface, view, light, output, preview, sampling;
+    std::string surface, view, light, output, preview, sampling, schedule;
     int size = 256, spp = 4;
     uint64_t seed = 0;
     bool no_shadows = false, interreflection = false, half = false, sensor = false;
@@ -65,12 +66,33 @@ std::vector<CaptureJob> sampling_jobs(const Sampling& sampling) {
     return jobs;
 }
 
+/// The schedule's steps in execution order (excluded pairs are not captured), at the
+/// sampling's nominal directions.
+std::vector<CaptureJob> schedule_jobs(const Schedule& schedule) {
+    std::vector<CaptureJob> jobs;
+    for (const ScheduleStep& step : schedule.steps)
+        jobs.push_back({step.view, step.light, schedule.sampling.views[size_t(step.view)].direction,
+                        schedule.sampling.lights[size_t(step.light)].direction});
+    return jobs;
+}
+
 void run_render_set(const RenderCommand& c, const GlobalOptions& g) {
+    const char* option = c.schedule.empty() ? "--sampling" : "--schedule";
+    if (!c.sampling.empty() && !c.schedule.empty())
+        throw InputError("--schedule", "give either --sampling or --schedule, not both");
     if (!c.view.empty() || !c.light.empty())
-        throw InputError("--sampling", "renders a whole set; --view/--light are for a single capture");
+        throw InputError(option, "renders a whole set; --view/--light are for a single capture");
     if (!c.preview.empty()) throw InputError("--preview", "is for a single capture");
-    Sampling sampling = load_sampling(c.sampling);
-    std::vector<CaptureJob> jobs = sampling_jobs(sampling);
+    Sampling sampling;
+    std::vector<CaptureJob> jobs;
+    if (c.schedule.empty()) {
+        sampling = load_sampling(c.sampling);
+        jobs = sampling_jobs(sampling);
+    } else {
+        Schedule schedule = read_schedule(c.schedule);
+        sampling = schedule.sampling;
+        jobs = schedule_jobs(schedule);
+    }
     int light_count = int(sampling.lights.size());
     RenderOptions options = render_options(c);
     Renderer renderer(make_surface(c.surface), options);
@@ -84,9 +106,10 @@ void run_render_set(const RenderCommand& c, const GlobalOptions& g) {
 }
 
 void run_render(const RenderCommand& c, const GlobalOptions& g) {
-    if (!c.sampling.empty()) return run_render_set(c, g);
+    if (!c.sampling.empty() || !c.schedule.empty()) return run_render_set(c, g);
     if (c.view.empty() || c.light.empty())
-        throw InputError("btf render", "give --view and --light (THETA,PHI in degrees), or --sampling");
+        throw InputError("btf render",
+                         "give --view and --light (THETA,PHI in degrees), or --sampling, or --schedule");
     // Check everything before the (slow) surface build and render.
     Direction view = parse_direction(c.view, "--view");
     Direction light = parse_direction(c.light, "--light");
@@ -114,7 +137,12 @@ void setup_render(CLI::App& app, const GlobalOptions& g) {
     sub->add_option("--sampling", c->sampling,
                     "Render every view/light pair of a sampling (preset name or YAML file) into "
                     "the folder given by -o");
-    sub->add_option("-o,--output", c->output, "Output OpenEXR file (a folder with --sampling)")->required();
+    sub->add_option("--schedule", c->schedule,
+                    "Render the pairs of a schedule.yaml (btf plan) in its order into the folder "
+                    "given by -o; excluded pairs are skipped");
+    sub->add_option("-o,--output", c->output,
+                    "Output OpenEXR file (a folder with --sampling or --schedule)")
+        ->required();
     sub->add_option("--preview", c->preview, "Also write an sRGB PNG preview");
     sub->add_option("--size", c->size, "Image width in texels")->capture_default_str();
     sub->add_option("--spp", c->spp, "Stratified samples per texel")->capture_default_str();

@@ -11,6 +11,9 @@
 #include <string>
 
 #include "core/image.h"
+#include "rig/rig_model.h"
+#include "rig/sampling.h"
+#include "rig/schedule.h"
 
 namespace fs = std::filesystem;
 using namespace btf;
@@ -173,4 +176,38 @@ TEST_CASE("btf render: shadow, lamp, bounce and sensor options reach the rendere
     CHECK(bad.status == 2);
     CHECK(bad.output.find("exposure") != std::string::npos);
     CHECK(!fs::exists(dir / "x.exr"));
+}
+
+TEST_CASE("btf render --schedule renders the scheduled pairs and skips the excluded ones") {
+    fs::path dir = fresh_dir("schedule");
+    // Views and lights that coincide at the pole violate the rig's minimum separation.
+    Sampling sampling = make_ring_sampling("tiny", {{Degrees(0), 1, Degrees(0)}, {Degrees(30), 2, Degrees(0)}},
+                                           {{Degrees(0), 1, Degrees(0)}, {Degrees(45), 2, Degrees(90)}});
+    Schedule schedule = plan_schedule(load_rig("arm4"), sampling);
+    REQUIRE(!schedule.excluded.empty());
+    write_schedule(dir / "schedule.yaml", schedule);
+    Result r = run("-q render --surface flat:size=8 --schedule " + (dir / "schedule.yaml").string() +
+                   " --size 8 --spp 1 -o " + (dir / "out").string());
+    INFO(r.output);
+    REQUIRE(r.status == 0);
+    size_t files = 0;
+    for ([[maybe_unused]] const auto& e : fs::directory_iterator(dir / "out")) ++files;
+    CHECK(files == schedule.steps.size());
+    for (const ScheduleStep& step : schedule.steps) {
+        char name[32];
+        std::snprintf(name, sizeof name, "v%03d_l%03d.exr", step.view, step.light);
+        ImageAttributes attrs;
+        read_image(dir / "out" / name, &attrs);
+        CHECK(std::get<double>(attrs.at("btf:view_theta_deg")) ==
+              Approx(sampling.views[size_t(step.view)].direction.theta_deg().value));
+    }
+    for (const ExcludedPair& e : schedule.excluded) {
+        char name[32];
+        std::snprintf(name, sizeof name, "v%03d_l%03d.exr", e.view, e.light);
+        CHECK(!fs::exists(dir / "out" / name));
+    }
+    Result both = run("render --surface flat --sampling bonn-81 --schedule " + (dir / "schedule.yaml").string() +
+                      " -o " + (dir / "x").string());
+    CHECK(both.status == 2);
+    CHECK(both.output.find("not both") != std::string::npos);
 }
