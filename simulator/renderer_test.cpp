@@ -179,7 +179,10 @@ TEST_CASE("Renderer: grazing rays wrap through many tiles of a small periodic su
     Renderer r(s, options(64, 4));
     Direction v = dir(80, 10), l = dir(70, 200);
     double expected = vgroove_mean_closed_form(30, 0.7, 1.0, v, l);
-    CHECK(mean(r.render(v, l, 3)) == Approx(expected).epsilon(0.01));
+    RenderStats stats;
+    CHECK(mean(r.render(v, l, 3, &stats)) == Approx(expected).epsilon(0.01));
+    CHECK(stats.missed == 0);  // no primary ray leaks through the periodic surface
+    CHECK(stats.primary == 64u * 64u * 4u);
     Surface flat = make_surface("flat:size=4,albedo=0.5,height=3");
     Image img = Renderer(flat, options(16, 1)).render(dir(85, 33), dir(80, 123), 1);
     for (float x : img.values()) REQUIRE(x == Approx(0.5 / kPi * std::cos(80 * kPi / 180)).epsilon(1e-5));
@@ -282,8 +285,9 @@ TEST_CASE("Renderer: a raised block shifts by h * tan(theta_v) in the rectified 
 }
 
 TEST_CASE("Renderer: reciprocity of the tile-mean reflectance on coins") {
-    // For reciprocal BRDFs (Lambert, GGX with Smith and Schlick) the mean rectified radiance
-    // obeys L(v, l) v_z / l_z = L(l, v) l_z / v_z... i.e. L(v, l) v_z = L(l, v) l_z.
+    // The tile mean of a rectified capture is (1/A) integral f(l, v) E (n.l) (n.v) / v_z
+    // visible-and-lit dA; with a reciprocal BRDF (Lambert, GGX with Smith and Schlick) the
+    // integrand times v_z is symmetric in v and l, so L(v, l) v_z = L(l, v) l_z.
     Surface s = make_surface("coins:size=96,seed=3,count=6");
     Renderer r(s, options(96, 16));
     for (auto [tv, pv, tl, pl] :

@@ -11,6 +11,8 @@
 namespace btf {
 
 struct Surface {
+    /// Heights are measured from the base plane z = 0 that rectified captures project onto
+    /// (for a height map: map value 0).
     Heightfield field;
     /// Physical size of one texel (user maps; 1 for procedural surfaces): heights in the
     /// field are in texels, i.e. physical height / texel_size.
