@@ -74,6 +74,7 @@ namespace {
 struct Coin {
     double cx, cy, radius, rotation;
     int metal;
+    bool star;                                  // a star motif instead of the emblem
     std::vector<std::array<double, 3>> emblem;  // gaussian bumps: x, y (coin units), width
 };
 
@@ -109,6 +110,13 @@ double coin_relief(const Coin& c, double u, double v) {
         emblem += std::exp(-d2 / (2 * b[2] * b[2]));
     }
     double motif = smoothstep(0.5, 0.6, emblem) * (1 - smoothstep(0.6, 0.65, r));
+    if (c.star) {
+        // A five-pointed star: its boundary radius runs linearly between the inner and outer
+        // vertices, a triangle wave in the polar angle.
+        double sector = 2 * kPi / 5, phase = std::fmod(std::atan2(v, u) + 2 * kPi, sector) / sector;
+        double boundary = 0.22 + (0.5 - 0.22) * std::abs(1 - 2 * phase);
+        motif = 1 - smoothstep(boundary - 0.03, boundary, r);
+    }
     // Short radial bars between the emblem and the beads read as lettering.
     double a = std::atan2(v, u);
     double letters = (std::sin(a * 30) > 0.35 ? 1.0 : 0.0) * smoothstep(0.64, 0.66, r) *
@@ -153,6 +161,7 @@ Heightfield make_coins(const CoinsParams& p) {
         if (!fits) continue;
         c.rotation = rng.uniform(0, 2 * kPi);
         c.metal = int(rng.next_u32() % 3);
+        c.star = rng.next_u32() % 3 == 0;
         int bumps = 3 + int(rng.next_u32() % 3);
         for (int b = 0; b < bumps; ++b)
             c.emblem.push_back({rng.uniform(-0.3, 0.3), rng.uniform(-0.35, 0.35), rng.uniform(0.09, 0.16)});
