@@ -258,7 +258,7 @@ int main(int argc, char** argv) {
                cpu[0] / cpu[1]);
 
     if (!full) return 0;
-    std::vector<CaptureJob> jobs;
+    std::vector<CapturePair> jobs;
     for (size_t v = 0; v < views.size(); ++v)
         for (size_t l = 0; l < lights.size(); ++l) jobs.push_back({int(v), int(l), views[v], lights[l]});
     std::vector<double> memory_s, memory_cpu, files_s;

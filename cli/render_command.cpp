@@ -59,8 +59,8 @@ RenderOptions render_options(const RenderCommand& c) {
 }
 
 /// Every (view, light) pair of a sampling, view-major, as capture jobs.
-std::vector<CaptureJob> sampling_jobs(const Sampling& sampling) {
-    std::vector<CaptureJob> jobs;
+std::vector<CapturePair> sampling_pairs(const Sampling& sampling) {
+    std::vector<CapturePair> jobs;
     for (const SampleDirection& v : sampling.views)
         for (const SampleDirection& l : sampling.lights) jobs.push_back({v.id, l.id, v.direction, l.direction});
     return jobs;
@@ -68,8 +68,8 @@ std::vector<CaptureJob> sampling_jobs(const Sampling& sampling) {
 
 /// The schedule's steps in execution order (excluded pairs are not captured), at the
 /// sampling's nominal directions.
-std::vector<CaptureJob> schedule_jobs(const Schedule& schedule) {
-    std::vector<CaptureJob> jobs;
+std::vector<CapturePair> schedule_pairs(const Schedule& schedule) {
+    std::vector<CapturePair> jobs;
     for (const ScheduleStep& step : schedule.steps)
         jobs.push_back({step.view, step.light, schedule.sampling.views[size_t(step.view)].direction,
                         schedule.sampling.lights[size_t(step.light)].direction});
@@ -84,14 +84,14 @@ void run_render_set(const RenderCommand& c, const GlobalOptions& g) {
         throw InputError(option, "renders a whole set; --view/--light are for a single capture");
     if (!c.preview.empty()) throw InputError("--preview", "is for a single capture");
     Sampling sampling;
-    std::vector<CaptureJob> jobs;
+    std::vector<CapturePair> jobs;
     if (c.schedule.empty()) {
         sampling = load_sampling(c.sampling);
-        jobs = sampling_jobs(sampling);
+        jobs = sampling_pairs(sampling);
     } else {
         Schedule schedule = read_schedule(c.schedule);
         sampling = schedule.sampling;
-        jobs = schedule_jobs(schedule);
+        jobs = schedule_pairs(schedule);
     }
     int light_count = int(sampling.lights.size());
     RenderOptions options = render_options(c);

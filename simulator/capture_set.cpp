@@ -39,10 +39,10 @@ std::string capture_file_name(int view_id, int light_id) {
     return fmt::format("v{:03d}_l{:03d}.exr", view_id, light_id);
 }
 
-CaptureSetResult write_capture_set(const Renderer& renderer, const std::vector<CaptureJob>& jobs,
+CaptureSetResult write_capture_set(const Renderer& renderer, const std::vector<CapturePair>& jobs,
                                    int light_count, uint64_t seed, const std::filesystem::path& dir,
                                    const CaptureFileOptions& options, bool quiet) {
-    for (const CaptureJob& job : jobs) {
+    for (const CapturePair& job : jobs) {
         if (!job.view.in_upper_hemisphere() || !job.light.in_upper_hemisphere())
             throw InputError(fmt::format("pair (view {}, light {})", job.view_id, job.light_id),
                              "direction below the horizon");
@@ -55,7 +55,7 @@ CaptureSetResult write_capture_set(const Renderer& renderer, const std::vector<C
     ProgressBar progress("render", jobs.size(), quiet);
     std::vector<RenderStats> stats(jobs.size());
     tbb::parallel_for(size_t(0), jobs.size(), [&](size_t k) {
-        const CaptureJob& job = jobs[k];
+        const CapturePair& job = jobs[k];
         uint64_t s = sample_seed(seed, uint64_t(job.view_id) * uint64_t(light_count) + uint64_t(job.light_id));
         Image image = renderer.render(job.view, job.light, s, &stats[k]);
         ImageAttributes attrs =

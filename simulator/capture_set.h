@@ -15,7 +15,7 @@
 namespace btf {
 
 /// One capture of a set: sampling ids and directions.
-struct CaptureJob {
+struct CapturePair {
     int view_id = 0, light_id = 0;
     Direction view, light;
 };
@@ -50,7 +50,7 @@ struct CaptureSetResult {
 /// Renders every job into `dir` (created if needed) as capture_file_name(), captures in
 /// parallel, capture k seeded with sample_seed(seed, view_id * light_count + light_id).
 /// Progress on stderr unless quiet. Each file is written atomically.
-CaptureSetResult write_capture_set(const Renderer& renderer, const std::vector<CaptureJob>& jobs,
+CaptureSetResult write_capture_set(const Renderer& renderer, const std::vector<CapturePair>& jobs,
                                    int light_count, uint64_t seed, const std::filesystem::path& dir,
                                    const CaptureFileOptions& options = {}, bool quiet = false);
 
