@@ -155,16 +155,22 @@ void setup_render(CLI::App& app, const GlobalOptions& g) {
     sub->add_option("--irradiance", c->irradiance, "Irradiance on a surface facing the light")
         ->capture_default_str();
     sub->add_flag("--half", c->half, "Write half-float EXR (default float)");
-    sub->add_flag("--sensor", c->sensor, "Apply the sensor model (noise, clipping, quantisation)");
-    sub->add_option("--exposure", c->sensor_model.exposure, "Sensor: radiance x exposure = full well")
-        ->capture_default_str();
-    sub->add_option("--full-well", c->sensor_model.full_well_electrons, "Sensor: full well in electrons")
-        ->capture_default_str();
-    sub->add_option("--read-noise", c->sensor_model.read_noise_electrons,
-                    "Sensor: read noise in electrons (std. dev.)")
-        ->capture_default_str();
-    sub->add_option("--bits", c->sensor_model.bits, "Sensor: ADC bits (0: unquantised)")->capture_default_str();
-    sub->callback([c, &g] { run_render(*c, g); });
+    sub->add_flag("--sensor", c->sensor,
+                  "Apply the sensor model (noise, clipping, quantisation); implied by its settings");
+    // Any sensor setting turns the sensor model on.
+    std::vector<CLI::Option*> sensor_options = {
+        sub->add_option("--exposure", c->sensor_model.exposure, "Sensor: radiance x exposure = full well")
+            ->capture_default_str(),
+        sub->add_option("--full-well", c->sensor_model.full_well_electrons, "Sensor: full well in electrons")
+            ->capture_default_str(),
+        sub->add_option("--read-noise", c->sensor_model.read_noise_electrons,
+                        "Sensor: read noise in electrons (std. dev.)")
+            ->capture_default_str(),
+        sub->add_option("--bits", c->sensor_model.bits, "Sensor: ADC bits (0: unquantised)")->capture_default_str()};
+    sub->callback([c, &g, sensor_options] {
+        for (const CLI::Option* o : sensor_options) c->sensor = c->sensor || o->count() > 0;
+        run_render(*c, g);
+    });
 }
 
 }  // namespace btf::cli

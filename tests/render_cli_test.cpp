@@ -167,7 +167,7 @@ TEST_CASE("btf render: shadow, lamp, bounce and sensor options reach the rendere
     CHECK(mean_of("--light-radius 10") != Approx(base).epsilon(1e-3));
 
     // 6-bit sensor at exposure 2: every value is a multiple of 1 / (2 * 63).
-    mean_of("--sensor --exposure 2 --bits 6 --read-noise 3");
+    mean_of("--exposure 2 --bits 6 --read-noise 3");  // sensor settings imply --sensor
     Image img = read_image(dir / "o.exr");
     for (float v : img.values()) REQUIRE(v * 126 == Approx(std::round(v * 126)).margin(1e-3));
 
