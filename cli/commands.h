@@ -15,6 +15,8 @@ struct GlobalOptions {
 void setup_render(CLI::App& app, const GlobalOptions& g);
 /// btf dataset info|verify|import|export (acquisition/).
 void setup_dataset(CLI::App& app, const GlobalOptions& g);
+/// btf capture (acquisition/).
+void setup_capture(CLI::App& app, const GlobalOptions& g);
 
 /// btf rig show|ports|status|home|goto|simulate (rig/: GRBL drivers and the simulated controller).
 void setup_rig(CLI::App& app, const GlobalOptions& g);

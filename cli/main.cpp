@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
     app.add_flag("-q,--quiet", global.quiet, "No progress output on stderr");
     btf::cli::setup_render(app, global);
     btf::cli::setup_dataset(app, global);
+    btf::cli::setup_capture(app, global);
     btf::cli::setup_rig(app, global);
     btf::cli::setup_fit(app, global);
     btf::cli::setup_synth(app, global);
