@@ -9,6 +9,7 @@
 #include "cli/commands.h"
 #include "core/error.h"
 #include "rig/sampling.h"
+#include "rig/schedule.h"
 #include "simulator/capture_set.h"
 #include "simulator/renderer.h"
 #include "simulator/surface.h"
@@ -18,7 +19,7 @@ namespace btf::cli {
 namespace {
 
 struct RenderCommand {
-    std::string surface, view, light, output, preview, sampling;
+    std::string surface, view, light, output, preview, sampling, schedule;
     int size = 256, spp = 4;
     uint64_t seed = 0;
     bool no_shadows = false, interreflection = false, half = false, sensor = false;
@@ -58,19 +59,40 @@ RenderOptions render_options(const RenderCommand& c) {
 }
 
 /// Every (view, light) pair of a sampling, view-major, as capture jobs.
-std::vector<CaptureJob> sampling_jobs(const Sampling& sampling) {
-    std::vector<CaptureJob> jobs;
+std::vector<CapturePair> sampling_pairs(const Sampling& sampling) {
+    std::vector<CapturePair> jobs;
     for (const SampleDirection& v : sampling.views)
         for (const SampleDirection& l : sampling.lights) jobs.push_back({v.id, l.id, v.direction, l.direction});
     return jobs;
 }
 
+/// The schedule's steps in execution order (excluded pairs are not captured), at the
+/// sampling's nominal directions.
+std::vector<CapturePair> schedule_pairs(const Schedule& schedule) {
+    std::vector<CapturePair> jobs;
+    for (const ScheduleStep& step : schedule.steps)
+        jobs.push_back({step.view, step.light, schedule.sampling.views[size_t(step.view)].direction,
+                        schedule.sampling.lights[size_t(step.light)].direction});
+    return jobs;
+}
+
 void run_render_set(const RenderCommand& c, const GlobalOptions& g) {
+    const char* option = c.schedule.empty() ? "--sampling" : "--schedule";
+    if (!c.sampling.empty() && !c.schedule.empty())
+        throw InputError("--schedule", "give either --sampling or --schedule, not both");
     if (!c.view.empty() || !c.light.empty())
-        throw InputError("--sampling", "renders a whole set; --view/--light are for a single capture");
+        throw InputError(option, "renders a whole set; --view/--light are for a single capture");
     if (!c.preview.empty()) throw InputError("--preview", "is for a single capture");
-    Sampling sampling = load_sampling(c.sampling);
-    std::vector<CaptureJob> jobs = sampling_jobs(sampling);
+    Sampling sampling;
+    std::vector<CapturePair> jobs;
+    if (c.schedule.empty()) {
+        sampling = load_sampling(c.sampling);
+        jobs = sampling_pairs(sampling);
+    } else {
+        Schedule schedule = read_schedule(c.schedule);
+        sampling = schedule.sampling;
+        jobs = schedule_pairs(schedule);
+    }
     int light_count = int(sampling.lights.size());
     RenderOptions options = render_options(c);
     Renderer renderer(make_surface(c.surface), options);
@@ -84,9 +106,10 @@ void run_render_set(const RenderCommand& c, const GlobalOptions& g) {
 }
 
 void run_render(const RenderCommand& c, const GlobalOptions& g) {
-    if (!c.sampling.empty()) return run_render_set(c, g);
+    if (!c.sampling.empty() || !c.schedule.empty()) return run_render_set(c, g);
     if (c.view.empty() || c.light.empty())
-        throw InputError("btf render", "give --view and --light (THETA,PHI in degrees), or --sampling");
+        throw InputError("btf render",
+                         "give --view and --light (THETA,PHI in degrees), or --sampling, or --schedule");
     // Check everything before the (slow) surface build and render.
     Direction view = parse_direction(c.view, "--view");
     Direction light = parse_direction(c.light, "--light");
@@ -114,7 +137,12 @@ void setup_render(CLI::App& app, const GlobalOptions& g) {
     sub->add_option("--sampling", c->sampling,
                     "Render every view/light pair of a sampling (preset name or YAML file) into "
                     "the folder given by -o");
-    sub->add_option("-o,--output", c->output, "Output OpenEXR file (a folder with --sampling)")->required();
+    sub->add_option("--schedule", c->schedule,
+                    "Render the pairs of a schedule.yaml (btf plan) in its order into the folder "
+                    "given by -o; excluded pairs are skipped");
+    sub->add_option("-o,--output", c->output,
+                    "Output OpenEXR file (a folder with --sampling or --schedule)")
+        ->required();
     sub->add_option("--preview", c->preview, "Also write an sRGB PNG preview");
     sub->add_option("--size", c->size, "Image width in texels")->capture_default_str();
     sub->add_option("--spp", c->spp, "Stratified samples per texel")->capture_default_str();
@@ -127,16 +155,22 @@ void setup_render(CLI::App& app, const GlobalOptions& g) {
     sub->add_option("--irradiance", c->irradiance, "Irradiance on a surface facing the light")
         ->capture_default_str();
     sub->add_flag("--half", c->half, "Write half-float EXR (default float)");
-    sub->add_flag("--sensor", c->sensor, "Apply the sensor model (noise, clipping, quantisation)");
-    sub->add_option("--exposure", c->sensor_model.exposure, "Sensor: radiance x exposure = full well")
-        ->capture_default_str();
-    sub->add_option("--full-well", c->sensor_model.full_well_electrons, "Sensor: full well in electrons")
-        ->capture_default_str();
-    sub->add_option("--read-noise", c->sensor_model.read_noise_electrons,
-                    "Sensor: read noise in electrons (std. dev.)")
-        ->capture_default_str();
-    sub->add_option("--bits", c->sensor_model.bits, "Sensor: ADC bits (0: unquantised)")->capture_default_str();
-    sub->callback([c, &g] { run_render(*c, g); });
+    sub->add_flag("--sensor", c->sensor,
+                  "Apply the sensor model (noise, clipping, quantisation); implied by its settings");
+    // Any sensor setting turns the sensor model on.
+    std::vector<CLI::Option*> sensor_options = {
+        sub->add_option("--exposure", c->sensor_model.exposure, "Sensor: radiance x exposure = full well")
+            ->capture_default_str(),
+        sub->add_option("--full-well", c->sensor_model.full_well_electrons, "Sensor: full well in electrons")
+            ->capture_default_str(),
+        sub->add_option("--read-noise", c->sensor_model.read_noise_electrons,
+                        "Sensor: read noise in electrons (std. dev.)")
+            ->capture_default_str(),
+        sub->add_option("--bits", c->sensor_model.bits, "Sensor: ADC bits (0: unquantised)")->capture_default_str()};
+    sub->callback([c, &g, sensor_options] {
+        for (const CLI::Option* o : sensor_options) c->sensor = c->sensor || o->count() > 0;
+        run_render(*c, g);
+    });
 }
 
 }  // namespace btf::cli
