@@ -144,12 +144,16 @@ void GrblController::connect() {
         };
         bool alive = pump_banner(config_.banner_wait);
         if (!alive) {
-            streamer_->expect_banner(false);
-            try {
-                streamer_->command("", config_.reply_timeout / 5);
-                alive = true;
-            } catch (const GrblLinkError& e) {
-                if (e.kind() != GrblLinkError::Kind::Timeout) throw;
+            // A blank line answers "ok". A board still booting may print its banner instead
+            // (and swallow the line): either proves it alive.
+            streamer_->send_async("");
+            auto answered = [&] { return streamer_->in_flight() == 0 || streamer_->banner_seen(); };
+            streamer_->pump(Clock::now() + config_.reply_timeout / 5, answered);
+            alive = answered();
+            if (streamer_->banner_seen() && streamer_->in_flight() > 0) {
+                streamer_->pump(Clock::now() + std::chrono::milliseconds(200),
+                                [&] { return streamer_->in_flight() == 0; });
+                streamer_->drop_pending();
             }
         }
         if (!alive) {
@@ -298,9 +302,12 @@ void GrblController::home() {
     require_link();
     guarded([&] {
         streamer_->send_async("$H");
+        // GRBL 1.1 answers no status request while a homing cycle runs (grblHAL does), so
+        // silence is normal here: the watchdog is the homing timeout itself.
+        auto limit = std::chrono::duration_cast<std::chrono::milliseconds>(
+            seconds_d(config_.homing_timeout_s));
         bool done = streamer_->pump_watched(
-            Clock::now() + seconds_d(config_.homing_timeout_s),
-            [&] { return streamer_->in_flight() == 0; }, config_.poll, config_.watchdog);
+            Clock::now() + limit, [&] { return streamer_->in_flight() == 0; }, config_.poll, limit);
         if (!done)
             throw GrblLinkError(fmt::format("{}: homing did not finish within {:.0f} s",
                                             config_.name, config_.homing_timeout_s),

@@ -334,3 +334,24 @@ TEST_CASE("no controller, homing disabled: clear errors, no hang") {
         CHECK_THROWS_WITH(ctl.home(), Catch::Contains("'$H' rejected: error:5 (Setting disabled"));
     }
 }
+
+TEST_CASE("plain GRBL 1.1 flavour over TCP: banner on connect, no error latch") {
+    GrblSimulatorOptions o = arm4_board(false, true);
+    o.banner = "Grbl 1.1h ['$' for help]";
+    o.error_latch = false;
+    o.faults = parse_fault_spec("error:match=G53,code=33");
+    GrblSimulator sim(o);
+    GrblController ctl(arm4_controller(sim.address()));
+    ctl.connect();
+    REQUIRE(ctl.banner());
+    CHECK(ctl.banner()->firmware == "Grbl");
+    CHECK(ctl.banner()->version == "1.1h");
+    CHECK_FALSE(ctl.banner()->grblhal());
+    ctl.home();
+    CHECK_THROWS_WITH(ctl.start_move({{'X', 5}}),
+                      Catch::Contains("error:33 (Invalid gcode ID:33: motion command target is "
+                                      "invalid)"));
+    ctl.start_move({{'X', 5}});
+    ctl.wait_motion(1);
+    CHECK(ctl.position()['X'] == Approx(5).margin(1e-3));
+}

@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+
 namespace btf {
 
 namespace {
@@ -198,13 +200,12 @@ void GrblStreamer::enqueue(const std::string& line) {
         command(line);
         return;
     }
-    if (line.size() + 1 > static_cast<size_t>(options_.rx_buffer_bytes))
+    if (line.size() + 1 > capacity())
         throw Error(
             fmt::format("{}: line '{}' is longer than the controller's {}-byte "
                         "receive buffer",
                         options_.name, line, options_.rx_buffer_bytes));
-    while (!pending_.empty() &&
-           bytes_in_flight() + line.size() + 1 > static_cast<size_t>(options_.rx_buffer_bytes)) {
+    while (!pending_.empty() && bytes_in_flight() + line.size() + 1 > capacity()) {
         size_t before = pending_.size();
         if (!pump(Clock::now() + options_.reply_timeout, [&] { return pending_.size() < before; }))
             throw GrblLinkError(fmt::format("{}: no reply to '{}' within {:.1f} s", options_.name,
@@ -223,16 +224,14 @@ void GrblStreamer::stream(const std::vector<std::string>& lines) {
     if (!pending_.empty()) wait_all(options_.reply_timeout);
     finished_.clear();
     for (const auto& line : lines) {
-        if (options_.mode == StreamMode::CharacterCounting &&
-            line.size() + 1 > static_cast<size_t>(options_.rx_buffer_bytes))
+        if (options_.mode == StreamMode::CharacterCounting && line.size() + 1 > capacity())
             throw Error(
                 fmt::format("{}: line '{}' is longer than the controller's {}-byte "
                             "receive buffer",
                             options_.name, line, options_.rx_buffer_bytes));
         auto fits = [&] {
             if (options_.mode == StreamMode::SendAndWait) return pending_.empty();
-            return bytes_in_flight() + line.size() + 1 <=
-                   static_cast<size_t>(options_.rx_buffer_bytes);
+            return bytes_in_flight() + line.size() + 1 <= capacity();
         };
         while (!fits()) {
             size_t before = pending_.size();
@@ -259,6 +258,16 @@ void GrblStreamer::clear_error_latch() {
         throw GrblLinkError(fmt::format("{}: no reply to a blank line within {:.1f} s",
                                         options_.name, seconds(options_.reply_timeout)),
                             GrblLinkError::Kind::Timeout);
+    finished_.clear();
+}
+
+size_t GrblStreamer::capacity() const {
+    // GRBL's receive buffer is a ring that keeps one slot free: 128 bytes hold 127.
+    return static_cast<size_t>(std::max(options_.rx_buffer_bytes - 1, 1));
+}
+
+void GrblStreamer::drop_pending() {
+    pending_.clear();
     finished_.clear();
 }
 

@@ -116,6 +116,9 @@ class GrblStreamer {
     /// A blank line: GRBL answers ok; grblHAL also clears its error latch.
     void clear_error_latch();
 
+    /// Forgets the lines in flight (their replies will never come).
+    void drop_pending();
+
     /// After a soft reset: replies of lines in flight will never come. A banner is expected.
     void begin_reset();
     /// True once a banner arrived (after begin_reset, or at connect).
@@ -145,6 +148,7 @@ class GrblStreamer {
     void drain_finished();
     [[noreturn]] void throw_command_error(const Pending& p, const std::string& suffix);
     size_t bytes_in_flight() const;
+    size_t capacity() const;
 
     Transport& transport_;
     Options options_;
