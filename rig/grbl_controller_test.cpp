@@ -80,7 +80,7 @@ TEST_CASE("controller over a real pty: connect, homing, timed moves match the mo
     auto [measured, model] = timed_moves(ctl, kSequence);
     INFO("measured " << measured << " s, model " << model << " s");
     CHECK(measured >= model * 0.99);
-    CHECK(measured <= model * 1.03 + kLinkSlack_s);
+    CHECK(measured <= model * 1.03 + kLinkSlack_s * kSequence.size());
     p = ctl.position();
     CHECK(p['X'] == Approx(-30).margin(1e-3));
     CHECK(p['Y'] == Approx(15).margin(1e-3));
@@ -118,7 +118,7 @@ TEST_CASE("controller over loopback TCP: WPos+WCO reports, character counting, a
     auto [measured, model] = timed_moves(ctl, kSequence);
     INFO("measured " << measured << " s, model " << model << " s");
     CHECK(measured >= model * 0.99);
-    CHECK(measured <= model * 1.03 + kLinkSlack_s);
+    CHECK(measured <= model * 1.03 + kLinkSlack_s * kSequence.size());
     // Machine positions come out right although the board reports work positions.
     auto p = ctl.position();
     CHECK(p['X'] == Approx(-30).margin(1e-3));

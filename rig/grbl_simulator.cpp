@@ -350,8 +350,12 @@ struct GrblSimulator::Impl {
         if (client_fd >= 0) ::close(client_fd);
         client_fd = -1;
         if (master >= 0) {
-            close_pty();
-            open_pty();  // like a USB adapter re-enumerating: a new device node
+            // Like a USB adapter re-enumerating: a new device node. The link moves to the new
+            // pty before the old one closes, so a client reconnecting at once finds it.
+            int old_master = master, old_slave = held_slave;
+            open_pty();
+            ::close(old_master);
+            ::close(old_slave);
         }
     }
 
@@ -723,7 +727,8 @@ struct GrblSimulator::Impl {
                     emit(fmt::format("${}={:.3f}", k, v));
             }
         } else if (s == "$I") {
-            emit("[VER:1.1f.20240101:btfkit simulator]");
+            auto b = parse_banner(opt.banner);
+            emit(fmt::format("[VER:{}.20240101:btfkit simulator]", b ? b->version : "1.1f"));
             emit(fmt::format("[OPT:V,{},{}]", opt.planner_blocks, opt.rx_buffer_bytes));
             emit(fmt::format("[AXS:{}:{}]", n(), letters));
             if (opt.banner.starts_with("GrblHAL")) emit("[FIRMWARE:grblHAL]");

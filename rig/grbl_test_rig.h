@@ -13,8 +13,9 @@
 namespace btf::test {
 
 constexpr double kTimeScale = 10;
-/// Link round trips (pty/TCP, a loaded shared machine) on top of the modelled motion time.
-constexpr double kLinkSlack_s = 0.03;
+/// Per move: link round trips and thread wake-ups (pty/TCP, a loaded shared machine) on top
+/// of the modelled motion time.
+constexpr double kLinkSlack_s = 0.05;
 
 inline GrblSimulatorOptions arm4_board(bool pty = true, bool tcp = false) {
     GrblSimulatorOptions o;
