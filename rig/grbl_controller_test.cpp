@@ -69,6 +69,11 @@ TEST_CASE("controller over a real pty: connect, homing, timed moves match the mo
     CHECK(ctl.state() == ControllerState::Alarm);
     CHECK_FALSE(ctl.positions_trusted());
     CHECK_THROWS_WITH(ctl.start_move({{'X', 10}}), Catch::Contains("home"));
+    // $X leaves the Alarm lock but proves nothing about where the axes are.
+    ctl.unlock();
+    CHECK(ctl.state() == ControllerState::Idle);
+    CHECK_FALSE(ctl.positions_trusted());
+    CHECK_THROWS_WITH(ctl.start_move({{'X', 10}}), Catch::Contains("not trusted"));
 
     ctl.home();
     CHECK(ctl.state() == ControllerState::Idle);
