@@ -15,9 +15,16 @@ struct GlobalOptions {
 void setup_render(CLI::App& app, const GlobalOptions& g);
 /// btf dataset info|verify|import|export (acquisition/).
 void setup_dataset(CLI::App& app, const GlobalOptions& g);
+/// btf capture (acquisition/).
+void setup_capture(CLI::App& app, const GlobalOptions& g);
 
 /// btf rig show|ports|status|home|goto|simulate (rig/: GRBL drivers and the simulated controller).
 void setup_rig(CLI::App& app, const GlobalOptions& g);
+/// btf fit | synth | basis | eval (fitting/).
+void setup_fit(CLI::App& app, const GlobalOptions& g);
+void setup_synth(CLI::App& app, const GlobalOptions& g);
+void setup_basis(CLI::App& app, const GlobalOptions& g);
+void setup_eval(CLI::App& app, const GlobalOptions& g);
 
 
 }  // namespace btf::cli

@@ -60,15 +60,9 @@ Pca fit_pca(const DataTensor& D, int k) {
     const SymmetricEigen e = symmetric_eigen(Eigen::Map<Eigen::MatrixXd>(G.data(), N, N));
     Pca pca;
     pca.k = k;
-    pca.coeff.resize(N, k);
-    std::vector<float> W(size_t(k) * N);  // Λ^-½ Eᵀ
-    for (int q = 0; q < k; ++q) {
-        const double sigma = std::sqrt(std::max(e.values[q], 0.0));
-        for (int j = 0; j < N; ++j) {
-            W[size_t(q) * N + j] = sigma > 0 ? float(e.vectors(j, q) / sigma) : 0.0f;
-            pca.coeff(j, q) = float(e.vectors(j, q) * sigma);
-        }
-    }
+    const GramFactors f = gram_factors(e, k);
+    const std::vector<float>& W = f.whiten;
+    pca.coeff = f.coefficients.transpose();
     pca.basis = FloatBuffer(size_t(k) * P);
     tbb::enumerable_thread_specific<KernelScratch> scratch;
     tbb::parallel_for(size_t(0), D.block_count(), [&](size_t b) {
@@ -236,6 +230,16 @@ Evaluation evaluate_model(const TensorTexture& model, const DatasetTensor& test,
             ms.worst_psnr_db = std::min(ms.worst_psnr_db, psnr_db(ev.peak, s.rmse[m]));
     }
     return ev;
+}
+
+bool same_samples(const TensorTexture& model, const DatasetTensor& data) {
+    auto same = [](const std::vector<Direction>& a, const std::vector<Direction>& b) {
+        if (a.size() != b.size()) return false;
+        for (size_t i = 0; i < a.size(); ++i)
+            if (a[i].angle_to(b[i]).value > 1e-6) return false;
+        return true;
+    };
+    return same(model.views, data.views) && same(model.lights, data.lights);
 }
 
 std::string format_evaluation(const Evaluation& e, bool per_sample) {

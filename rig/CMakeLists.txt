@@ -1,8 +1,10 @@
 add_library(btf_rig
   motion.cpp
   kinematics.cpp
+  planner.cpp
   rig_model.cpp
   sampling.cpp
+  schedule.cpp
   yaml_text.cpp
   transport.cpp
   grbl_protocol.cpp
@@ -16,8 +18,10 @@ target_link_libraries(btf_rig PUBLIC btf_core PkgConfig::SERIALPORT)
 btf_add_tests(rig_tests
   kinematics_test.cpp
   motion_test.cpp
+  planner_test.cpp
   rig_model_test.cpp
   sampling_test.cpp
+  schedule_test.cpp
   transport_test.cpp
   grbl_protocol_test.cpp
   grbl_controller_test.cpp
