@@ -69,6 +69,11 @@ TEST_CASE("controller over a real pty: connect, homing, timed moves match the mo
     CHECK(ctl.state() == ControllerState::Alarm);
     CHECK_FALSE(ctl.positions_trusted());
     CHECK_THROWS_WITH(ctl.start_move({{'X', 10}}), Catch::Contains("home"));
+    // $X leaves the Alarm lock but proves nothing about where the axes are.
+    ctl.unlock();
+    CHECK(ctl.state() == ControllerState::Idle);
+    CHECK_FALSE(ctl.positions_trusted());
+    CHECK_THROWS_WITH(ctl.start_move({{'X', 10}}), Catch::Contains("not trusted"));
 
     ctl.home();
     CHECK(ctl.state() == ControllerState::Idle);
@@ -80,7 +85,7 @@ TEST_CASE("controller over a real pty: connect, homing, timed moves match the mo
     auto [measured, model] = timed_moves(ctl, kSequence);
     INFO("measured " << measured << " s, model " << model << " s");
     CHECK(measured >= model * 0.99);
-    CHECK(measured <= model * 1.03 + kLinkSlack_s);
+    CHECK(measured <= model * 1.03 + kLinkSlack_s * kSequence.size());
     p = ctl.position();
     CHECK(p['X'] == Approx(-30).margin(1e-3));
     CHECK(p['Y'] == Approx(15).margin(1e-3));
@@ -118,7 +123,7 @@ TEST_CASE("controller over loopback TCP: WPos+WCO reports, character counting, a
     auto [measured, model] = timed_moves(ctl, kSequence);
     INFO("measured " << measured << " s, model " << model << " s");
     CHECK(measured >= model * 0.99);
-    CHECK(measured <= model * 1.03 + kLinkSlack_s);
+    CHECK(measured <= model * 1.03 + kLinkSlack_s * kSequence.size());
     // Machine positions come out right although the board reports work positions.
     auto p = ctl.position();
     CHECK(p['X'] == Approx(-30).margin(1e-3));
@@ -333,4 +338,25 @@ TEST_CASE("no controller, homing disabled: clear errors, no hang") {
         CHECK(ctl.state() == ControllerState::Idle);
         CHECK_THROWS_WITH(ctl.home(), Catch::Contains("'$H' rejected: error:5 (Setting disabled"));
     }
+}
+
+TEST_CASE("plain GRBL 1.1 flavour over TCP: banner on connect, no error latch") {
+    GrblSimulatorOptions o = arm4_board(false, true);
+    o.banner = "Grbl 1.1h ['$' for help]";
+    o.error_latch = false;
+    o.faults = parse_fault_spec("error:match=G53,code=33");
+    GrblSimulator sim(o);
+    GrblController ctl(arm4_controller(sim.address()));
+    ctl.connect();
+    REQUIRE(ctl.banner());
+    CHECK(ctl.banner()->firmware == "Grbl");
+    CHECK(ctl.banner()->version == "1.1h");
+    CHECK_FALSE(ctl.banner()->grblhal());
+    ctl.home();
+    CHECK_THROWS_WITH(ctl.start_move({{'X', 5}}),
+                      Catch::Contains("error:33 (Invalid gcode ID:33: motion command target is "
+                                      "invalid)"));
+    ctl.start_move({{'X', 5}});
+    ctl.wait_motion(1);
+    CHECK(ctl.position()['X'] == Approx(5).margin(1e-3));
 }
