@@ -132,9 +132,9 @@ int main(int argc, char** argv) {
     const double P = double(D.pixels());
     const double flop[3] = {double(V) * (V + 1) / 2 * L * P * 2,
                             (12.0 * V * L + double(L) * (L + 1) / 2 * 12) * P * 2,
-                            (12.0 * V * L + 8.0 * L * 12) * P * 2};
+                            (8.0 * L * V + 12.0 * V * 8) * P * 2};
     const char* names[3] = {"view Gram", "view projection + light Gram",
-                            "view + light projection (basis)"};
+                            "light + view projection (basis)"};
     for (int k = 0; k < 3; ++k)
         std::printf("  pass %d, %s: median %.1f ms, %.0f GFLOP/s\n", k + 1, names[k],
                     median(pass[k]) * 1e3, flop[k] / median(pass[k]) / 1e9);

@@ -16,7 +16,7 @@ constexpr size_t kTouchGrain = size_t(1) << 18;  // floats per parallel first-to
 
 void FloatBuffer::Free::operator()(float* p) const { std::free(p); }
 
-FloatBuffer::FloatBuffer(size_t n) : size_(n) {
+FloatBuffer::FloatBuffer(size_t n, Uninitialized) : size_(n) {
     if (n == 0) return;
     const size_t bytes = (n * sizeof(float) + kHugePage - 1) / kHugePage * kHugePage;
     const bool huge = bytes >= 4 * kHugePage;
@@ -24,13 +24,16 @@ FloatBuffer::FloatBuffer(size_t n) : size_(n) {
     if (!p) throw std::bad_alloc();
     if (huge) ::madvise(p, bytes, MADV_HUGEPAGE);  // advice only; failure is harmless
     data_.reset(static_cast<float*>(p));
+}
+
+FloatBuffer::FloatBuffer(size_t n) : FloatBuffer(n, uninitialized) {
     float* d = data_.get();
     tbb::parallel_for(size_t(0), (n + kTouchGrain - 1) / kTouchGrain, [&](size_t t) {
         std::fill(d + t * kTouchGrain, d + std::min(n, (t + 1) * kTouchGrain), 0.0f);
     });
 }
 
-FloatBuffer::FloatBuffer(const FloatBuffer& other) : FloatBuffer(other.size_) {
+FloatBuffer::FloatBuffer(const FloatBuffer& other) : FloatBuffer(other.size_, uninitialized) {
     std::copy(other.begin(), other.end(), begin());
 }
 

@@ -10,9 +10,15 @@ namespace btf {
 
 class FloatBuffer {
 public:
+    struct Uninitialized {};
+    static constexpr Uninitialized uninitialized{};
+
     FloatBuffer() = default;
     /// n floats, all zero (touched in parallel so the pages land on the threads' nodes).
     explicit FloatBuffer(size_t n);
+    /// n floats left unwritten, for a buffer the caller fills completely: its own writes
+    /// are the first touch, saving a pass over memory.
+    FloatBuffer(size_t n, Uninitialized);
     FloatBuffer(const FloatBuffer& other);
     FloatBuffer& operator=(const FloatBuffer& other);
     FloatBuffer(FloatBuffer&&) noexcept = default;

@@ -81,17 +81,25 @@ Eigen::MatrixXd light_gram_after_views(const DataTensor& D, const std::vector<fl
     });
 }
 
+// Block b of D ×_light Uᵀ into w.block: row (s, v) at (s·V + v)·stride.
+void project_lights(const DataTensor& D, size_t b, const std::vector<float>& UlT, int rl,
+                    Work& w) {
+    const int V = D.views(), L = D.lights();
+    const size_t S = D.row_stride(), len = D.block_range(b).size();
+    w.block.resize(size_t(rl) * V * S);
+    for (int v = 0; v < V; ++v)
+        project_rows(UlT.data(), rl, L, D.run(b, v, 0), D.light_row_stride(),
+                     w.block.data() + size_t(v) * S, size_t(V) * S, len, w.scratch);
+}
+
 // View Gram of D ×_light Uᵀ (HOOI), one pass over D.
 Eigen::MatrixXd view_gram_after_lights(const DataTensor& D, const std::vector<float>& UlT,
                                        int rl) {
-    const int V = D.views(), L = D.lights();
+    const int V = D.views();
     const size_t S = D.row_stride();
     return parallel_gram(V, D.block_count(), [&](size_t b, Work& w) {
         const size_t len = D.block_range(b).size();
-        w.block.resize(size_t(rl) * V * S);  // row (s, v) at (s·V + v)·S
-        for (int v = 0; v < V; ++v)
-            project_rows(UlT.data(), rl, L, D.run(b, v, 0), D.light_row_stride(),
-                         w.block.data() + size_t(v) * S, size_t(V) * S, len, w.scratch);
+        project_lights(D, b, UlT, rl, w);
         for (int s = 0; s < rl; ++s)
             add_gram(w.block.data() + size_t(s) * V * S, V, S, len, w.G.data(), w.scratch);
     });
@@ -205,21 +213,22 @@ TuckerModel fit_tucker(const DataTensor& D, const TuckerOptions& options, FitRep
     model.spectrum_view = ev.values;
     model.spectrum_light = el.values;
 
-    // Mode 3 (pixel): the basis T = D ×_view U_viewᵀ ×_light U_lightᵀ, image r·Rl + s:
-    // one more read, the view projection recomputed block by block instead of stored.
+    // Mode 3 (pixel): the basis T = D ×_light U_lightᵀ ×_view U_viewᵀ, image r·Rl + s:
+    // one more read (recomputing a projection block by block beats storing one), lights
+    // first as that order costs fewer multiplications (Rl·L·V + Rv·V·Rl per pixel).
     const int M = rv * rl;
-    model.basis = FloatBuffer(size_t(M) * P);
+    model.basis = FloatBuffer(size_t(M) * P, FloatBuffer::uninitialized);
     {
         const std::vector<float> UvT = leading_transposed(ev, rv), UlT = leading_transposed(el, rl);
         tbb::enumerable_thread_specific<Work> works;
         tbb::parallel_for(size_t(0), D.block_count(), [&](size_t b) {
             Work& w = works.local();
-            project_views(D, b, UvT, rv, w);
+            project_lights(D, b, UlT, rl, w);
             const PixelRange pr = D.block_range(b);
-            for (int r = 0; r < rv; ++r)
-                project_rows(UlT.data(), rl, L, w.block.data() + size_t(r) * L * S, S,
-                             model.basis.data() + size_t(r) * rl * P + pr.begin, P, pr.size(),
-                             w.scratch);
+            for (int s = 0; s < rl; ++s)
+                project_rows(UvT.data(), rv, V, w.block.data() + size_t(s) * V * S, S,
+                             model.basis.data() + size_t(s) * P + pr.begin, size_t(rl) * P,
+                             pr.size(), w.scratch);
         });
     }
 
@@ -240,7 +249,7 @@ TuckerModel fit_tucker(const DataTensor& D, const TuckerOptions& options, FitRep
         GramFactors f = gram_factors(ep, rp);
         const std::vector<float>& W = f.whiten;
         model.Z = std::move(f.coefficients);
-        model.U_pixel = FloatBuffer(size_t(rp) * P);
+        model.U_pixel = FloatBuffer(size_t(rp) * P, FloatBuffer::uninitialized);
         tbb::enumerable_thread_specific<KernelScratch> scratch;
         tbb::parallel_for(size_t(0), ranges.size(), [&](size_t i) {
             project_rows(W.data(), rp, M, model.basis.data() + ranges[i].begin, P,
