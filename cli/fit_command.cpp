@@ -32,6 +32,11 @@ void run_fit(const FitOptions& o, const GlobalOptions& g) {
     options.hooi_sweeps = o.hooi;
     options.completion_tolerance = o.tolerance;
     options.completion_max_iterations = o.max_iterations;
+    if (!g.quiet)
+        options.on_completion_step = [&](int fits, double change) {
+            fmt::print(stderr, "completion: fit {}, filled samples changed by {:.2e}\n", fits,
+                       change);
+        };
     const auto t0 = std::chrono::steady_clock::now();
     const TensorTexture model =
         fit_tensor_texture(data.tensor, std::move(data.views), std::move(data.lights), options);

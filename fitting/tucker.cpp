@@ -330,6 +330,7 @@ TuckerModel fit_with_completion(DataTensor& D, const TuckerOptions& options, Fit
             D.set_image(v, l, image.data());
         }
         change = norm > 0 ? std::sqrt(diff / norm) : std::sqrt(diff);
+        if (options.on_completion_step) options.on_completion_step(iterations, change);
         if (change < options.completion_tolerance ||
             iterations >= options.completion_max_iterations)
             break;

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <Eigen/Dense>
+#include <functional>
 #include <optional>
 #include <vector>
 
@@ -31,6 +32,8 @@ struct TuckerOptions {
     /// or after this many fits.
     double completion_tolerance = 1e-4;
     int completion_max_iterations = 100;
+    /// Called after each completion fit with the fit count and the filled samples' change.
+    std::function<void(int, double)> on_completion_step;
 };
 
 /// A fitted decomposition (float factors for the kernels, double spectra for reporting).

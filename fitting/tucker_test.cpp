@@ -155,8 +155,15 @@ TEST_CASE("Completion fills missing samples of a low-rank tensor") {
     o.ranks = TuckerRanks{3, 2, 0};
     o.completion_tolerance = 1e-6;
     o.completion_max_iterations = 500;
+    std::vector<double> changes;
+    o.on_completion_step = [&](int fits, double change) {
+        CHECK(fits == int(changes.size()) + 1);
+        changes.push_back(change);
+    };
     FitReport rep;
     TuckerModel m = fit_with_completion(D, o, &rep);
+    CHECK(int(changes.size()) == rep.completion_iterations);
+    CHECK(changes.back() < changes.front());
     CHECK(rep.missing == holes.size());
     CHECK(rep.completion_iterations > 1);
     CHECK(rep.completion_change < 1e-6);
