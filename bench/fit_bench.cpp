@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -29,6 +30,14 @@ namespace {
 
 double seconds_since(Clock::time_point t0) {
     return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+// CPU seconds of the whole process (all threads): on a shared, loaded machine the ratio of
+// CPU times is a steadier figure than that of wall times, as long as both runs use every core.
+double cpu_seconds() {
+    timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
 }
 
 double median(std::vector<double> v) {
@@ -102,12 +111,14 @@ int main(int argc, char** argv) {
     std::printf("tensor: %.1f MB (%.1f MB with block padding), generated in %.2f s\n",
                 double(V) * L * D.pixels() * 4.0 / 1e6, bytes / 1e6, seconds_since(t0));
 
-    std::vector<double> reads, fits;
+    std::vector<double> reads, fits, read_cpu, fit_cpu;
     double sink = 0;
     for (int i = 0; i < repeats; ++i) {
         t0 = Clock::now();
+        const double c0 = cpu_seconds();
         sink += D.energy();
         reads.push_back(seconds_since(t0));
+        read_cpu.push_back(cpu_seconds() - c0);
     }
     TuckerOptions options;
     options.ranks = TuckerRanks{12, 8, 0};
@@ -117,17 +128,33 @@ int main(int argc, char** argv) {
     for (int i = 0; i < repeats; ++i) {
         model = TuckerModel();  // the basis is allocated (page faults included) in every fit
         t0 = Clock::now();
+        const double c0 = cpu_seconds();
         model = fit_tucker(D, options, &report);
         fits.push_back(seconds_since(t0));
+        fit_cpu.push_back(cpu_seconds() - c0);
         pass[0].push_back(report.seconds_view);
         pass[1].push_back(report.seconds_light);
         pass[2].push_back(report.seconds_basis);
     }
+    // Warm: the basis memory of the previous fit reused (as completion's repeated fits do).
+    std::vector<double> warm, warm_cpu;
+    for (int i = 0; i < repeats; ++i) {
+        FloatBuffer previous = std::move(model.basis);
+        t0 = Clock::now();
+        const double c0 = cpu_seconds();
+        model = fit_tucker(D, options, &report, std::move(previous));
+        warm.push_back(seconds_since(t0));
+        warm_cpu.push_back(cpu_seconds() - c0);
+    }
     const double read_s = median(reads), fit_s = median(fits);
     std::printf("read once (parallel sum of squares): median %.1f ms (%.1f GB/s)\n", read_s * 1e3,
                 bytes / read_s / 1e9);
-    std::printf("fit ST-HOSVD ranks (12,8): median %.1f ms = %.2f x one read (target <= 7)\n",
+    std::printf("fit ST-HOSVD ranks (12,8), fresh memory: median %.1f ms = %.2f x one read (target <= 7)\n",
                 fit_s * 1e3, fit_s / read_s);
+    std::printf("  CPU time (all threads): read %.1f ms, fit %.1f ms = %.2f x\n",
+                median(read_cpu) * 1e3, median(fit_cpu) * 1e3, median(fit_cpu) / median(read_cpu));
+    std::printf("warm fit (basis memory reused): median %.1f ms = %.2f x one read; CPU %.2f x\n",
+                median(warm) * 1e3, median(warm) / read_s, median(warm_cpu) / median(read_cpu));
     // Useful flops per pass (symmetric Grams counted once per pair).
     const double P = double(D.pixels());
     const double flop[3] = {double(V) * (V + 1) / 2 * L * P * 2,

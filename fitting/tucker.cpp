@@ -167,7 +167,8 @@ Eigen::MatrixXd light_gram(const DataTensor& D) {
     });
 }
 
-TuckerModel fit_tucker(const DataTensor& D, const TuckerOptions& options, FitReport* report) {
+TuckerModel fit_tucker(const DataTensor& D, const TuckerOptions& options, FitReport* report,
+                       FloatBuffer recycled) {
     const int V = D.views(), L = D.lights();
     const size_t P = D.pixels(), S = D.row_stride();
     const TuckerRanks given = options.ranks.value_or(TuckerRanks{});
@@ -217,7 +218,9 @@ TuckerModel fit_tucker(const DataTensor& D, const TuckerOptions& options, FitRep
     // one more read (recomputing a projection block by block beats storing one), lights
     // first as that order costs fewer multiplications (Rl·L·V + Rv·V·Rl per pixel).
     const int M = rv * rl;
-    model.basis = FloatBuffer(size_t(M) * P, FloatBuffer::uninitialized);
+    model.basis = recycled.size() == size_t(M) * P
+                      ? std::move(recycled)
+                      : FloatBuffer(size_t(M) * P, FloatBuffer::uninitialized);
     {
         const std::vector<float> UvT = leading_transposed(ev, rv), UlT = leading_transposed(el, rl);
         tbb::enumerable_thread_specific<Work> works;
@@ -334,7 +337,7 @@ TuckerModel fit_with_completion(DataTensor& D, const TuckerOptions& options, Fit
         if (change < options.completion_tolerance ||
             iterations >= options.completion_max_iterations)
             break;
-        model = fit_tucker(D, options, &fit);
+        model = fit_tucker(D, options, &fit, std::move(model.basis));
         ++iterations;
     }
     if (report) {

@@ -107,8 +107,10 @@ Eigen::MatrixXd view_gram(const DataTensor& D);
 Eigen::MatrixXd light_gram(const DataTensor& D);
 
 /// ST-HOSVD (and HOOI sweeps if asked) of D as it is (missing samples already filled).
+/// `recycled`: a previous model's basis buffer, reused when its size fits, sparing the
+/// first-touch cost of fresh memory (repeated fits during completion).
 TuckerModel fit_tucker(const DataTensor& D, const TuckerOptions& options,
-                       FitReport* report = nullptr);
+                       FitReport* report = nullptr, FloatBuffer recycled = {});
 
 /// Fits D, first filling its missing samples by iterating fit → reconstruct → refill until
 /// the filled values change by less than the tolerance; D holds the filled values after.
