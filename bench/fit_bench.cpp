@@ -9,8 +9,8 @@
 
 #include <algorithm>
 #include <chrono>
-#include <ctime>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -73,8 +73,10 @@ DataTensor make_tensor(int V, int L, int size) {
         for (int y = 0; y < size; ++y)
             for (int x = 0; x < size; ++x)
                 for (int c = 0; c < 3; ++c) {
-                    const uint64_t h = mix(uint64_t(k) << 40 ^ uint64_t(y) << 20 ^ uint64_t(x) << 2 ^ c);
-                    const double smooth = std::sin(fx * x * 0.05 + phase + c) * std::cos(fy * y * 0.04);
+                    const uint64_t h =
+                        mix(uint64_t(k) << 40 ^ uint64_t(y) << 20 ^ uint64_t(x) << 2 ^ c);
+                    const double smooth =
+                        std::sin(fx * x * 0.05 + phase + c) * std::cos(fy * y * 0.04);
                     img[(size_t(y) * size + x) * 3 + c] =
                         float(0.7 * smooth + 0.3 * (double(h >> 11) * 0x1.0p-53 - 0.5));
                 }
@@ -103,8 +105,8 @@ DataTensor make_tensor(int V, int L, int size) {
 int main(int argc, char** argv) {
     const int V = 37, L = 21, size = 256;
     const int repeats = argc > 1 ? std::max(1, std::atoi(argv[1])) : 7;
-    std::printf("fit_bench: %d views x %d lights x %dx%d RGB, kernels: %s\n", V, L, size,
-                size, kernel_isa_name(best_kernel_isa()));
+    std::printf("fit_bench: %d views x %d lights x %dx%d RGB, kernels: %s\n", V, L, size, size,
+                kernel_isa_name(best_kernel_isa()));
     auto t0 = Clock::now();
     DataTensor D = make_tensor(V, L, size);
     const double bytes = double(D.stored_floats()) * 4.0;
@@ -149,8 +151,9 @@ int main(int argc, char** argv) {
     const double read_s = median(reads), fit_s = median(fits);
     std::printf("read once (parallel sum of squares): median %.1f ms (%.1f GB/s)\n", read_s * 1e3,
                 bytes / read_s / 1e9);
-    std::printf("fit ST-HOSVD ranks (12,8), fresh memory: median %.1f ms = %.2f x one read (target <= 7)\n",
-                fit_s * 1e3, fit_s / read_s);
+    std::printf(
+        "fit ST-HOSVD ranks (12,8), fresh memory: median %.1f ms = %.2f x one read (target <= 7)\n",
+        fit_s * 1e3, fit_s / read_s);
     std::printf("  CPU time (all threads): read %.1f ms, fit %.1f ms = %.2f x\n",
                 median(read_cpu) * 1e3, median(fit_cpu) * 1e3, median(fit_cpu) / median(read_cpu));
     std::printf("warm fit (basis memory reused): median %.1f ms = %.2f x one read; CPU %.2f x\n",
@@ -191,15 +194,16 @@ int main(int argc, char** argv) {
             frames.push_back(seconds_since(t0));
         }
         const double basis_mb = double(tt.tucker.basis.size()) * 4.0 / 1e6;
-        std::printf("synthesis 256^2 RGB at ranks (12,8), random directions: median %.2f ms/frame "
-                    "(target <= 3; basis %.1f MB read once = %.1f GB/s)\n",
-                    median(frames) * 1e3, basis_mb, basis_mb / 1e3 / median(frames));
+        std::printf(
+            "synthesis 256^2 RGB at ranks (12,8), random directions: median %.2f ms/frame "
+            "(target <= 3; basis %.1f MB read once = %.1f GB/s)\n",
+            median(frames) * 1e3, basis_mb, basis_mb / 1e3 / median(frames));
         model = std::move(tt.tucker);
     }
 
     // numpy baseline on the same data.
-    const std::filesystem::path raw = std::filesystem::temp_directory_path() /
-                                      fmt::format("btf_fit_bench_{}.f32", ::getpid());
+    const std::filesystem::path raw =
+        std::filesystem::temp_directory_path() / fmt::format("btf_fit_bench_{}.f32", ::getpid());
     {
         std::ofstream f(raw, std::ios::binary);
         std::vector<float> image(D.pixels());

@@ -34,8 +34,8 @@ void setup_basis(CLI::App& app, const GlobalOptions&) {
         const TensorTexture model = read_ttex(o->model);
         const ContactSheet sheet = basis_contact_sheet(model, o->rows, o->columns);
         write_contact_sheet(o->output, sheet);
-        fmt::print("wrote {} ({}x{}: {} x {} basis images)\n", o->output, sheet.width,
-                   sheet.height, std::min(o->rows, model.tucker.view_rank()),
+        fmt::print("wrote {} ({}x{}: {} x {} basis images)\n", o->output, sheet.width, sheet.height,
+                   std::min(o->rows, model.tucker.view_rank()),
                    std::min(o->columns, model.tucker.light_rank()));
     });
 }

@@ -29,8 +29,9 @@ void run_eval(const EvalOptions& o, const GlobalOptions& g) {
         baseline = &*train;
     } else if (same_samples(model, test)) {
         baseline = &test;  // scoring the training samples themselves
-        fmt::print("note: the dataset has the model's sample directions; nearest and blend "
-                   "baselines reproduce it exactly (pass --train for held-out scoring)\n");
+        fmt::print(
+            "note: the dataset has the model's sample directions; nearest and blend "
+            "baselines reproduce it exactly (pass --train for held-out scoring)\n");
     }
     EvaluationOptions eo;
     eo.quiet = g.quiet;
@@ -47,8 +48,9 @@ void run_eval(const EvalOptions& o, const GlobalOptions& g) {
 void setup_eval(CLI::App& app, const GlobalOptions& g) {
     auto o = std::make_shared<EvalOptions>();
     CLI::App* cmd = app.add_subcommand(
-        "eval", "Score a model on a dataset: RMSE/PSNR per sample and in summary, with PCA, "
-                "nearest-sample and blending baselines");
+        "eval",
+        "Score a model on a dataset: RMSE/PSNR per sample and in summary, with PCA, "
+        "nearest-sample and blending baselines");
     cmd->add_option("--model", o->model, "Model file (.ttex)")->required();
     cmd->add_option("--dataset", o->dataset, "Dataset to score (e.g. novel directions)")
         ->required();

@@ -40,13 +40,14 @@ void run_fit(const FitOptions& o, const GlobalOptions& g) {
     const auto t0 = std::chrono::steady_clock::now();
     const TensorTexture model =
         fit_tensor_texture(data.tensor, std::move(data.views), std::move(data.lights), options);
-    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     write_ttex(o.output, model);
     const FitStatistics& s = model.stats;
     const TuckerModel& t = model.tucker;
     fmt::print("fitted {} views x {} lights of {}x{}x{} in {:.2f} s: ranks ({}, {}{})\n",
-               model.views.size(), model.lights.size(), model.width, model.height,
-               model.channels, seconds, t.view_rank(), t.light_rank(),
+               model.views.size(), model.lights.size(), model.width, model.height, model.channels,
+               seconds, t.view_rank(), t.light_rank(),
                t.pixel_truncated() ? fmt::format(", {}", t.pixel_rank()) : "");
     if (s.missing > 0)
         fmt::print("completed {} missing samples in {} fits (last change {:.2e})\n", s.missing,

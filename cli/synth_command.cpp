@@ -31,8 +31,7 @@ void run_synth(const SynthOptions& o, const GlobalOptions& g) {
                      {"btf:view_phi_deg", view.phi_deg().value},
                      {"btf:light_theta_deg", light.theta_deg().value},
                      {"btf:light_phi_deg", light.phi_deg().value}});
-        fmt::print("wrote {} (view {}, light {})\n", o.output, view.to_string(),
-                   light.to_string());
+        fmt::print("wrote {} (view {}, light {})\n", o.output, view.to_string(), light.to_string());
         return;
     }
     if (o.orbit != "view" && o.orbit != "light" && o.orbit != "both")
@@ -60,7 +59,8 @@ void setup_synth(CLI::App& app, const GlobalOptions& g) {
     cmd->add_option("--frames", o->frames,
                     "Write an orbit of this many frames (360 degrees of azimuth)")
         ->check(CLI::PositiveNumber);
-    cmd->add_option("--orbit", o->orbit, "What the orbit moves: view, light or both")->capture_default_str();
+    cmd->add_option("--orbit", o->orbit, "What the orbit moves: view, light or both")
+        ->capture_default_str();
     cmd->callback([o, &g] { run_synth(*o, g); });
 }
 

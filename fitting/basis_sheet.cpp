@@ -32,9 +32,9 @@ ContactSheet basis_contact_sheet(const TensorTexture& model, int rows, int colum
                     for (int c = 0; c < out_channels; ++c) {
                         const float v = image[(size_t(y) * w + x) * model.channels + c];
                         const float u = std::clamp(0.5f + scale * v, 0.0f, 1.0f);
-                        sheet.pixels[(size_t(y0 + y) * sheet.width + size_t(x0 + x)) *
-                                         out_channels +
-                                     c] = uint8_t(std::lround(u * 255.0f));
+                        sheet
+                            .pixels[(size_t(y0 + y) * sheet.width + size_t(x0 + x)) * out_channels +
+                                    c] = uint8_t(std::lround(u * 255.0f));
                     }
         }
     return sheet;

@@ -84,9 +84,8 @@ __attribute__((target("avx2,fma"))) void gram_segment_avx2(const float* const* r
 }
 
 __attribute__((target("avx2,fma"))) void project_chunk_avx2(const float* Mpad, int m, int n,
-                                                            const float* X, size_t xs,
-                                                            float* Y, size_t ys,
-                                                            size_t length) {
+                                                            const float* X, size_t xs, float* Y,
+                                                            size_t ys, size_t length) {
     const int m_blocks = (m + kAvx2ProjMR - 1) / kAvx2ProjMR;
     const size_t vec_end = length & ~size_t(15);
     for (int sb = 0; sb < m_blocks; ++sb) {
@@ -124,8 +123,7 @@ __attribute__((target("avx2,fma"))) void project_chunk_avx2(const float* Mpad, i
 }
 
 __attribute__((target("avx2,fma"))) void combine_avx2(const float* c, int n, const float* X,
-                                                      size_t x_stride, float* y,
-                                                      size_t length) {
+                                                      size_t x_stride, float* y, size_t length) {
     constexpr size_t kWidth = 64;
     const size_t vec_end = length - length % kWidth;
     for (size_t k = 0; k < vec_end; k += kWidth) {
@@ -187,8 +185,8 @@ BTF_AVX512 inline __mmask16 tail_mask(size_t remaining) {
     return remaining >= 16 ? __mmask16(0xffff) : __mmask16((1u << remaining) - 1u);
 }
 
-BTF_AVX512 void gram_segment_avx512(const float* const* row, int n, int row_tiles,
-                                    int col_tiles, size_t length, double* G) {
+BTF_AVX512 void gram_segment_avx512(const float* const* row, int n, int row_tiles, int col_tiles,
+                                    size_t length, double* G) {
     const size_t full = length & ~size_t(15);
     const __mmask16 tail = tail_mask(length - full);
     for (int I = 0; I < row_tiles; ++I) {
@@ -248,8 +246,8 @@ BTF_AVX512 void gram_segment_avx512(const float* const* row, int n, int row_tile
     }
 }
 
-BTF_AVX512 void project_chunk_avx512(const float* Mpad, int m, int n, const float* X,
-                                     size_t xs, float* Y, size_t ys, size_t length) {
+BTF_AVX512 void project_chunk_avx512(const float* Mpad, int m, int n, const float* X, size_t xs,
+                                     float* Y, size_t ys, size_t length) {
     const int m_blocks = (m + kAvx512ProjMR - 1) / kAvx512ProjMR;
     for (int sb = 0; sb < m_blocks; ++sb) {
         const float* Mb = Mpad + size_t(sb) * kAvx512ProjMR * size_t(n);
@@ -287,8 +285,8 @@ BTF_AVX512 void project_chunk_avx512(const float* Mpad, int m, int n, const floa
     }
 }
 
-BTF_AVX512 void combine_avx512(const float* c, int n, const float* X, size_t x_stride,
-                               float* y, size_t length) {
+BTF_AVX512 void combine_avx512(const float* c, int n, const float* X, size_t x_stride, float* y,
+                               size_t length) {
     constexpr int kVectors = 8;
     for (size_t k = 0; k < length; k += 16 * kVectors) {
         __mmask16 mask[kVectors];
@@ -362,22 +360,25 @@ void project_chunk_generic(const float* M, int m, int n, const float* X, size_t 
 }  // namespace
 
 KernelIsa best_kernel_isa() {
-    static const KernelIsa best = __builtin_cpu_supports("avx512f") &&
-                                          __builtin_cpu_supports("avx512dq")
-                                      ? KernelIsa::Avx512
-                                  : __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")
-                                      ? KernelIsa::Avx2
-                                      : KernelIsa::Generic;
+    static const KernelIsa best =
+        __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq") ? KernelIsa::Avx512
+        : __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")       ? KernelIsa::Avx2
+                                                                          : KernelIsa::Generic;
     return best;
 }
 
-bool kernel_isa_supported(KernelIsa isa) { return int(isa) <= int(best_kernel_isa()); }
+bool kernel_isa_supported(KernelIsa isa) {
+    return int(isa) <= int(best_kernel_isa());
+}
 
 const char* kernel_isa_name(KernelIsa isa) {
     switch (isa) {
-        case KernelIsa::Avx512: return "avx512";
-        case KernelIsa::Avx2: return "avx2";
-        default: return "generic";
+        case KernelIsa::Avx512:
+            return "avx512";
+        case KernelIsa::Avx2:
+            return "avx2";
+        default:
+            return "generic";
     }
 }
 
@@ -449,7 +450,8 @@ void project_rows(const float* M, int m, int n, const float* X, size_t x_stride,
             case KernelIsa::Avx2:
                 project_chunk_avx2(scratch.weights.data(), m, n, xb, xs, yb, ys, kc);
                 break;
-            default: project_chunk_generic(M, m, n, xb, xs, yb, ys, kc);
+            default:
+                project_chunk_generic(M, m, n, xb, xs, yb, ys, kc);
         }
         if (stage)
             for (int s = 0; s < m; ++s)
@@ -458,8 +460,8 @@ void project_rows(const float* M, int m, int n, const float* X, size_t x_stride,
     }
 }
 
-void combine_rows(const float* c, int n, const float* X, size_t x_stride, float* y,
-                  size_t length, KernelIsa isa) {
+void combine_rows(const float* c, int n, const float* X, size_t x_stride, float* y, size_t length,
+                  KernelIsa isa) {
     if (isa == KernelIsa::Avx512) return combine_avx512(c, n, X, x_stride, y, length);
     if (isa == KernelIsa::Avx2) return combine_avx2(c, n, X, x_stride, y, length);
     std::fill(y, y + length, 0.0f);

@@ -40,8 +40,8 @@ void project_rows(const float* M, int m, int n, const float* X, size_t x_stride,
                   KernelIsa isa = best_kernel_isa());
 
 /// y[k] = sum_i c[i] · X[i * x_stride + k] for k < length: one image from basis images.
-void combine_rows(const float* c, int n, const float* X, size_t x_stride, float* y,
-                  size_t length, KernelIsa isa = best_kernel_isa());
+void combine_rows(const float* c, int n, const float* X, size_t x_stride, float* y, size_t length,
+                  KernelIsa isa = best_kernel_isa());
 
 /// Sum of squares of n floats (vectorised, double result): one streaming read.
 double sum_squares(const float* x, size_t n, KernelIsa isa = best_kernel_isa());

@@ -44,8 +44,8 @@ TuckerRanks parse_ranks(const std::string& text, const std::string& option) {
     for (size_t i = 0; i < parts.size(); ++i) {
         const double v = number(parts[i], option, text);
         if (v < 1 || v != std::floor(v) || v > 1e6)
-            throw InputError(option, fmt::format("'{}' is not a positive whole rank (in '{}')",
-                                                 parts[i], text));
+            throw InputError(
+                option, fmt::format("'{}' is not a positive whole rank (in '{}')", parts[i], text));
         r[i] = int(v);
     }
     return {r[0], r[1], r[2]};

@@ -26,7 +26,8 @@ DataTensor::DataTensor(int views, int lights, int width, int height, int channel
                                 lights, width, height, channels),
                     ErrorKind::Input);
     pixels_ = size_t(width) * size_t(height) * size_t(channels);
-    block_ = std::min((std::max<size_t>(block_pixels, 16) + 15) / 16 * 16, (pixels_ + 15) / 16 * 16);
+    block_ =
+        std::min((std::max<size_t>(block_pixels, 16) + 15) / 16 * 16, (pixels_ + 15) / 16 * 16);
     blocks_ = (pixels_ + block_ - 1) / block_;
     stride_ = block_ + 16;  // one cache line more than the block: no 4 KiB aliasing of rows
     data_ = FloatBuffer(blocks_ * size_t(lights) * size_t(views) * stride_);

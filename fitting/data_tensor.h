@@ -26,7 +26,7 @@ std::vector<PixelRange> pixel_blocks(size_t pixels, size_t block);
 /// runs are row_stride() floats apart (a little more than the block, so rows do not alias
 /// in the cache) and zero past the block's end.
 class DataTensor {
-public:
+  public:
     static constexpr size_t kDefaultBlock = 512;
 
     DataTensor() = default;
@@ -55,9 +55,7 @@ public:
         return data_.data() + run_offset(b, view, light);
     }
 
-    float& at(int view, int light, size_t p) {
-        return run(p / block_, view, light)[p % block_];
-    }
+    float& at(int view, int light, size_t p) { return run(p / block_, view, light)[p % block_]; }
     float at(int view, int light, size_t p) const {
         return run(p / block_, view, light)[p % block_];
     }
@@ -76,7 +74,7 @@ public:
     /// Floats held, padding included.
     size_t stored_floats() const { return data_.size(); }
 
-private:
+  private:
     size_t index(int view, int light) const { return size_t(view) * lights_ + size_t(light); }
     size_t run_offset(size_t b, int view, int light) const {
         return ((b * size_t(lights_) + size_t(light)) * size_t(views_) + size_t(view)) * stride_;

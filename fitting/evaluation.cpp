@@ -117,8 +117,8 @@ size_t nearest_present(const DataTensor& D, const std::vector<Direction>& views,
     for (int v = 0; v < D.views(); ++v)
         for (int l = 0; l < D.lights(); ++l) {
             if (!D.present(v, l)) continue;
-            const double a = view.angle_to(views[size_t(v)]).value +
-                             light.angle_to(lights[size_t(l)]).value;
+            const double a =
+                view.angle_to(views[size_t(v)]).value + light.angle_to(lights[size_t(l)]).value;
             if (a < best_angle) best_angle = a, best = size_t(l) * D.views() + size_t(v);
         }
     return best;
@@ -138,11 +138,10 @@ double squared_error(const float* a, const float* b, size_t n) {
 Evaluation evaluate_model(const TensorTexture& model, const DatasetTensor& test,
                           const DatasetTensor* train, const EvaluationOptions& options) {
     const DataTensor& T = test.tensor;
-    if (T.width() != model.width || T.height() != model.height ||
-        T.channels() != model.channels)
+    if (T.width() != model.width || T.height() != model.height || T.channels() != model.channels)
         throw InputError("--dataset", fmt::format("images are {}x{}x{}, the model's {}x{}x{}",
-                                                  T.width(), T.height(), T.channels(),
-                                                  model.width, model.height, model.channels));
+                                                  T.width(), T.height(), T.channels(), model.width,
+                                                  model.height, model.channels));
     const size_t P = model.pixels();
     Evaluation ev;
     ev.peak = max_abs(T);
@@ -207,8 +206,7 @@ Evaluation evaluate_model(const TensorTexture& model, const DatasetTensor& test,
             for (const auto& [j, wt] : w) c += float(wt) * pca.coeff.row(long(j)).transpose();
             tbb::parallel_for(size_t(0), (P + 16383) / 16384, [&](size_t i) {
                 const size_t begin = i * 16384, len = std::min<size_t>(16384, P - begin);
-                combine_rows(c.data(), pca.k, pca.basis.data() + begin, P, got.data() + begin,
-                             len);
+                combine_rows(c.data(), pca.k, pca.basis.data() + begin, P, got.data() + begin, len);
             });
             score();
             weighted_images(D, {{nearest_present(D, train->views, train->lights, vd, ld), 1.0}},

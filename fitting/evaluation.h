@@ -32,10 +32,10 @@ struct SampleErrors {
 struct Evaluation {
     std::vector<MethodSummary> methods;
     std::vector<SampleErrors> samples;
-    double peak = 0;          ///< largest |value| of the test images: the PSNR reference
-    size_t raw_values = 0;    ///< values of the training images (V·L·P)
-    int pca_components = 0;   ///< PCA rank at equal storage (0 without baselines)
-    bool baselines = false;   ///< false when no training images were given
+    double peak = 0;         ///< largest |value| of the test images: the PSNR reference
+    size_t raw_values = 0;   ///< values of the training images (V·L·P)
+    int pca_components = 0;  ///< PCA rank at equal storage (0 without baselines)
+    bool baselines = false;  ///< false when no training images were given
 };
 
 struct EvaluationOptions {

@@ -8,8 +8,10 @@ namespace {
 
 std::vector<Direction> ring_set(double t1, int n1, double t2, int n2, double offset) {
     std::vector<Direction> d = {Direction::from_spherical(Degrees(0), Degrees(0))};
-    for (int i = 0; i < n1; ++i) d.push_back(Direction::from_spherical(Degrees(t1), Degrees(offset + 360.0 * i / n1)));
-    for (int i = 0; i < n2; ++i) d.push_back(Direction::from_spherical(Degrees(t2), Degrees(360.0 * i / n2)));
+    for (int i = 0; i < n1; ++i)
+        d.push_back(Direction::from_spherical(Degrees(t1), Degrees(offset + 360.0 * i / n1)));
+    for (int i = 0; i < n2; ++i)
+        d.push_back(Direction::from_spherical(Degrees(t2), Degrees(360.0 * i / n2)));
     return d;
 }
 

@@ -14,7 +14,9 @@ constexpr size_t kHugePage = size_t(2) << 20;
 constexpr size_t kTouchGrain = size_t(1) << 18;  // floats per parallel first-touch task
 }  // namespace
 
-void FloatBuffer::Free::operator()(float* p) const { std::free(p); }
+void FloatBuffer::Free::operator()(float* p) const {
+    std::free(p);
+}
 
 FloatBuffer::FloatBuffer(size_t n, Uninitialized) : size_(n) {
     if (n == 0) return;

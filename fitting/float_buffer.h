@@ -9,7 +9,7 @@
 namespace btf {
 
 class FloatBuffer {
-public:
+  public:
     struct Uninitialized {};
     static constexpr Uninitialized uninitialized{};
 
@@ -35,7 +35,7 @@ public:
     const float* begin() const { return data(); }
     const float* end() const { return data() + size_; }
 
-private:
+  private:
     struct Free {
         void operator()(float* p) const;
     };

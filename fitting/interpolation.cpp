@@ -15,8 +15,12 @@ namespace {
 
 using Vec3 = std::array<double, 3>;
 
-Vec3 vec(const Direction& d) { return {d.x(), d.y(), d.z()}; }
-double dot3(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+Vec3 vec(const Direction& d) {
+    return {d.x(), d.y(), d.z()};
+}
+double dot3(const Vec3& a, const Vec3& b) {
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
 Vec3 cross3(const Vec3& a, const Vec3& b) {
     return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
 }
@@ -107,8 +111,8 @@ SphericalTriangulation::SphericalTriangulation(std::vector<Direction> samples)
                                              samples_[i].to_string()));
         for (int j = 0; j < i; ++j)
             if (samples_[i].angle_to(samples_[j]).value < 1e-9)
-                throw InputError("", fmt::format("sample directions {} and {} coincide ({})", j,
-                                                 i, samples_[i].to_string()));
+                throw InputError("", fmt::format("sample directions {} and {} coincide ({})", j, i,
+                                                 samples_[i].to_string()));
     }
     // Azimuthal equidistant projection about +z: distances from the normal are kept, so
     // rings stay rings and the triangulation follows the sphere's metric near the cap.

@@ -20,7 +20,7 @@ struct InterpolationWeights {
 };
 
 class SphericalTriangulation {
-public:
+  public:
     /// Throws btf::InputError if two samples coincide or a sample is below the horizon.
     explicit SphericalTriangulation(std::vector<Direction> samples);
 
@@ -34,7 +34,7 @@ public:
     /// Interpolation weights for any direction.
     InterpolationWeights weights(const Direction& d) const;
 
-private:
+  private:
     InterpolationWeights nearest_on_boundary(const Direction& d) const;
 
     std::vector<Direction> samples_;

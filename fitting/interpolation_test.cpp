@@ -112,8 +112,8 @@ TEST_CASE("Interpolation is continuous inside and outside the sampled cap") {
         const double phi = 2 * M_PI * u(rng), tilt = 0.3 * (u(rng) - 0.5);
         double prev = interpolate(t, f, Direction::from_spherical(Radians(0.01), Radians(phi)));
         for (double th = 0.01 + step; th < 89 * M_PI / 180; th += step) {
-            const double v = interpolate(
-                t, f, Direction::from_spherical(Radians(th), Radians(phi + tilt * th)));
+            const double v =
+                interpolate(t, f, Direction::from_spherical(Radians(th), Radians(phi + tilt * th)));
             worst = std::max(worst, std::abs(v - prev));
             prev = v;
         }

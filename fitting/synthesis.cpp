@@ -58,7 +58,8 @@ Image Synthesizer::render(const Direction& view, const Direction& light) const {
 
 std::vector<PathFrame> orbit_path(const Direction& view, const Direction& light, int frames,
                                   bool move_view, bool move_light) {
-    if (frames <= 0) throw InputError("--frames", fmt::format("{} is not a positive count", frames));
+    if (frames <= 0)
+        throw InputError("--frames", fmt::format("{} is not a positive count", frames));
     std::vector<PathFrame> path;
     for (int i = 0; i < frames; ++i) {
         const double turn = 2 * std::numbers::pi * i / frames;
@@ -94,12 +95,11 @@ std::vector<std::filesystem::path> render_path(const Synthesizer& synth,
     for (size_t i = 0; i < path.size(); ++i) {
         const PathFrame& f = path[i];
         const Image image = synth.render(f.view, f.light);
-        const ImageAttributes attributes = {
-            {"btf:view_theta_deg", f.view.theta_deg().value},
-            {"btf:view_phi_deg", f.view.phi_deg().value},
-            {"btf:light_theta_deg", f.light.theta_deg().value},
-            {"btf:light_phi_deg", f.light.phi_deg().value},
-            {"btf:frame", int(i)}};
+        const ImageAttributes attributes = {{"btf:view_theta_deg", f.view.theta_deg().value},
+                                            {"btf:view_phi_deg", f.view.phi_deg().value},
+                                            {"btf:light_theta_deg", f.light.theta_deg().value},
+                                            {"btf:light_phi_deg", f.light.phi_deg().value},
+                                            {"btf:frame", int(i)}};
         written.push_back(frame_path(pattern, int(i), int(path.size())));
         write_image(written.back(), image, attributes);
         if (progress) progress();

@@ -18,7 +18,7 @@
 namespace btf {
 
 class Synthesizer {
-public:
+  public:
     /// Keeps a reference to `model`, which must outlive the synthesizer.
     explicit Synthesizer(const TensorTexture& model);
 
@@ -33,7 +33,7 @@ public:
     void render(const Direction& view, const Direction& light, float* out) const;
     Image render(const Direction& view, const Direction& light) const;
 
-private:
+  private:
     const TensorTexture& model_;
     SphericalTriangulation view_mesh_, light_mesh_;
 };

@@ -11,10 +11,13 @@ namespace {
 TensorTexture ring_model(int pixel_rank) {
     std::vector<Direction> views, lights;
     views.push_back(Direction::from_spherical(Degrees(0), Degrees(0)));
-    for (int i = 0; i < 6; ++i) views.push_back(Direction::from_spherical(Degrees(30), Degrees(60.0 * i)));
-    for (int i = 0; i < 8; ++i) views.push_back(Direction::from_spherical(Degrees(60), Degrees(45.0 * i)));
+    for (int i = 0; i < 6; ++i)
+        views.push_back(Direction::from_spherical(Degrees(30), Degrees(60.0 * i)));
+    for (int i = 0; i < 8; ++i)
+        views.push_back(Direction::from_spherical(Degrees(60), Degrees(45.0 * i)));
     lights.push_back(Direction::from_spherical(Degrees(0), Degrees(0)));
-    for (int i = 0; i < 5; ++i) lights.push_back(Direction::from_spherical(Degrees(45), Degrees(72.0 * i)));
+    for (int i = 0; i < 5; ++i)
+        lights.push_back(Direction::from_spherical(Degrees(45), Degrees(72.0 * i)));
     const int V = int(views.size()), L = int(lights.size());
     DataTensor D(V, L, 8, 8, 3, 64);
     // A smooth "BRDF-like" field: the value varies with the cosines of view and light.
@@ -64,7 +67,8 @@ TEST_CASE("Synthesis between samples blends the neighbouring reconstructions") {
     }
     CHECK(wa == Approx(0.5).margin(1e-6));
     CHECK(wb == Approx(0.5).margin(1e-6));
-    for (size_t p = 0; p < m.pixels(); ++p) CHECK(got[p] == Approx(0.5 * (ra[p] + rb[p])).margin(1e-4));
+    for (size_t p = 0; p < m.pixels(); ++p)
+        CHECK(got[p] == Approx(0.5 * (ra[p] + rb[p])).margin(1e-4));
 }
 
 TEST_CASE("Orbit paths and frame names") {
@@ -94,6 +98,8 @@ TEST_CASE("render_path writes numbered EXR frames with their directions") {
     ImageAttributes attrs;
     const Image back = read_image(dir / "frame_02.exr", &attrs);
     const Image want = s.render(path[2].view, path[2].light);
-    for (size_t p = 0; p < want.size(); ++p) CHECK(back.data()[p] == Approx(want.data()[p]).epsilon(2e-3));
-    CHECK(std::get<double>(attrs.at("btf:light_phi_deg")) == Approx(path[2].light.phi_deg().value).epsilon(1e-5));
+    for (size_t p = 0; p < want.size(); ++p)
+        CHECK(back.data()[p] == Approx(want.data()[p]).epsilon(2e-3));
+    CHECK(std::get<double>(attrs.at("btf:light_phi_deg")) ==
+          Approx(path[2].light.phi_deg().value).epsilon(1e-5));
 }

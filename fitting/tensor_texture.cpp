@@ -19,11 +19,16 @@ double psnr_db(double peak, double rmse) {
 
 std::string default_channel_layout(int channels) {
     switch (channels) {
-        case 1: return "Y";
-        case 2: return "YA";
-        case 3: return "RGB";
-        case 4: return "RGBA";
-        default: return fmt::format("C{}", channels);
+        case 1:
+            return "Y";
+        case 2:
+            return "YA";
+        case 3:
+            return "RGB";
+        case 4:
+            return "RGBA";
+        default:
+            return fmt::format("C{}", channels);
     }
 }
 

@@ -24,7 +24,7 @@ constexpr int kMaxSamples = 1 << 20;
 constexpr int kMaxSide = 1 << 16;
 
 class Writer {
-public:
+  public:
     template <class T>
     void value(T v) {
         raw(&v, sizeof v);
@@ -44,12 +44,12 @@ public:
     }
     std::vector<unsigned char>& bytes() { return bytes_; }
 
-private:
+  private:
     std::vector<unsigned char> bytes_;
 };
 
 class Reader {
-public:
+  public:
     Reader(const std::vector<unsigned char>& bytes, size_t end, std::string file)
         : bytes_(bytes), end_(end), file_(std::move(file)) {}
 
@@ -81,7 +81,8 @@ public:
     }
     Eigen::VectorXd spectrum(std::string_view what, size_t limit) {
         const uint32_t n = value<uint32_t>(what);
-        if (n > limit) fail(fmt::format("{} has {} values, more than the {} possible", what, n, limit));
+        if (n > limit)
+            fail(fmt::format("{} has {} values, more than the {} possible", what, n, limit));
         need(size_t(n) * sizeof(double), what);
         Eigen::VectorXd v(n);
         std::memcpy(v.data(), bytes_.data() + pos_, size_t(n) * sizeof(double));
@@ -91,7 +92,7 @@ public:
     [[noreturn]] void fail(const std::string& what) const { throw InputError(file_, what); }
     size_t pos() const { return pos_; }
 
-private:
+  private:
     const std::vector<unsigned char>& bytes_;
     size_t end_, pos_ = 0;
     std::string file_;
@@ -159,8 +160,8 @@ void write_ttex(const std::filesystem::path& path, const TensorTexture& m) {
     w.spectrum(t.spectrum_light);
     w.spectrum(t.spectrum_pixel);
     const FitStatistics& s = m.stats;
-    for (double v : {s.data_energy, s.residual_energy, s.discarded_energy, s.peak, s.rmse,
-                     s.psnr_db})
+    for (double v :
+         {s.data_energy, s.residual_energy, s.discarded_energy, s.peak, s.rmse, s.psnr_db})
         w.value(v);
     w.value(uint64_t(s.missing));
     w.value(int32_t(s.completion_iterations));
@@ -221,8 +222,8 @@ TensorTexture read_ttex(const std::filesystem::path& path) {
     if (V <= 0 || L <= 0 || V > kMaxSamples || L > kMaxSamples)
         r.fail(fmt::format("invalid sample counts: {} views, {} lights", V, L));
     if (rv <= 0 || rv > V || rl <= 0 || rl > L || rp < 0 || rp >= rv * rl)
-        r.fail(fmt::format("invalid ranks ({}, {}, {}) for {} views and {} lights", rv, rl, rp,
-                           V, L));
+        r.fail(
+            fmt::format("invalid ranks ({}, {}, {}) for {} views and {} lights", rv, rl, rp, V, L));
     for (int i = 0; i < V + L; ++i) {
         const double theta = r.value<double>("sample directions");
         const double phi = r.value<double>("sample directions");

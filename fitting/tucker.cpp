@@ -25,8 +25,9 @@ struct Work {
 // Runs `add(item, work)` for items [0, count) in parallel and sums the n × n Grams.
 template <class AddItem>
 Eigen::MatrixXd parallel_gram(int n, size_t count, AddItem add) {
-    tbb::enumerable_thread_specific<Work> works(
-        [n] { return Work{std::vector<double>(size_t(n) * size_t(n), 0.0), {}, {}}; });
+    tbb::enumerable_thread_specific<Work> works([n] {
+        return Work{std::vector<double>(size_t(n) * size_t(n), 0.0), {}, {}};
+    });
     tbb::parallel_for(size_t(0), count, [&](size_t i) { add(i, works.local()); });
     std::vector<double> G(size_t(n) * size_t(n), 0.0);
     for (const Work& w : works)
@@ -58,8 +59,7 @@ int choose_rank(int given, const Eigen::VectorXd& values, double energy, int lim
 }
 
 // Block b of D ×_view Uᵀ into w.block: row (r, l) at (r·L + l)·stride.
-void project_views(const DataTensor& D, size_t b, const std::vector<float>& UvT, int rv,
-                   Work& w) {
+void project_views(const DataTensor& D, size_t b, const std::vector<float>& UvT, int rv, Work& w) {
     const int V = D.views(), L = D.lights();
     const size_t S = D.row_stride(), len = D.block_range(b).size();
     w.block.resize(size_t(rv) * L * S);
@@ -69,8 +69,7 @@ void project_views(const DataTensor& D, size_t b, const std::vector<float>& UvT,
 }
 
 // Light Gram of D ×_view Uᵀ, one pass over D; the projection lives one block at a time.
-Eigen::MatrixXd light_gram_after_views(const DataTensor& D, const std::vector<float>& UvT,
-                                       int rv) {
+Eigen::MatrixXd light_gram_after_views(const DataTensor& D, const std::vector<float>& UvT, int rv) {
     const int L = D.lights();
     const size_t S = D.row_stride();
     return parallel_gram(L, D.block_count(), [&](size_t b, Work& w) {
@@ -82,8 +81,7 @@ Eigen::MatrixXd light_gram_after_views(const DataTensor& D, const std::vector<fl
 }
 
 // Block b of D ×_light Uᵀ into w.block: row (s, v) at (s·V + v)·stride.
-void project_lights(const DataTensor& D, size_t b, const std::vector<float>& UlT, int rl,
-                    Work& w) {
+void project_lights(const DataTensor& D, size_t b, const std::vector<float>& UlT, int rl, Work& w) {
     const int V = D.views(), L = D.lights();
     const size_t S = D.row_stride(), len = D.block_range(b).size();
     w.block.resize(size_t(rl) * V * S);
@@ -93,8 +91,7 @@ void project_lights(const DataTensor& D, size_t b, const std::vector<float>& UlT
 }
 
 // View Gram of D ×_light Uᵀ (HOOI), one pass over D.
-Eigen::MatrixXd view_gram_after_lights(const DataTensor& D, const std::vector<float>& UlT,
-                                       int rl) {
+Eigen::MatrixXd view_gram_after_lights(const DataTensor& D, const std::vector<float>& UlT, int rl) {
     const int V = D.views();
     const size_t S = D.row_stride();
     return parallel_gram(V, D.block_count(), [&](size_t b, Work& w) {
@@ -162,8 +159,7 @@ Eigen::MatrixXd light_gram(const DataTensor& D) {
     return parallel_gram(D.lights(), D.block_count(), [&](size_t b, Work& w) {
         const size_t len = D.block_range(b).size();
         for (int v = 0; v < D.views(); ++v)
-            add_gram(D.run(b, v, 0), D.lights(), D.light_row_stride(), len, w.G.data(),
-                     w.scratch);
+            add_gram(D.run(b, v, 0), D.lights(), D.light_row_stride(), len, w.G.data(), w.scratch);
     });
 }
 
@@ -289,8 +285,7 @@ TuckerModel fit_with_completion(DataTensor& D, const TuckerOptions& options, Fit
     for (int v = 0; v < V; ++v)
         for (int l = 0; l < L; ++l)
             if (!D.present(v, l)) missing.emplace_back(v, l);
-    if (missing.size() == size_t(V) * size_t(L))
-        throw InputError("", "no captured samples to fit");
+    if (missing.size() == size_t(V) * size_t(L)) throw InputError("", "no captured samples to fit");
 
     // Start from the mean of the captured images sharing the view or the light (of all
     // captured images if there are none).

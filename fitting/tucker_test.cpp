@@ -60,7 +60,9 @@ double residual(const DataTensor& D, const TuckerModel& m) {
 }
 
 double orthogonality_error(const Eigen::MatrixXf& U) {
-    return (U.transpose() * U - Eigen::MatrixXf::Identity(U.cols(), U.cols())).cwiseAbs().maxCoeff();
+    return (U.transpose() * U - Eigen::MatrixXf::Identity(U.cols(), U.cols()))
+        .cwiseAbs()
+        .maxCoeff();
 }
 
 }  // namespace

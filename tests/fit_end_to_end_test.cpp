@@ -45,8 +45,8 @@ Dataset render_dataset(const fs::path& dir, const Sampling& sampling,
             e.reason = "camera and light too close";
             continue;
         }
-        const Image image = renderer.render(e.view_requested, e.light_requested,
-                                            uint64_t(e.view * 1000 + e.light));
+        const Image image =
+            renderer.render(e.view_requested, e.light_requested, uint64_t(e.view * 1000 + e.light));
         e.file = sample_file_name(e.view, e.light);
         write_image(dir / e.file, image, sample_attributes(d, e), {PixelFormat::Float, "zip"});
         e.checksum = file_checksum(dir / e.file);
@@ -75,20 +75,24 @@ Run run_btf(const std::string& args) {
 TEST_CASE("btf fit/synth/basis/eval on simulated captures") {
     fs::create_directories(kRoot);
     const Sampling train_sampling = make_ring_sampling(
-        "train", {{Degrees(0), 1, Degrees(0)}, {Degrees(20), 6, Degrees(0)},
-                  {Degrees(40), 6, Degrees(30)}, {Degrees(60), 8, Degrees(0)}},
+        "train",
+        {{Degrees(0), 1, Degrees(0)},
+         {Degrees(20), 6, Degrees(0)},
+         {Degrees(40), 6, Degrees(30)},
+         {Degrees(60), 8, Degrees(0)}},
         {{Degrees(0), 1, Degrees(0)}, {Degrees(30), 4, Degrees(45)}, {Degrees(55), 6, Degrees(0)}});
     // Three pairs the rig could not take: completion fills them.
-    const Dataset train = render_dataset(kRoot / "train", train_sampling, {{0, 0}, {3, 2}, {12, 7}});
-    const Sampling novel = make_ring_sampling(
-        "novel", {{Degrees(10), 3, Degrees(17)}, {Degrees(50), 4, Degrees(8)}},
-        {{Degrees(15), 3, Degrees(20)}, {Degrees(45), 3, Degrees(70)}});
+    const Dataset train =
+        render_dataset(kRoot / "train", train_sampling, {{0, 0}, {3, 2}, {12, 7}});
+    const Sampling novel =
+        make_ring_sampling("novel", {{Degrees(10), 3, Degrees(17)}, {Degrees(50), 4, Degrees(8)}},
+                           {{Degrees(15), 3, Degrees(20)}, {Degrees(45), 3, Degrees(70)}});
     render_dataset(kRoot / "novel", novel, {});
 
     const fs::path model_path = kRoot / "model.ttex";
     fs::remove(model_path);
     Run r = run_btf(fmt::format("fit --dataset {} --energy 0.95 -o {}", (kRoot / "train").string(),
-                            model_path.string()));
+                                model_path.string()));
     INFO(r.output);
     REQUIRE(r.status == 0);
     CHECK(r.output.find("completed 3 missing samples") != std::string::npos);
@@ -96,8 +100,9 @@ TEST_CASE("btf fit/synth/basis/eval on simulated captures") {
     CHECK(model.stats.missing == 3);
 
     // The energy criterion keeps ≥ 95 % per mode, so ||D − D̂||² ≤ 2 (1 − 0.95) ||D||²:
-    // PSNR ≥ 20 log10(peak / rms(D)) + 10 log10(1 / 0.1) = (peak-to-rms) + 10 dB. (The coins BTF with
-    // hard shadows and parallax is far from low-rank at 32²: 95 % already needs ranks ~(15, 9).)
+    // PSNR ≥ 20 log10(peak / rms(D)) + 10 log10(1 / 0.1) = (peak-to-rms) + 10 dB. (The coins BTF
+    // with hard shadows and parallax is far from low-rank at 32²: 95 % already needs ranks ~(15,
+    // 9).)
     const double values = double(model.views.size() * model.lights.size() * model.pixels());
     const double rms = std::sqrt(model.stats.data_energy / values);
     const double bound = 20 * std::log10(model.stats.peak / rms) + 10 * std::log10(1 / 0.1);
@@ -123,43 +128,42 @@ TEST_CASE("btf fit/synth/basis/eval on simulated captures") {
     CHECK(tt > nearest);
 
     r = run_btf(fmt::format("eval --model {} --dataset {} --train {} --csv {}", model_path.string(),
-                        (kRoot / "novel").string(), (kRoot / "train").string(),
-                        (kRoot / "eval.csv").string()));
+                            (kRoot / "novel").string(), (kRoot / "train").string(),
+                            (kRoot / "eval.csv").string()));
     REQUIRE(r.status == 0);
     CHECK(r.output.find("tensortexture") != std::string::npos);
     CHECK(r.output.find("pca-") != std::string::npos);
     CHECK(fs::exists(kRoot / "eval.csv"));
 
-    r = run_btf(fmt::format("synth --model {} --view 35,80 --light 20,200 -o {}", model_path.string(),
-                        (kRoot / "one.exr").string()));
+    r = run_btf(fmt::format("synth --model {} --view 35,80 --light 20,200 -o {}",
+                            model_path.string(), (kRoot / "one.exr").string()));
     REQUIRE(r.status == 0);
     const Image one = read_image(kRoot / "one.exr");
     CHECK(one.width() == model.width);
-    r = run_btf(fmt::format("synth --model {} --view 35,0 --light 40,0 --frames 3 --orbit both -o {}",
-                        model_path.string(), (kRoot / "orbit_###.exr").string()));
+    r = run_btf(
+        fmt::format("synth --model {} --view 35,0 --light 40,0 --frames 3 --orbit both -o {}",
+                    model_path.string(), (kRoot / "orbit_###.exr").string()));
     REQUIRE(r.status == 0);
     CHECK(fs::exists(kRoot / "orbit_002.exr"));
-    r = run_btf(fmt::format("basis --model {} -o {}", model_path.string(),
-                        (kRoot / "basis.png").string()));
+    r = run_btf(
+        fmt::format("basis --model {} -o {}", model_path.string(), (kRoot / "basis.png").string()));
     REQUIRE(r.status == 0);
     const Image sheet = read_image(kRoot / "basis.png");
     CHECK(sheet.width() > model.width);
 
     // Bad input: one line, exit 2, nothing written.
     r = run_btf(fmt::format("synth --model {} --view 95,0 --light 0,0 -o {}", model_path.string(),
-                        (kRoot / "bad.exr").string()));
+                            (kRoot / "bad.exr").string()));
     CHECK(r.status == 2);
     CHECK(r.output.find("--view: theta 95 is outside 0..90 degrees") != std::string::npos);
     CHECK(!fs::exists(kRoot / "bad.exr"));
     r = run_btf(fmt::format("fit --dataset {} --ranks 8,x -o {}", (kRoot / "train").string(),
-                        (kRoot / "bad.ttex").string()));
+                            (kRoot / "bad.ttex").string()));
     CHECK(r.status == 2);
     CHECK(r.output.find("--ranks: 'x' is not a number") != std::string::npos);
-    {
-        std::ofstream(kRoot / "junk.ttex") << "not a model";
-    }
+    { std::ofstream(kRoot / "junk.ttex") << "not a model"; }
     r = run_btf(fmt::format("basis --model {} -o {}", (kRoot / "junk.ttex").string(),
-                        (kRoot / "junk.png").string()));
+                            (kRoot / "junk.png").string()));
     CHECK(r.status == 2);
     CHECK(r.output.find("junk.ttex: not a btfkit TensorTexture model") != std::string::npos);
 }
