@@ -1,4 +1,10 @@
 # Benchmarks are added here.
+add_executable(bench_render render_bench.cpp)
+target_link_libraries(bench_render PRIVATE btf_simulator btf_rig)
 add_executable(bench_fit fit_bench.cpp)
 target_link_libraries(bench_fit PRIVATE btf_fitting btf_rig)
 target_compile_definitions(bench_fit PRIVATE BTF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_executable(bench_planner planner_bench.cpp)
+target_link_libraries(bench_planner PRIVATE btf_rig)
+add_executable(bench_grbl grbl_bench.cpp)
+target_link_libraries(bench_grbl PRIVATE btf_rig)

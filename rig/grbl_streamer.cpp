@@ -7,7 +7,9 @@ namespace btf {
 namespace {
 using std::chrono::milliseconds;
 
-double seconds(milliseconds ms) { return static_cast<double>(ms.count()) / 1000.0; }
+double seconds(milliseconds ms) {
+    return static_cast<double>(ms.count()) / 1000.0;
+}
 }  // namespace
 
 GrblStreamer::GrblStreamer(Transport& transport, Options options)
@@ -27,9 +29,13 @@ void GrblStreamer::send_line(const std::string& line) {
     pending_.push_back(Pending{line, line.size() + 1, false, 0, {}});
 }
 
-void GrblStreamer::send_async(const std::string& line) { send_line(line); }
+void GrblStreamer::send_async(const std::string& line) {
+    send_line(line);
+}
 
-void GrblStreamer::realtime(char c) { transport_.write(std::string_view(&c, 1)); }
+void GrblStreamer::realtime(char c) {
+    transport_.write(std::string_view(&c, 1));
+}
 
 void GrblStreamer::dispatch(const std::string& text) {
     ++lines_received_;
@@ -58,12 +64,14 @@ void GrblStreamer::dispatch(const std::string& text) {
             return;
         case GrblLineKind::Banner: {
             banner_ = l.banner;
-            size_t lost = pending_.size();
-            pending_.clear();
             if (expect_banner_) {
+                // A reset we asked for: begin_reset() already dropped the lines it cut off;
+                // lines sent since are answered after the banner.
                 expect_banner_ = false;
                 return;
             }
+            size_t lost = pending_.size();
+            pending_.clear();
             throw GrblLinkError(
                 fmt::format("{}: the controller reset unexpectedly ('{}'){}; positions are "
                             "no longer trusted",
@@ -131,8 +139,8 @@ bool GrblStreamer::pump_watched(Clock::time_point deadline, const std::function<
 
 void GrblStreamer::throw_command_error(const Pending& p, const std::string& suffix) {
     clear_error_latch();
-    throw GrblCommandError(fmt::format("{}: '{}' rejected: error:{} ({}){}", options_.name,
-                                       p.line, p.error, grbl_error_text(p.error), suffix),
+    throw GrblCommandError(fmt::format("{}: '{}' rejected: error:{} ({}){}", options_.name, p.line,
+                                       p.error, grbl_error_text(p.error), suffix),
                            p.error, p.line);
 }
 
@@ -142,10 +150,13 @@ GrblReply GrblStreamer::command(const std::string& line, milliseconds timeout) {
     send_line(line);
     if (!pump(Clock::now() + timeout, [&] { return pending_.empty(); })) {
         pending_.clear();
-        throw GrblLinkError(fmt::format("{}: no reply to '{}' within {:.1f} s", options_.name,
-                                        line, seconds(timeout)),
+        throw GrblLinkError(fmt::format("{}: no reply to '{}' within {:.1f} s", options_.name, line,
+                                        seconds(timeout)),
                             GrblLinkError::Kind::Timeout);
     }
+    if (finished_.empty())
+        throw GrblLinkError(fmt::format("{}: the reply to '{}' was lost", options_.name, line),
+                            GrblLinkError::Kind::Reset);
     Pending p = std::move(finished_.back());
     finished_.clear();
     if (p.error) throw_command_error(p, "");
@@ -159,8 +170,8 @@ void GrblStreamer::wait_all(milliseconds timeout) {
         if (!pump(Clock::now() + timeout, [&] { return pending_.size() < before; })) {
             std::string line = pending_.front().line;
             pending_.clear();
-            throw GrblLinkError(fmt::format("{}: no reply to '{}' within {:.1f} s",
-                                            options_.name, line, seconds(timeout)),
+            throw GrblLinkError(fmt::format("{}: no reply to '{}' within {:.1f} s", options_.name,
+                                            line, seconds(timeout)),
                                 GrblLinkError::Kind::Timeout);
         }
     }
@@ -182,15 +193,42 @@ void GrblStreamer::drain_finished() {
     }
 }
 
+void GrblStreamer::enqueue(const std::string& line) {
+    if (options_.mode == StreamMode::SendAndWait) {
+        command(line);
+        return;
+    }
+    if (line.size() + 1 > static_cast<size_t>(options_.rx_buffer_bytes))
+        throw Error(
+            fmt::format("{}: line '{}' is longer than the controller's {}-byte "
+                        "receive buffer",
+                        options_.name, line, options_.rx_buffer_bytes));
+    while (!pending_.empty() &&
+           bytes_in_flight() + line.size() + 1 > static_cast<size_t>(options_.rx_buffer_bytes)) {
+        size_t before = pending_.size();
+        if (!pump(Clock::now() + options_.reply_timeout, [&] { return pending_.size() < before; }))
+            throw GrblLinkError(fmt::format("{}: no reply to '{}' within {:.1f} s", options_.name,
+                                            pending_.front().line, seconds(options_.reply_timeout)),
+                                GrblLinkError::Kind::Timeout);
+    }
+    for (const auto& f : finished_)
+        if (f.error) {
+            wait_all(options_.reply_timeout);
+            return;  // wait_all threw
+        }
+    send_line(line);
+}
+
 void GrblStreamer::stream(const std::vector<std::string>& lines) {
     if (!pending_.empty()) wait_all(options_.reply_timeout);
     finished_.clear();
     for (const auto& line : lines) {
         if (options_.mode == StreamMode::CharacterCounting &&
             line.size() + 1 > static_cast<size_t>(options_.rx_buffer_bytes))
-            throw Error(fmt::format("{}: line '{}' is longer than the controller's {}-byte "
-                                    "receive buffer",
-                                    options_.name, line, options_.rx_buffer_bytes));
+            throw Error(
+                fmt::format("{}: line '{}' is longer than the controller's {}-byte "
+                            "receive buffer",
+                            options_.name, line, options_.rx_buffer_bytes));
         auto fits = [&] {
             if (options_.mode == StreamMode::SendAndWait) return pending_.empty();
             return bytes_in_flight() + line.size() + 1 <=
@@ -200,10 +238,10 @@ void GrblStreamer::stream(const std::vector<std::string>& lines) {
             size_t before = pending_.size();
             if (!pump(Clock::now() + options_.reply_timeout,
                       [&] { return pending_.size() < before; }))
-                throw GrblLinkError(fmt::format("{}: no reply to '{}' within {:.1f} s",
-                                                options_.name, pending_.front().line,
-                                                seconds(options_.reply_timeout)),
-                                    GrblLinkError::Kind::Timeout);
+                throw GrblLinkError(
+                    fmt::format("{}: no reply to '{}' within {:.1f} s", options_.name,
+                                pending_.front().line, seconds(options_.reply_timeout)),
+                    GrblLinkError::Kind::Timeout);
         }
         bool failed = false;
         for (const auto& f : finished_) failed |= f.error != 0;

@@ -43,11 +43,11 @@ struct SurfaceHit {
     float distance = 0;        ///< along the ray from its origin
 };
 
-/// Up to eight rays sharing one direction, traced as one Embree packet.
+/// Up to eight rays traced as one Embree packet (coherent: nearby, near-parallel rays).
 struct RayPacket8 {
     int count = 0;
     Eigen::Vector3f origins[8];
-    Eigen::Vector3f direction;
+    Eigen::Vector3f directions[8];
 };
 
 class HeightfieldScene {
@@ -64,6 +64,8 @@ public:
     /// Whether anything blocks origin + t * direction, t > 0 (directions at or below the
     /// horizon are always blocked: the surface is infinite).
     bool occluded(Eigen::Vector3f origin, const Eigen::Vector3f& direction) const;
+    /// The same for a packet: rtcOccluded8 for the first tile, single rays for the rest.
+    void occluded(const RayPacket8& rays, bool* blocked) const;
 
     int width() const { return width_; }
     int height() const { return height_; }
@@ -72,8 +74,11 @@ public:
     /// A point on the ray through base-plane point `base` along -`to_camera`, above all
     /// geometry, wrapped into the tile: where primary rays start.
     Eigen::Vector3f primary_origin(const Eigen::Vector3f& base, const Eigen::Vector3f& to_camera) const;
-    /// Offset that lifts secondary-ray origins off the surface.
-    float surface_epsilon() const { return epsilon_; }
+    /// Where secondary rays from a hit start: lifted straight up off the surface. On a
+    /// heightfield "up" is above the surface wherever the hit lies, even when float rounding
+    /// has put it a hair across a concave crease (an offset along the facet normal can then
+    /// land under the neighbouring facet).
+    Eigen::Vector3f lift(const Eigen::Vector3f& p) const { return p + Eigen::Vector3f(0, 0, epsilon_); }
 
     /// The Embree handles, for the benchmark's bare loop.
     RTCScene rtc_scene() const { return scene_; }
