@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -29,6 +30,14 @@ namespace {
 
 double seconds_since(Clock::time_point t0) {
     return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+// CPU seconds of the whole process (all threads): on a shared, loaded machine the ratio of
+// CPU times is a steadier figure than that of wall times, as long as both runs use every core.
+double cpu_seconds() {
+    timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
 }
 
 double median(std::vector<double> v) {
@@ -64,8 +73,10 @@ DataTensor make_tensor(int V, int L, int size) {
         for (int y = 0; y < size; ++y)
             for (int x = 0; x < size; ++x)
                 for (int c = 0; c < 3; ++c) {
-                    const uint64_t h = mix(uint64_t(k) << 40 ^ uint64_t(y) << 20 ^ uint64_t(x) << 2 ^ c);
-                    const double smooth = std::sin(fx * x * 0.05 + phase + c) * std::cos(fy * y * 0.04);
+                    const uint64_t h =
+                        mix(uint64_t(k) << 40 ^ uint64_t(y) << 20 ^ uint64_t(x) << 2 ^ c);
+                    const double smooth =
+                        std::sin(fx * x * 0.05 + phase + c) * std::cos(fy * y * 0.04);
                     img[(size_t(y) * size + x) * 3 + c] =
                         float(0.7 * smooth + 0.3 * (double(h >> 11) * 0x1.0p-53 - 0.5));
                 }
@@ -94,20 +105,22 @@ DataTensor make_tensor(int V, int L, int size) {
 int main(int argc, char** argv) {
     const int V = 37, L = 21, size = 256;
     const int repeats = argc > 1 ? std::max(1, std::atoi(argv[1])) : 7;
-    std::printf("fit_bench: %d views x %d lights x %dx%d RGB, kernels: %s\n", V, L, size,
-                size, kernel_isa_name(best_kernel_isa()));
+    std::printf("fit_bench: %d views x %d lights x %dx%d RGB, kernels: %s\n", V, L, size, size,
+                kernel_isa_name(best_kernel_isa()));
     auto t0 = Clock::now();
     DataTensor D = make_tensor(V, L, size);
     const double bytes = double(D.stored_floats()) * 4.0;
     std::printf("tensor: %.1f MB (%.1f MB with block padding), generated in %.2f s\n",
                 double(V) * L * D.pixels() * 4.0 / 1e6, bytes / 1e6, seconds_since(t0));
 
-    std::vector<double> reads, fits;
+    std::vector<double> reads, fits, read_cpu, fit_cpu;
     double sink = 0;
     for (int i = 0; i < repeats; ++i) {
         t0 = Clock::now();
+        const double c0 = cpu_seconds();
         sink += D.energy();
         reads.push_back(seconds_since(t0));
+        read_cpu.push_back(cpu_seconds() - c0);
     }
     TuckerOptions options;
     options.ranks = TuckerRanks{12, 8, 0};
@@ -117,24 +130,41 @@ int main(int argc, char** argv) {
     for (int i = 0; i < repeats; ++i) {
         model = TuckerModel();  // the basis is allocated (page faults included) in every fit
         t0 = Clock::now();
+        const double c0 = cpu_seconds();
         model = fit_tucker(D, options, &report);
         fits.push_back(seconds_since(t0));
+        fit_cpu.push_back(cpu_seconds() - c0);
         pass[0].push_back(report.seconds_view);
         pass[1].push_back(report.seconds_light);
         pass[2].push_back(report.seconds_basis);
     }
+    // Warm: the basis memory of the previous fit reused (as completion's repeated fits do).
+    std::vector<double> warm, warm_cpu;
+    for (int i = 0; i < repeats; ++i) {
+        FloatBuffer previous = std::move(model.basis);
+        t0 = Clock::now();
+        const double c0 = cpu_seconds();
+        model = fit_tucker(D, options, &report, std::move(previous));
+        warm.push_back(seconds_since(t0));
+        warm_cpu.push_back(cpu_seconds() - c0);
+    }
     const double read_s = median(reads), fit_s = median(fits);
     std::printf("read once (parallel sum of squares): median %.1f ms (%.1f GB/s)\n", read_s * 1e3,
                 bytes / read_s / 1e9);
-    std::printf("fit ST-HOSVD ranks (12,8): median %.1f ms = %.2f x one read (target <= 7)\n",
-                fit_s * 1e3, fit_s / read_s);
+    std::printf(
+        "fit ST-HOSVD ranks (12,8), fresh memory: median %.1f ms = %.2f x one read (target <= 7)\n",
+        fit_s * 1e3, fit_s / read_s);
+    std::printf("  CPU time (all threads): read %.1f ms, fit %.1f ms = %.2f x\n",
+                median(read_cpu) * 1e3, median(fit_cpu) * 1e3, median(fit_cpu) / median(read_cpu));
+    std::printf("warm fit (basis memory reused): median %.1f ms = %.2f x one read; CPU %.2f x\n",
+                median(warm) * 1e3, median(warm) / read_s, median(warm_cpu) / median(read_cpu));
     // Useful flops per pass (symmetric Grams counted once per pair).
     const double P = double(D.pixels());
     const double flop[3] = {double(V) * (V + 1) / 2 * L * P * 2,
                             (12.0 * V * L + double(L) * (L + 1) / 2 * 12) * P * 2,
-                            (12.0 * V * L + 8.0 * L * 12) * P * 2};
+                            (8.0 * L * V + 12.0 * V * 8) * P * 2};
     const char* names[3] = {"view Gram", "view projection + light Gram",
-                            "view + light projection (basis)"};
+                            "light + view projection (basis)"};
     for (int k = 0; k < 3; ++k)
         std::printf("  pass %d, %s: median %.1f ms, %.0f GFLOP/s\n", k + 1, names[k],
                     median(pass[k]) * 1e3, flop[k] / median(pass[k]) / 1e9);
@@ -164,15 +194,16 @@ int main(int argc, char** argv) {
             frames.push_back(seconds_since(t0));
         }
         const double basis_mb = double(tt.tucker.basis.size()) * 4.0 / 1e6;
-        std::printf("synthesis 256^2 RGB at ranks (12,8), random directions: median %.2f ms/frame "
-                    "(target <= 3; basis %.1f MB read once = %.1f GB/s)\n",
-                    median(frames) * 1e3, basis_mb, basis_mb / 1e3 / median(frames));
+        std::printf(
+            "synthesis 256^2 RGB at ranks (12,8), random directions: median %.2f ms/frame "
+            "(target <= 3; basis %.1f MB read once = %.1f GB/s)\n",
+            median(frames) * 1e3, basis_mb, basis_mb / 1e3 / median(frames));
         model = std::move(tt.tucker);
     }
 
     // numpy baseline on the same data.
-    const std::filesystem::path raw = std::filesystem::temp_directory_path() /
-                                      fmt::format("btf_fit_bench_{}.f32", ::getpid());
+    const std::filesystem::path raw =
+        std::filesystem::temp_directory_path() / fmt::format("btf_fit_bench_{}.f32", ::getpid());
     {
         std::ofstream f(raw, std::ios::binary);
         std::vector<float> image(D.pixels());

@@ -25,8 +25,9 @@ struct Work {
 // Runs `add(item, work)` for items [0, count) in parallel and sums the n × n Grams.
 template <class AddItem>
 Eigen::MatrixXd parallel_gram(int n, size_t count, AddItem add) {
-    tbb::enumerable_thread_specific<Work> works(
-        [n] { return Work{std::vector<double>(size_t(n) * size_t(n), 0.0), {}, {}}; });
+    tbb::enumerable_thread_specific<Work> works([n] {
+        return Work{std::vector<double>(size_t(n) * size_t(n), 0.0), {}, {}};
+    });
     tbb::parallel_for(size_t(0), count, [&](size_t i) { add(i, works.local()); });
     std::vector<double> G(size_t(n) * size_t(n), 0.0);
     for (const Work& w : works)
@@ -58,8 +59,7 @@ int choose_rank(int given, const Eigen::VectorXd& values, double energy, int lim
 }
 
 // Block b of D ×_view Uᵀ into w.block: row (r, l) at (r·L + l)·stride.
-void project_views(const DataTensor& D, size_t b, const std::vector<float>& UvT, int rv,
-                   Work& w) {
+void project_views(const DataTensor& D, size_t b, const std::vector<float>& UvT, int rv, Work& w) {
     const int V = D.views(), L = D.lights();
     const size_t S = D.row_stride(), len = D.block_range(b).size();
     w.block.resize(size_t(rv) * L * S);
@@ -69,8 +69,7 @@ void project_views(const DataTensor& D, size_t b, const std::vector<float>& UvT,
 }
 
 // Light Gram of D ×_view Uᵀ, one pass over D; the projection lives one block at a time.
-Eigen::MatrixXd light_gram_after_views(const DataTensor& D, const std::vector<float>& UvT,
-                                       int rv) {
+Eigen::MatrixXd light_gram_after_views(const DataTensor& D, const std::vector<float>& UvT, int rv) {
     const int L = D.lights();
     const size_t S = D.row_stride();
     return parallel_gram(L, D.block_count(), [&](size_t b, Work& w) {
@@ -81,17 +80,23 @@ Eigen::MatrixXd light_gram_after_views(const DataTensor& D, const std::vector<fl
     });
 }
 
-// View Gram of D ×_light Uᵀ (HOOI), one pass over D.
-Eigen::MatrixXd view_gram_after_lights(const DataTensor& D, const std::vector<float>& UlT,
-                                       int rl) {
+// Block b of D ×_light Uᵀ into w.block: row (s, v) at (s·V + v)·stride.
+void project_lights(const DataTensor& D, size_t b, const std::vector<float>& UlT, int rl, Work& w) {
     const int V = D.views(), L = D.lights();
+    const size_t S = D.row_stride(), len = D.block_range(b).size();
+    w.block.resize(size_t(rl) * V * S);
+    for (int v = 0; v < V; ++v)
+        project_rows(UlT.data(), rl, L, D.run(b, v, 0), D.light_row_stride(),
+                     w.block.data() + size_t(v) * S, size_t(V) * S, len, w.scratch);
+}
+
+// View Gram of D ×_light Uᵀ (HOOI), one pass over D.
+Eigen::MatrixXd view_gram_after_lights(const DataTensor& D, const std::vector<float>& UlT, int rl) {
+    const int V = D.views();
     const size_t S = D.row_stride();
     return parallel_gram(V, D.block_count(), [&](size_t b, Work& w) {
         const size_t len = D.block_range(b).size();
-        w.block.resize(size_t(rl) * V * S);  // row (s, v) at (s·V + v)·S
-        for (int v = 0; v < V; ++v)
-            project_rows(UlT.data(), rl, L, D.run(b, v, 0), D.light_row_stride(),
-                         w.block.data() + size_t(v) * S, size_t(V) * S, len, w.scratch);
+        project_lights(D, b, UlT, rl, w);
         for (int s = 0; s < rl; ++s)
             add_gram(w.block.data() + size_t(s) * V * S, V, S, len, w.G.data(), w.scratch);
     });
@@ -154,12 +159,12 @@ Eigen::MatrixXd light_gram(const DataTensor& D) {
     return parallel_gram(D.lights(), D.block_count(), [&](size_t b, Work& w) {
         const size_t len = D.block_range(b).size();
         for (int v = 0; v < D.views(); ++v)
-            add_gram(D.run(b, v, 0), D.lights(), D.light_row_stride(), len, w.G.data(),
-                     w.scratch);
+            add_gram(D.run(b, v, 0), D.lights(), D.light_row_stride(), len, w.G.data(), w.scratch);
     });
 }
 
-TuckerModel fit_tucker(const DataTensor& D, const TuckerOptions& options, FitReport* report) {
+TuckerModel fit_tucker(const DataTensor& D, const TuckerOptions& options, FitReport* report,
+                       FloatBuffer recycled) {
     const int V = D.views(), L = D.lights();
     const size_t P = D.pixels(), S = D.row_stride();
     const TuckerRanks given = options.ranks.value_or(TuckerRanks{});
@@ -205,21 +210,24 @@ TuckerModel fit_tucker(const DataTensor& D, const TuckerOptions& options, FitRep
     model.spectrum_view = ev.values;
     model.spectrum_light = el.values;
 
-    // Mode 3 (pixel): the basis T = D ×_view U_viewᵀ ×_light U_lightᵀ, image r·Rl + s:
-    // one more read, the view projection recomputed block by block instead of stored.
+    // Mode 3 (pixel): the basis T = D ×_light U_lightᵀ ×_view U_viewᵀ, image r·Rl + s:
+    // one more read (recomputing a projection block by block beats storing one), lights
+    // first as that order costs fewer multiplications (Rl·L·V + Rv·V·Rl per pixel).
     const int M = rv * rl;
-    model.basis = FloatBuffer(size_t(M) * P);
+    model.basis = recycled.size() == size_t(M) * P
+                      ? std::move(recycled)
+                      : FloatBuffer(size_t(M) * P, FloatBuffer::uninitialized);
     {
         const std::vector<float> UvT = leading_transposed(ev, rv), UlT = leading_transposed(el, rl);
         tbb::enumerable_thread_specific<Work> works;
         tbb::parallel_for(size_t(0), D.block_count(), [&](size_t b) {
             Work& w = works.local();
-            project_views(D, b, UvT, rv, w);
+            project_lights(D, b, UlT, rl, w);
             const PixelRange pr = D.block_range(b);
-            for (int r = 0; r < rv; ++r)
-                project_rows(UlT.data(), rl, L, w.block.data() + size_t(r) * L * S, S,
-                             model.basis.data() + size_t(r) * rl * P + pr.begin, P, pr.size(),
-                             w.scratch);
+            for (int s = 0; s < rl; ++s)
+                project_rows(UvT.data(), rv, V, w.block.data() + size_t(s) * V * S, S,
+                             model.basis.data() + size_t(s) * P + pr.begin, size_t(rl) * P,
+                             pr.size(), w.scratch);
         });
     }
 
@@ -240,7 +248,7 @@ TuckerModel fit_tucker(const DataTensor& D, const TuckerOptions& options, FitRep
         GramFactors f = gram_factors(ep, rp);
         const std::vector<float>& W = f.whiten;
         model.Z = std::move(f.coefficients);
-        model.U_pixel = FloatBuffer(size_t(rp) * P);
+        model.U_pixel = FloatBuffer(size_t(rp) * P, FloatBuffer::uninitialized);
         tbb::enumerable_thread_specific<KernelScratch> scratch;
         tbb::parallel_for(size_t(0), ranges.size(), [&](size_t i) {
             project_rows(W.data(), rp, M, model.basis.data() + ranges[i].begin, P,
@@ -277,8 +285,7 @@ TuckerModel fit_with_completion(DataTensor& D, const TuckerOptions& options, Fit
     for (int v = 0; v < V; ++v)
         for (int l = 0; l < L; ++l)
             if (!D.present(v, l)) missing.emplace_back(v, l);
-    if (missing.size() == size_t(V) * size_t(L))
-        throw InputError("", "no captured samples to fit");
+    if (missing.size() == size_t(V) * size_t(L)) throw InputError("", "no captured samples to fit");
 
     // Start from the mean of the captured images sharing the view or the light (of all
     // captured images if there are none).
@@ -321,10 +328,11 @@ TuckerModel fit_with_completion(DataTensor& D, const TuckerOptions& options, Fit
             D.set_image(v, l, image.data());
         }
         change = norm > 0 ? std::sqrt(diff / norm) : std::sqrt(diff);
+        if (options.on_completion_step) options.on_completion_step(iterations, change);
         if (change < options.completion_tolerance ||
             iterations >= options.completion_max_iterations)
             break;
-        model = fit_tucker(D, options, &fit);
+        model = fit_tucker(D, options, &fit, std::move(model.basis));
         ++iterations;
     }
     if (report) {
