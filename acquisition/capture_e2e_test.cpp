@@ -16,6 +16,7 @@
 #include "acquisition/dataset_inspect.h"
 #include "acquisition/test_support.h"
 #include "core/atomic_file.h"
+#include "rig/schedule.h"
 
 using namespace btf;
 namespace fs = std::filesystem;
@@ -94,7 +95,94 @@ std::vector<std::string> render_args(const fs::path& sampling, const fs::path& o
             "--size", "32",      "--spp",    "2",          "--seed",          "7"};
 }
 
+/// A planned arm4 schedule for 5 views x 5 lights (the pole pair is excluded: camera and
+/// light would coincide).
+fs::path small_schedule(const fs::path& dir) {
+    Sampling s =
+        make_ring_sampling("e2e-rig", {{Degrees(0), 1, Degrees(0)}, {Degrees(30), 4, Degrees(0)}},
+                           {{Degrees(0), 1, Degrees(0)}, {Degrees(50), 4, Degrees(45)}});
+    Schedule sch = plan_schedule(load_rig("arm4"), s);
+    fs::path p = dir / "schedule.yaml";
+    write_schedule(p, sch);
+    return p;
+}
+
+std::vector<std::string> rig_args(const fs::path& schedule, const fs::path& out) {
+    return {"-q",           "capture", schedule.string(), "--out", out.string(), "--simulate-rig",
+            "--time-scale", "50",      "--size",          "16",    "--spp",      "1",
+            "--seed",       "3"};
+}
+
 }  // namespace
+
+TEST_CASE("e2e: rig capture on the simulated board (pty) killed with SIGKILL and resumed") {
+    fs::path root = test::fresh_dir("e2e_rig");
+    fs::path schedule = small_schedule(root);
+    fs::path ref = root / "ref", dir = root / "killed", log = root / "log.txt";
+    REQUIRE(run_btf(rig_args(schedule, ref), log) == 0);
+    Dataset r = read_dataset(ref);
+    CHECK(r.count(SampleStatus::Captured) == 24);
+    CHECK(r.count(SampleStatus::Excluded) == 1);
+    CHECK_THAT(r.find(0, 0)->reason, Catch::Contains("apart"));
+    CHECK(r.rig_name == "arm4");
+
+    std::mt19937 rng(7);
+    std::vector<size_t> points;
+    for (int i = 0; i < 3; ++i) points.push_back(std::uniform_int_distribution<size_t>(0, 23)(rng));
+    std::sort(points.begin(), points.end());
+    std::vector<std::string> resume = {"-q", "capture", "--resume", dir.string()};
+    int kills = 0;
+    for (size_t k = 0; k < points.size(); ++k) {
+        int extra_us = std::uniform_int_distribution<int>(0, 20000)(rng);
+        INFO("kill point " << points[k] << " + " << extra_us << " us");
+        kills += kill_at(k == 0 ? rig_args(schedule, dir) : resume, dir, points[k], extra_us, log);
+    }
+    CHECK(kills >= 2);
+    REQUIRE(run_btf(resume, log) == 0);
+    CHECK(read_dataset(dir).count(SampleStatus::Captured) == 24);
+    CHECK(test::dataset_bytes(dir) == test::dataset_bytes(ref));
+}
+
+TEST_CASE("e2e: rig capture with controller faults and camera failures completes") {
+    fs::path root = test::fresh_dir("e2e_faults");
+    fs::path schedule = small_schedule(root);
+    fs::path dir = root / "ds", log = root / "log.txt";
+    // A camera that fails the first attempt at steps 2 and 7 (a marker file per step).
+    fs::path frame = root / "frame.png";
+    write_png8(frame, 4, 4, 3, std::vector<uint8_t>(48, 90));
+    write_file_atomically(root / "cam.sh",
+                          "#!/bin/sh\n"
+                          "step=$1; out=$2; mark=\"$(dirname \"$0\")/failed-$step\"\n"
+                          "if { [ $step = 2 ] || [ $step = 7 ]; } && [ ! -e \"$mark\" ]; then\n"
+                          "  touch \"$mark\"; echo 'camera busy' >&2; exit 1\n"
+                          "fi\n"
+                          "cp \"$(dirname \"$0\")/frame.png\" \"$out\"\n");
+    std::vector<std::string> args = rig_args(schedule, dir);
+    args.erase(args.begin());  // not quiet: the problems are reported on stderr
+    std::vector<std::string> extra = {"--camera",
+                                      "command",
+                                      "--camera-ext",
+                                      "png",
+                                      "--camera-command",
+                                      "sh " + (root / "cam.sh").string() + " {step} {path}",
+                                      "--rig-fault",
+                                      "drop:match=G0,nth=5; alarm:match=G0,nth=11,code=3; "
+                                      "lose-steps:match=G0,nth=16,axis=X,deg=2"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    REQUIRE(run_btf(args, log) == 0);
+    std::string said = test::read_bytes(log);
+    INFO(said);
+    Dataset d = read_dataset(dir);
+    CHECK(d.count(SampleStatus::Captured) == 24);
+    CHECK_THAT(said,
+               Catch::Contains("camera failed (attempt 1/3)") && Catch::Contains("camera busy"));
+    CHECK_THAT(said, Catch::Contains("rig: reconnected and homed; continuing"));
+    CHECK_THAT(said, Catch::Contains("ALARM:3"));
+    CHECK_THAT(said, Catch::Contains("stopped at"));  // the lost steps, found and re-homed
+    VerifyOptions vo;
+    vo.quiet = true;
+    CHECK(verify_dataset(d, vo).complete());
+}
 
 TEST_CASE("e2e: render-only capture killed with SIGKILL and resumed is bit-identical") {
     fs::path root = test::fresh_dir("e2e_kill");

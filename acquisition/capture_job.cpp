@@ -25,8 +25,20 @@ PixelFormat parse_pixel_format(const std::string& text, const std::string& where
 std::string format_capture_job(const CaptureJob& j) {
     std::string s = "format: btfkit.capture/1\n";
     s += fmt::format("mode: {}\n", j.render_only ? "render-only" : "rig");
-    s += fmt::format("sampling: {{{}: {}}}\n", j.sampling_is_file ? "file" : "preset",
-                     yaml_quoted(j.sampling));
+    if (j.render_only) {
+        s += fmt::format("sampling: {{{}: {}}}\n", j.sampling_is_file ? "file" : "preset",
+                         yaml_quoted(j.sampling));
+    } else {
+        s += fmt::format("schedule: {}\n", yaml_quoted(j.schedule));
+        s += fmt::format("rig: {{simulate: {}, time_scale: {}, faults: {}, controllers: {{",
+                         j.rig.simulate, yaml_number(j.rig.time_scale), yaml_quoted(j.rig.faults));
+        std::string sep;
+        for (const auto& [name, address] : j.rig.addresses) {
+            s += fmt::format("{}{}: {}", sep, yaml_quoted(name), yaml_quoted(address));
+            sep = ", ";
+        }
+        s += "}}\n";
+    }
     s += fmt::format("seed: {}\n", j.seed);
     s += fmt::format("pixel_format: {}\n", pixel_format_name(j.pixel_format));
     const CameraSpec& c = j.camera;
@@ -54,14 +66,27 @@ CaptureJob read_capture_job(const fs::path& dir) {
     if (format != "btfkit.capture/1")
         top.fail("format", "'" + format + "' is not btfkit.capture/1");
     std::string mode = top.required<std::string>("mode");
-    if (mode != "render-only") top.fail("mode", "'" + mode + "' is not render-only");
-    j.render_only = true;
-    {
+    if (mode != "render-only" && mode != "rig")
+        top.fail("mode", "'" + mode + "' is not render-only or rig");
+    j.render_only = mode == "render-only";
+    if (j.render_only) {
         YamlMap s = top.map("sampling");
         j.sampling_is_file = s.has("file");
         j.sampling = j.sampling_is_file ? s.required<std::string>("file")
                                         : s.required<std::string>("preset");
         s.finish();
+    } else {
+        j.schedule = top.required<std::string>("schedule");
+        YamlMap r = top.map("rig");
+        j.rig.simulate = r.required<bool>("simulate");
+        j.rig.time_scale = r.required<double>("time_scale");
+        if (!(j.rig.time_scale > 0)) r.fail("time_scale", "must be positive");
+        j.rig.faults = r.required<std::string>("faults");
+        YamlMap c = r.map("controllers");
+        for (const std::string& name : c.keys())
+            j.rig.addresses[name] = c.required<std::string>(name);
+        c.finish();
+        r.finish();
     }
     std::string seed = top.required<std::string>("seed");
     auto [end, err] = std::from_chars(seed.data(), seed.data() + seed.size(), j.seed);

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <map>
 #include <string>
 
 #include "core/image.h"
@@ -25,9 +26,23 @@ struct CameraSpec {
     bool srgb = true;
 };
 
+/// How the rig is reached in rig mode.
+struct RigConnectionSpec {
+    /// Start the simulated grblHAL board(s) in-process instead of opening the rig's ports.
+    bool simulate = false;
+    double time_scale = 1;  ///< simulated boards run this many times faster (and so do waits)
+    /// Controller addresses replacing the rig file's ("main" -> "/dev/pts/3" or "tcp:...").
+    std::map<std::string, std::string> addresses;
+    /// Faults injected into the simulated board (rig/grbl_simulator.h spec), for testing.
+    std::string faults;
+};
+
 struct CaptureJob {
-    /// render-only: no rig, every pair of the sampling rendered in parallel.
+    /// render-only: no rig, every pair of the sampling rendered in parallel. Otherwise the
+    /// steps of `schedule` (a file in DIR/inputs/) on the rig.
     bool render_only = true;
+    std::string schedule;
+    RigConnectionSpec rig;
     /// A sampling preset name, or the name of a file in DIR/inputs/ (sampling_is_file).
     std::string sampling = "tensortextures-777";
     bool sampling_is_file = false;

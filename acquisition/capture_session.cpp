@@ -2,13 +2,19 @@
 
 #include <fmt/format.h>
 
+#include <unistd.h>
+
 #include <memory>
+#include <optional>
 
 #include "acquisition/command_camera.h"
+#include "acquisition/grbl_capture_rig.h"
 #include "acquisition/simulated_camera.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "rig/grbl_simulator.h"
 #include "rig/sampling.h"
+#include "rig/schedule.h"
 
 namespace btf {
 
@@ -39,25 +45,86 @@ bool is_sampling_preset(const std::string& name) {
     return false;
 }
 
+/// The simulated boards of a --simulate-rig run, served on ptys for the run's lifetime.
+struct SimulatedBoards {
+    std::vector<std::unique_ptr<GrblSimulator>> boards;
+};
+
+/// The rig side of a rig-mode job: simulated boards if asked for, and the GRBL driver.
+std::unique_ptr<GrblCaptureRig> connect_rig(const RigModel& rig, const RigConnectionSpec& spec,
+                                            SimulatedBoards& sims) {
+    GrblRigOptions ro;
+    ro.addresses = spec.addresses;
+    if (spec.simulate) {
+        std::vector<GrblFault> faults = parse_fault_spec(spec.faults);
+        for (const ControllerSpec& c : rig.controllers) {
+            bool used = false;
+            for (Axis a : kAllAxes) used |= rig.axis(a).controller == c.name;
+            if (!used) continue;
+            GrblSimulatorOptions so = simulator_for_rig(rig, c.name);
+            so.time_scale = spec.time_scale;
+            // Faults go to the first board; the pty link keeps its address across drops.
+            if (sims.boards.empty()) so.faults = faults;
+            so.pty_link =
+                (fs::temp_directory_path() / fmt::format("btf-capture-{}-{}", ::getpid(), c.name))
+                    .string();
+            sims.boards.push_back(std::make_unique<GrblSimulator>(so));
+            ro.addresses[c.name] = sims.boards.back()->address();
+        }
+        ro.timing.banner_wait = std::chrono::milliseconds(300);
+        ro.timing.poll = std::chrono::milliseconds(20);
+    } else if (!spec.faults.empty()) {
+        throw InputError("--rig-fault", "faults can only be injected into a simulated rig");
+    }
+    return std::make_unique<GrblCaptureRig>(rig, ro);
+}
+
 CaptureReport run_job(const fs::path& dir, bool resume, const SessionOptions& so) {
     CaptureJob job = read_capture_job(dir);
-    Sampling sampling = load_sampling(
-        job.sampling_is_file ? (dir / "inputs" / job.sampling).string() : job.sampling);
+    std::optional<Schedule> schedule;
+    Sampling sampling;
+    if (job.render_only) {
+        sampling = load_sampling(job.sampling_is_file ? (dir / "inputs" / job.sampling).string()
+                                                      : job.sampling);
+    } else {
+        schedule = read_schedule(dir / "inputs" / job.schedule);
+        sampling = schedule->sampling;
+    }
     std::unique_ptr<Camera> camera = make_camera(job.camera, dir);
     int w = 0, h = 0, c = 0;
     if (auto* sim = dynamic_cast<SimulatedCamera*>(camera.get())) {
         w = sim->width();
         h = sim->height();
         c = 3;
-    } else if (resume) {
+    } else if (resume && fs::exists(dir / "dataset.yaml")) {
         // A command camera's image size is learnt from its first picture, kept in the manifest.
         Dataset old = read_dataset(dir);
         w = old.width;
         h = old.height;
         c = old.channels;
     }
-    Dataset base =
-        make_dataset(dir, sampling, "none (render-only)", camera->description(), job.seed, w, h, c);
+    std::string rig_name = schedule ? schedule->rig.name : "none (render-only)";
+    Dataset base = make_dataset(dir, sampling, rig_name, camera->description(), job.seed, w, h, c);
+    std::vector<CaptureStep> steps;
+    if (schedule) {
+        for (const ExcludedPair& x : schedule->excluded) {
+            DatasetEntry* e = base.find(x.view, x.light);
+            if (!e)
+                throw InputError(job.schedule, fmt::format("excluded pair view {} light {} is not "
+                                                           "in the sampling",
+                                                           x.view, x.light));
+            e->status = SampleStatus::Excluded;
+            e->reason = x.reason;
+        }
+        for (const ScheduleStep& st : schedule->steps) {
+            CaptureStep cs;
+            cs.view = st.view;
+            cs.light = st.light;
+            cs.axes = st.axes;
+            cs.move_s = st.move_s;
+            steps.push_back(cs);
+        }
+    }
     Dataset d = open_capture_dataset(std::move(base), resume, so.log);
 
     CaptureOptions o;
@@ -67,12 +134,26 @@ CaptureReport run_job(const fs::path& dir, bool resume, const SessionOptions& so
     o.quiet = so.quiet;
     o.log = so.log;
     o.control = so.control;
-    return run_capture(d, {}, *camera, nullptr, o);
+    if (!schedule) return run_capture(d, {}, *camera, nullptr, o);
+
+    const RigModel& rig = schedule->rig;
+    double scale = job.rig.simulate ? job.rig.time_scale : 1.0;
+    o.settle_wait_s = rig.settle_s / scale;
+    // A real camera exposes while its command runs; the simulated one takes no time.
+    o.exposure_wait_s = job.camera.kind == "simulated" ? rig.exposure_s / scale : 0.0;
+    o.capture_estimate_s = rig.settle_s + rig.exposure_s;
+    SimulatedBoards sims;
+    std::unique_ptr<GrblCaptureRig> grbl = connect_rig(rig, job.rig, sims);
+    RigConnection conn{grbl.get(), [&rig](const AxisPositions& p) {
+                           ViewLight vl = forward_kinematics(rig, p);
+                           return std::pair{vl.view, vl.light};
+                       }};
+    return run_capture(d, steps, *camera, &conn, o);
 }
 
 }  // namespace
 
-CaptureReport start_capture(CaptureJob job, const std::string& sampling_source, const fs::path& dir,
+CaptureReport start_capture(CaptureJob job, const std::string& source, const fs::path& dir,
                             const SessionOptions& options) {
     std::error_code ec;
     for (const char* f : {"capture.yaml", "dataset.yaml", "journal.log"})
@@ -80,21 +161,36 @@ CaptureReport start_capture(CaptureJob job, const std::string& sampling_source, 
             throw InputError(dir.string(),
                              "already holds a capture; use --resume to continue it "
                              "or choose a new folder");
-    // Check the inputs before anything is written.
-    load_sampling(sampling_source);
+    // Check every input before anything is written.
+    bool copy = true;
+    if (job.render_only) {
+        load_sampling(source);
+        copy = !is_sampling_preset(source);
+    } else {
+        Schedule schedule = read_schedule(source);
+        GrblRigOptions ro;
+        ro.addresses = job.rig.addresses;
+        controller_configs(schedule.rig, ro);  // names every override's controller
+        parse_fault_spec(job.rig.faults);
+        if (!job.rig.simulate && !job.rig.faults.empty())
+            throw InputError("--rig-fault", "faults can only be injected into a simulated rig");
+    }
     make_camera(job.camera, dir);
     fs::create_directories(dir / "inputs", ec);
     if (ec) throw InputError(dir.string(), "cannot create the dataset folder: " + ec.message());
-    job.sampling = sampling_source;
-    job.sampling_is_file = !is_sampling_preset(sampling_source);
-    if (job.sampling_is_file) {
-        fs::path src(sampling_source);
+    std::string stored = source;
+    if (copy) {
+        fs::path src(source);
         fs::copy_file(src, dir / "inputs" / src.filename(), fs::copy_options::overwrite_existing,
                       ec);
-        if (ec)
-            throw InputError(sampling_source,
-                             "cannot copy into the dataset folder: " + ec.message());
-        job.sampling = src.filename().string();
+        if (ec) throw InputError(source, "cannot copy into the dataset folder: " + ec.message());
+        stored = src.filename().string();
+    }
+    if (job.render_only) {
+        job.sampling = stored;
+        job.sampling_is_file = copy;
+    } else {
+        job.schedule = stored;
     }
     write_file_atomically(dir / "capture.yaml", format_capture_job(job));
     return run_job(dir, false, options);

@@ -17,9 +17,11 @@ struct SessionOptions {
     std::function<void(const std::string&)> log;  ///< default: stderr
 };
 
-/// Starts a new capture into `dir` (which must not hold one): copies `sampling_source` (a
-/// preset name or a ring-list YAML file) into DIR/inputs/, writes DIR/capture.yaml, then runs.
-CaptureReport start_capture(CaptureJob job, const std::string& sampling_source,
+/// Starts a new capture into `dir` (which must not hold one). `source` is the sampling (a
+/// preset name or ring-list YAML file) for a render-only job, the schedule.yaml otherwise;
+/// files are copied into DIR/inputs/. Writes DIR/capture.yaml, then runs. Every input is
+/// checked before anything is written.
+CaptureReport start_capture(CaptureJob job, const std::string& source,
                             const std::filesystem::path& dir, const SessionOptions& options);
 
 /// Continues the capture stored in `dir`: verifies what is there and captures the rest.

@@ -13,17 +13,11 @@ bool alarm_allows_reconnect(int code) {
     return !(code == 1 || code == 2 || (code >= 6 && code <= 9));
 }
 
-GrblCaptureRig::GrblCaptureRig(RigModel rig, RigDriverOptions options)
-    : driver_(std::move(rig), std::move(options)) {
-    std::string boards;
-    for (const GrblController* c : driver_.controllers())
-        boards += fmt::format("{}{} at {}", boards.empty() ? "" : ", ", c->config().name,
-                              c->config().address);
-    description_ = fmt::format("rig '{}' ({})", driver_.rig().name, boards);
-}
+GrblCaptureRig::GrblCaptureRig(RigModel rig, GrblRigOptions options)
+    : driver_(std::move(rig), std::move(options)) {}
 
 std::string GrblCaptureRig::description() const {
-    return description_;
+    return fmt::format("rig '{}': {}", driver_.rig().name, driver_.description());
 }
 
 template <class F>
@@ -33,26 +27,21 @@ auto GrblCaptureRig::guarded(const char* doing, F&& f) -> decltype(f()) {
     } catch (const GrblAlarmError& e) {
         throw RigFault(fmt::format("{}: {}", doing, e.what()), alarm_allows_reconnect(e.code()));
     } catch (const GrblLinkError& e) {
-        connected_ = false;
         throw RigFault(fmt::format("{}: {}", doing, e.what()), true);
     } catch (const GrblCommandError& e) {
-        throw RigFault(fmt::format("{}: {}", doing, e.what()), true);
+        // A rejected line would be rejected again: the schedule or the board needs a look.
+        throw RigFault(fmt::format("{}: {}", doing, e.what()), false);
     } catch (const RigFault&) {
         throw;
     } catch (const Error& e) {
-        // Bad rig files and mismatched controller settings do not mend by reconnecting.
+        // Bad rig files and mismatched controller settings do not mend by reconnecting; a
+        // position check failure after a move (lost steps) does, by re-homing.
         throw RigFault(fmt::format("{}: {}", doing, e.what()), e.kind() != ErrorKind::Input);
     }
 }
 
 void GrblCaptureRig::home() {
-    guarded("homing", [&] {
-        if (!connected_) {
-            driver_.connect();
-            connected_ = true;
-        }
-        driver_.home();
-    });
+    guarded("homing", [&] { driver_.home(); });  // connects and resets boards as needed
 }
 
 AxisPositions GrblCaptureRig::move_to(const AxisPositions& targets) {
@@ -67,12 +56,7 @@ void GrblCaptureRig::trigger() {
 }
 
 void GrblCaptureRig::reconnect() {
-    guarded("reconnecting", [&] {
-        connected_ = false;
-        driver_.disconnect();
-        driver_.connect();
-        connected_ = true;
-    });
+    guarded("reconnecting", [&] { driver_.reconnect(); });
 }
 
 }  // namespace btf

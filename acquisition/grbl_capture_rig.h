@@ -1,19 +1,19 @@
-// GrblCaptureRig: the capture runner's CaptureRig on GRBL boards (rig/rig_driver.h), turning
+// GrblCaptureRig: the capture runner's CaptureRig on GRBL boards (rig/grbl_rig.h), turning
 // the controller layer's errors into RigFaults that say whether reconnecting is safe: a lost
-// link, a reset or an alarm that only cost the position are; a hard limit, a soft limit or a
-// failed homing cycle need a person at the rig.
+// link, a reset, lost steps or an alarm that only cost the position are; a hard or soft
+// limit, a failed homing cycle, a rejected line or mismatched settings need a person.
 #pragma once
 
 #include <string>
 
 #include "acquisition/capture_rig.h"
-#include "rig/rig_driver.h"
+#include "rig/grbl_rig.h"
 
 namespace btf {
 
 class GrblCaptureRig : public CaptureRig {
   public:
-    GrblCaptureRig(RigModel rig, RigDriverOptions options = {});
+    GrblCaptureRig(RigModel rig, GrblRigOptions options = {});
     std::string description() const override;
     /// Connects (first time or after a reconnect) and homes every board.
     void home() override;
@@ -21,14 +21,12 @@ class GrblCaptureRig : public CaptureRig {
     void trigger() override;
     void reconnect() override;
 
-    RigDriver& driver() { return driver_; }
+    GrblRig& driver() { return driver_; }
 
   private:
     template <class F>
     auto guarded(const char* doing, F&& f) -> decltype(f());
-    RigDriver driver_;
-    std::string description_;
-    bool connected_ = false;
+    GrblRig driver_;
 };
 
 /// Whether an ALARM:N leaves the rig safe to reconnect, re-home and go on without a person.

@@ -1,7 +1,7 @@
-// btf capture: run a capture into a dataset folder (render-only with the simulated or an
-// external camera), or continue one with --resume. SIGINT finishes the current sample and
-// stops (a second SIGINT abandons it); SIGTERM abandons it at once. Either way the folder
-// is left consistent and the command says how to resume.
+// btf capture: run a schedule on the rig (or its simulated boards) into a dataset folder,
+// render a sampling without a rig (--no-rig), or continue either with --resume. SIGINT finishes the
+// current sample and stops (a second SIGINT abandons it); SIGTERM abandons it at once. Either way
+// the folder is left consistent and the command says how to resume.
 #include <fmt/format.h>
 #include <signal.h>
 #include <unistd.h>
@@ -13,13 +13,18 @@
 #include "acquisition/capture_session.h"
 #include "cli/commands.h"
 #include "core/error.h"
+#include "rig/grbl_rig.h"
 
 namespace btf::cli {
 
 namespace {
 
 struct CaptureCliOptions {
-    std::string sampling, out, resume;
+    std::string schedule, sampling, out, resume;
+    bool simulate_rig = false;
+    double time_scale = 1;
+    std::vector<std::string> controllers;
+    std::string rig_fault;
     bool no_rig = false, no_shadows = false, linear = false;
     std::string camera = "simulated", surface = "coins", camera_command, camera_ext = "jpg";
     int size = 256, spp = 4, camera_attempts = 3;
@@ -85,12 +90,27 @@ void run(const CaptureCliOptions& o, const GlobalOptions& g) {
             r = resume_capture(o.resume, so);
         } else {
             if (o.out.empty()) throw InputError("--out", "the dataset folder is required");
-            if (o.sampling.empty()) throw InputError("--sampling", "required with --no-rig");
-            if (!o.no_rig)
-                throw InputError("--no-rig",
-                                 "capturing on a rig needs a schedule; for a "
-                                 "render-only capture pass --no-rig");
             CaptureJob job;
+            job.render_only = o.no_rig;
+            if (o.no_rig) {
+                if (o.sampling.empty()) throw InputError("--sampling", "required with --no-rig");
+                if (!o.schedule.empty())
+                    throw InputError("--no-rig", "renders a sampling (--sampling), not a schedule");
+            } else {
+                if (o.schedule.empty())
+                    throw InputError("SCHEDULE",
+                                     "a schedule.yaml (btf plan) is required; for a "
+                                     "render-only capture pass --no-rig --sampling");
+                if (!o.sampling.empty())
+                    throw InputError("--sampling",
+                                     "the schedule holds the sampling; use it "
+                                     "only with --no-rig");
+                job.rig.simulate = o.simulate_rig;
+                job.rig.time_scale = o.time_scale;
+                job.rig.faults = o.rig_fault;
+                for (const auto& c : o.controllers)
+                    job.rig.addresses.insert(parse_controller_override(c));
+            }
             job.seed = o.seed;
             job.pixel_format = parse_pixel_format(o.pixel_format, "--pixel-format");
             job.camera.kind = o.camera;
@@ -104,7 +124,7 @@ void run(const CaptureCliOptions& o, const GlobalOptions& g) {
             job.camera.srgb = !o.linear;
             job.camera_attempts = o.camera_attempts;
             job.stop_on_camera_failure = o.stop_on_camera_failure;
-            r = start_capture(job, o.sampling, o.out, so);
+            r = start_capture(job, o.no_rig ? o.sampling : o.schedule, o.out, so);
         }
     }
     fmt::print("{} captured in {:.1f} s ({} already there, {} missing){}\n", r.captured,
@@ -124,7 +144,17 @@ void setup_capture(CLI::App& app, const GlobalOptions& g) {
     auto o = std::make_shared<CaptureCliOptions>();
     CLI::App* cmd = app.add_subcommand(
         "capture", "Capture a dataset (render-only with --no-rig), or continue one with --resume");
+    cmd->add_option("SCHEDULE", o->schedule, "schedule.yaml from btf plan (rig mode)");
     cmd->add_option("--resume", o->resume, "Continue the capture in this dataset folder");
+    cmd->add_flag("--simulate-rig", o->simulate_rig,
+                  "Run the rig's boards as simulated grblHAL controllers in-process (on ptys)");
+    cmd->add_option("--time-scale", o->time_scale,
+                    "Simulated rig: motion, settle and exposure run this many times faster")
+        ->check(CLI::PositiveNumber);
+    cmd->add_option("--controller", o->controllers,
+                    "NAME=ADDRESS: a controller address replacing the rig file's (repeatable)");
+    cmd->add_option("--rig-fault", o->rig_fault,
+                    "Simulated rig: faults to inject (drop|error|alarm|stall|...:match=G0,nth=3)");
     cmd->add_option("-o,--out", o->out, "New dataset folder");
     cmd->add_option("--sampling", o->sampling,
                     "Sampling preset (tensortextures-777, bonn-81) or ring-list YAML file");
