@@ -142,6 +142,7 @@ CaptureReport run_job(const fs::path& dir, bool resume, const SessionOptions& so
     // A real camera exposes while its command runs; the simulated one takes no time.
     o.exposure_wait_s = job.camera.kind == "simulated" ? rig.exposure_s / scale : 0.0;
     o.capture_estimate_s = rig.settle_s + rig.exposure_s;
+    o.rig_backoff_s /= scale;  // a simulated board is back at once
     SimulatedBoards sims;
     std::unique_ptr<GrblCaptureRig> grbl = connect_rig(rig, job.rig, sims);
     RigConnection conn{grbl.get(), [&rig](const AxisPositions& p) {
