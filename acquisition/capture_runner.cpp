@@ -8,7 +8,10 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <cstdio>
+#include <deque>
+#include <exception>
 #include <mutex>
 #include <optional>
 #include <thread>
@@ -127,6 +130,60 @@ class ScheduleProgress {
     int last_decile_ = -1;
 };
 
+/// A bounded queue of storing jobs run by one thread; the first exception stops it and is
+/// handed back to the caller.
+class StoreQueue {
+  public:
+    explicit StoreQueue(size_t capacity) : capacity_(capacity) {}
+    void push(std::function<void()> job) {
+        std::unique_lock lock(mutex_);
+        room_.wait(lock, [&] { return jobs_.size() < capacity_ || error_; });
+        if (error_) return;  // the run is stopping; the sample is not recorded
+        jobs_.push_back(std::move(job));
+        ready_.notify_one();
+    }
+    void close() {
+        std::lock_guard lock(mutex_);
+        closed_ = true;
+        ready_.notify_all();
+    }
+    void drain() {
+        for (;;) {
+            std::function<void()> job;
+            {
+                std::unique_lock lock(mutex_);
+                ready_.wait(lock, [&] { return !jobs_.empty() || closed_; });
+                if (jobs_.empty()) return;
+                job = std::move(jobs_.front());
+                jobs_.pop_front();
+                room_.notify_one();
+            }
+            try {
+                job();
+            } catch (...) {
+                std::lock_guard lock(mutex_);
+                error_ = std::current_exception();
+                jobs_.clear();
+                room_.notify_all();
+                return;
+            }
+        }
+    }
+    bool failed() {
+        std::lock_guard lock(mutex_);
+        return bool(error_);
+    }
+    void rethrow() { std::rethrow_exception(error_); }
+
+  private:
+    size_t capacity_;
+    std::deque<std::function<void()>> jobs_;
+    std::exception_ptr error_;
+    bool closed_ = false;
+    std::mutex mutex_;
+    std::condition_variable ready_, room_;
+};
+
 /// The work of one sample shared by both modes: capture with retries, then store. Returns
 /// false when the sample was abandoned on request.
 class SampleWriter {
@@ -137,8 +194,10 @@ class SampleWriter {
     }
 
     /// Returns false if abandoned. Throws on a failure that stops the run.
+    /// `defer`, if given, receives the storing (write, checksum, journal) to run elsewhere.
     bool capture_and_store(int step, int view, int light, const Direction& view_dir,
-                           const Direction& light_dir) {
+                           const Direction& light_dir,
+                           const std::function<void(std::function<void()>)>& defer = {}) {
         CaptureRequest req;
         req.step = step;
         req.view = view;
@@ -191,16 +250,25 @@ class SampleWriter {
                                 view, light, rec.reason, resume_hint(d_)));
             return true;
         }
-        auto t1 = Clock::now();
         rec.status = SampleStatus::Captured;
         rec.file = sample_file_name(view, light);
+        if (defer)
+            defer([this, rec, img = std::move(img)]() mutable { store(rec, img); });
+        else
+            store(rec, img);
+        return true;
+    }
+
+    /// Writes a captured image and records it.
+    void store(JournalRecord& rec, const Image& img) {
+        auto t1 = Clock::now();
         DatasetEntry attrs_entry;
         {
             std::lock_guard lock(mutex_);
-            attrs_entry = *d_.find(view, light);
+            attrs_entry = *d_.find(rec.view, rec.light);
         }
-        attrs_entry.view_achieved = view_dir;
-        attrs_entry.light_achieved = light_dir;
+        attrs_entry.view_achieved = rec.view_achieved;
+        attrs_entry.light_achieved = rec.light_achieved;
         check_disk(d_, 1, o_);
         write_image(d_.dir / rec.file, img, sample_attributes(d_, attrs_entry),
                     {o_.pixel_format, "zip"});
@@ -209,7 +277,6 @@ class SampleWriter {
         add_time(report_.write_s, t1);
         std::lock_guard lock(mutex_);
         ++report_.captured;
-        return true;
     }
 
     void write_manifest() {
@@ -374,15 +441,20 @@ CaptureReport run_capture(Dataset& d, const std::vector<CaptureStep>& steps, Cam
         check_disk(d, pending.size(), o);
         ProgressBar bar("render", pending.size(), o.quiet);
         std::atomic<bool> stopped{false};
+        // Rendering keeps every core; files are written and fsynced on a thread of their own,
+        // so the cores do not idle while the disk flushes.
+        StoreQueue queue(8);
+        std::thread storer([&] { queue.drain(); });
+        auto defer = [&](std::function<void()> job) { queue.push(std::move(job)); };
         auto one = [&](const std::pair<int, int>& p) {
-            if (stop_requested(o)) {
+            if (stop_requested(o) || queue.failed()) {
                 stopped = true;
                 return;
             }
             const DatasetEntry& e = *d.find(p.first, p.second);
             int index = int(size_t(p.first) * d.sampling.lights.size() + size_t(p.second));
             if (!writer.capture_and_store(index, p.first, p.second, e.view_requested,
-                                          e.light_requested))
+                                          e.light_requested, defer))
                 stopped = true;
             bar.advance();
         };
@@ -392,8 +464,16 @@ CaptureReport run_capture(Dataset& d, const std::vector<CaptureStep>& steps, Cam
             else
                 std::for_each(pending.begin(), pending.end(), one);
         } catch (...) {
+            queue.close();
+            storer.join();
             writer.write_manifest();
             throw;
+        }
+        queue.close();
+        storer.join();
+        if (queue.failed()) {
+            writer.write_manifest();
+            queue.rethrow();
         }
         bar.finish();
         report.stopped = stopped;
