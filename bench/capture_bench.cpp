@@ -14,6 +14,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstring>
+#include <ctime>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -33,6 +34,13 @@ namespace {
 
 double seconds_since(Clock::time_point t) {
     return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+/// CPU seconds of the whole process: robust to other load on a shared machine.
+double cpu_seconds() {
+    timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
 }
 
 double median(std::vector<double> v) {
@@ -253,11 +261,12 @@ int main(int argc, char** argv) {
         ro.size = size;
         ro.spp = 4;
         SimulatedCamera cam("coins", ro);
-        std::vector<double> runner, bare;
+        std::vector<double> runner, bare, runner_cpu, bare_cpu;
         size_t n = s.pair_count();
         int r777 = std::max(1, std::min(reps, 2));
         for (int r = 0; r < r777; ++r) {
             auto t = Clock::now();
+            double c = cpu_seconds();
             tbb::parallel_for(size_t(0), n, [&](size_t i) {
                 CaptureRequest q;
                 q.view_dir = s.views[i / s.lights.size()].direction;
@@ -268,13 +277,16 @@ int main(int argc, char** argv) {
                 if (img.empty()) std::abort();
             });
             bare.push_back(seconds_since(t));
+            bare_cpu.push_back(cpu_seconds() - c);
             fs::path dir = fresh("777");
             Dataset d = open_capture_dataset(
                 make_dataset(dir, s, "none", cam.description(), 1, cam.width(), cam.height(), 3),
                 false, {});
             t = Clock::now();
+            c = cpu_seconds();
             run_capture(d, {}, cam, nullptr, quiet());
             runner.push_back(seconds_since(t));
+            runner_cpu.push_back(cpu_seconds() - c);
             fs::remove_all(dir);
         }
         double mr = median(runner), mb = median(bare);
@@ -285,7 +297,9 @@ int main(int argc, char** argv) {
                    mb, double(n) / mb);
         fmt::print("  btf capture --no-rig (runner)     {:7.2f} s  {:6.1f} samples/s\n", mr,
                    double(n) / mr);
-        fmt::print("  ratio runner/bare {:.3f}\n", mr / mb);
+        fmt::print("  ratio runner/bare {:.3f} wall, {:.3f} CPU ({:.1f} s vs {:.1f} s CPU)\n",
+                   mr / mb, median(runner_cpu) / median(bare_cpu), median(runner_cpu),
+                   median(bare_cpu));
     }
     return 0;
 }
