@@ -1,7 +1,7 @@
 // GrblCaptureRig: the capture runner's CaptureRig on GRBL boards (rig/grbl_rig.h), turning
 // the controller layer's errors into RigFaults that say whether reconnecting is safe: a lost
-// link, a reset or an alarm that only cost the position are; a hard limit, a soft limit or a
-// failed homing cycle need a person at the rig.
+// link, a reset, lost steps or an alarm that only cost the position are; a hard or soft
+// limit, a failed homing cycle, a rejected line or mismatched settings need a person.
 #pragma once
 
 #include <string>
@@ -27,8 +27,6 @@ class GrblCaptureRig : public CaptureRig {
     template <class F>
     auto guarded(const char* doing, F&& f) -> decltype(f());
     GrblRig driver_;
-    std::string description_;
-    bool connected_ = false;
 };
 
 /// Whether an ALARM:N leaves the rig safe to reconnect, re-home and go on without a person.
