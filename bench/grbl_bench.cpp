@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "rig/grbl_controller.h"
-#include "rig/grbl_rig.h"
+#include "rig/rig_driver.h"
 #include "rig/grbl_simulator.h"
 #include "rig/grbl_streamer.h"
 #include "rig/motion.h"
@@ -76,7 +76,7 @@ double timing_ratio(bool tcp) {
     const double K = 10;
     GrblSimulatorOptions o = board(tcp, K);
     GrblSimulator sim(o);
-    GrblRigOptions ro;
+    RigDriverOptions ro;
     ro.addresses["main"] = sim.address();
     GrblControllerConfig c = controller_configs(load_rig("arm4"), ro).at(0);
     c.banner_wait = 200ms;

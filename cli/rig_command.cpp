@@ -28,8 +28,8 @@ struct RigOptions {
     bool no_homing = false, wpos = false;
 };
 
-GrblRig make_driver(const RigOptions& o, bool ignore_settings) {
-    GrblRigOptions d;
+RigDriver make_driver(const RigOptions& o, bool ignore_settings) {
+    RigDriverOptions d;
     for (const auto& c : o.controllers) d.addresses.insert(parse_controller_override(c));
     d.mode = o.char_counting ? StreamMode::CharacterCounting : StreamMode::SendAndWait;
     d.ignore_settings_mismatch = ignore_settings || o.ignore_settings;
@@ -38,7 +38,7 @@ GrblRig make_driver(const RigOptions& o, bool ignore_settings) {
     d.timing.reply_timeout = std::chrono::milliseconds(static_cast<long>(o.reply_timeout_s * 1000));
     if (!(o.connect_wait_s >= 0)) throw InputError("--connect-wait", "must be >= 0");
     d.timing.banner_wait = std::chrono::milliseconds(static_cast<long>(o.connect_wait_s * 1000));
-    return GrblRig(load_rig(o.rig), d);
+    return RigDriver(load_rig(o.rig), d);
 }
 
 void add_common(CLI::App* cmd, RigOptions& o) {
@@ -69,7 +69,7 @@ void run_ports() {
 void run_goto(const RigOptions& o) {
     ViewLight target{parse_direction_arg(o.view, "--view"),
                      parse_direction_arg(o.light, "--light")};
-    GrblRig driver = make_driver(o, false);
+    RigDriver driver = make_driver(o, false);
     driver.connect();
     if (o.home) driver.home();
     fmt::print("{}", rig_goto(driver, target).describe());
@@ -145,14 +145,14 @@ void setup_rig(CLI::App& app, const GlobalOptions& g) {
         "status", "Connect, check settings against the rig, report state and positions");
     add_common(status, *o);
     status->callback([o] {
-        GrblRig d = make_driver(*o, true);
+        RigDriver d = make_driver(*o, true);
         fmt::print("{}", rig_status(d));
     });
 
     CLI::App* home = rig->add_subcommand("home", "Home every controller ($H)");
     add_common(home, *o);
     home->callback([o] {
-        GrblRig d = make_driver(*o, false);
+        RigDriver d = make_driver(*o, false);
         fmt::print("{}", rig_home(d));
     });
 

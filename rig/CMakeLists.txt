@@ -11,7 +11,7 @@ add_library(btf_rig
   grbl_streamer.cpp
   grbl_simulator.cpp
   grbl_controller.cpp
-  grbl_rig.cpp
+  rig_driver.cpp
   rig_operations.cpp)
 target_link_libraries(btf_rig PUBLIC btf_core PkgConfig::SERIALPORT)
 
@@ -25,6 +25,6 @@ btf_add_tests(rig_tests
   transport_test.cpp
   grbl_protocol_test.cpp
   grbl_controller_test.cpp
-  grbl_rig_test.cpp
+  rig_driver_test.cpp
   grbl_simulator_test.cpp
   LIBS btf_rig)

@@ -52,7 +52,7 @@ std::string axis_lines(const RigModel& rig, const AxisPositions& p) {
 
 }  // namespace
 
-std::string rig_status(GrblRig& driver) {
+std::string rig_status(RigDriver& driver) {
     std::string out;
     for (GrblController* c : driver.controllers()) {
         c->connect();
@@ -71,7 +71,7 @@ std::string rig_status(GrblRig& driver) {
     return out;
 }
 
-std::string rig_home(GrblRig& driver) {
+std::string rig_home(RigDriver& driver) {
     driver.connect();
     driver.home();
     return "homed\n" + axis_lines(driver.rig(), driver.position());
@@ -85,7 +85,7 @@ std::string GotoReport::describe() const {
         achieved.light.to_string(), light_error_deg);
 }
 
-GotoReport rig_goto(GrblRig& driver, const ViewLight& target) {
+GotoReport rig_goto(RigDriver& driver, const ViewLight& target) {
     GotoReport r;
     r.from = driver.position();
     auto branch = cheapest_branch(driver.rig(), r.from, target);

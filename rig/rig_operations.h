@@ -1,4 +1,4 @@
-// The operations behind `btf rig status|home|goto`: each connects a GrblRig, does one thing
+// The operations behind `btf rig status|home|goto`: each connects a RigDriver, does one thing
 // and describes the result in words, so the CLI stays a thin shell and tests can call them.
 #pragma once
 
@@ -7,7 +7,7 @@
 
 #include "core/direction.h"
 #include "rig/kinematics.h"
-#include "rig/grbl_rig.h"
+#include "rig/rig_driver.h"
 
 namespace btf {
 
@@ -20,10 +20,10 @@ std::optional<AxisPositions> cheapest_branch(const RigModel& rig, const AxisPosi
 
 /// Connects every controller (settings mismatches are reported, not refused) and describes
 /// firmware, state, trust, settings and axis positions, one line each.
-std::string rig_status(GrblRig& driver);
+std::string rig_status(RigDriver& driver);
 
 /// Homes every controller and describes the positions reached.
-std::string rig_home(GrblRig& driver);
+std::string rig_home(RigDriver& driver);
 
 struct GotoReport {
     AxisPositions from, to, reached;
@@ -35,6 +35,6 @@ struct GotoReport {
 
 /// Moves the rig so that camera and light look along `target` (cheapest branch). Throws
 /// InputError when no branch reaches the pair within the limits.
-GotoReport rig_goto(GrblRig& driver, const ViewLight& target);
+GotoReport rig_goto(RigDriver& driver, const ViewLight& target);
 
 }  // namespace btf

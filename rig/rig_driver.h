@@ -19,7 +19,7 @@
 
 namespace btf {
 
-struct GrblRigOptions {
+struct RigDriverOptions {
     /// Controller addresses that replace the rig file's (`--controller NAME=ADDRESS`).
     std::map<std::string, std::string> addresses;
     StreamMode mode = StreamMode::SendAndWait;
@@ -35,11 +35,11 @@ std::pair<std::string, std::string> parse_controller_override(const std::string&
 /// The controller configurations for a rig: its axes grouped by board, addresses overridden.
 /// Throws InputError for an override naming no controller of the rig.
 std::vector<GrblControllerConfig> controller_configs(const RigModel& rig,
-                                                     const GrblRigOptions& options);
+                                                     const RigDriverOptions& options);
 
-class GrblRig {
+class RigDriver {
   public:
-    GrblRig(RigModel rig, GrblRigOptions options = {});
+    RigDriver(RigModel rig, RigDriverOptions options = {});
 
     void connect();
     void disconnect();

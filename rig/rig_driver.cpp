@@ -1,4 +1,4 @@
-#include "rig/grbl_rig.h"
+#include "rig/rig_driver.h"
 
 #include <fmt/format.h>
 
@@ -14,7 +14,7 @@ std::pair<std::string, std::string> parse_controller_override(const std::string&
 }
 
 std::vector<GrblControllerConfig> controller_configs(const RigModel& rig,
-                                                     const GrblRigOptions& options) {
+                                                     const RigDriverOptions& options) {
     for (const auto& [name, address] : options.addresses)
         if (!rig.controller(name)) {
             std::string known;
@@ -49,7 +49,7 @@ std::vector<GrblControllerConfig> controller_configs(const RigModel& rig,
     return out;
 }
 
-GrblRig::GrblRig(RigModel rig, GrblRigOptions options) : rig_(std::move(rig)) {
+RigDriver::RigDriver(RigModel rig, RigDriverOptions options) : rig_(std::move(rig)) {
     for (auto& c : controller_configs(rig_, options))
         controllers_.push_back(std::make_unique<GrblController>(std::move(c)));
     for (Axis a : kAllAxes)
@@ -57,32 +57,32 @@ GrblRig::GrblRig(RigModel rig, GrblRigOptions options) : rig_(std::move(rig)) {
             if (controllers_[i]->config().name == rig_.axis(a).controller) board_of_[size_t(a)] = i;
 }
 
-std::vector<GrblController*> GrblRig::controllers() {
+std::vector<GrblController*> RigDriver::controllers() {
     std::vector<GrblController*> v;
     for (auto& c : controllers_) v.push_back(c.get());
     return v;
 }
 
-GrblController& GrblRig::controller_of(Axis axis) {
+GrblController& RigDriver::controller_of(Axis axis) {
     return *controllers_[board_of_[size_t(axis)]];
 }
 
-void GrblRig::connect() {
+void RigDriver::connect() {
     known_.reset();
     for (auto& c : controllers_) c->connect();
 }
 
-void GrblRig::disconnect() {
+void RigDriver::disconnect() {
     for (auto& c : controllers_) c->disconnect();
     known_.reset();
 }
 
-void GrblRig::reconnect() {
+void RigDriver::reconnect() {
     disconnect();
     connect();
 }
 
-void GrblRig::home() {
+void RigDriver::home() {
     for (auto& c : controllers_) {
         if (c->state() == ControllerState::Disconnected) c->connect();
         if (c->state() == ControllerState::Alarm || c->state() == ControllerState::Init)
@@ -92,7 +92,7 @@ void GrblRig::home() {
     known_ = position();
 }
 
-std::string GrblRig::description() const {
+std::string RigDriver::description() const {
     std::string s;
     for (const auto& c : controllers_) {
         const auto& b = c->banner();
@@ -103,13 +103,13 @@ std::string GrblRig::description() const {
     return s;
 }
 
-bool GrblRig::positions_trusted() const {
+bool RigDriver::positions_trusted() const {
     for (const auto& c : controllers_)
         if (!c->positions_trusted()) return false;
     return !controllers_.empty();
 }
 
-AxisPositions GrblRig::position() {
+AxisPositions RigDriver::position() {
     AxisPositions p;
     std::vector<std::map<char, double>> per_board;
     for (auto& c : controllers_) per_board.push_back(c->position());
@@ -118,7 +118,7 @@ AxisPositions GrblRig::position() {
     return p;
 }
 
-void GrblRig::move_to(const AxisPositions& target) {
+void RigDriver::move_to(const AxisPositions& target) {
     for (auto& c : controllers_)
         if (!c->positions_trusted())
             throw Error(
@@ -150,20 +150,20 @@ void GrblRig::move_to(const AxisPositions& target) {
     known_ = target;
 }
 
-void GrblRig::trigger() {
+void RigDriver::trigger() {
     for (auto& c : controllers_)
         if (c->config().trigger != TriggerKind::None) c->trigger();
 }
 
-void GrblRig::feed_hold() {
+void RigDriver::feed_hold() {
     for (auto& c : controllers_) c->feed_hold();
 }
 
-void GrblRig::resume() {
+void RigDriver::resume() {
     for (auto& c : controllers_) c->resume();
 }
 
-void GrblRig::soft_reset() {
+void RigDriver::soft_reset() {
     for (auto& c : controllers_) c->soft_reset();
     known_.reset();
 }

@@ -1,4 +1,4 @@
-#include "rig/grbl_rig.h"
+#include "rig/rig_driver.h"
 
 #include <catch2/catch.hpp>
 #include <chrono>
@@ -12,8 +12,8 @@ using Clock = std::chrono::steady_clock;
 
 namespace {
 
-GrblRigOptions fast_options() {
-    GrblRigOptions o;
+RigDriverOptions fast_options() {
+    RigDriverOptions o;
     o.timing = arm4_controller("");
     return o;
 }
@@ -26,7 +26,7 @@ TEST_CASE("controller overrides parse and must name a controller of the rig") {
     CHECK(address == "tcp:127.0.0.1:2000");
     CHECK_THROWS_WITH(parse_controller_override("main"), Catch::Contains("expected NAME=ADDRESS"));
     RigModel rig = load_rig("arm4");
-    GrblRigOptions o;
+    RigDriverOptions o;
     o.addresses["side"] = "/dev/ttyUSB1";
     CHECK_THROWS_WITH(controller_configs(rig, o),
                       Catch::Contains("rig 'arm4' has no controller 'side' (known: main)"));
@@ -46,9 +46,9 @@ TEST_CASE("the built-in arm4 rig against its simulated board: home, move, trigge
     GrblSimulatorOptions so = simulator_for_rig(rig, "main");
     so.time_scale = kTimeScale;
     GrblSimulator sim(so);
-    GrblRigOptions o = fast_options();
+    RigDriverOptions o = fast_options();
     o.addresses["main"] = sim.address();
-    GrblRig driver(rig, o);
+    RigDriver driver(rig, o);
     driver.connect();
     CHECK_FALSE(driver.positions_trusted());
     driver.home();
@@ -87,9 +87,9 @@ TEST_CASE("a rig spread over two boards (pty and TCP): a move goes to both and w
     b.pty = false;
     b.tcp = true;
     GrblSimulator sim_a(a), sim_b(b);
-    GrblRigOptions o = fast_options();
+    RigDriverOptions o = fast_options();
     o.addresses = {{"main", sim_a.address()}, {"arm", sim_b.address()}};
-    GrblRig driver(rig, o);
+    RigDriver driver(rig, o);
     REQUIRE(driver.controllers().size() == 2);
     driver.connect();
     driver.home();
@@ -126,9 +126,9 @@ TEST_CASE("rig recovery as the capture runner does it: reconnect and home after 
     so.pty_link = temp_link("rig-recover");
     so.faults = parse_fault_spec("alarm:match=G53,nth=1,code=1; drop:match=G53,nth=3");
     GrblSimulator sim(so);
-    GrblRigOptions o = fast_options();
+    RigDriverOptions o = fast_options();
     o.addresses["main"] = sim.address();
-    GrblRig driver(rig, o);
+    RigDriver driver(rig, o);
     driver.home();  // connects on demand
     CHECK_THAT(driver.description(), Catch::StartsWith("main: grblHAL 1.1f at " + so.pty_link));
     AxisPositions a;
