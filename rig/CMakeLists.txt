@@ -7,8 +7,27 @@ add_library(btf_rig
   rig_model.cpp
   sampling.cpp
   schedule.cpp
-  yaml_text.cpp)
-target_link_libraries(btf_rig PUBLIC btf_core)
+  yaml_text.cpp
+  transport.cpp
+  grbl_protocol.cpp
+  grbl_streamer.cpp
+  grbl_simulator.cpp
+  grbl_controller.cpp
+  grbl_rig.cpp
+  rig_operations.cpp)
+target_link_libraries(btf_rig PUBLIC btf_core PkgConfig::SERIALPORT)
 
-btf_add_tests(rig_tests drawing_test.cpp kinematics_test.cpp motion_test.cpp planner_test.cpp rig_model_test.cpp
-  sampling_test.cpp schedule_test.cpp LIBS btf_rig)
+btf_add_tests(rig_tests
+  drawing_test.cpp
+  kinematics_test.cpp
+  motion_test.cpp
+  planner_test.cpp
+  rig_model_test.cpp
+  sampling_test.cpp
+  schedule_test.cpp
+  transport_test.cpp
+  grbl_protocol_test.cpp
+  grbl_controller_test.cpp
+  grbl_rig_test.cpp
+  grbl_simulator_test.cpp
+  LIBS btf_rig)

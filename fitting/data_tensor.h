@@ -1,0 +1,91 @@
+// DataTensor: the BTF data tensor D (pixels × views × lights) in float32, held once, with a
+// presence mask for samples that were never captured. Stored as a sequence of pixel blocks
+// — the unit an out-of-core source would stream — and inside a block, for each light, the
+// views' runs of that block one after another: every mode kernel reads contiguous panels.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "fitting/float_buffer.h"
+
+namespace btf {
+
+/// A half-open range of pixel indices [begin, end) inside one image.
+struct PixelRange {
+    size_t begin = 0, end = 0;
+    size_t size() const { return end - begin; }
+};
+
+/// Splits [0, pixels) into consecutive ranges of at most `block` pixels.
+std::vector<PixelRange> pixel_blocks(size_t pixels, size_t block);
+
+/// D[v, l, p], where "pixel" counts texel × channel values (texel-major, channels
+/// interleaved as in btf::Image). Memory: block b, light l, view v, then the block's pixels;
+/// runs are row_stride() floats apart (a little more than the block, so rows do not alias
+/// in the cache) and zero past the block's end.
+class DataTensor {
+public:
+    static constexpr size_t kDefaultBlock = 512;
+
+    DataTensor() = default;
+    /// All samples start present and zero. `block_pixels` is rounded up to a multiple of 16.
+    DataTensor(int views, int lights, int width, int height, int channels,
+               size_t block_pixels = kDefaultBlock);
+
+    int views() const { return views_; }
+    int lights() const { return lights_; }
+    int width() const { return width_; }
+    int height() const { return height_; }
+    int channels() const { return channels_; }
+    /// Values per image: width × height × channels.
+    size_t pixels() const { return pixels_; }
+
+    size_t block_pixels() const { return block_; }
+    size_t block_count() const { return blocks_; }
+    PixelRange block_range(size_t b) const;
+    /// Floats between the runs of consecutive views in a block (same light).
+    size_t row_stride() const { return stride_; }
+    /// Floats between the runs of consecutive lights in a block (same view).
+    size_t light_row_stride() const { return stride_ * size_t(views_); }
+    /// The run of sample (view, light) in block b: block_range(b).size() values.
+    float* run(size_t b, int view, int light) { return data_.data() + run_offset(b, view, light); }
+    const float* run(size_t b, int view, int light) const {
+        return data_.data() + run_offset(b, view, light);
+    }
+
+    float& at(int view, int light, size_t p) {
+        return run(p / block_, view, light)[p % block_];
+    }
+    float at(int view, int light, size_t p) const {
+        return run(p / block_, view, light)[p % block_];
+    }
+    /// Copies an image of pixels() values in or out.
+    void set_image(int view, int light, const float* values);
+    void get_image(int view, int light, float* out) const;
+
+    bool present(int view, int light) const { return present_[index(view, light)] != 0; }
+    void set_present(int view, int light, bool present) {
+        present_[index(view, light)] = present ? 1 : 0;
+    }
+    size_t missing_count() const;
+
+    /// Sum of squares of all values, in double: one parallel read of the tensor.
+    double energy() const;
+    /// Floats held, padding included.
+    size_t stored_floats() const { return data_.size(); }
+
+private:
+    size_t index(int view, int light) const { return size_t(view) * lights_ + size_t(light); }
+    size_t run_offset(size_t b, int view, int light) const {
+        return ((b * size_t(lights_) + size_t(light)) * size_t(views_) + size_t(view)) * stride_;
+    }
+
+    int views_ = 0, lights_ = 0, width_ = 0, height_ = 0, channels_ = 0;
+    size_t pixels_ = 0, block_ = 0, blocks_ = 0, stride_ = 0;
+    FloatBuffer data_;
+    std::vector<uint8_t> present_;
+};
+
+}  // namespace btf
