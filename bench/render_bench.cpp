@@ -11,6 +11,7 @@
 #include <pmmintrin.h>
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
+#include <unistd.h>
 #include <xmmintrin.h>
 
 #include <algorithm>
@@ -276,7 +277,7 @@ int main(int argc, char** argv) {
         memory_cpu.push_back(t.cpu);
         rays = counted;
 
-        auto dir = std::filesystem::temp_directory_path() / "btf_bench_render";
+        auto dir = std::filesystem::temp_directory_path() / ("btf_bench_render_" + std::to_string(::getpid()));
         std::filesystem::remove_all(dir);
         CaptureFileOptions half;
         half.format = PixelFormat::Half;

@@ -2,6 +2,7 @@
 #include "simulator/surface.h"
 
 #include <OpenImageIO/imageio.h>
+#include <unistd.h>
 
 #include <catch2/catch.hpp>
 #include <cmath>
@@ -18,7 +19,8 @@ namespace fs = std::filesystem;
 
 namespace {
 fs::path temp_dir(const std::string& name) {
-    fs::path p = fs::temp_directory_path() / ("btf_surface_test_" + name);
+    // Unique per process: other checkouts may run these tests at the same time.
+    fs::path p = fs::temp_directory_path() / ("btf_surface_test_" + name + "_" + std::to_string(::getpid()));
     fs::remove_all(p);
     fs::create_directories(p);
     return p;

@@ -1,5 +1,6 @@
 // End-to-end tests of `btf render`: the built program, real files, exit codes and messages.
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <catch2/catch.hpp>
 #include <cmath>
@@ -38,7 +39,8 @@ Result run(const std::string& args) {
 }
 
 fs::path fresh_dir(const std::string& name) {
-    fs::path dir = fs::temp_directory_path() / ("btf_render_cli_" + name);
+    // Unique per process: other checkouts may run these tests at the same time.
+    fs::path dir = fs::temp_directory_path() / ("btf_render_cli_" + name + "_" + std::to_string(::getpid()));
     fs::remove_all(dir);
     fs::create_directories(dir);
     return dir;
