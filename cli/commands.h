@@ -27,8 +27,6 @@ void setup_fit(CLI::App& app, const GlobalOptions& g);
 void setup_synth(CLI::App& app, const GlobalOptions& g);
 void setup_basis(CLI::App& app, const GlobalOptions& g);
 void setup_eval(CLI::App& app, const GlobalOptions& g);
-/// `btf plan`: schedule planning (rig/schedule.h).
-void setup_plan(CLI::App& app, const GlobalOptions& g);
 
 
 }  // namespace btf::cli
