@@ -11,3 +11,9 @@ target_sources(btf PRIVATE fit_command.cpp synth_command.cpp basis_command.cpp e
 target_link_libraries(btf PRIVATE btf_fitting)
 target_sources(btf PRIVATE capture_command.cpp)
 target_link_libraries(btf PRIVATE btf_capture)
+# The end-to-end pipeline and its report, as a library the tests call.
+add_library(btf_pipeline pipeline.cpp report.cpp svg_chart.cpp animation.cpp)
+target_include_directories(btf_pipeline PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(btf_pipeline PUBLIC btf_capture btf_fitting btf_rig PkgConfig::OIIO fmt::fmt)
+target_sources(btf PRIVATE pipeline_command.cpp)
+target_link_libraries(btf PRIVATE btf_pipeline)

@@ -25,6 +25,8 @@ void setup_fit(CLI::App& app, const GlobalOptions& g);
 void setup_synth(CLI::App& app, const GlobalOptions& g);
 void setup_basis(CLI::App& app, const GlobalOptions& g);
 void setup_eval(CLI::App& app, const GlobalOptions& g);
+/// btf pipeline: the whole chain and the HTML report (cli/pipeline.h).
+void setup_pipeline(CLI::App& app, const GlobalOptions& g);
 
 
 }  // namespace btf::cli

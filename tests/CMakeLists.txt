@@ -7,3 +7,4 @@ btf_add_tests(fit_e2e_tests fit_end_to_end_test.cpp LIBS btf_fitting btf_simulat
 if(TARGET fit_e2e_tests)
   add_dependencies(fit_e2e_tests btf)
 endif()
+btf_add_tests(pipeline_tests pipeline_test.cpp LIBS btf_pipeline)

@@ -1,0 +1,41 @@
+// `btf pipeline`: the whole chain on one surface with no hardware — plan the schedule on
+// the rig, capture it through the simulated GRBL board on a real pty with the simulated
+// camera (or render-only), fit the TensorTexture, evaluate it on the captured set and on
+// held-out directions rendered fresh against the baselines, synthesize an orbit animation,
+// and write DIR/report.html.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+
+#include "cli/report.h"
+#include "rig/sampling.h"
+
+namespace btf {
+
+struct PipelineOptions {
+    std::string surface = "coins";
+    std::string sampling = "tensortextures-777";  ///< preset or ring-list YAML file
+    std::string rig = "arm4";                     ///< built-in name or rig YAML file
+    int size = 256, spp = 4;
+    std::filesystem::path out = "out/pipeline";
+    bool no_rig = false;    ///< render the captures directly instead of driving the rig
+    double time_scale = 0;  ///< simulated board speed-up; 0: so the motion takes ~motion_target_s
+    double motion_target_s = 30;
+    uint64_t seed = 1;
+    double energy = 0.999;  ///< rank choice of the reported model
+    int frames = 36;        ///< orbit animation frames
+    int examples = 4;       ///< held-out pairs shown as images
+    bool quiet = false;
+};
+
+/// Held-out directions between the samples of `sampling`: view and light rings at the
+/// elevations halfway between its rings, at azimuths between its samples.
+Sampling heldout_sampling(const Sampling& sampling);
+
+/// Runs every stage into options.out (its pipeline subfolders are replaced) and writes the
+/// report. Progress on stderr unless quiet. Throws InputError for bad options.
+PipelineReport run_pipeline(const PipelineOptions& options);
+
+}  // namespace btf

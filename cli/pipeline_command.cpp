@@ -1,0 +1,50 @@
+// btf pipeline: the whole chain on the built-in defaults (cli/pipeline.h) and the report.
+#include <fmt/format.h>
+
+#include <memory>
+
+#include "cli/commands.h"
+#include "cli/pipeline.h"
+
+namespace btf::cli {
+
+void setup_pipeline(CLI::App& app, const GlobalOptions& g) {
+    auto o = std::make_shared<PipelineOptions>();
+    CLI::App* cmd = app.add_subcommand(
+        "pipeline",
+        "Plan, capture (simulated GRBL rig on a pty + simulated camera), fit, evaluate, "
+        "synthesize and write an HTML report; needs no hardware and no files");
+    cmd->add_option("--surface", o->surface, "Simulated surface spec (coins, coins:seed=7, corn, ...)")
+        ->capture_default_str();
+    cmd->add_option("--sampling", o->sampling,
+                    "Sampling preset (tensortextures-777, bonn-81) or ring-list YAML file")
+        ->capture_default_str();
+    cmd->add_option("--rig", o->rig, "Rig model: built-in name (arm4) or rig YAML file")
+        ->capture_default_str();
+    cmd->add_option("--size", o->size, "Capture width in texels")->capture_default_str();
+    cmd->add_option("--spp", o->spp, "Simulated camera: samples per texel")->capture_default_str();
+    cmd->add_option("-o,--out", o->out, "Output folder (schedule, dataset, model, report.html)")
+        ->capture_default_str();
+    cmd->add_flag("--no-rig", o->no_rig,
+                  "Render the captures directly (in parallel) instead of driving the simulated rig");
+    cmd->add_option("--time-scale", o->time_scale,
+                    "Run the simulated board K times faster than real time (0: automatic, so "
+                    "that the motion takes about 30 s)")
+        ->capture_default_str()
+        ->check(CLI::NonNegativeNumber);
+    cmd->add_option("--seed", o->seed, "Seed of the planner and the simulated captures")
+        ->capture_default_str();
+    cmd->add_option("--energy", o->energy,
+                    "Fraction of each mode's energy the reported model keeps (rank choice)")
+        ->capture_default_str()
+        ->check(CLI::Range(0.0, 1.0));
+    cmd->add_option("--frames", o->frames, "Frames of the orbit animation")->capture_default_str();
+    cmd->callback([o, &g] {
+        PipelineOptions opts = *o;
+        opts.quiet = g.quiet;
+        run_pipeline(opts);
+        fmt::print("report: {}\n", (opts.out / "report.html").string());
+    });
+}
+
+}  // namespace btf::cli

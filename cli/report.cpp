@@ -1,0 +1,212 @@
+// The pipeline's HTML report and its two error plots.
+#include "cli/report.h"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <regex>
+
+#include "cli/svg_chart.h"
+#include "core/atomic_file.h"
+
+namespace btf {
+
+namespace {
+
+std::string esc(const std::string& s) { return xml_escape(s); }
+
+std::string db(double v) { return std::isfinite(v) ? fmt::format("{:.2f}", v) : "exact"; }
+
+std::string angles(const Direction& d) {
+    return fmt::format("({:.1f}°, {:.1f}°)", d.theta_deg().value, d.phi_deg().value);
+}
+
+std::string hms(double s) {
+    const long t = std::lround(s);
+    return t >= 3600 ? fmt::format("{}:{:02d}:{:02d}", t / 3600, (t / 60) % 60, t % 60)
+                     : fmt::format("{}:{:02d}", t / 60, t % 60);
+}
+
+std::string evaluation_table(const Evaluation& e, const std::string& caption) {
+    std::string s = fmt::format(
+        "<table><caption>{}</caption><tr><th>method</th><th>stored values</th>"
+        "<th>compression</th><th>RMSE</th><th>PSNR (dB)</th><th>worst sample PSNR (dB)</th></tr>\n",
+        esc(caption));
+    for (const auto& m : e.methods)
+        s += fmt::format(
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{:.5f}</td><td>{}</td><td>{}</td></tr>\n",
+            esc(m.name), m.stored_values ? fmt::format("{}", m.stored_values) : "–",
+            m.compression > 0 ? fmt::format("{:.1f}×", m.compression) : "–", m.rmse,
+            db(m.psnr_db), db(m.worst_psnr_db));
+    s += fmt::format("</table><p class=\"note\">{} samples scored; PSNR against the peak value "
+                     "{:.4g} of the scored images.</p>\n",
+                     e.samples.size(), e.peak);
+    return s;
+}
+
+Chart rank_chart(const PipelineReport& r) {
+    Chart c;
+    c.title = "Error against ranks";
+    c.x_label = "core size Rv × Rl (basis images)";
+    c.y_label = "PSNR (dB)";
+    c.log_x = true;
+    ChartSeries held{"held-out (fresh renders)", "#d62728"}, cap{"captured set", "#1f77b4"};
+    for (const auto& p : r.sweep) {
+        const double x = double(p.view_rank) * p.light_rank;
+        held.points.push_back({x, p.heldout_psnr});
+        cap.points.push_back({x, p.captured_psnr});
+    }
+    c.series = {cap, held};
+    return c;
+}
+
+Chart storage_chart(const PipelineReport& r) {
+    Chart c;
+    c.title = "Error against storage: TensorTexture vs PCA";
+    c.x_label = "stored values (floats)";
+    c.y_label = "PSNR (dB)";
+    c.log_x = true;
+    ChartSeries tt_h{"TensorTexture, held-out", "#d62728"},
+        pca_h{"PCA, held-out", "#ff7f0e", {}, true, true},
+        tt_c{"TensorTexture, captured", "#1f77b4"}, pca_c{"PCA, captured", "#17becf", {}, true, true};
+    for (const auto& p : r.sweep) {
+        const double x = double(p.stored_values);
+        tt_h.points.push_back({x, p.heldout_psnr});
+        pca_h.points.push_back({x, p.pca_heldout_psnr});
+        tt_c.points.push_back({x, p.captured_psnr});
+        pca_c.points.push_back({x, p.pca_captured_psnr});
+    }
+    c.series = {tt_c, pca_c, tt_h, pca_h};
+    return c;
+}
+
+const char* kStyle = R"(
+body { font-family: sans-serif; max-width: 1180px; margin: 2em auto; color: #222; line-height: 1.4; }
+h1 { font-size: 1.6em; } h2 { border-bottom: 1px solid #ccc; padding-bottom: .2em; margin-top: 2em; }
+table { border-collapse: collapse; margin: .8em 0; } caption { text-align: left; font-weight: bold; padding: .3em 0; }
+td, th { border: 1px solid #ccc; padding: .25em .6em; text-align: right; }
+td:first-child, th:first-child { text-align: left; }
+img { max-width: 100%; } img.px { image-rendering: pixelated; }
+.note { color: #555; font-size: .9em; } figure { display: inline-block; margin: .4em; text-align: center; }
+figcaption { font-size: .85em; color: #444; }
+tr.chosen td { background: #fff4d6; }
+)";
+
+}  // namespace
+
+std::string report_html(const PipelineReport& r) {
+    double total = 0;
+    for (const auto& s : r.stages) total += s.seconds;
+    const int tile = std::max(128, std::min(256, r.width));
+    std::string h = fmt::format(
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n"
+        "<title>btfkit pipeline: {0} on {1}</title>\n<style>{2}</style></head><body>\n"
+        "<h1>TensorTexture of <code>{0}</code>: acquisition to synthesis</h1>\n"
+        "<p>Sampling <b>{1}</b> ({3} pairs) on rig <b>{4}</b>; captures {5}×{6}, {7} samples "
+        "per texel, seed {8}. Capture: {9}.</p>\n",
+        esc(r.surface), esc(r.sampling), kStyle, r.pairs, esc(r.rig), r.width, r.height, r.spp,
+        r.seed, esc(r.capture_mode));
+
+    h += "<h2>Stages</h2>\n<table><tr><th>stage</th><th>wall time (s)</th></tr>\n";
+    for (const auto& s : r.stages)
+        h += fmt::format("<tr><td>{}</td><td>{:.1f}</td></tr>\n", esc(s.name), s.seconds);
+    h += fmt::format("<tr><td><b>total</b></td><td><b>{:.1f}</b></td></tr></table>\n", total);
+
+    h += fmt::format(
+        "<h2>Schedule</h2>\n<p>{} of {} pairs scheduled, {} excluded (camera and light too close, "
+        "or out of reach). Estimated time on the real rig: <b>{}</b> in the optimized order "
+        "against {} in the naive view-by-view order ({:.2f}× faster){}.</p>\n"
+        "<img src=\"{}\" alt=\"optimized schedule\"><br>\n<img src=\"{}\" alt=\"naive schedule\">\n",
+        r.scheduled, r.pairs, r.excluded, hms(r.optimized_s), hms(r.naive_s),
+        r.optimized_s > 0 ? r.naive_s / r.optimized_s : 0.0,
+        r.time_scale > 0 ? fmt::format("; the simulated board ran {:.0f}× faster than real time",
+                                       r.time_scale)
+                         : "",
+        esc(r.schedule_plot), esc(r.schedule_naive_plot));
+
+    h += fmt::format(
+        "<h2>Captures</h2>\n<p>{} captured, {} missing, {} excluded. Views down (ring order), "
+        "lights across; dark tiles were not captured.</p>\n"
+        "<img src=\"{}\" alt=\"contact sheet of the captures\">\n",
+        r.captured, r.missing, r.excluded, esc(r.contact_sheet));
+
+    h += fmt::format(
+        "<h2>Model</h2>\n<p>Ranks (view {}, light {}{}) chosen to keep {:.4g} of each mode's "
+        "energy: {} stored values, {:.1f}× smaller than the {} image values. PSNR of the fit on "
+        "the tensor: {} dB.</p>\n<p>Leading basis images (view factors down, light factors "
+        "across; mid-grey is zero):</p>\n<img class=\"px\" src=\"{}\" alt=\"basis images\">\n",
+        r.view_rank, r.light_rank, r.pixel_rank > 0 ? fmt::format(", pixel {}", r.pixel_rank) : "",
+        r.energy, r.stored_values,
+        r.stored_values ? double(r.raw_values) / double(r.stored_values) : 0.0, r.raw_values,
+        db(r.fit_psnr), esc(r.basis_sheet));
+
+    h += "<h2>Errors</h2>\n";
+    h += evaluation_table(r.captured_eval, "On the captured set");
+    h += evaluation_table(r.heldout_eval,
+                          fmt::format("On {} held-out pairs rendered fresh (directions between "
+                                      "the samples)",
+                                      r.heldout_pairs));
+    h += "<p class=\"note\">pca-K: PCA of the image ensemble with K components at the "
+         "TensorTexture's storage (held-out: the PCA coefficients of the neighbouring samples blended with the model's interpolation weights); "
+         "nearest: the closest measured sample; blend: the measured images blended with the "
+         "model's interpolation weights.</p>\n";
+    h += "<img src=\"rank_plot.svg\" alt=\"error against ranks\"> "
+         "<img src=\"storage_plot.svg\" alt=\"error against storage\">\n";
+    h += "<table><caption>Rank sweep</caption><tr><th>ranks (view, light)</th><th>stored "
+         "values</th><th>captured PSNR</th><th>held-out PSNR</th><th>PCA components</th>"
+         "<th>PCA captured PSNR</th><th>PCA held-out PSNR</th></tr>\n";
+    for (const auto& p : r.sweep)
+        h += fmt::format(
+            "<tr{}><td>({}, {}){}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>"
+            "<td>{}</td></tr>\n",
+            p.chosen ? " class=\"chosen\"" : "", p.view_rank, p.light_rank,
+            p.chosen ? " reported" : "", p.stored_values, db(p.captured_psnr), db(p.heldout_psnr),
+            p.pca_components, db(p.pca_captured_psnr), db(p.pca_heldout_psnr));
+    h += "</table>\n";
+
+    h += "<h2>Held-out directions: ground truth, synthesis, error</h2>\n"
+         "<p class=\"note\">Error: |synthesis − truth| averaged over channels; black is 0, white "
+         "is a quarter of the peak value.</p>\n";
+    for (const auto& e : r.examples)
+        h += fmt::format(
+            "<div><p>view {0} light {1}: PSNR {2} dB</p>\n"
+            "<figure><img class=\"px\" width=\"{3}\" src=\"{4}\" alt=\"truth\"><figcaption>ground "
+            "truth (rendered)</figcaption></figure>\n"
+            "<figure><img class=\"px\" width=\"{3}\" src=\"{5}\" alt=\"synthesis\"><figcaption>"
+            "TensorTexture synthesis</figcaption></figure>\n"
+            "<figure><img class=\"px\" width=\"{3}\" src=\"{6}\" alt=\"error\"><figcaption>error"
+            "</figcaption></figure></div>\n",
+            angles(e.view), angles(e.light), db(e.psnr_db), tile, esc(e.truth_png),
+            esc(e.synth_png), esc(e.error_png));
+
+    h += fmt::format(
+        "<h2>Orbit animation</h2>\n<p>{} synthesized frames: the view circles at θ = 45°, the "
+        "light turns the other way while rising and falling between 30° and 60°. "
+        "Frames as PNG in <a href=\"{}/\">{}/</a>.</p>\n"
+        "<img class=\"px\" width=\"{}\" src=\"{}\" alt=\"orbit animation\">\n",
+        r.frames, esc(r.frames_dir), esc(r.frames_dir), std::max(256, r.width), esc(r.animation));
+    h += "<p class=\"note\">Written by <code>btf pipeline</code> (btfkit).</p>\n</body></html>\n";
+    return h;
+}
+
+std::vector<std::string> linked_files(const std::string& html) {
+    static const std::regex attr(R"re((?:src|href)="([^"]*)")re");
+    std::vector<std::string> out;
+    for (auto it = std::sregex_iterator(html.begin(), html.end(), attr); it != std::sregex_iterator();
+         ++it) {
+        const std::string v = (*it)[1].str();
+        if (v.empty() || v[0] == '#' || v.find(':') != std::string::npos) continue;
+        out.push_back(v);
+    }
+    return out;
+}
+
+std::filesystem::path write_report(const std::filesystem::path& dir, const PipelineReport& r) {
+    write_file_atomically(dir / "rank_plot.svg", chart_svg(rank_chart(r)));
+    write_file_atomically(dir / "storage_plot.svg", chart_svg(storage_chart(r)));
+    const auto page = dir / "report.html";
+    write_file_atomically(page, report_html(r));
+    return page;
+}
+
+}  // namespace btf

@@ -1,0 +1,78 @@
+// The pipeline report: DIR/report.html, one self-contained page (no scripts, no network;
+// images and SVG plots beside it, linked relatively) summarising a `btf pipeline` run — the
+// schedule against the naive order, the captures, the basis, error tables and plots
+// (TensorTexture against PCA at equal storage), held-out ground truth beside synthesis, and
+// the orbit animation.
+#pragma once
+
+#include <cstddef>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "core/direction.h"
+#include "fitting/evaluation.h"
+
+namespace btf {
+
+/// One wall-clock stage of the run.
+struct StageTime {
+    std::string name;
+    double seconds = 0;
+};
+
+/// One model of the rank sweep, scored on the captured set and on the held-out set.
+struct RankPoint {
+    int view_rank = 0, light_rank = 0;
+    size_t stored_values = 0;
+    int pca_components = 0;
+    double captured_psnr = 0, heldout_psnr = 0;          ///< TensorTexture
+    double pca_captured_psnr = 0, pca_heldout_psnr = 0;  ///< PCA at equal storage
+    bool chosen = false;                                 ///< the model the report is about
+};
+
+/// A held-out direction pair shown as images (PNG names relative to the report).
+struct HeldoutExample {
+    Direction view, light;
+    double psnr_db = 0;
+    std::string truth_png, synth_png, error_png;
+};
+
+/// Everything the page shows. File names are relative to the report's folder.
+struct PipelineReport {
+    std::string surface, sampling, rig, capture_mode;
+    int width = 0, height = 0, spp = 0;
+    uint64_t seed = 0;
+
+    size_t pairs = 0, scheduled = 0, excluded = 0, captured = 0, missing = 0;
+    double optimized_s = 0, naive_s = 0;  ///< estimated schedule totals
+    double time_scale = 0;                ///< 0 in render-only mode
+    std::string schedule_plot, schedule_naive_plot;
+    std::string contact_sheet, basis_sheet;
+
+    int view_rank = 0, light_rank = 0, pixel_rank = 0;
+    size_t stored_values = 0, raw_values = 0;
+    double fit_psnr = 0, energy = 0;
+    Evaluation captured_eval, heldout_eval;
+    size_t heldout_pairs = 0;
+    std::vector<RankPoint> sweep;
+    std::vector<HeldoutExample> examples;
+
+    std::string animation;  ///< animated GIF
+    std::string frames_dir;
+    int frames = 0;
+
+    std::vector<StageTime> stages;
+};
+
+/// Writes DIR/rank_plot.svg, DIR/storage_plot.svg and DIR/report.html (atomically).
+/// Returns the report's path.
+std::filesystem::path write_report(const std::filesystem::path& dir, const PipelineReport& r);
+
+/// The page's HTML (the plots it links are written by write_report).
+std::string report_html(const PipelineReport& r);
+
+/// Every local file the page links (src= and href= values that are not URLs or anchors).
+std::vector<std::string> linked_files(const std::string& html);
+
+}  // namespace btf
