@@ -4,4 +4,4 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/build.sh
 mkdir -p out
-./build/bin/btf plan -o out/schedule.yaml --plot out/plan.svg
+./build/bin/btf pipeline --out out/pipeline
