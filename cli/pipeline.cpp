@@ -202,7 +202,7 @@ double image_rmse(const Image& a, const Image& b) {
 /// The rank pairs of the sweep: fractions of the full ranks plus the chosen one.
 std::vector<std::pair<int, int>> sweep_ranks(int views, int lights, int rv, int rl) {
     std::set<std::pair<int, int>> set{{rv, rl}};
-    for (double f : {0.1, 0.2, 0.35, 0.5, 0.75, 1.0})
+    for (double f : {0.15, 0.3, 0.5, 0.75, 1.0})
         set.insert({std::max(1, int(std::lround(views * f))), std::max(1, int(std::lround(lights * f)))});
     std::vector<std::pair<int, int>> out(set.begin(), set.end());
     std::sort(out.begin(), out.end(), [](auto a, auto b) { return a.first * a.second < b.first * b.second; });
@@ -368,14 +368,22 @@ PipelineReport run_pipeline(const PipelineOptions& o) {
     stages.begin("fit");
     const DatasetTensor train = load_dataset_tensor(dataset, o.quiet);
     const DatasetTensor test = load_dataset_tensor(held, true);
-    auto fit = [&](std::optional<TuckerRanks> ranks) {
-        DataTensor D = train.tensor;
+    // The sweep's models are fitted to the tensor as the reported model completed it (all
+    // samples present): one ST-HOSVD each instead of a completion loop each.
+    DataTensor completed = train.tensor;
+    auto fit = [&](DataTensor D, std::optional<TuckerRanks> ranks) {
         TuckerOptions to;
         to.ranks = ranks;
         to.energy = o.energy;
         return fit_tensor_texture(D, train.views, train.lights, to);
     };
-    const TensorTexture model = fit(std::nullopt);
+    const TensorTexture model = [&] {
+        TuckerOptions to;
+        to.energy = o.energy;
+        return fit_tensor_texture(completed, train.views, train.lights, to);
+    }();
+    for (int v = 0; v < completed.views(); ++v)
+        for (int l = 0; l < completed.lights(); ++l) completed.set_present(v, l, true);
     write_ttex(out / "model.ttex", model);
     r.view_rank = model.tucker.view_rank();
     r.light_rank = model.tucker.light_rank();
@@ -401,7 +409,7 @@ PipelineReport run_pipeline(const PipelineOptions& o) {
         const Evaluation* he = &r.heldout_eval;
         Evaluation ce_k, he_k;
         if (!p.chosen) {
-            const TensorTexture m = fit(TuckerRanks{rv, rl, 0});
+            const TensorTexture m = fit(completed, TuckerRanks{rv, rl, 0});
             ce_k = evaluate_model(m, train, &train);
             he_k = evaluate_model(m, test, &train);
             ce = &ce_k;

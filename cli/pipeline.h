@@ -24,7 +24,9 @@ struct PipelineOptions {
     double time_scale = 0;  ///< simulated board speed-up; 0: so the motion takes ~motion_target_s
     double motion_target_s = 30;
     uint64_t seed = 1;
-    double energy = 0.999;  ///< rank choice of the reported model
+    /// Rank choice of the reported model (fraction of each mode's energy kept). Lower than
+    /// `btf fit`'s 0.999, which keeps every rank of the default coins set.
+    double energy = 0.95;
     int frames = 36;        ///< orbit animation frames
     int examples = 4;       ///< held-out pairs shown as images
     bool quiet = false;

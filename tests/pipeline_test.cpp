@@ -63,6 +63,7 @@ TEST_CASE("pipeline: reduced run through the pty rig, Embree camera, fit, synthe
     o.out = dir / "out";
     o.frames = 6;
     o.examples = 3;
+    o.energy = 0.999;
     o.quiet = true;
     const PipelineReport r = run_pipeline(o);
 
