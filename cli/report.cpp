@@ -3,6 +3,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <regex>
 
@@ -44,6 +45,16 @@ std::string evaluation_table(const Evaluation& e, const std::string& caption) {
     return s;
 }
 
+/// PSNR axis: from the lowest value to at most 60 dB (near-exact fits, e.g. full ranks on the
+/// captured set, reach 150 dB and would flatten everything else; they are in the table).
+void clip_psnr_axis(Chart& c) {
+    double lo = 1e300, hi = -1e300;
+    for (const auto& s : c.series)
+        for (auto [x, y] : s.points)
+            if (std::isfinite(y)) lo = std::min(lo, y), hi = std::max(hi, y);
+    if (lo <= hi) c.y_range = std::pair{std::floor(lo) - 1, std::min(hi, 60.0) + 1};
+}
+
 Chart rank_chart(const PipelineReport& r) {
     Chart c;
     c.title = "Error against ranks";
@@ -57,6 +68,7 @@ Chart rank_chart(const PipelineReport& r) {
         cap.points.push_back({x, p.captured_psnr});
     }
     c.series = {cap, held};
+    clip_psnr_axis(c);
     return c;
 }
 
@@ -77,6 +89,7 @@ Chart storage_chart(const PipelineReport& r) {
         pca_c.points.push_back({x, p.pca_captured_psnr});
     }
     c.series = {tt_c, pca_c, tt_h, pca_h};
+    clip_psnr_axis(c);
     return c;
 }
 
