@@ -1,6 +1,6 @@
 // CaptureRig: what the capture runner needs from a motion rig (home, move and wait, trigger,
 // reconnect), so the runner is the same for GRBL boards on serial/pty/TCP and for tests.
-// The GRBL implementation adapts rig/grbl_rig.h (acquisition/grbl_capture_rig.h).
+// The GRBL implementation adapts rig/rig_driver.h (acquisition/grbl_capture_rig.h).
 #pragma once
 
 #include <string>

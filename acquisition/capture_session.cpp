@@ -53,7 +53,7 @@ struct SimulatedBoards {
 /// The rig side of a rig-mode job: simulated boards if asked for, and the GRBL driver.
 std::unique_ptr<GrblCaptureRig> connect_rig(const RigModel& rig, const RigConnectionSpec& spec,
                                             SimulatedBoards& sims) {
-    GrblRigOptions ro;
+    RigDriverOptions ro;
     ro.addresses = spec.addresses;
     if (spec.simulate) {
         std::vector<GrblFault> faults = parse_fault_spec(spec.faults);
@@ -169,7 +169,7 @@ CaptureReport start_capture(CaptureJob job, const std::string& source, const fs:
         copy = !is_sampling_preset(source);
     } else {
         Schedule schedule = read_schedule(source);
-        GrblRigOptions ro;
+        RigDriverOptions ro;
         ro.addresses = job.rig.addresses;
         controller_configs(schedule.rig, ro);  // names every override's controller
         parse_fault_spec(job.rig.faults);

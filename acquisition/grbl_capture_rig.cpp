@@ -13,7 +13,7 @@ bool alarm_allows_reconnect(int code) {
     return !(code == 1 || code == 2 || (code >= 6 && code <= 9));
 }
 
-GrblCaptureRig::GrblCaptureRig(RigModel rig, GrblRigOptions options)
+GrblCaptureRig::GrblCaptureRig(RigModel rig, RigDriverOptions options)
     : driver_(std::move(rig), std::move(options)) {}
 
 std::string GrblCaptureRig::description() const {

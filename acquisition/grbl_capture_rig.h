@@ -1,4 +1,4 @@
-// GrblCaptureRig: the capture runner's CaptureRig on GRBL boards (rig/grbl_rig.h), turning
+// GrblCaptureRig: the capture runner's CaptureRig on GRBL boards (rig/rig_driver.h), turning
 // the controller layer's errors into RigFaults that say whether reconnecting is safe: a lost
 // link, a reset, lost steps or an alarm that only cost the position are; a hard or soft
 // limit, a failed homing cycle, a rejected line or mismatched settings need a person.
@@ -7,13 +7,13 @@
 #include <string>
 
 #include "acquisition/capture_rig.h"
-#include "rig/grbl_rig.h"
+#include "rig/rig_driver.h"
 
 namespace btf {
 
 class GrblCaptureRig : public CaptureRig {
   public:
-    GrblCaptureRig(RigModel rig, GrblRigOptions options = {});
+    GrblCaptureRig(RigModel rig, RigDriverOptions options = {});
     std::string description() const override;
     /// Connects (first time or after a reconnect) and homes every board.
     void home() override;
@@ -21,12 +21,12 @@ class GrblCaptureRig : public CaptureRig {
     void trigger() override;
     void reconnect() override;
 
-    GrblRig& driver() { return driver_; }
+    RigDriver& driver() { return driver_; }
 
   private:
     template <class F>
     auto guarded(const char* doing, F&& f) -> decltype(f());
-    GrblRig driver_;
+    RigDriver driver_;
 };
 
 /// Whether an ALARM:N leaves the rig safe to reconnect, re-home and go on without a person.

@@ -28,8 +28,8 @@ GrblSimulatorOptions board(const RigModel& rig, const std::string& tag,
     return o;
 }
 
-GrblRigOptions fast(const std::string& address) {
-    GrblRigOptions o;
+RigDriverOptions fast(const std::string& address) {
+    RigDriverOptions o;
     o.addresses["main"] = address;
     o.timing.banner_wait = std::chrono::milliseconds(300);
     o.timing.reply_timeout = std::chrono::milliseconds(2000);

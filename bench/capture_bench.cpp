@@ -215,7 +215,7 @@ int main(int argc, char** argv) {
             GrblSimulatorOptions so = simulator_for_rig(rig, "main");
             so.time_scale = scale;
             GrblSimulator sim(so);
-            GrblRigOptions ro;
+            RigDriverOptions ro;
             ro.addresses["main"] = sim.address();
             ro.timing.banner_wait = std::chrono::milliseconds(300);
             ro.timing.poll = std::chrono::milliseconds(20);

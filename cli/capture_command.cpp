@@ -13,7 +13,7 @@
 #include "acquisition/capture_session.h"
 #include "cli/commands.h"
 #include "core/error.h"
-#include "rig/grbl_rig.h"
+#include "rig/rig_driver.h"
 
 namespace btf::cli {
 

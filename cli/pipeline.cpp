@@ -200,10 +200,13 @@ double image_rmse(const Image& a, const Image& b) {
 }
 
 /// The rank pairs of the sweep: fractions of the full ranks plus the chosen one.
-std::vector<std::pair<int, int>> sweep_ranks(int views, int lights, int rv, int rl) {
+std::vector<std::pair<int, int>> sweep_ranks(int views, int lights, int rv, int rl, int points) {
     std::set<std::pair<int, int>> set{{rv, rl}};
-    for (double f : {0.15, 0.3, 0.5, 0.75, 1.0})
+    // Fractions of the full ranks from 0.15 to 1, evenly spaced.
+    for (int i = 0; i < points; ++i) {
+        const double f = points == 1 ? 1.0 : 0.15 + 0.85 * double(i) / double(points - 1);
         set.insert({std::max(1, int(std::lround(views * f))), std::max(1, int(std::lround(lights * f)))});
+    }
     std::vector<std::pair<int, int>> out(set.begin(), set.end());
     std::sort(out.begin(), out.end(), [](auto a, auto b) { return a.first * a.second < b.first * b.second; });
     return out;
@@ -213,7 +216,7 @@ CaptureReport capture_on_rig(Dataset& d, const Schedule& schedule, Camera& camer
                              bool quiet, std::string* mode) {
     const RigModel& rig = schedule.rig;
     std::vector<std::unique_ptr<GrblSimulator>> boards;
-    GrblRigOptions ro;
+    RigDriverOptions ro;
     ro.timing.banner_wait = std::chrono::milliseconds(300);
     ro.timing.reply_timeout = std::chrono::milliseconds(3000);
     ro.timing.watchdog = std::chrono::milliseconds(2000);
@@ -273,6 +276,10 @@ PipelineReport run_pipeline(const PipelineOptions& o) {
     if (o.time_scale < 0)
         throw InputError("--time-scale", fmt::format("{}: must be positive (0: automatic)", o.time_scale));
     if (o.frames < 2) throw InputError("--frames", fmt::format("{}: at least 2", o.frames));
+    if (o.sweep_points < 1)
+        throw InputError("--sweep", fmt::format("{}: at least 1", o.sweep_points));
+    if (o.completion_fits < 1)
+        throw InputError("--completion-fits", fmt::format("{}: at least 1", o.completion_fits));
     PipelineReport r;
     Stages stages(o.quiet, r.stages);
     const fs::path out = o.out;
@@ -380,6 +387,7 @@ PipelineReport run_pipeline(const PipelineOptions& o) {
     const TensorTexture model = [&] {
         TuckerOptions to;
         to.energy = o.energy;
+        to.completion_max_iterations = o.completion_fits;
         return fit_tensor_texture(completed, train.views, train.lights, to);
     }();
     for (int v = 0; v < completed.views(); ++v)
@@ -399,7 +407,8 @@ PipelineReport run_pipeline(const PipelineOptions& o) {
     stages.begin("evaluate");
     r.captured_eval = evaluate_model(model, train, &train);
     r.heldout_eval = evaluate_model(model, test, &train);
-    const auto ranks = sweep_ranks(model.tucker.views, model.tucker.lights, r.view_rank, r.light_rank);
+    const auto ranks = sweep_ranks(model.tucker.views, model.tucker.lights, r.view_rank, r.light_rank,
+                                  o.sweep_points);
     for (auto [rv, rl] : ranks) {
         RankPoint p;
         p.view_rank = rv;

@@ -29,6 +29,12 @@ struct PipelineOptions {
     double energy = 0.95;
     int frames = 36;        ///< orbit animation frames
     int examples = 4;       ///< held-out pairs shown as images
+    /// Rank-sweep points besides the chosen ranks (each one fit and two evaluations, the
+    /// costliest part of the run: the PCA baseline decomposes the image ensemble each time).
+    int sweep_points = 3;
+    /// Cap on the completion loop's fits for the excluded pairs; the report gives the change
+    /// reached. The few excluded pairs barely move the basis after the first fits.
+    int completion_fits = 20;
     bool quiet = false;
 };
 

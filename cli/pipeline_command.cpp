@@ -39,6 +39,13 @@ void setup_pipeline(CLI::App& app, const GlobalOptions& g) {
         ->capture_default_str()
         ->check(CLI::Range(0.0, 1.0));
     cmd->add_option("--frames", o->frames, "Frames of the orbit animation")->capture_default_str();
+    cmd->add_option("--sweep", o->sweep_points,
+                    "Rank-sweep points for the error-vs-rank and error-vs-storage plots "
+                    "(each costs a fit and two evaluations)")
+        ->capture_default_str();
+    cmd->add_option("--completion-fits", o->completion_fits,
+                    "Most fit/refill rounds that fill the excluded pairs")
+        ->capture_default_str();
     cmd->callback([o, &g] {
         PipelineOptions opts = *o;
         opts.quiet = g.quiet;
