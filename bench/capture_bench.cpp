@@ -26,28 +26,16 @@
 #include "rig/sampling.h"
 #include "simulator/random.h"
 
+#include "bench/bench_timing.h"
+
 using namespace btf;
 namespace fs = std::filesystem;
-using Clock = std::chrono::steady_clock;
+using btf::bench::Clock;
+using btf::bench::cpu_seconds;
+using btf::bench::median;
+using btf::bench::seconds_since;
 
 namespace {
-
-double seconds_since(Clock::time_point t) {
-    return std::chrono::duration<double>(Clock::now() - t).count();
-}
-
-/// CPU seconds of the whole process: robust to other load on a shared machine.
-double cpu_seconds() {
-    timespec ts;
-    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-    return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
-}
-
-double median(std::vector<double> v) {
-    std::sort(v.begin(), v.end());
-    size_t n = v.size();
-    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
 
 fs::path fresh(const std::string& name) {
     fs::path p =

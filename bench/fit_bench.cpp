@@ -23,27 +23,15 @@
 #include "fitting/tucker.h"
 #include "rig/sampling.h"
 
+#include "bench/bench_timing.h"
+
 using namespace btf;
-using Clock = std::chrono::steady_clock;
+using btf::bench::Clock;
+using btf::bench::cpu_seconds;
+using btf::bench::median;
+using btf::bench::seconds_since;
 
 namespace {
-
-double seconds_since(Clock::time_point t0) {
-    return std::chrono::duration<double>(Clock::now() - t0).count();
-}
-
-// CPU seconds of the whole process (all threads): on a shared, loaded machine the ratio of
-// CPU times is a steadier figure than that of wall times, as long as both runs use every core.
-double cpu_seconds() {
-    timespec ts;
-    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-    return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
-}
-
-double median(std::vector<double> v) {
-    std::sort(v.begin(), v.end());
-    return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
-}
 
 uint64_t mix(uint64_t x) {
     x ^= x >> 33;

@@ -30,22 +30,16 @@
 #include "simulator/capture_set.h"
 #include "simulator/renderer.h"
 
+#include "bench/bench_timing.h"
+
 using namespace btf;
 using Eigen::Vector3f;
-using Clock = std::chrono::steady_clock;
+using btf::bench::Clock;
+using btf::bench::cpu_seconds;
+using btf::bench::median;
+using btf::bench::seconds_since;
 
 namespace {
-
-double seconds_since(Clock::time_point t) {
-    return std::chrono::duration<double>(Clock::now() - t).count();
-}
-
-/// CPU seconds used by the whole process (all threads): robust to other load on the machine.
-double cpu_seconds() {
-    timespec ts;
-    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-    return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
-}
 
 /// Wall and CPU time of one run of f, and the rays it reports.
 struct Timing {
@@ -57,12 +51,6 @@ Timing timed(F&& f) {
     double c = cpu_seconds();
     f();
     return {seconds_since(t), cpu_seconds() - c};
-}
-
-double median(std::vector<double> v) {
-    std::sort(v.begin(), v.end());
-    size_t n = v.size();
-    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
 Vector3f vec(const Direction& d) { return Vector3f(float(d.x()), float(d.y()), float(d.z())); }
