@@ -405,8 +405,11 @@ PipelineReport run_pipeline(const PipelineOptions& o) {
 
     // 5. Evaluate: the chosen model and a rank sweep, on the captured and held-out sets.
     stages.begin("evaluate");
-    r.captured_eval = evaluate_model(model, train, &train);
-    r.heldout_eval = evaluate_model(model, test, &train);
+    // The PCA baseline's image Gram is the same for every evaluation against `train`.
+    EvaluationOptions eo;
+    eo.pca_cache = make_pca_cache();
+    r.captured_eval = evaluate_model(model, train, &train, eo);
+    r.heldout_eval = evaluate_model(model, test, &train, eo);
     const auto ranks = sweep_ranks(model.tucker.views, model.tucker.lights, r.view_rank, r.light_rank,
                                   o.sweep_points);
     for (auto [rv, rl] : ranks) {
@@ -419,8 +422,8 @@ PipelineReport run_pipeline(const PipelineOptions& o) {
         Evaluation ce_k, he_k;
         if (!p.chosen) {
             const TensorTexture m = fit(completed, TuckerRanks{rv, rl, 0});
-            ce_k = evaluate_model(m, train, &train);
-            he_k = evaluate_model(m, test, &train);
+            ce_k = evaluate_model(m, train, &train, eo);
+            he_k = evaluate_model(m, test, &train, eo);
             ce = &ce_k;
             he = &he_k;
         }

@@ -1,5 +1,7 @@
 #include "fitting/evaluation.h"
 
+#include <optional>
+
 #include <fmt/format.h>
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
@@ -44,9 +46,9 @@ struct Pca {
     Eigen::MatrixXf coeff;  // N × k
 };
 
-Pca fit_pca(const DataTensor& D, int k) {
+SymmetricEigen image_gram_eigen(const DataTensor& D) {
     const int N = D.views() * D.lights();
-    const size_t P = D.pixels(), S = D.row_stride();
+    const size_t S = D.row_stride();
     tbb::enumerable_thread_specific<std::pair<std::vector<double>, KernelScratch>> parts(
         [N] { return std::make_pair(std::vector<double>(size_t(N) * N, 0.0), KernelScratch{}); });
     tbb::parallel_for(size_t(0), D.block_count(), [&](size_t b) {
@@ -57,7 +59,30 @@ Pca fit_pca(const DataTensor& D, int k) {
     for (const auto& [g, s] : parts)
         for (size_t i = 0; i < G.size(); ++i) G[i] += g[i];
     symmetrize_upper(G.data(), N);
-    const SymmetricEigen e = symmetric_eigen(Eigen::Map<Eigen::MatrixXd>(G.data(), N, N));
+    return symmetric_eigen(Eigen::Map<Eigen::MatrixXd>(G.data(), N, N));
+}
+
+}  // namespace
+
+struct PcaCache {
+    const DataTensor* data = nullptr;
+    std::optional<SymmetricEigen> eigen;
+};
+
+std::shared_ptr<PcaCache> make_pca_cache() { return std::make_shared<PcaCache>(); }
+
+namespace {
+
+Pca fit_pca(const DataTensor& D, int k, PcaCache* cache) {
+    const int N = D.views() * D.lights();
+    const size_t P = D.pixels(), S = D.row_stride();
+    PcaCache local;
+    if (!cache) cache = &local;
+    if (cache->data != &D || !cache->eigen) {
+        cache->eigen = image_gram_eigen(D);
+        cache->data = &D;
+    }
+    const SymmetricEigen& e = *cache->eigen;
     Pca pca;
     pca.k = k;
     const GramFactors f = gram_factors(e, k);
@@ -156,7 +181,8 @@ Evaluation evaluate_model(const TensorTexture& model, const DatasetTensor& test,
             throw InputError("--train", "the training images do not match the model's samples");
         ev.raw_values = size_t(D.views()) * D.lights() * P;
         const int N = D.views() * D.lights();
-        pca = fit_pca(D, std::clamp(int(model.tucker.stored_values() / (P + size_t(N))), 1, N));
+        pca = fit_pca(D, std::clamp(int(model.tucker.stored_values() / (P + size_t(N))), 1, N),
+                      options.pca_cache.get());
         ev.pca_components = pca.k;
     } else {
         ev.raw_values = model.views.size() * model.lights.size() * P;

@@ -4,6 +4,7 @@
 // the measured images with the same interpolation weights the model uses.
 #pragma once
 
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -38,8 +39,15 @@ struct Evaluation {
     bool baselines = false;  ///< false when no training images were given
 };
 
+/// The training images' Gram eigendecomposition, kept between evaluations against the same
+/// training tensor (a rank sweep): the PCA baseline's costliest step, done once.
+struct PcaCache;
+std::shared_ptr<PcaCache> make_pca_cache();
+
 struct EvaluationOptions {
     bool quiet = true;
+    /// Optional: reused by every call given the same cache and the same `train` object.
+    std::shared_ptr<PcaCache> pca_cache;
 };
 
 /// Scores `model` on every captured image of `test` (at its sampling's directions).

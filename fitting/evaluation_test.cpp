@@ -78,3 +78,20 @@ TEST_CASE("Held-out directions: a full-rank model synthesises exactly the blend"
     CHECK(alone.methods.size() == 1);
     CHECK(alone.methods[0].rmse == Approx(tt));
 }
+
+TEST_CASE("A PCA cache gives the same baseline across a rank sweep as fresh decompositions") {
+    DatasetTensor train = measure(ring_set(30, 6, 60, 8, 0), ring_set(40, 5, 70, 6, 10));
+    const DatasetTensor test = measure(ring_set(20, 3, 75, 4, 17), ring_set(55, 3, 80, 2, 33));
+    EvaluationOptions cached;
+    cached.pca_cache = make_pca_cache();
+    for (auto [rv, rl] : {std::pair{3, 2}, std::pair{8, 6}, std::pair{15, 12}}) {
+        const TensorTexture model = fitted(train, rv, rl);
+        for (const DatasetTensor* t : {static_cast<const DatasetTensor*>(&train), &test}) {
+            const Evaluation fresh = evaluate_model(model, *t, &train);
+            const Evaluation reused = evaluate_model(model, *t, &train, cached);
+            REQUIRE(fresh.pca_components == reused.pca_components);
+            CHECK(reused.methods[1].name == fresh.methods[1].name);
+            CHECK(reused.methods[1].rmse == Approx(fresh.methods[1].rmse).epsilon(1e-9));
+        }
+    }
+}
