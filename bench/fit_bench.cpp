@@ -43,8 +43,8 @@ uint64_t mix(uint64_t x) {
 
 // A realistic BTF-like tensor: a (16 × 10)-rank multilinear signal with a decaying spectrum
 // over smooth-ish basis images, plus 1 % noise; deterministic.
-DataTensor make_tensor(int V, int L, int size) {
-    DataTensor D(V, L, size, size, 3);
+DataTensor make_tensor(int V, int L, int size, size_t block) {
+    DataTensor D(V, L, size, size, 3, block);
     const size_t P = D.pixels();
     const int rv = 16, rl = 10, M = rv * rl;
     std::mt19937 rng(1234);
@@ -93,10 +93,11 @@ DataTensor make_tensor(int V, int L, int size) {
 int main(int argc, char** argv) {
     const int V = 37, L = 21, size = 256;
     const int repeats = argc > 1 ? std::max(1, std::atoi(argv[1])) : 7;
-    std::printf("fit_bench: %d views x %d lights x %dx%d RGB, kernels: %s\n", V, L, size, size,
-                kernel_isa_name(best_kernel_isa()));
+    const size_t block = argc > 2 ? size_t(std::max(16, std::atoi(argv[2]))) : DataTensor::kDefaultBlock;
+    std::printf("fit_bench: %d views x %d lights x %dx%d RGB, blocks of %zu values, kernels: %s\n",
+                V, L, size, size, block, kernel_isa_name(best_kernel_isa()));
     auto t0 = Clock::now();
-    DataTensor D = make_tensor(V, L, size);
+    DataTensor D = make_tensor(V, L, size, block);
     const double bytes = double(D.stored_floats()) * 4.0;
     std::printf("tensor: %.1f MB (%.1f MB with block padding), generated in %.2f s\n",
                 double(V) * L * D.pixels() * 4.0 / 1e6, bytes / 1e6, seconds_since(t0));
@@ -122,8 +123,8 @@ int main(int argc, char** argv) {
         model = fit_tucker(D, options, &report);
         fits.push_back(seconds_since(t0));
         fit_cpu.push_back(cpu_seconds() - c0);
-        pass[0].push_back(report.seconds_view);
-        pass[1].push_back(report.seconds_light);
+        pass[0].push_back(report.seconds_first_mode);
+        pass[1].push_back(report.seconds_second_mode);
         pass[2].push_back(report.seconds_basis);
     }
     // Warm: the basis memory of the previous fit reused (as completion's repeated fits do).
@@ -146,15 +147,24 @@ int main(int argc, char** argv) {
                 median(read_cpu) * 1e3, median(fit_cpu) * 1e3, median(fit_cpu) / median(read_cpu));
     std::printf("warm fit (basis memory reused): median %.1f ms = %.2f x one read; CPU %.2f x\n",
                 median(warm) * 1e3, median(warm) / read_s, median(warm_cpu) / median(read_cpu));
-    // Useful flops per pass (symmetric Grams counted once per pair).
+    // Useful flops per pass (symmetric Grams counted once per pair), in the order fitted.
     const double P = double(D.pixels());
-    const double flop[3] = {double(V) * (V + 1) / 2 * L * P * 2,
-                            (12.0 * V * L + double(L) * (L + 1) / 2 * 12) * P * 2,
+    const bool light_first = report.order == ModeOrder::LightFirst;
+    const int n1 = light_first ? L : V, n2 = light_first ? V : L, r1 = light_first ? 8 : 12;
+    const double flop[3] = {double(n1) * (n1 + 1) / 2 * n2 * P * 2,
+                            (double(r1) * n1 * n2 + double(n2) * (n2 + 1) / 2 * r1) * P * 2,
                             (8.0 * L * V + 12.0 * V * 8) * P * 2};
-    const char* names[3] = {"view Gram", "view projection + light Gram",
-                            "light + view projection (basis)"};
+    const std::string names[3] = {
+        fmt::format("{} Gram", light_first ? "light" : "view"),
+        fmt::format("{} projection + {} Gram", light_first ? "light" : "view",
+                    light_first ? "view" : "light"),
+        "light + view projection (basis)"};
+    std::printf("  order %s; multiply-adds per value: light first %.0f, view first %.0f\n",
+                light_first ? "lights first" : "views first",
+                st_hosvd_cost(V, L, 12, 8, ModeOrder::LightFirst),
+                st_hosvd_cost(V, L, 12, 8, ModeOrder::ViewFirst));
     for (int k = 0; k < 3; ++k)
-        std::printf("  pass %d, %s: median %.1f ms, %.0f GFLOP/s\n", k + 1, names[k],
+        std::printf("  pass %d, %s: median %.1f ms, %.0f GFLOP/s\n", k + 1, names[k].c_str(),
                     median(pass[k]) * 1e3, flop[k] / median(pass[k]) / 1e9);
     std::printf("  residual ||D-D^||^2/||D||^2 = %.4e\n",
                 report.residual_energy / report.data_energy);

@@ -4,9 +4,10 @@
 
 #include <algorithm>
 
-// GCC 12 reports false "maybe uninitialized" inside its own AVX-512 headers, and ABI notes
+// GCC 12 reports false "(maybe) uninitialized" inside its own AVX-512 headers, and ABI notes
 // for the __m512 helpers, which are internal to this file.
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#pragma GCC diagnostic ignored "-Wuninitialized"
 #pragma GCC diagnostic ignored "-Wpsabi"
 
 namespace btf {
@@ -21,6 +22,25 @@ constexpr size_t kPackStride = kSegment + 16;  // packed rows one cache line off
 constexpr size_t kFarApart = size_t(1) << 15;
 constexpr size_t kProjChunk = 256;
 constexpr size_t kProjStride = kProjChunk + 16;
+
+// Walks a PrefetchRange a few cache lines per step of a kernel's inner loop.
+struct PrefetchCursor {
+    const char* at = nullptr;
+    const char* end = nullptr;
+    explicit PrefetchCursor(PrefetchRange r)
+        : at(reinterpret_cast<const char*>(r.begin)),
+          end(reinterpret_cast<const char*>(r.begin + r.floats)) {}
+    void step() {
+        if (at < end) {
+            __builtin_prefetch(at, 0, 3);
+            __builtin_prefetch(at + 64, 0, 3);
+            at += 128;
+        }
+    }
+    void finish() {  // what the steps did not reach
+        for (; at < end; at += 64) __builtin_prefetch(at, 0, 3);
+    }
+};
 
 // ---- AVX2 / FMA -------------------------------------------------------------------------
 // Gram tile 3 × 4 rows: 12 accumulators + 3 row registers fit the 16 ymm registers.
@@ -170,8 +190,8 @@ __attribute__((target("avx2,fma"))) double sum_squares_avx2(const float* x, size
 // Gram tile 4 × 4 rows: 16 accumulators. Measured on Zen 5 against 4 × 6 (24): the square
 // tile wastes less on the diagonal tiles of a symmetric product (98 vs 84 GFLOP/s useful).
 constexpr int kAvx512GramMR = 4, kAvx512GramNR = 4;
-// Projection tile 4 rows × 64 columns: 16 accumulators.
-constexpr int kAvx512ProjMR = 4;
+// Projection: weights padded to groups of 8 rows (see project_chunk_avx512).
+constexpr int kAvx512ProjMR = 8;
 
 #define BTF_AVX512 __attribute__((target("avx512f,avx512dq,avx2,fma")))
 
@@ -185,102 +205,175 @@ BTF_AVX512 inline __mmask16 tail_mask(size_t remaining) {
     return remaining >= 16 ? __mmask16(0xffff) : __mmask16((1u << remaining) - 1u);
 }
 
-BTF_AVX512 void gram_segment_avx512(const float* const* row, int n, int row_tiles, int col_tiles,
-                                    size_t length, double* G) {
+// Sums the lanes of 16 vectors: lane 4·(j mod 4) + j / 4 of the result is the sum of v[j]
+// (so v ordered column-major, v[q·4 + r], comes out row-major, r·4 + q). Four levels of
+// shuffles and adds instead of sixteen separate reductions.
+BTF_AVX512 inline __m512 reduce16_avx512(const __m512* v) {
+    __m512 d[8], e[4], f[2];
+#pragma GCC unroll 8
+    for (int i = 0; i < 8; ++i)  // 128-bit lanes 0+2 and 1+3 of each pair
+        d[i] = _mm512_add_ps(_mm512_shuffle_f32x4(v[2 * i], v[2 * i + 1], 0x44),
+                             _mm512_shuffle_f32x4(v[2 * i], v[2 * i + 1], 0xEE));
+#pragma GCC unroll 4
+    for (int i = 0; i < 4; ++i)  // then the two halves: one 128-bit lane per vector
+        e[i] = _mm512_add_ps(_mm512_shuffle_f32x4(d[2 * i], d[2 * i + 1], 0x88),
+                             _mm512_shuffle_f32x4(d[2 * i], d[2 * i + 1], 0xDD));
+#pragma GCC unroll 2
+    for (int i = 0; i < 2; ++i)  // pairs of floats inside the lanes
+        f[i] = _mm512_add_ps(_mm512_unpacklo_ps(e[2 * i], e[2 * i + 1]),
+                             _mm512_unpackhi_ps(e[2 * i], e[2 * i + 1]));
+    return _mm512_add_ps(_mm512_shuffle_ps(f[0], f[1], 0x44), _mm512_shuffle_ps(f[0], f[1], 0xEE));
+}
+
+// One tile of G += A Aᵀ: rows i0..i0+3 against NR columns j0.. (NR = 1..4, so no work on
+// columns past n). On a diagonal tile (`diag`: the column rows are the row rows) only the
+// pairs q >= r are formed, from four loads. Sums leave through one transposing reduction.
+template <int NR, bool diag>
+BTF_AVX512 inline void gram_tile_avx512(const float* const* a, const float* const* b,
+                                        size_t length, int n, int i0, int j0, double* G,
+                                        PrefetchCursor& next) {
+    constexpr int MR = kAvx512GramMR;
     const size_t full = length & ~size_t(15);
     const __mmask16 tail = tail_mask(length - full);
+    __m512 c[MR][4];
+#pragma GCC unroll 4
+    for (int r = 0; r < MR; ++r)
+#pragma GCC unroll 4
+        for (int q = 0; q < 4; ++q) c[r][q] = _mm512_setzero_ps();
+    for (size_t k = 0; k <= length; k += 16) {
+        const bool last = k >= full;
+        if (last && k == length) break;
+        next.step();
+        __m512 x[MR], y[NR];
+#pragma GCC unroll 4
+        for (int r = 0; r < MR; ++r)
+            x[r] = last ? _mm512_maskz_loadu_ps(tail, a[r] + k) : _mm512_loadu_ps(a[r] + k);
+        if (diag) {
+#pragma GCC unroll 4
+            for (int q = 0; q < NR; ++q) y[q] = x[q];
+        } else {
+#pragma GCC unroll 4
+            for (int q = 0; q < NR; ++q)
+                y[q] = last ? _mm512_maskz_loadu_ps(tail, b[q] + k) : _mm512_loadu_ps(b[q] + k);
+        }
+#pragma GCC unroll 4
+        for (int r = 0; r < MR; ++r)
+#pragma GCC unroll 4
+            for (int q = 0; q < NR; ++q)
+                if (!diag || q >= r) c[r][q] = _mm512_fmadd_ps(x[r], y[q], c[r][q]);
+        if (last) break;
+    }
+    __m512 byq[16];
+#pragma GCC unroll 4
+    for (int r = 0; r < MR; ++r)
+#pragma GCC unroll 4
+        for (int q = 0; q < 4; ++q) byq[q * 4 + r] = c[r][q];
+    alignas(64) float sums[16];  // sums[r * 4 + q]: row i0 + r, column j0 + q
+    _mm512_store_ps(sums, reduce16_avx512(byq));
+    for (int r = 0; r < MR && i0 + r < n; ++r)
+        for (int q = diag ? r : 0; q < NR; ++q)
+            G[size_t(i0 + r) * size_t(n) + size_t(j0 + q)] += double(sums[r * 4 + q]);
+}
+
+template <bool diag>
+BTF_AVX512 inline void gram_tile_any_avx512(int nr, const float* const* a, const float* const* b,
+                                            size_t length, int n, int i0, int j0, double* G,
+                                            PrefetchCursor& next) {
+    switch (nr) {
+        case 1: return gram_tile_avx512<1, diag>(a, b, length, n, i0, j0, G, next);
+        case 2: return gram_tile_avx512<2, diag>(a, b, length, n, i0, j0, G, next);
+        case 3: return gram_tile_avx512<3, diag>(a, b, length, n, i0, j0, G, next);
+        default: return gram_tile_avx512<4, diag>(a, b, length, n, i0, j0, G, next);
+    }
+}
+
+// Upper triangle of G += A Aᵀ over one segment; `row` has row_tiles · 4 entries (rows past n
+// point at a zero row).
+BTF_AVX512 void gram_segment_avx512(const float* const* row, int n, int row_tiles, int,
+                                    size_t length, double* G, PrefetchCursor& next) {
+    constexpr int MR = kAvx512GramMR;
     for (int I = 0; I < row_tiles; ++I) {
-        const int i0 = I * kAvx512GramMR;
-        const float *a0 = row[i0], *a1 = row[i0 + 1], *a2 = row[i0 + 2], *a3 = row[i0 + 3];
-        for (int J = 0; J < col_tiles; ++J) {
-            const int j0 = J * kAvx512GramNR;
-            if (j0 + kAvx512GramNR - 1 < i0) continue;
-            const float* b[kAvx512GramNR];
-#pragma GCC unroll 6
-            for (int q = 0; q < kAvx512GramNR; ++q) b[q] = row[j0 + q];
-            __m512 c[kAvx512GramMR][kAvx512GramNR];
-#pragma GCC unroll 4
-            for (int r = 0; r < kAvx512GramMR; ++r)
-#pragma GCC unroll 6
-                for (int q = 0; q < kAvx512GramNR; ++q) c[r][q] = _mm512_setzero_ps();
-            for (size_t k = 0; k < full; k += 16) {
-                const __m512 x0 = _mm512_loadu_ps(a0 + k), x1 = _mm512_loadu_ps(a1 + k);
-                const __m512 x2 = _mm512_loadu_ps(a2 + k), x3 = _mm512_loadu_ps(a3 + k);
-#pragma GCC unroll 6
-                for (int q = 0; q < kAvx512GramNR; ++q) {
-                    const __m512 y = _mm512_loadu_ps(b[q] + k);
-                    c[0][q] = _mm512_fmadd_ps(x0, y, c[0][q]);
-                    c[1][q] = _mm512_fmadd_ps(x1, y, c[1][q]);
-                    c[2][q] = _mm512_fmadd_ps(x2, y, c[2][q]);
-                    c[3][q] = _mm512_fmadd_ps(x3, y, c[3][q]);
-                }
-            }
-            if (full < length) {  // the tail, with masked loads
-                const __m512 x0 = _mm512_maskz_loadu_ps(tail, a0 + full);
-                const __m512 x1 = _mm512_maskz_loadu_ps(tail, a1 + full);
-                const __m512 x2 = _mm512_maskz_loadu_ps(tail, a2 + full);
-                const __m512 x3 = _mm512_maskz_loadu_ps(tail, a3 + full);
-#pragma GCC unroll 6
-                for (int q = 0; q < kAvx512GramNR; ++q) {
-                    const __m512 y = _mm512_maskz_loadu_ps(tail, b[q] + full);
-                    c[0][q] = _mm512_fmadd_ps(x0, y, c[0][q]);
-                    c[1][q] = _mm512_fmadd_ps(x1, y, c[1][q]);
-                    c[2][q] = _mm512_fmadd_ps(x2, y, c[2][q]);
-                    c[3][q] = _mm512_fmadd_ps(x3, y, c[3][q]);
-                }
-            }
-            double sums[kAvx512GramMR][kAvx512GramNR];
-#pragma GCC unroll 4
-            for (int r = 0; r < kAvx512GramMR; ++r)
-#pragma GCC unroll 6
-                for (int q = 0; q < kAvx512GramNR; ++q) sums[r][q] = hsum512(c[r][q]);
-            for (int r = 0; r < kAvx512GramMR && i0 + r < n; ++r) {
-                const int i = i0 + r;
-                for (int q = 0; q < kAvx512GramNR; ++q) {
-                    const int j = j0 + q;
-                    if (j < i || j >= n) continue;
-                    G[size_t(i) * size_t(n) + size_t(j)] += sums[r][q];
-                }
-            }
+        const int i0 = I * MR;
+        for (int j0 = i0; j0 < n; j0 += 4) {
+            const int nr = std::min(4, n - j0);
+            if (j0 == i0)
+                gram_tile_any_avx512<true>(nr, row + i0, row + i0, length, n, i0, j0, G, next);
+            else
+                gram_tile_any_avx512<false>(nr, row + i0, row + j0, length, n, i0, j0, G, next);
         }
     }
 }
 
+// Rows [0, MR) of Y = M X over columns [k, k + 16·NV): MR·NV accumulators, X loaded once
+// per input row and each weight broadcast into the FMA. `masked` handles the last columns.
+template <int MR, int NV, bool masked>
+BTF_AVX512 inline void project_tile_avx512(const float* Mb, int n, const float* X, size_t xs,
+                                           float* Y, size_t ys, int rows, size_t k,
+                                           const __mmask16* mask, PrefetchCursor& next) {
+    __m512 acc[MR][NV];
+#pragma GCC unroll 8
+    for (int s = 0; s < MR; ++s)
+#pragma GCC unroll 4
+        for (int q = 0; q < NV; ++q) acc[s][q] = _mm512_setzero_ps();
+    for (int i = 0; i < n; ++i) {
+        if (i % 4 == 0) next.step();
+        const float* x = X + size_t(i) * xs + k;
+        __m512 xv[NV];
+#pragma GCC unroll 4
+        for (int q = 0; q < NV; ++q)
+            xv[q] = masked ? _mm512_maskz_loadu_ps(mask[q], x + 16 * q) : _mm512_loadu_ps(x + 16 * q);
+#pragma GCC unroll 8
+        for (int s = 0; s < MR; ++s) {
+            const __m512 w = _mm512_set1_ps(Mb[size_t(s) * size_t(n) + size_t(i)]);
+#pragma GCC unroll 4
+            for (int q = 0; q < NV; ++q) acc[s][q] = _mm512_fmadd_ps(w, xv[q], acc[s][q]);
+        }
+    }
+#pragma GCC unroll 8
+    for (int s = 0; s < MR; ++s) {
+        if (s >= rows) break;
+#pragma GCC unroll 4
+        for (int q = 0; q < NV; ++q) {
+            if (masked)
+                _mm512_mask_storeu_ps(Y + size_t(s) * ys + k + 16 * q, mask[q], acc[s][q]);
+            else
+                _mm512_storeu_ps(Y + size_t(s) * ys + k + 16 * q, acc[s][q]);
+        }
+    }
+}
+
+// Y = M X for one chunk of columns. Mpad has its rows padded with zeros to a multiple of
+// kAvx512ProjMR. Output rows go in groups of 8 (one read of X serves 8 rows, 16
+// accumulators over 32 columns), a last group of up to 4 rows with 4 × 64.
 BTF_AVX512 void project_chunk_avx512(const float* Mpad, int m, int n, const float* X, size_t xs,
-                                     float* Y, size_t ys, size_t length) {
-    const int m_blocks = (m + kAvx512ProjMR - 1) / kAvx512ProjMR;
-    for (int sb = 0; sb < m_blocks; ++sb) {
-        const float* Mb = Mpad + size_t(sb) * kAvx512ProjMR * size_t(n);
-        const int rows = std::min(kAvx512ProjMR, m - sb * kAvx512ProjMR);
-        float* Yb = Y + size_t(sb) * kAvx512ProjMR * ys;
-        for (size_t k = 0; k < length; k += 64) {
+                                     float* Y, size_t ys, size_t length, PrefetchCursor& next) {
+    const size_t full32 = length & ~size_t(31), full64 = length & ~size_t(63);
+    int s0 = 0;
+    for (; s0 + 4 < m; s0 += 8) {  // groups of 8 (the last may be 5..8 rows)
+        const float* Mb = Mpad + size_t(s0) * size_t(n);
+        float* Yb = Y + size_t(s0) * ys;
+        const int rows = std::min(8, m - s0);
+        for (size_t k = 0; k < full32; k += 32)
+            project_tile_avx512<8, 2, false>(Mb, n, X, xs, Yb, ys, rows, k, nullptr, next);
+        if (full32 < length) {
+            const __mmask16 mask[2] = {tail_mask(length - full32),
+                                       length - full32 > 16 ? tail_mask(length - full32 - 16)
+                                                            : __mmask16(0)};
+            project_tile_avx512<8, 2, true>(Mb, n, X, xs, Yb, ys, rows, full32, mask, next);
+        }
+    }
+    if (s0 < m) {  // 1..4 rows left
+        const float* Mb = Mpad + size_t(s0) * size_t(n);
+        float* Yb = Y + size_t(s0) * ys;
+        const int rows = m - s0;
+        for (size_t k = 0; k < full64; k += 64)
+            project_tile_avx512<4, 4, false>(Mb, n, X, xs, Yb, ys, rows, k, nullptr, next);
+        if (full64 < length) {
             __mmask16 mask[4];
             for (int q = 0; q < 4; ++q)
-                mask[q] = k + 16 * q < length ? tail_mask(length - k - 16 * q) : __mmask16(0);
-            __m512 acc[kAvx512ProjMR][4];
-#pragma GCC unroll 4
-            for (int s = 0; s < kAvx512ProjMR; ++s)
-#pragma GCC unroll 4
-                for (int q = 0; q < 4; ++q) acc[s][q] = _mm512_setzero_ps();
-            for (int i = 0; i < n; ++i) {
-                const float* x = X + size_t(i) * xs + k;
-                __m512 xv[4];
-#pragma GCC unroll 4
-                for (int q = 0; q < 4; ++q) xv[q] = _mm512_maskz_loadu_ps(mask[q], x + 16 * q);
-#pragma GCC unroll 4
-                for (int s = 0; s < kAvx512ProjMR; ++s) {
-                    const __m512 w = _mm512_set1_ps(Mb[size_t(s) * size_t(n) + size_t(i)]);
-#pragma GCC unroll 4
-                    for (int q = 0; q < 4; ++q) acc[s][q] = _mm512_fmadd_ps(w, xv[q], acc[s][q]);
-                }
-            }
-#pragma GCC unroll 4
-            for (int s = 0; s < kAvx512ProjMR; ++s) {
-                if (s >= rows) break;
-#pragma GCC unroll 4
-                for (int q = 0; q < 4; ++q)
-                    _mm512_mask_storeu_ps(Yb + size_t(s) * ys + k + 16 * q, mask[q], acc[s][q]);
-            }
+                mask[q] = full64 + 16 * q < length ? tail_mask(length - full64 - 16 * q)
+                                                   : __mmask16(0);
+            project_tile_avx512<4, 4, true>(Mb, n, X, xs, Yb, ys, rows, full64, mask, next);
         }
     }
 }
@@ -383,7 +476,8 @@ const char* kernel_isa_name(KernelIsa isa) {
 }
 
 void add_gram(const float* rows, int n, size_t row_stride, size_t length, double* G,
-              KernelScratch& scratch, KernelIsa isa) {
+              KernelScratch& scratch, KernelIsa isa, PrefetchRange next) {
+    PrefetchCursor cursor(next);
     if (n <= 0 || length == 0) return;
     if (isa == KernelIsa::Generic) return gram_generic(rows, n, row_stride, length, G);
     const bool wide = isa == KernelIsa::Avx512;
@@ -408,10 +502,11 @@ void add_gram(const float* rows, int n, size_t row_stride, size_t length, double
             scratch.rows[size_t(i)] = src;
         }
         if (wide)
-            gram_segment_avx512(scratch.rows.data(), n, row_tiles, col_tiles, len, G);
+            gram_segment_avx512(scratch.rows.data(), n, row_tiles, col_tiles, len, G, cursor);
         else
             gram_segment_avx2(scratch.rows.data(), n, row_tiles, col_tiles, len, G);
     }
+    cursor.finish();
 }
 
 void symmetrize_upper(double* G, int n) {
@@ -421,7 +516,9 @@ void symmetrize_upper(double* G, int n) {
 }
 
 void project_rows(const float* M, int m, int n, const float* X, size_t x_stride, float* Y,
-                  size_t y_stride, size_t length, KernelScratch& scratch, KernelIsa isa) {
+                  size_t y_stride, size_t length, KernelScratch& scratch, KernelIsa isa,
+                  PrefetchRange next) {
+    PrefetchCursor cursor(next);
     if (m <= 0 || length == 0) return;
     const int mr = isa == KernelIsa::Avx512 ? kAvx512ProjMR : kAvx2ProjMR;
     const int padded = (m + mr - 1) / mr * mr;
@@ -445,7 +542,7 @@ void project_rows(const float* M, int m, int n, const float* X, size_t x_stride,
         const size_t ys = stage ? kProjStride : y_stride;
         switch (isa) {
             case KernelIsa::Avx512:
-                project_chunk_avx512(scratch.weights.data(), m, n, xb, xs, yb, ys, kc);
+                project_chunk_avx512(scratch.weights.data(), m, n, xb, xs, yb, ys, kc, cursor);
                 break;
             case KernelIsa::Avx2:
                 project_chunk_avx2(scratch.weights.data(), m, n, xb, xs, yb, ys, kc);
@@ -458,6 +555,7 @@ void project_rows(const float* M, int m, int n, const float* X, size_t x_stride,
                 std::copy(yb + size_t(s) * kProjStride, yb + size_t(s) * kProjStride + kc,
                           Y + size_t(s) * y_stride + k0);
     }
+    cursor.finish();
 }
 
 void combine_rows(const float* c, int n, const float* X, size_t x_stride, float* y, size_t length,

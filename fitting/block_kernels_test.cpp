@@ -60,7 +60,7 @@ TEST_CASE("add_gram matches a direct double sum for odd shapes and strides") {
 TEST_CASE("project_rows and combine_rows match direct sums") {
     KernelScratch scratch;
     for (KernelIsa isa : isas())
-        for (int m : {1, 4, 5, 6, 8, 13}) {
+        for (int m : {1, 4, 5, 6, 8, 12, 13, 17}) {
             for (int n : {1, 4, 37}) {
                 for (size_t length : {size_t(3), size_t(16), size_t(130), size_t(515)}) {
                     const size_t xs = length + (m % 2 ? 3 : 40000),

@@ -1,7 +1,8 @@
 // DataTensor: the BTF data tensor D (pixels × views × lights) in float32, held once, with a
 // presence mask for samples that were never captured. Stored as a sequence of pixel blocks
-// — the unit an out-of-core source would stream — and inside a block, for each light, the
-// views' runs of that block one after another: every mode kernel reads contiguous panels.
+// — the unit an out-of-core source would stream — and inside a block, for each view, the
+// lights' runs of that block one after another: the light mode (truncated first, see
+// tucker.h) reads each view's lights as one contiguous panel.
 #pragma once
 
 #include <cstddef>
@@ -22,8 +23,8 @@ struct PixelRange {
 std::vector<PixelRange> pixel_blocks(size_t pixels, size_t block);
 
 /// D[v, l, p], where "pixel" counts texel × channel values (texel-major, channels
-/// interleaved as in btf::Image). Memory: block b, light l, view v, then the block's pixels;
-/// runs are row_stride() floats apart (a little more than the block, so rows do not alias
+/// interleaved as in btf::Image). Memory: block b, view v, light l, then the block's pixels;
+/// runs are run_stride() floats apart (a little more than the block, so rows do not alias
 /// in the cache) and zero past the block's end.
 class DataTensor {
   public:
@@ -45,15 +46,23 @@ class DataTensor {
     size_t block_pixels() const { return block_; }
     size_t block_count() const { return blocks_; }
     PixelRange block_range(size_t b) const;
+    /// Floats between consecutive runs of a block; run i of block b is sample_run(v, l).
+    size_t run_stride() const { return stride_; }
+    /// Index of sample (view, light)'s run among the views × lights runs of a block.
+    size_t sample_run(int view, int light) const { return index(view, light); }
     /// Floats between the runs of consecutive views in a block (same light).
-    size_t row_stride() const { return stride_; }
+    size_t view_row_stride() const { return stride_ * size_t(lights_); }
     /// Floats between the runs of consecutive lights in a block (same view).
-    size_t light_row_stride() const { return stride_ * size_t(views_); }
+    size_t light_row_stride() const { return stride_; }
     /// The run of sample (view, light) in block b: block_range(b).size() values.
     float* run(size_t b, int view, int light) { return data_.data() + run_offset(b, view, light); }
     const float* run(size_t b, int view, int light) const {
         return data_.data() + run_offset(b, view, light);
     }
+
+    /// Block b's memory: block_floats() contiguous floats (all its runs, padding included).
+    const float* block_data(size_t b) const { return data_.data() + run_offset(b, 0, 0); }
+    size_t block_floats() const { return size_t(lights_) * size_t(views_) * stride_; }
 
     float& at(int view, int light, size_t p) { return run(p / block_, view, light)[p % block_]; }
     float at(int view, int light, size_t p) const {
@@ -77,7 +86,7 @@ class DataTensor {
   private:
     size_t index(int view, int light) const { return size_t(view) * lights_ + size_t(light); }
     size_t run_offset(size_t b, int view, int light) const {
-        return ((b * size_t(lights_) + size_t(light)) * size_t(views_) + size_t(view)) * stride_;
+        return (b * size_t(lights_) * size_t(views_) + index(view, light)) * stride_;
     }
 
     int views_ = 0, lights_ = 0, width_ = 0, height_ = 0, channels_ = 0;

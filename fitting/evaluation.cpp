@@ -38,7 +38,7 @@ double max_abs(const DataTensor& D) {
         [](double a, double b) { return std::max(a, b); });
 }
 
-// PCA of the training images (rows j = l·V + v): basis images B (k × P) and each image's
+// PCA of the training images (rows j = D.sample_run(v, l)): basis images B (k × P) and each image's
 // coefficients, so image j ≈ sum_q coeff(j, q) B_q.
 struct Pca {
     int k = 0;
@@ -48,7 +48,7 @@ struct Pca {
 
 SymmetricEigen image_gram_eigen(const DataTensor& D) {
     const int N = D.views() * D.lights();
-    const size_t S = D.row_stride();
+    const size_t S = D.run_stride();
     tbb::enumerable_thread_specific<std::pair<std::vector<double>, KernelScratch>> parts(
         [N] { return std::make_pair(std::vector<double>(size_t(N) * N, 0.0), KernelScratch{}); });
     tbb::parallel_for(size_t(0), D.block_count(), [&](size_t b) {
@@ -75,7 +75,7 @@ namespace {
 
 Pca fit_pca(const DataTensor& D, int k, PcaCache* cache) {
     const int N = D.views() * D.lights();
-    const size_t P = D.pixels(), S = D.row_stride();
+    const size_t P = D.pixels(), S = D.run_stride();
     PcaCache local;
     if (!cache) cache = &local;
     if (cache->data != &D || !cache->eigen) {
@@ -111,7 +111,7 @@ std::vector<std::pair<size_t, double>> blend_weights(const SphericalTriangulatio
         for (int b = 0; b < wl.count; ++b) {
             const double w = wv.weight[a] * wl.weight[b];
             if (w <= 0 || !D.present(wv.index[a], wl.index[b])) continue;
-            out.emplace_back(size_t(wl.index[b]) * D.views() + size_t(wv.index[a]), w);
+            out.emplace_back(D.sample_run(wv.index[a], wl.index[b]), w);
             sum += w;
         }
     for (auto& p : out) p.second /= sum;
@@ -128,7 +128,7 @@ void weighted_images(const DataTensor& D, const std::vector<std::pair<size_t, do
         std::fill(y, y + r.size(), 0.0f);
         for (size_t i = 0; i < w.size(); ++i) {
             const size_t j = w[i].first;
-            const float* run = D.run(b, int(j % size_t(D.views())), int(j / size_t(D.views())));
+            const float* run = D.run(b, 0, 0) + j * D.run_stride();
             for (size_t k = 0; k < r.size(); ++k) y[k] += c[i] * run[k];
         }
     });
@@ -144,7 +144,7 @@ size_t nearest_present(const DataTensor& D, const std::vector<Direction>& views,
             if (!D.present(v, l)) continue;
             const double a =
                 view.angle_to(views[size_t(v)]).value + light.angle_to(lights[size_t(l)]).value;
-            if (a < best_angle) best_angle = a, best = size_t(l) * D.views() + size_t(v);
+            if (a < best_angle) best_angle = a, best = D.sample_run(v, l);
         }
     return best;
 }

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 #include <tbb/enumerable_thread_specific.h>
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -22,13 +23,39 @@ struct Work {
     KernelScratch scratch;
 };
 
-// Runs `add(item, work)` for items [0, count) in parallel and sums the n × n Grams.
-template <class AddItem>
-Eigen::MatrixXd parallel_gram(int n, size_t count, AddItem add) {
+// The memory after view v's panel of block b (all its lights' runs): the next view's panel,
+// or the next block's first one. A sweep over the views of consecutive blocks reads D in
+// memory order, and each kernel call prefetches what the next will read.
+PrefetchRange next_view_panel(const DataTensor& D, size_t b, int v) {
+    const size_t panel = size_t(D.lights()) * D.run_stride();
+    const float* next = D.run(b, v, 0) + panel;
+    const float* end = D.block_data(0) + D.stored_floats();
+    return {next, next < end ? std::min(panel, size_t(end - next)) : 0};
+}
+
+// Runs f(b) for D's blocks in parallel, each task on consecutive blocks in order (so that
+// the next-panel prefetches land in the task's own next block).
+template <class F>
+void for_each_block(const DataTensor& D, F f) {
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, D.block_count()),
+                      [&](const tbb::blocked_range<size_t>& r) {
+                          for (size_t b = r.begin(); b != r.end(); ++b) f(b);
+                      });
+}
+
+// The parallel loop over D's blocks, as parallel_gram takes it.
+auto blocks_of(const DataTensor& D) {
+    return [&D](const auto& f) { for_each_block(D, f); };
+}
+
+// Runs `add(item, work)` for items [0, count) in parallel (through `each`, a parallel loop
+// over the items) and sums the n × n Grams.
+template <class Each, class AddItem>
+Eigen::MatrixXd parallel_gram(int n, Each each, AddItem add) {
     tbb::enumerable_thread_specific<Work> works([n] {
         return Work{std::vector<double>(size_t(n) * size_t(n), 0.0), {}, {}};
     });
-    tbb::parallel_for(size_t(0), count, [&](size_t i) { add(i, works.local()); });
+    each([&](size_t i) { add(i, works.local()); });
     std::vector<double> G(size_t(n) * size_t(n), 0.0);
     for (const Work& w : works)
         for (size_t i = 0; i < G.size(); ++i) G[i] += w.G[i];
@@ -61,18 +88,19 @@ int choose_rank(int given, const Eigen::VectorXd& values, double energy, int lim
 // Block b of D ×_view Uᵀ into w.block: row (r, l) at (r·L + l)·stride.
 void project_views(const DataTensor& D, size_t b, const std::vector<float>& UvT, int rv, Work& w) {
     const int V = D.views(), L = D.lights();
-    const size_t S = D.row_stride(), len = D.block_range(b).size();
+    const size_t S = D.run_stride(), len = D.block_range(b).size();
     w.block.resize(size_t(rv) * L * S);
     for (int l = 0; l < L; ++l)
-        project_rows(UvT.data(), rv, V, D.run(b, 0, l), S, w.block.data() + size_t(l) * S,
+        project_rows(UvT.data(), rv, V, D.run(b, 0, l), D.view_row_stride(),
+                     w.block.data() + size_t(l) * S,
                      size_t(L) * S, len, w.scratch);
 }
 
 // Light Gram of D ×_view Uᵀ, one pass over D; the projection lives one block at a time.
 Eigen::MatrixXd light_gram_after_views(const DataTensor& D, const std::vector<float>& UvT, int rv) {
     const int L = D.lights();
-    const size_t S = D.row_stride();
-    return parallel_gram(L, D.block_count(), [&](size_t b, Work& w) {
+    const size_t S = D.run_stride();
+    return parallel_gram(L, blocks_of(D), [&](size_t b, Work& w) {
         project_views(D, b, UvT, rv, w);
         const size_t len = D.block_range(b).size();
         for (int r = 0; r < rv; ++r)
@@ -83,18 +111,19 @@ Eigen::MatrixXd light_gram_after_views(const DataTensor& D, const std::vector<fl
 // Block b of D ×_light Uᵀ into w.block: row (s, v) at (s·V + v)·stride.
 void project_lights(const DataTensor& D, size_t b, const std::vector<float>& UlT, int rl, Work& w) {
     const int V = D.views(), L = D.lights();
-    const size_t S = D.row_stride(), len = D.block_range(b).size();
+    const size_t S = D.run_stride(), len = D.block_range(b).size();
     w.block.resize(size_t(rl) * V * S);
     for (int v = 0; v < V; ++v)
         project_rows(UlT.data(), rl, L, D.run(b, v, 0), D.light_row_stride(),
-                     w.block.data() + size_t(v) * S, size_t(V) * S, len, w.scratch);
+                     w.block.data() + size_t(v) * S, size_t(V) * S, len, w.scratch,
+                     best_kernel_isa(), next_view_panel(D, b, v));
 }
 
 // View Gram of D ×_light Uᵀ (HOOI), one pass over D.
 Eigen::MatrixXd view_gram_after_lights(const DataTensor& D, const std::vector<float>& UlT, int rl) {
     const int V = D.views();
-    const size_t S = D.row_stride();
-    return parallel_gram(V, D.block_count(), [&](size_t b, Work& w) {
+    const size_t S = D.run_stride();
+    return parallel_gram(V, blocks_of(D), [&](size_t b, Work& w) {
         const size_t len = D.block_range(b).size();
         project_lights(D, b, UlT, rl, w);
         for (int s = 0; s < rl; ++s)
@@ -148,28 +177,50 @@ int rank_for_energy(const Eigen::VectorXd& values, double energy) {
 }
 
 Eigen::MatrixXd view_gram(const DataTensor& D) {
-    return parallel_gram(D.views(), D.block_count(), [&](size_t b, Work& w) {
+    return parallel_gram(D.views(), blocks_of(D), [&](size_t b, Work& w) {
         const size_t len = D.block_range(b).size();
         for (int l = 0; l < D.lights(); ++l)
-            add_gram(D.run(b, 0, l), D.views(), D.row_stride(), len, w.G.data(), w.scratch);
+            add_gram(D.run(b, 0, l), D.views(), D.view_row_stride(), len, w.G.data(), w.scratch);
     });
 }
 
 Eigen::MatrixXd light_gram(const DataTensor& D) {
-    return parallel_gram(D.lights(), D.block_count(), [&](size_t b, Work& w) {
+    return parallel_gram(D.lights(), blocks_of(D), [&](size_t b, Work& w) {
         const size_t len = D.block_range(b).size();
         for (int v = 0; v < D.views(); ++v)
-            add_gram(D.run(b, v, 0), D.lights(), D.light_row_stride(), len, w.G.data(), w.scratch);
+            add_gram(D.run(b, v, 0), D.lights(), D.light_row_stride(), len, w.G.data(), w.scratch,
+                     best_kernel_isa(), next_view_panel(D, b, v));
     });
+}
+
+double st_hosvd_cost(int views, int lights, int view_rank, int light_rank, ModeOrder order) {
+    const double V = views, L = lights, rv = view_rank, rl = light_rank;
+    // Symmetric Grams count n(n+1)/2 products per pair of rows.
+    const double basis = std::min(rl * L * V + rv * V * rl, rv * V * L + rl * L * rv);
+    if (order == ModeOrder::ViewFirst)
+        return V * (V + 1) / 2 * L + (rv * V * L + L * (L + 1) / 2 * rv) + basis;
+    return L * (L + 1) / 2 * V + (rl * L * V + V * (V + 1) / 2 * rl) + basis;
+}
+
+ModeOrder cheapest_mode_order(int views, int lights, const std::optional<TuckerRanks>& ranks) {
+    // Ranks chosen by energy are not known yet: cost the worst case, full ranks.
+    const int rv = ranks && ranks->view > 0 ? ranks->view : views;
+    const int rl = ranks && ranks->light > 0 ? ranks->light : lights;
+    return st_hosvd_cost(views, lights, rv, rl, ModeOrder::LightFirst) <
+                   st_hosvd_cost(views, lights, rv, rl, ModeOrder::ViewFirst)
+               ? ModeOrder::LightFirst
+               : ModeOrder::ViewFirst;
 }
 
 TuckerModel fit_tucker(const DataTensor& D, const TuckerOptions& options, FitReport* report,
                        FloatBuffer recycled) {
     const int V = D.views(), L = D.lights();
-    const size_t P = D.pixels(), S = D.row_stride();
+    const size_t P = D.pixels(), S = D.run_stride();
     const TuckerRanks given = options.ranks.value_or(TuckerRanks{});
     if (given.pixel < 0)
         throw InputError("--ranks", fmt::format("pixel rank {} is negative", given.pixel));
+    const ModeOrder order = options.mode_order.value_or(cheapest_mode_order(V, L, options.ranks));
+    const bool light_first = order == ModeOrder::LightFirst;
 
     using Clock = std::chrono::steady_clock;
     auto t0 = Clock::now();
@@ -181,25 +232,45 @@ TuckerModel fit_tucker(const DataTensor& D, const TuckerOptions& options, FitRep
     };
     double times[4] = {0, 0, 0, 0};
 
-    // Mode 1 (view), from D itself: one read.
-    const Eigen::MatrixXd Gv = view_gram(D);
-    SymmetricEigen ev = symmetric_eigen(Gv);
-    const int rv = choose_rank(given.view, ev.values, options.energy, V, "view");
+    // The two small modes, in the order of truncation. Each mode's Gram: of D itself (no
+    // factor for the other mode yet), or of D ×_other Uᵀ; one read of D either way.
+    struct Mode {
+        int size, given;
+        const char* name;
+        SymmetricEigen e;
+        int rank = 0;
+    };
+    Mode view{V, given.view, "view", {}}, light{L, given.light, "light", {}};
+    Mode& first = light_first ? light : view;
+    Mode& second = light_first ? view : light;
+    const auto gram = [&](const Mode& m, const Mode* other) -> Eigen::MatrixXd {
+        const bool is_view = &m == &view;
+        if (!other) return is_view ? view_gram(D) : light_gram(D);
+        const std::vector<float> UT = leading_transposed(other->e, other->rank);
+        return is_view ? view_gram_after_lights(D, UT, other->rank)
+                       : light_gram_after_views(D, UT, other->rank);
+    };
+    const auto solve = [&](Mode& m, const Mode* other) {
+        m.e = symmetric_eigen(gram(m, other));
+        m.rank = choose_rank(m.given, m.e.values, options.energy, m.size, m.name);
+    };
+
+    // The first mode's Gram, from D: its trace is ||D||².
+    solve(first, nullptr);
+    const double data_energy = first.e.values.sum();
     times[0] = lap();
-
-    // Mode 2 (light), from D ×_view U_viewᵀ: one read.
-    SymmetricEigen el = symmetric_eigen(light_gram_after_views(D, leading_transposed(ev, rv), rv));
-    const int rl = choose_rank(given.light, el.values, options.energy, L, "light");
-    double discarded = tail_sum(ev.values, rv) + tail_sum(el.values, rl);
-
+    solve(second, &first);
+    double discarded = tail_sum(first.e.values, first.rank) + tail_sum(second.e.values, second.rank);
     // HOOI: re-solve each small mode with the other one fixed (two reads per sweep).
     for (int sweep = 0; sweep < options.hooi_sweeps; ++sweep) {
-        ev = symmetric_eigen(view_gram_after_lights(D, leading_transposed(el, rl), rl));
-        el = symmetric_eigen(light_gram_after_views(D, leading_transposed(ev, rv), rv));
-        // Both modes refined: the error is ||D||² less the energy the light factor keeps.
-        discarded = std::max(0.0, Gv.trace() - el.values.head(rl).sum());
+        solve(first, &second);
+        solve(second, &first);
+        // Both modes refined: the error is ||D||² less the energy the last factor keeps.
+        discarded = std::max(0.0, data_energy - second.e.values.head(second.rank).sum());
     }
     times[1] = lap();
+    const SymmetricEigen &ev = view.e, &el = light.e;
+    const int rv = view.rank, rl = light.rank;
 
     TuckerModel model;
     model.views = V;
@@ -220,7 +291,7 @@ TuckerModel fit_tucker(const DataTensor& D, const TuckerOptions& options, FitRep
     {
         const std::vector<float> UvT = leading_transposed(ev, rv), UlT = leading_transposed(el, rl);
         tbb::enumerable_thread_specific<Work> works;
-        tbb::parallel_for(size_t(0), D.block_count(), [&](size_t b) {
+        for_each_block(D, [&](size_t b) {
             Work& w = works.local();
             project_lights(D, b, UlT, rl, w);
             const PixelRange pr = D.block_range(b);
@@ -238,7 +309,10 @@ TuckerModel fit_tucker(const DataTensor& D, const TuckerOptions& options, FitRep
         // Pixel-mode truncation: eigen-decompose the M × M Gram of the basis images,
         // K = W Λ Wᵀ; U_pixel = Λ^-½ Wᵀ T (orthonormal), Z = Λ^½ Wᵀ, so T ≈ Zᵀ U_pixel.
         const std::vector<PixelRange> ranges = pixel_blocks(P, DataTensor::kDefaultBlock);
-        const Eigen::MatrixXd K = parallel_gram(M, ranges.size(), [&](size_t i, Work& w) {
+        const auto each_range = [&](const auto& f) {
+            tbb::parallel_for(size_t(0), ranges.size(), f);
+        };
+        const Eigen::MatrixXd K = parallel_gram(M, each_range, [&](size_t i, Work& w) {
             add_gram(model.basis.data() + ranges[i].begin, M, P, ranges[i].size(), w.G.data(),
                      w.scratch);
         });
@@ -263,15 +337,16 @@ TuckerModel fit_tucker(const DataTensor& D, const TuckerOptions& options, FitRep
 
     if (report) {
         report->ranks = {rv, rl, rp};
-        report->data_energy = Gv.trace();
+        report->data_energy = data_energy;
+        report->order = order;
         report->discarded_energy = discarded;
         // Orthonormal factors: ||D − D̂||² = ||D||² − ||core||², where ||core||² is the
         // energy the light factor keeps less what the pixel truncation drops.
-        const double kept =
-            el.values.head(rl).sum() - (rp ? tail_sum(model.spectrum_pixel, rp) : 0.0);
-        report->residual_energy = std::max(0.0, Gv.trace() - kept);
-        report->seconds_view = times[0];
-        report->seconds_light = times[1];
+        const double kept = second.e.values.head(second.rank).sum() -
+                            (rp ? tail_sum(model.spectrum_pixel, rp) : 0.0);
+        report->residual_energy = std::max(0.0, data_energy - kept);
+        report->seconds_first_mode = times[0];
+        report->seconds_second_mode = times[1];
         report->seconds_basis = times[2];
         report->seconds_pixel = times[3];
     }

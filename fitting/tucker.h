@@ -1,8 +1,9 @@
 // Tucker decomposition of the data tensor (N-mode SVD, Vasilescu & Terzopoulos):
 // D ≈ T ×_view U_view ×_light U_light, with T = Z ×_pixel U_pixel the TensorTexture basis.
 // Mode Gram matrices are accumulated block by block over pixel ranges (never unfolding D),
-// factors come from symmetric eigensolvers, truncation is sequential (view, light, pixel;
-// ST-HOSVD), optionally refined by HOOI sweeps, and missing samples are filled by
+// factors come from symmetric eigensolvers, truncation is sequential (ST-HOSVD: the small
+// modes in the cheaper order — lights first for the 37 × 21 set — then pixels), optionally
+// refined by HOOI sweeps, and missing samples are filled by
 // alternating fit and reconstruction (tensor completion).
 #pragma once
 
@@ -21,11 +22,26 @@ struct TuckerRanks {
     int view = 0, light = 0, pixel = 0;
 };
 
+/// Which small mode ST-HOSVD truncates first (the second one's Gram is of D projected on the
+/// first's factor).
+enum class ModeOrder { ViewFirst, LightFirst };
+
+/// Multiply–adds per pixel value of an ST-HOSVD fit in `order`: the first mode's Gram of D,
+/// the projection on it with the second mode's Gram, and the basis (two projections, in the
+/// cheaper order). Symmetric Grams count each pair of rows once.
+double st_hosvd_cost(int views, int lights, int view_rank, int light_rank, ModeOrder order);
+
+/// The order of least cost for the given ranks (full ranks where they are not given, as
+/// ranks chosen by energy are not known before the fit).
+ModeOrder cheapest_mode_order(int views, int lights, const std::optional<TuckerRanks>& ranks);
+
 struct TuckerOptions {
     /// Ranks given; when absent they are chosen per mode by `energy`.
     std::optional<TuckerRanks> ranks;
     /// Fraction of each mode Gram's trace to retain when choosing ranks.
     double energy = 0.999;
+    /// Truncation order of the small modes; by default the cheapest (cheapest_mode_order).
+    std::optional<ModeOrder> mode_order;
     /// HOOI refinement sweeps over the view and light modes after the ST-HOSVD.
     int hooi_sweeps = 0;
     /// Tensor completion: stop when the relative change of the filled samples is below this,
@@ -48,8 +64,9 @@ struct TuckerModel {
     /// Z (Rp × Rv·Rl) such that basis image k = sum_q Z(q, k) · U_pixel[q]; `basis` is empty.
     FloatBuffer U_pixel;
     Eigen::MatrixXf Z;
-    /// Eigenvalues (descending) of the view Gram, the light Gram after view truncation, and
-    /// the pixel Gram of the basis (empty without pixel truncation).
+    /// Eigenvalues (descending) of the view and light Grams (the mode truncated first: of D;
+    /// the other: after that truncation), and the pixel Gram of the basis (empty without
+    /// pixel truncation).
     Eigen::VectorXd spectrum_view, spectrum_light, spectrum_pixel;
 
     int view_rank() const { return int(U_view.cols()); }
@@ -77,8 +94,10 @@ struct FitReport {
     size_t missing = 0;           ///< samples filled by completion
     int completion_iterations = 0;
     double completion_change = 0;  ///< last relative change of the filled samples
-    /// Wall time of the last fit's passes: view Gram, light Gram (+ HOOI), basis, pixel mode.
-    double seconds_view = 0, seconds_light = 0, seconds_basis = 0, seconds_pixel = 0;
+    ModeOrder order = ModeOrder::ViewFirst;  ///< the small modes' truncation order
+    /// Wall time of the last fit's passes: the first mode's Gram, the second's (+ HOOI),
+    /// basis, pixel mode.
+    double seconds_first_mode = 0, seconds_second_mode = 0, seconds_basis = 0, seconds_pixel = 0;
 };
 
 /// Eigen-decomposition of a symmetric matrix, eigenvalues descending; each eigenvector's

@@ -100,15 +100,46 @@ TEST_CASE("HOSVD at full ranks reconstructs exactly with orthonormal factors") {
         CHECK(m.spectrum_view[i] <= m.spectrum_view[i - 1]);
 }
 
+TEST_CASE("The truncation order is chosen by multiply-add count") {
+    // Per value, lights first at ranks (12, 8) on 37 × 21: the light Gram 21·22/2·37, the
+    // light projection 8·21·37 with the view Gram 37·38/2·8, the basis 8·21·37 + 12·37·8.
+    CHECK(st_hosvd_cost(37, 21, 12, 8, ModeOrder::LightFirst) ==
+          231.0 * 37 + (8.0 * 21 * 37 + 703.0 * 8) + (8.0 * 21 * 37 + 12.0 * 37 * 8));
+    CHECK(st_hosvd_cost(37, 21, 12, 8, ModeOrder::ViewFirst) ==
+          703.0 * 21 + (12.0 * 37 * 21 + 231.0 * 12) + (8.0 * 21 * 37 + 12.0 * 37 * 8));
+    CHECK(cheapest_mode_order(37, 21, TuckerRanks{12, 8, 0}) == ModeOrder::LightFirst);
+    CHECK(cheapest_mode_order(21, 37, TuckerRanks{8, 12, 0}) == ModeOrder::ViewFirst);
+    CHECK(cheapest_mode_order(37, 21, std::nullopt) == ModeOrder::LightFirst);
+    // A light rank kept near full makes projecting the views first pay off.
+    CHECK(cheapest_mode_order(37, 21, TuckerRanks{2, 21, 0}) == ModeOrder::ViewFirst);
+}
+
+TEST_CASE("Both truncation orders are exact at full ranks") {
+    DataTensor D = random_tensor(6, 5, 9, 5, 3, 11);
+    for (ModeOrder order : {ModeOrder::ViewFirst, ModeOrder::LightFirst}) {
+        TuckerOptions o;
+        o.ranks = TuckerRanks{6, 5, 0};
+        o.mode_order = order;
+        FitReport rep;
+        TuckerModel m = fit_tucker(D, o, &rep);
+        CHECK(rep.order == order);
+        CHECK(residual(D, m) < 1e-9 * D.energy());
+        CHECK(orthogonality_error(m.U_view) < 1e-5);
+        CHECK(orthogonality_error(m.U_light) < 1e-5);
+    }
+}
+
 TEST_CASE("ST-HOSVD truncation error equals the discarded eigenvalue energy") {
     DataTensor D = random_tensor(7, 6, 10, 10, 1, 2);
-    for (TuckerRanks r : {TuckerRanks{3, 2, 0}, TuckerRanks{5, 4, 0}, TuckerRanks{4, 3, 5}}) {
+    for (TuckerRanks r : {TuckerRanks{3, 2, 0}, TuckerRanks{5, 4, 0}, TuckerRanks{4, 3, 5}})
+    for (ModeOrder order : {ModeOrder::ViewFirst, ModeOrder::LightFirst}) {
         TuckerOptions o;
         o.ranks = r;
+        o.mode_order = order;
         FitReport rep;
         TuckerModel m = fit_tucker(D, o, &rep);
         const double measured = residual(D, m);
-        INFO("ranks " << r.view << "," << r.light << "," << r.pixel);
+        INFO("ranks " << r.view << "," << r.light << "," << r.pixel << " order " << int(order));
         CHECK(rep.discarded_energy == Approx(measured).epsilon(1e-4));
         CHECK(rep.residual_energy == Approx(measured).epsilon(1e-4));
         CHECK(measured > 0.1 * D.energy());  // a real truncation, not a trivial case
