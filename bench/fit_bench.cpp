@@ -93,7 +93,8 @@ DataTensor make_tensor(int V, int L, int size, size_t block) {
 int main(int argc, char** argv) {
     const int V = 37, L = 21, size = 256;
     const int repeats = argc > 1 ? std::max(1, std::atoi(argv[1])) : 7;
-    const size_t block = argc > 2 ? size_t(std::max(16, std::atoi(argv[2]))) : DataTensor::kDefaultBlock;
+    const size_t block =
+        argc > 2 ? size_t(std::max(16, std::atoi(argv[2]))) : DataTensor::kDefaultBlock;
     std::printf("fit_bench: %d views x %d lights x %dx%d RGB, blocks of %zu values, kernels: %s\n",
                 V, L, size, size, block, kernel_isa_name(best_kernel_isa()));
     auto t0 = Clock::now();

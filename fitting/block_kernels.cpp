@@ -229,9 +229,8 @@ BTF_AVX512 inline __m512 reduce16_avx512(const __m512* v) {
 // columns past n). On a diagonal tile (`diag`: the column rows are the row rows) only the
 // pairs q >= r are formed, from four loads. Sums leave through one transposing reduction.
 template <int NR, bool diag>
-BTF_AVX512 inline void gram_tile_avx512(const float* const* a, const float* const* b,
-                                        size_t length, int n, int i0, int j0, double* G,
-                                        PrefetchCursor& next) {
+BTF_AVX512 inline void gram_tile_avx512(const float* const* a, const float* const* b, size_t length,
+                                        int n, int i0, int j0, double* G, PrefetchCursor& next) {
     constexpr int MR = kAvx512GramMR;
     const size_t full = length & ~size_t(15);
     const __mmask16 tail = tail_mask(length - full);
@@ -280,10 +279,14 @@ BTF_AVX512 inline void gram_tile_any_avx512(int nr, const float* const* a, const
                                             size_t length, int n, int i0, int j0, double* G,
                                             PrefetchCursor& next) {
     switch (nr) {
-        case 1: return gram_tile_avx512<1, diag>(a, b, length, n, i0, j0, G, next);
-        case 2: return gram_tile_avx512<2, diag>(a, b, length, n, i0, j0, G, next);
-        case 3: return gram_tile_avx512<3, diag>(a, b, length, n, i0, j0, G, next);
-        default: return gram_tile_avx512<4, diag>(a, b, length, n, i0, j0, G, next);
+        case 1:
+            return gram_tile_avx512<1, diag>(a, b, length, n, i0, j0, G, next);
+        case 2:
+            return gram_tile_avx512<2, diag>(a, b, length, n, i0, j0, G, next);
+        case 3:
+            return gram_tile_avx512<3, diag>(a, b, length, n, i0, j0, G, next);
+        default:
+            return gram_tile_avx512<4, diag>(a, b, length, n, i0, j0, G, next);
     }
 }
 
@@ -321,7 +324,8 @@ BTF_AVX512 inline void project_tile_avx512(const float* Mb, int n, const float* 
         __m512 xv[NV];
 #pragma GCC unroll 4
         for (int q = 0; q < NV; ++q)
-            xv[q] = masked ? _mm512_maskz_loadu_ps(mask[q], x + 16 * q) : _mm512_loadu_ps(x + 16 * q);
+            xv[q] =
+                masked ? _mm512_maskz_loadu_ps(mask[q], x + 16 * q) : _mm512_loadu_ps(x + 16 * q);
 #pragma GCC unroll 8
         for (int s = 0; s < MR; ++s) {
             const __m512 w = _mm512_set1_ps(Mb[size_t(s) * size_t(n) + size_t(i)]);
@@ -356,9 +360,9 @@ BTF_AVX512 void project_chunk_avx512(const float* Mpad, int m, int n, const floa
         for (size_t k = 0; k < full32; k += 32)
             project_tile_avx512<8, 2, false>(Mb, n, X, xs, Yb, ys, rows, k, nullptr, next);
         if (full32 < length) {
-            const __mmask16 mask[2] = {tail_mask(length - full32),
-                                       length - full32 > 16 ? tail_mask(length - full32 - 16)
-                                                            : __mmask16(0)};
+            const __mmask16 mask[2] = {
+                tail_mask(length - full32),
+                length - full32 > 16 ? tail_mask(length - full32 - 16) : __mmask16(0)};
             project_tile_avx512<8, 2, true>(Mb, n, X, xs, Yb, ys, rows, full32, mask, next);
         }
     }
@@ -371,8 +375,8 @@ BTF_AVX512 void project_chunk_avx512(const float* Mpad, int m, int n, const floa
         if (full64 < length) {
             __mmask16 mask[4];
             for (int q = 0; q < 4; ++q)
-                mask[q] = full64 + 16 * q < length ? tail_mask(length - full64 - 16 * q)
-                                                   : __mmask16(0);
+                mask[q] =
+                    full64 + 16 * q < length ? tail_mask(length - full64 - 16 * q) : __mmask16(0);
             project_tile_avx512<4, 4, true>(Mb, n, X, xs, Yb, ys, rows, full64, mask, next);
         }
     }

@@ -1,8 +1,8 @@
 #include "fitting/tucker.h"
 
 #include <fmt/format.h>
-#include <tbb/enumerable_thread_specific.h>
 #include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -92,8 +92,7 @@ void project_views(const DataTensor& D, size_t b, const std::vector<float>& UvT,
     w.block.resize(size_t(rv) * L * S);
     for (int l = 0; l < L; ++l)
         project_rows(UvT.data(), rv, V, D.run(b, 0, l), D.view_row_stride(),
-                     w.block.data() + size_t(l) * S,
-                     size_t(L) * S, len, w.scratch);
+                     w.block.data() + size_t(l) * S, size_t(L) * S, len, w.scratch);
 }
 
 // Light Gram of D ×_view Uᵀ, one pass over D; the projection lives one block at a time.
@@ -260,7 +259,8 @@ TuckerModel fit_tucker(const DataTensor& D, const TuckerOptions& options, FitRep
     const double data_energy = first.e.values.sum();
     times[0] = lap();
     solve(second, &first);
-    double discarded = tail_sum(first.e.values, first.rank) + tail_sum(second.e.values, second.rank);
+    double discarded =
+        tail_sum(first.e.values, first.rank) + tail_sum(second.e.values, second.rank);
     // HOOI: re-solve each small mode with the other one fixed (two reads per sweep).
     for (int sweep = 0; sweep < options.hooi_sweeps; ++sweep) {
         solve(first, &second);

@@ -132,25 +132,25 @@ TEST_CASE("Both truncation orders are exact at full ranks") {
 TEST_CASE("ST-HOSVD truncation error equals the discarded eigenvalue energy") {
     DataTensor D = random_tensor(7, 6, 10, 10, 1, 2);
     for (TuckerRanks r : {TuckerRanks{3, 2, 0}, TuckerRanks{5, 4, 0}, TuckerRanks{4, 3, 5}})
-    for (ModeOrder order : {ModeOrder::ViewFirst, ModeOrder::LightFirst}) {
-        TuckerOptions o;
-        o.ranks = r;
-        o.mode_order = order;
-        FitReport rep;
-        TuckerModel m = fit_tucker(D, o, &rep);
-        const double measured = residual(D, m);
-        INFO("ranks " << r.view << "," << r.light << "," << r.pixel << " order " << int(order));
-        CHECK(rep.discarded_energy == Approx(measured).epsilon(1e-4));
-        CHECK(rep.residual_energy == Approx(measured).epsilon(1e-4));
-        CHECK(measured > 0.1 * D.energy());  // a real truncation, not a trivial case
-        if (r.pixel > 0) {
-            CHECK(m.pixel_truncated());
-            CHECK(m.basis.empty());
-            Eigen::Map<const Eigen::MatrixXf> Up(m.U_pixel.data(), long(D.pixels()), r.pixel);
-            CHECK(orthogonality_error(Up) < 1e-4);
-            CHECK(m.stored_values() == size_t(7 * 4 + 6 * 3) + 5 * D.pixels() + 5 * 12);
+        for (ModeOrder order : {ModeOrder::ViewFirst, ModeOrder::LightFirst}) {
+            TuckerOptions o;
+            o.ranks = r;
+            o.mode_order = order;
+            FitReport rep;
+            TuckerModel m = fit_tucker(D, o, &rep);
+            const double measured = residual(D, m);
+            INFO("ranks " << r.view << "," << r.light << "," << r.pixel << " order " << int(order));
+            CHECK(rep.discarded_energy == Approx(measured).epsilon(1e-4));
+            CHECK(rep.residual_energy == Approx(measured).epsilon(1e-4));
+            CHECK(measured > 0.1 * D.energy());  // a real truncation, not a trivial case
+            if (r.pixel > 0) {
+                CHECK(m.pixel_truncated());
+                CHECK(m.basis.empty());
+                Eigen::Map<const Eigen::MatrixXf> Up(m.U_pixel.data(), long(D.pixels()), r.pixel);
+                CHECK(orthogonality_error(Up) < 1e-4);
+                CHECK(m.stored_values() == size_t(7 * 4 + 6 * 3) + 5 * D.pixels() + 5 * 12);
+            }
         }
-    }
 }
 
 TEST_CASE("A known low-rank tensor is recovered, ranks found by energy") {
