@@ -319,7 +319,7 @@ BTF_AVX512 inline void project_tile_avx512(const float* Mb, int n, const float* 
 #pragma GCC unroll 4
         for (int q = 0; q < NV; ++q) acc[s][q] = _mm512_setzero_ps();
     for (int i = 0; i < n; ++i) {
-        if (i % 4 == 0) next.step();
+        next.step();
         const float* x = X + size_t(i) * xs + k;
         __m512 xv[NV];
 #pragma GCC unroll 4
