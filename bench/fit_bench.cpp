@@ -170,34 +170,60 @@ int main(int argc, char** argv) {
     std::printf("  residual ||D-D^||^2/||D||^2 = %.4e\n",
                 report.residual_energy / report.data_energy);
 
-    // Synthesis at random directions over the sampled cap: interpolation + contraction.
-    {
-        const Sampling sampling = load_sampling("tensortextures-777");
+    // Synthesis at random directions over the sampled cap: interpolation + contraction, at
+    // ranks (12, 8) and at full ranks, where it is measured against one read of the basis.
+    const Sampling sampling = load_sampling("tensortextures-777");
+    const auto synthesis_ms = [&](TuckerModel& fitted) {
         TensorTexture tt;
         tt.width = tt.height = size;
         tt.channels = 3;
         tt.channel_layout = "RGB";
         for (const SampleDirection& s : sampling.views) tt.views.push_back(s.direction);
         for (const SampleDirection& s : sampling.lights) tt.lights.push_back(s.direction);
-        tt.tucker = std::move(model);
+        tt.tucker = std::move(fitted);
         const Synthesizer synth(tt);
         std::mt19937 rng(5);
         std::uniform_real_distribution<double> theta(0, 75), phi(0, 360);
         std::vector<float> out(tt.pixels());
         std::vector<double> frames;
-        for (int i = 0; i < 200; ++i) {
+        for (int i = 0; i < 100; ++i) {
             const Direction v = Direction::from_spherical(Degrees(theta(rng)), Degrees(phi(rng)));
             const Direction l = Direction::from_spherical(Degrees(theta(rng)), Degrees(phi(rng)));
             t0 = Clock::now();
             synth.render(v, l, out.data());
             frames.push_back(seconds_since(t0));
         }
-        const double basis_mb = double(tt.tucker.basis.size()) * 4.0 / 1e6;
+        fitted = std::move(tt.tucker);
+        return median(frames) * 1e3;
+    };
+    {
+        const double ms = synthesis_ms(model);
+        const double basis_mb = double(model.basis.size()) * 4.0 / 1e6;
         std::printf(
             "synthesis 256^2 RGB at ranks (12,8), random directions: median %.2f ms/frame "
             "(target <= 3; basis %.1f MB read once = %.1f GB/s)\n",
-            median(frames) * 1e3, basis_mb, basis_mb / 1e3 / median(frames));
-        model = std::move(tt.tucker);
+            ms, basis_mb, basis_mb / ms);
+    }
+    {
+        TuckerOptions full;
+        full.ranks = TuckerRanks{V, L, 0};
+        TuckerModel whole = fit_tucker(D, full);
+        std::vector<double> basis_reads;
+        for (int i = 0; i < repeats; ++i) {
+            t0 = Clock::now();
+            sink += tbb::parallel_reduce(
+                tbb::blocked_range<size_t>(0, whole.basis.size(), size_t(1) << 16), 0.0,
+                [&](const tbb::blocked_range<size_t>& r, double a) {
+                    return a + sum_squares(whole.basis.data() + r.begin(), r.size());
+                },
+                [](double a, double b) { return a + b; });
+            basis_reads.push_back(seconds_since(t0));
+        }
+        const double ms = synthesis_ms(whole), read_ms = median(basis_reads) * 1e3;
+        std::printf(
+            "synthesis at full ranks (%d,%d): median %.2f ms/frame; one read of the %.0f MB "
+            "basis %.2f ms; ratio %.2f (bound: 1)\n",
+            V, L, ms, double(whole.basis.size()) * 4.0 / 1e6, read_ms, ms / read_ms);
     }
 
     // numpy baseline on the same data.

@@ -382,24 +382,41 @@ BTF_AVX512 void project_chunk_avx512(const float* Mpad, int m, int n, const floa
     }
 }
 
+// y = cᵀ X, rows taken sixteen at a time: each group streams its rows' runs front to back
+// (asking for each row's next slab while summing this one) and adds into y, which stays in
+// cache. Hundreds of rows at full ranks would otherwise be hundreds of short runs per column
+// slab, a pattern the hardware prefetchers do not follow (measured: 1.3–2.1 × one read of
+// the basis, against 1.05–1.08 × now).
 BTF_AVX512 void combine_avx512(const float* c, int n, const float* X, size_t x_stride, float* y,
                                size_t length) {
-    constexpr int kVectors = 8;
-    for (size_t k = 0; k < length; k += 16 * kVectors) {
-        __mmask16 mask[kVectors];
-        for (int q = 0; q < kVectors; ++q)
-            mask[q] = k + 16 * q < length ? tail_mask(length - k - 16 * q) : __mmask16(0);
-        __m512 acc[kVectors];
-        for (auto& a : acc) a = _mm512_setzero_ps();
-        for (int i = 0; i < n; ++i) {
-            const float* x = X + size_t(i) * x_stride + k;
-            const __m512 w = _mm512_set1_ps(c[i]);
+    constexpr int kVectors = 8, kGroup = 16;
+    for (int g0 = 0; g0 < std::max(n, 1); g0 += kGroup) {
+        const int g1 = std::min(n, g0 + kGroup);
+        for (size_t k = 0; k < length; k += 16 * kVectors) {
+            __mmask16 mask[kVectors];
+            for (int q = 0; q < kVectors; ++q)
+                mask[q] = k + 16 * q < length ? tail_mask(length - k - 16 * q) : __mmask16(0);
+            __m512 acc[kVectors];
 #pragma GCC unroll 8
             for (int q = 0; q < kVectors; ++q)
-                acc[q] = _mm512_fmadd_ps(w, _mm512_maskz_loadu_ps(mask[q], x + 16 * q), acc[q]);
-        }
+                acc[q] =
+                    g0 == 0 ? _mm512_setzero_ps() : _mm512_maskz_loadu_ps(mask[q], y + k + 16 * q);
+            for (int i = g0; i < g1; ++i) {
+                const float* x = X + size_t(i) * x_stride + k;
+                if (k + 16 * kVectors < length) {
 #pragma GCC unroll 8
-        for (int q = 0; q < kVectors; ++q) _mm512_mask_storeu_ps(y + k + 16 * q, mask[q], acc[q]);
+                    for (int q = 0; q < kVectors; ++q)
+                        __builtin_prefetch(x + 16 * (kVectors + q), 0, 3);
+                }
+                const __m512 w = _mm512_set1_ps(c[i]);
+#pragma GCC unroll 8
+                for (int q = 0; q < kVectors; ++q)
+                    acc[q] = _mm512_fmadd_ps(w, _mm512_maskz_loadu_ps(mask[q], x + 16 * q), acc[q]);
+            }
+#pragma GCC unroll 8
+            for (int q = 0; q < kVectors; ++q)
+                _mm512_mask_storeu_ps(y + k + 16 * q, mask[q], acc[q]);
+        }
     }
 }
 
