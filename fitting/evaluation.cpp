@@ -69,7 +69,9 @@ struct PcaCache {
     std::optional<SymmetricEigen> eigen;
 };
 
-std::shared_ptr<PcaCache> make_pca_cache() { return std::make_shared<PcaCache>(); }
+std::shared_ptr<PcaCache> make_pca_cache() {
+    return std::make_shared<PcaCache>();
+}
 
 namespace {
 
@@ -210,39 +212,61 @@ Evaluation evaluate_model(const TensorTexture& model, const DatasetTensor& test,
 
     std::vector<double> total(ev.methods.size(), 0.0);
     std::vector<float> want(P), got(P);
+    // Samples go in batches: the model's images and the PCA reconstructions of a batch are
+    // each made with one read of their basis (image by image, scoring the captured set of a
+    // high-rank model reads its basis hundreds of times).
+    constexpr size_t kBatch = 16;
+    std::vector<float> tt_images(kBatch * P), pca_images(train ? kBatch * P : 0);
+    std::vector<float> pca_coeff;
     ProgressBar progress("scoring", pairs.size(), options.quiet);
-    for (auto [v, l] : pairs) {
-        const Direction& vd = test.views[size_t(v)];
-        const Direction& ld = test.lights[size_t(l)];
-        T.get_image(v, l, want.data());
-        SampleErrors s{v, l, vd, ld, {}};
-        auto score = [&] {
-            const double e = squared_error(got.data(), want.data(), P);
-            total[s.rmse.size()] += e;
-            s.rmse.push_back(std::sqrt(e / double(P)));
-        };
-        synth.render(vd, ld, got.data());
-        score();
-        if (train) {
-            const DataTensor& D = train->tensor;
-            const auto w = blend_weights(synth.view_mesh(), synth.light_mesh(), D, vd, ld);
-            // PCA: the blended coefficients of the same samples (equal to blending the PCA
-            // reconstructions), then one pass over the PCA basis.
-            Eigen::VectorXf c = Eigen::VectorXf::Zero(pca.k);
-            for (const auto& [j, wt] : w) c += float(wt) * pca.coeff.row(long(j)).transpose();
-            tbb::parallel_for(size_t(0), (P + 16383) / 16384, [&](size_t i) {
-                const size_t begin = i * 16384, len = std::min<size_t>(16384, P - begin);
-                combine_rows(c.data(), pca.k, pca.basis.data() + begin, P, got.data() + begin, len);
-            });
-            score();
-            weighted_images(D, {{nearest_present(D, train->views, train->lights, vd, ld), 1.0}},
-                            got.data());
-            score();
-            weighted_images(D, w, got.data());
-            score();
+    for (size_t b0 = 0; b0 < pairs.size(); b0 += kBatch) {
+        const size_t count = std::min(kBatch, pairs.size() - b0);
+        std::vector<PathFrame> frames;
+        for (size_t i = 0; i < count; ++i) {
+            const auto [v, l] = pairs[b0 + i];
+            frames.push_back({test.views[size_t(v)], test.lights[size_t(l)]});
         }
-        ev.samples.push_back(std::move(s));
-        progress.advance();
+        synth.render_batch(frames, tt_images.data());
+        std::vector<std::vector<std::pair<size_t, double>>> blends(count);
+        if (train) {
+            // PCA: the blended coefficients of the same samples as the blend (equal to
+            // blending the PCA reconstructions).
+            pca_coeff.assign(count * size_t(pca.k), 0.0f);
+            for (size_t i = 0; i < count; ++i) {
+                blends[i] = blend_weights(synth.view_mesh(), synth.light_mesh(), train->tensor,
+                                          frames[i].view, frames[i].light);
+                Eigen::Map<Eigen::VectorXf> c(pca_coeff.data() + i * size_t(pca.k), pca.k);
+                for (const auto& [j, wt] : blends[i])
+                    c += float(wt) * pca.coeff.row(long(j)).transpose();
+            }
+            combine_images(pca_coeff.data(), int(count), pca.k, pca.basis.data(), P,
+                           pca_images.data());
+        }
+        for (size_t i = 0; i < count; ++i) {
+            const auto [v, l] = pairs[b0 + i];
+            T.get_image(v, l, want.data());
+            SampleErrors s{v, l, frames[i].view, frames[i].light, {}};
+            auto score = [&](const float* image) {
+                const double e = squared_error(image, want.data(), P);
+                total[s.rmse.size()] += e;
+                s.rmse.push_back(std::sqrt(e / double(P)));
+            };
+            score(tt_images.data() + i * P);
+            if (train) {
+                const DataTensor& D = train->tensor;
+                score(pca_images.data() + i * P);
+                weighted_images(D,
+                                {{nearest_present(D, train->views, train->lights, frames[i].view,
+                                                  frames[i].light),
+                                  1.0}},
+                                got.data());
+                score(got.data());
+                weighted_images(D, blends[i], got.data());
+                score(got.data());
+            }
+            ev.samples.push_back(std::move(s));
+            progress.advance();
+        }
     }
     progress.finish();
     for (size_t m = 0; m < ev.methods.size(); ++m) {

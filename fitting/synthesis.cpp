@@ -1,6 +1,7 @@
 #include "fitting/synthesis.h"
 
 #include <fmt/format.h>
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -47,6 +48,31 @@ void Synthesizer::render(const Direction& view, const Direction& light, float* o
     tbb::parallel_for(size_t(0), chunks, [&](size_t i) {
         const size_t begin = i * kSynthesisChunk, len = std::min(kSynthesisChunk, P - begin);
         combine_rows(c.data(), int(c.size()), images + begin, P, out + begin, len);
+    });
+}
+
+void Synthesizer::render_batch(const std::vector<PathFrame>& frames, float* out) const {
+    if (frames.empty()) return;
+    const TuckerModel& t = model_.tucker;
+    const std::vector<float> first = coefficients(frames[0].view, frames[0].light);
+    const int n = int(first.size());
+    std::vector<float> C(frames.size() * size_t(n));
+    std::copy(first.begin(), first.end(), C.begin());
+    for (size_t f = 1; f < frames.size(); ++f) {
+        const std::vector<float> c = coefficients(frames[f].view, frames[f].light);
+        std::copy(c.begin(), c.end(), C.begin() + ptrdiff_t(f * size_t(n)));
+    }
+    combine_images(C.data(), int(frames.size()), n,
+                   t.pixel_truncated() ? t.U_pixel.data() : t.basis.data(), t.pixels, out);
+}
+
+void combine_images(const float* C, int rows, int n, const float* images, size_t pixels,
+                    float* out) {
+    tbb::enumerable_thread_specific<KernelScratch> scratch;
+    const size_t chunks = (pixels + kSynthesisChunk - 1) / kSynthesisChunk;
+    tbb::parallel_for(size_t(0), chunks, [&](size_t i) {
+        const size_t begin = i * kSynthesisChunk, len = std::min(kSynthesisChunk, pixels - begin);
+        project_rows(C, rows, n, images + begin, pixels, out + begin, pixels, len, scratch.local());
     });
 }
 

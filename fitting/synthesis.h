@@ -17,6 +17,11 @@
 
 namespace btf {
 
+/// One frame of a synthesis path.
+struct PathFrame {
+    Direction view, light;
+};
+
 class Synthesizer {
   public:
     /// Keeps a reference to `model`, which must outlive the synthesizer.
@@ -32,16 +37,20 @@ class Synthesizer {
     /// Writes pixels() values (interleaved channels, row 0 at the top); parallel.
     void render(const Direction& view, const Direction& light, float* out) const;
     Image render(const Direction& view, const Direction& light) const;
+    /// Renders one image per frame into `out` (frames.size() × pixels() values) with one read
+    /// of the basis for the whole batch; render() reads it once per image.
+    void render_batch(const std::vector<PathFrame>& frames, float* out) const;
 
   private:
     const TensorTexture& model_;
     SphericalTriangulation view_mesh_, light_mesh_;
 };
 
-/// One frame of a synthesis path.
-struct PathFrame {
-    Direction view, light;
-};
+/// out[r] = sum_i C[r · n + i] · images[i] for r < rows: `rows` images of `pixels` values
+/// from n basis images (row-major C, rows × n), in parallel over pixel ranges; the basis is
+/// read once for all rows, so a batch costs little more than one image.
+void combine_images(const float* C, int rows, int n, const float* images, size_t pixels,
+                    float* out);
 
 /// An orbit: `frames` steps of 360°/frames in azimuth for the view and/or the light, from
 /// the given start directions (elevations kept).
