@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "core/error.h"
+#include "simulator/embree_rays.h"
 
 namespace btf {
 
@@ -19,20 +20,6 @@ constexpr int kMaxGridCells = 32766;
 // A ray crossing more tiles than this is treated as escaping (it runs nearly horizontal).
 constexpr int kMaxSegments = 4096;
 
-void init_ray(RTCRay& ray, const Vector3f& o, const Vector3f& d, float tfar) {
-    ray.org_x = o.x();
-    ray.org_y = o.y();
-    ray.org_z = o.z();
-    ray.dir_x = d.x();
-    ray.dir_y = d.y();
-    ray.dir_z = d.z();
-    ray.tnear = 0.0f;
-    ray.tfar = tfar;
-    ray.time = 0.0f;
-    ray.mask = 0xFFFFFFFFu;
-    ray.id = 0;
-    ray.flags = 0;
-}
 }  // namespace
 
 EmbreeDevice::EmbreeDevice() {
@@ -190,23 +177,6 @@ std::optional<SurfaceHit> HeightfieldScene::intersect(Vector3f origin, const Vec
     return std::nullopt;
 }
 
-namespace {
-/// Fills lane k of a packet (rays of RTCRayHit8 and RTCRay8 share their layout).
-void set_lane(RTCRay8& r, int k, const Vector3f& o, const Vector3f& d, float tfar) {
-    r.org_x[k] = o.x();
-    r.org_y[k] = o.y();
-    r.org_z[k] = o.z();
-    r.dir_x[k] = d.x();
-    r.dir_y[k] = d.y();
-    r.dir_z[k] = d.z();
-    r.tnear[k] = 0.0f;
-    r.tfar[k] = tfar;
-    r.time[k] = 0.0f;
-    r.mask[k] = 0xFFFFFFFFu;
-    r.id[k] = unsigned(k);
-    r.flags[k] = 0;
-}
-}  // namespace
 
 void HeightfieldScene::intersect(const RayPacket8& rays, std::optional<SurfaceHit>* hits) const {
     alignas(32) int valid[8];
