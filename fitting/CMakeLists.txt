@@ -9,9 +9,11 @@ add_library(btf_fitting
   interpolation.cpp
   synthesis.cpp
   tensor_texture.cpp
+  texel_shader.cpp
   ttex.cpp
   tucker.cpp)
 target_link_libraries(btf_fitting PUBLIC btf_core btf_acquisition Eigen3::Eigen TBB::tbb)
 
 btf_add_tests(fitting_tests block_kernels_test.cpp evaluation_test.cpp interpolation_test.cpp synthesis_test.cpp
+  texel_shader_test.cpp
   ttex_test.cpp tucker_test.cpp LIBS btf_fitting)

@@ -1,0 +1,184 @@
+#include "fitting/texel_shader.h"
+
+#include <fmt/format.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+
+#include "core/error.h"
+
+namespace btf {
+
+using Eigen::Vector2f;
+using Eigen::Vector3f;
+using RowMajorMap = Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>;
+using VectorMap = Eigen::Map<Eigen::VectorXf>;
+using ConstVectorMap = Eigen::Map<const Eigen::VectorXf>;
+
+Vector2f hemisphere_to_square(const Vector3f& d) {
+    const float s = std::abs(d.x()) + std::abs(d.y()) + std::max(d.z(), 0.0f);
+    const float px = d.x() / s, py = d.y() / s;
+    return {px + py, px - py};
+}
+
+Vector3f square_to_hemisphere(const Vector2f& q) {
+    const float px = 0.5f * (q.x() + q.y()), py = 0.5f * (q.x() - q.y());
+    return Vector3f(px, py, std::max(0.0f, 1 - std::abs(px) - std::abs(py))).normalized();
+}
+
+HemisphereTable::HemisphereTable(const SphericalTriangulation& mesh, const Eigen::MatrixXf& U,
+                                 int n)
+    : n_(n), cols_(int(U.cols())) {
+    if (n < 2 || n > 4097)
+        throw InputError("direction table size", fmt::format("{} must lie in [2, 4097]", n));
+    rows_.assign(size_t(n) * size_t(n) * size_t(cols_), 0.0f);
+    tbb::parallel_for(0, n, [&](int j) {
+        for (int i = 0; i < n; ++i) {
+            const Vector2f q(-1 + 2.0f * float(i) / float(n - 1), -1 + 2.0f * float(j) / float(n - 1));
+            const Vector3f d = square_to_hemisphere(q);
+            const InterpolationWeights w = mesh.weights(Direction(d.x(), d.y(), d.z()));
+            float* row = &rows_[(size_t(j) * size_t(n) + size_t(i)) * size_t(cols_)];
+            for (int k = 0; k < w.count; ++k)
+                for (int c = 0; c < cols_; ++c) row[c] += float(w.weight[k]) * U(w.index[k], c);
+        }
+    });
+}
+
+void HemisphereTable::lookup(const Vector3f& d, float* out) const {
+    const Vector2f q = hemisphere_to_square(d);
+    const float scale = 0.5f * float(n_ - 1);
+    const float gx = std::clamp((q.x() + 1) * scale, 0.0f, float(n_ - 1));
+    const float gy = std::clamp((q.y() + 1) * scale, 0.0f, float(n_ - 1));
+    const int i = std::min(int(gx), n_ - 2), j = std::min(int(gy), n_ - 2);
+    const float fx = gx - float(i), fy = gy - float(j);
+    const size_t stride = size_t(cols_);
+    const float* r00 = &rows_[(size_t(j) * size_t(n_) + size_t(i)) * stride];
+    const float* r10 = r00 + stride;
+    const float* r01 = r00 + size_t(n_) * stride;
+    const float* r11 = r01 + stride;
+    const float w00 = (1 - fx) * (1 - fy), w10 = fx * (1 - fy), w01 = (1 - fx) * fy, w11 = fx * fy;
+    for (int c = 0; c < cols_; ++c)
+        out[c] = w00 * r00[c] + w10 * r10[c] + w01 * r01[c] + w11 * r11[c];
+}
+
+TexelFootprint texel_footprint(float u, float v, int width, int height) {
+    const float fx = (u - std::floor(u)) * float(width) - 0.5f;
+    const float fy = (1 - (v - std::floor(v))) * float(height) - 0.5f;
+    const float x0f = std::floor(fx), y0f = std::floor(fy);
+    const float wx = fx - x0f, wy = fy - y0f;
+    auto wrap = [](int i, int n) { return i < 0 ? i + n : (i >= n ? i - n : i); };
+    const int x0 = wrap(int(x0f), width), x1 = wrap(int(x0f) + 1, width);
+    const int y0 = wrap(int(y0f), height), y1 = wrap(int(y0f) + 1, height);
+    return {{y0 * width + x0, y0 * width + x1, y1 * width + x0, y1 * width + x1},
+            {(1 - wx) * (1 - wy), wx * (1 - wy), (1 - wx) * wy, wx * wy}};
+}
+
+TexelShader::TexelShader(const TensorTexture& model, const TexelShaderOptions& options)
+    : model_(model),
+      synth_(model),
+      view_table_(synth_.view_mesh(), model.tucker.U_view, options.table_size),
+      light_table_(synth_.light_mesh(), model.tucker.U_light, options.table_size),
+      rv_(model.tucker.view_rank()),
+      rl_(model.tucker.light_rank()),
+      m_(rv_ * rl_) {
+    const TuckerModel& t = model.tucker;
+    const size_t P = t.pixels, C = size_t(model.channels), texels = P / C, M = size_t(m_);
+    // With a truncated pixel mode the basis images exist only as Z · U_pixel: build them.
+    std::vector<float> built;
+    const float* images = t.basis.data();
+    if (t.pixel_truncated()) {
+        built.resize(M * P);
+        tbb::parallel_for(0, m_, [&](int k) { t.basis_image(k, built.data() + size_t(k) * P); });
+        images = built.data();
+    }
+    texels_.resize(M * P);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, texels, 512), [&](const auto& range) {
+        for (size_t k = 0; k < M; ++k) {
+            const float* image = images + k * P;
+            for (size_t x = range.begin(); x < range.end(); ++x)
+                for (size_t c = 0; c < C; ++c) texels_[(x * C + c) * M + k] = image[x * C + c];
+        }
+    });
+}
+
+void TexelShader::shade(float u, float v, const Vector3f& view, const Vector3f& light, float* out,
+                        Scratch& s) const {
+    const int C = model_.channels;
+    std::fill(out, out + C, 0.0f);
+    if (view.z() <= 0 || light.z() <= 0) return;
+    s.a.resize(size_t(rv_));
+    s.b.resize(size_t(rl_));
+    s.w.resize(size_t(m_));
+    view_table_.lookup(view, s.a.data());
+    light_table_.lookup(light, s.b.data());
+    for (int r = 0; r < rv_; ++r)
+        for (int q = 0; q < rl_; ++q) s.w[size_t(r * rl_ + q)] = s.a[size_t(r)] * s.b[size_t(q)];
+    const ConstVectorMap w(s.w.data(), m_);
+    VectorMap o(out, C);
+    const TexelFootprint f = texel_footprint(u, v, model_.width, model_.height);
+    const size_t stride = size_t(C) * size_t(m_);
+    for (int i = 0; i < 4; ++i) {
+        const RowMajorMap T(&texels_[size_t(f.texel[i]) * stride], C, m_);
+        o.noalias() += f.weight[i] * (T * w);
+    }
+}
+
+TexelShader::LightContraction TexelShader::contract_light(const Vector3f& light) const {
+    LightContraction lc;
+    if (light.z() <= 0) {
+        lc.dark = true;
+        return lc;
+    }
+    std::vector<float> b(static_cast<size_t>(rl_));
+    light_table_.lookup(light, b.data());
+    const ConstVectorMap bm(b.data(), rl_);
+    const size_t rows = texels_.size() / size_t(rl_);  // (texel, channel, r)
+    lc.values.resize(rows);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, rows, 4096), [&](const auto& range) {
+        const size_t n = range.end() - range.begin();
+        const RowMajorMap T(&texels_[range.begin() * size_t(rl_)], long(n), rl_);
+        VectorMap(&lc.values[range.begin()], long(n)).noalias() = T * bm;
+    });
+    return lc;
+}
+
+void TexelShader::shade(const LightContraction& light, float u, float v, const Vector3f& view,
+                        float* out, Scratch& s) const {
+    const int C = model_.channels;
+    std::fill(out, out + C, 0.0f);
+    if (light.dark || view.z() <= 0) return;
+    s.a.resize(size_t(rv_));
+    view_table_.lookup(view, s.a.data());
+    const ConstVectorMap a(s.a.data(), rv_);
+    VectorMap o(out, C);
+    const TexelFootprint f = texel_footprint(u, v, model_.width, model_.height);
+    const size_t stride = size_t(C) * size_t(rv_);
+    for (int i = 0; i < 4; ++i) {
+        const RowMajorMap F(&light.values[size_t(f.texel[i]) * stride], C, rv_);
+        o.noalias() += f.weight[i] * (F * a);
+    }
+}
+
+void TexelShader::shade_reference(float u, float v, const Vector3f& view, const Vector3f& light,
+                                  float* out) const {
+    const int C = model_.channels;
+    std::fill(out, out + C, 0.0f);
+    if (view.z() <= 0 || light.z() <= 0) return;
+    const TuckerModel& t = model_.tucker;
+    const std::vector<float> c = synth_.coefficients(Direction(view.x(), view.y(), view.z()),
+                                                     Direction(light.x(), light.y(), light.z()));
+    const float* images = t.pixel_truncated() ? t.U_pixel.data() : t.basis.data();
+    const TexelFootprint f = texel_footprint(u, v, model_.width, model_.height);
+    for (int i = 0; i < 4; ++i)
+        for (int ch = 0; ch < C; ++ch) {
+            const size_t at = size_t(f.texel[i]) * size_t(C) + size_t(ch);
+            float sum = 0;
+            for (size_t k = 0; k < c.size(); ++k) sum += c[k] * images[k * t.pixels + at];
+            out[ch] += f.weight[i] * sum;
+        }
+}
+
+}  // namespace btf
