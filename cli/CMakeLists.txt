@@ -18,3 +18,7 @@ target_include_directories(btf_pipeline PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(btf_pipeline PUBLIC btf_capture btf_fitting btf_rig PkgConfig::OIIO fmt::fmt)
 target_sources(btf PRIVATE pipeline_command.cpp)
 target_link_libraries(btf PRIVATE btf_pipeline)
+# btf animate: shapes ray traced with a TensorTexture (glue in btf_pipeline).
+target_sources(btf_pipeline PRIVATE animate.cpp)
+target_link_libraries(btf_pipeline PUBLIC btf_simulator)
+target_sources(btf PRIVATE animate_command.cpp)

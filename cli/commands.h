@@ -29,6 +29,8 @@ void setup_basis(CLI::App& app, const GlobalOptions& g);
 void setup_eval(CLI::App& app, const GlobalOptions& g);
 /// btf pipeline: the whole chain and the HTML report (cli/pipeline.h).
 void setup_pipeline(CLI::App& app, const GlobalOptions& g);
+/// btf animate: a TensorTexture on a shape, ray traced (cli/animate.h).
+void setup_animate(CLI::App& app, const GlobalOptions& g);
 
 
 }  // namespace btf::cli

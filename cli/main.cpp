@@ -27,6 +27,7 @@ int main(int argc, char** argv) {
     btf::cli::setup_basis(app, global);
     btf::cli::setup_eval(app, global);
     btf::cli::setup_pipeline(app, global);
+    btf::cli::setup_animate(app, global);
 
 
     try {

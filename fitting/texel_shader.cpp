@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/partitioner.h>
 
 #include <Eigen/Dense>
 #include <algorithm>
@@ -137,11 +138,16 @@ TexelShader::LightContraction TexelShader::contract_light(const Vector3f& light)
     const ConstVectorMap bm(b.data(), rl_);
     const size_t rows = texels_.size() / size_t(rl_);  // (texel, channel, r)
     lc.values.resize(rows);
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, rows, 4096), [&](const auto& range) {
-        const size_t n = range.end() - range.begin();
-        const RowMajorMap T(&texels_[range.begin() * size_t(rl_)], long(n), rl_);
-        VectorMap(&lc.values[range.begin()], long(n)).noalias() = T * bm;
-    });
+    // A simple partitioner splits the same way for any thread count: the chunks (and so
+    // the vectorised sums) and the result do not depend on it.
+    tbb::parallel_for(
+        tbb::blocked_range<size_t>(0, rows, 4096),
+        [&](const auto& range) {
+            const size_t n = range.end() - range.begin();
+            const RowMajorMap T(&texels_[range.begin() * size_t(rl_)], long(n), rl_);
+            VectorMap(&lc.values[range.begin()], long(n)).noalias() = T * bm;
+        },
+        tbb::simple_partitioner());
     return lc;
 }
 

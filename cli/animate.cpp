@@ -1,0 +1,232 @@
+#include "cli/animate.h"
+
+#include <fmt/format.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <array>
+#include <charconv>
+#include <chrono>
+#include <cmath>
+#include <numbers>
+
+#include "cli/animation.h"
+#include "core/error.h"
+#include "core/progress.h"
+#include "fitting/synthesis.h"
+#include "fitting/ttex.h"
+
+namespace btf {
+
+using Eigen::Vector3f;
+
+namespace {
+
+constexpr int kRowsPerTask = 4;
+constexpr int kFaces = int(Face::NegZ) + 1;
+
+double seconds_since(std::chrono::steady_clock::time_point t) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+}
+
+Vector3f world_direction(Degrees theta, Degrees phi) {
+    const Direction d = Direction::from_spherical(theta, phi);
+    return Vector3f(float(d.x()), float(d.y()), float(d.z()));
+}
+
+/// The first three channels (a single channel repeated) as 8-bit sRGB.
+std::vector<uint8_t> srgb_rgb(const Image& image, float exposure) {
+    Image rgb(image.width(), image.height(), 3);
+    const int C = image.channels();
+    for (size_t p = 0; p < image.pixel_count(); ++p)
+        for (int c = 0; c < 3; ++c)
+            rgb.data()[p * 3 + size_t(c)] = image.data()[p * size_t(C) + size_t(std::min(c, C - 1))];
+    return to_srgb8(rgb, exposure);
+}
+
+}  // namespace
+
+FrameRenderer::FrameRenderer(const ShapeScene& scene, const TexelShader& shader)
+    : scene_(scene), shader_(shader) {}
+
+Image FrameRenderer::render(const PinholeCamera& camera, const SceneLight& light,
+                            const TraceOptions& trace, ShadeMode mode, FrameTimings* timings) const {
+    validate(camera);
+    const int W = camera.width, H = camera.height, C = shader_.channels();
+    std::vector<TracedPixel> pixels(size_t(W) * size_t(H));
+    FrameTimings t;
+    auto start = std::chrono::steady_clock::now();
+    tbb::parallel_for(tbb::blocked_range<int>(0, H, kRowsPerTask), [&](const auto& rows) {
+        scene_.trace_rows(camera, light, rows.begin(), rows.end(),
+                          &pixels[size_t(rows.begin()) * size_t(W)], trace);
+    });
+    t.trace = seconds_since(start);
+
+    // Under a directional light every pixel of a flat face shares its local light
+    // direction: contract the light mode once for each such face in view.
+    start = std::chrono::steady_clock::now();
+    std::array<const TracedPixel*, kFaces> first{};
+    for (const TracedPixel& p : pixels)
+        if (p.hit) {
+            ++t.hits;
+            if (!first[size_t(p.face)] && p.irradiance > 0) first[size_t(p.face)] = &p;
+        }
+    std::array<std::optional<TexelShader::LightContraction>, kFaces> contracted;
+    if (mode == ShadeMode::Fast && light.directional)
+        for (int f = 0; f < kFaces; ++f)
+            if (first[size_t(f)] && Face(f) != Face::Side)
+                contracted[size_t(f)] = shader_.contract_light(first[size_t(f)]->light);
+    t.contract = seconds_since(start);
+
+    start = std::chrono::steady_clock::now();
+    Image image(W, H, C);
+    tbb::parallel_for(tbb::blocked_range<int>(0, H, kRowsPerTask), [&](const auto& rows) {
+        TexelShader::Scratch scratch;
+        for (int y = rows.begin(); y < rows.end(); ++y)
+            for (int x = 0; x < W; ++x) {
+                const TracedPixel& p = pixels[size_t(y) * size_t(W) + size_t(x)];
+                if (!p.hit || p.irradiance <= 0) continue;
+                float* out = &image.at(x, y, 0);
+                const auto& lc = contracted[size_t(p.face)];
+                if (mode == ShadeMode::Naive)
+                    shader_.shade_reference(p.u, p.v, p.view, p.light, out);
+                else if (lc)
+                    shader_.shade(*lc, p.u, p.v, p.view, out, scratch);
+                else
+                    shader_.shade(p.u, p.v, p.view, p.light, out, scratch);
+                for (int c = 0; c < C; ++c) out[c] *= p.irradiance;
+            }
+    });
+    t.shade = seconds_since(start);
+    if (timings) *timings = t;
+    return image;
+}
+
+PinholeCamera orbit_camera(const ShapeScene& scene, Degrees theta, Degrees phi, double vfov_deg,
+                           int width, int height) {
+    PinholeCamera c;
+    c.width = width;
+    c.height = height;
+    c.vfov_deg = vfov_deg;
+    const double half_v = 0.5 * vfov_deg * std::numbers::pi / 180;
+    const double half_h = std::atan(std::tan(half_v) * width / std::max(height, 1));
+    const double distance = 1.02 * scene.bounding_radius() / std::sin(std::min(half_v, half_h));
+    c.target = Vector3f::Zero();
+    c.eye = world_direction(theta, phi) * float(distance);
+    // Straight down the axis, +z cannot be "up": use the direction towards phi instead.
+    c.up = std::abs(theta.value) < 1e-3 ? world_direction(Degrees(90), phi) : Vector3f(0, 0, 1);
+    return c;
+}
+
+SceneLight orbit_light(const ShapeScene& scene, Degrees theta, Degrees phi, bool point) {
+    SceneLight l;
+    l.direction = world_direction(theta, phi);
+    l.directional = !point;
+    if (point) {
+        const float distance = float(3 * scene.bounding_radius());
+        l.position = l.direction * distance;
+        l.intensity = distance * distance;
+    }
+    return l;
+}
+
+std::pair<int, int> parse_image_size(const std::string& text, const std::string& option) {
+    const size_t x = text.find('x');
+    int v[2] = {0, 0};
+    bool ok = x != std::string::npos;
+    const std::string parts[2] = {text.substr(0, x), ok ? text.substr(x + 1) : ""};
+    for (int i = 0; ok && i < 2; ++i) {
+        const std::string& p = parts[i];
+        auto [end, ec] = std::from_chars(p.data(), p.data() + p.size(), v[i]);
+        ok = !p.empty() && ec == std::errc() && end == p.data() + p.size();
+    }
+    if (!ok) throw InputError(option, fmt::format("'{}' is not WIDTHxHEIGHT", text));
+    if (v[0] < 1 || v[1] < 1 || v[0] > 16384 || v[1] > 16384)
+        throw InputError(option, fmt::format("{}x{} must lie in 1x1 .. 16384x16384", v[0], v[1]));
+    return {v[0], v[1]};
+}
+
+double auto_exposure(const Image& frame) {
+    std::vector<float> peaks;
+    const int C = frame.channels();
+    for (size_t p = 0; p < frame.pixel_count(); ++p) {
+        const float* v = frame.data() + p * size_t(C);
+        const float m = *std::max_element(v, v + C);
+        if (m > 0) peaks.push_back(m);
+    }
+    if (peaks.empty()) return 1;
+    const size_t k = std::min(peaks.size() - 1, size_t(0.99 * double(peaks.size())));
+    std::nth_element(peaks.begin(), peaks.begin() + long(k), peaks.end());
+    return 0.9 / double(peaks[k]);
+}
+
+AnimateResult run_animate(const AnimateOptions& o) {
+    const auto start = std::chrono::steady_clock::now();
+    Shape shape;
+    shape.kind = parse_shape_kind(o.shape, "--shape");
+    shape.capped = !o.open;
+    shape.tiles_per_unit = o.tiles_per_unit;
+    if (shape.kind == ShapeKind::Box) shape.size = 1.5;
+    if (o.frames <= 0)
+        throw InputError("--frames", fmt::format("{} is not a positive frame count", o.frames));
+    if (o.orbit != "camera" && o.orbit != "light" && o.orbit != "both")
+        throw InputError("--orbit", fmt::format("'{}' is not camera, light or both", o.orbit));
+    const auto [width, height] = parse_image_size(o.size, "--size");
+    if (!(o.fov_deg > 0 && o.fov_deg < 179))
+        throw InputError("--fov", fmt::format("{} degrees must lie in (0, 179)", o.fov_deg));
+    if (!(o.tiles_per_unit > 0 && o.tiles_per_unit < 1e6))
+        throw InputError("--tiles", fmt::format("{} must be a positive number below 1e6",
+                                                o.tiles_per_unit));
+    for (const auto& [value, option] : {std::pair{o.camera_theta_deg, "--camera-theta"},
+                                        std::pair{o.light_theta_deg, "--light-theta"}})
+        if (!(value >= 0 && value <= 90))
+            throw InputError(option, fmt::format("{} degrees must lie in [0, 90]", value));
+    if (o.exposure && !(*o.exposure > 0 && std::isfinite(*o.exposure)))
+        throw InputError("--exposure", fmt::format("{} is not a positive number", *o.exposure));
+    if (o.fps < 1 || o.fps > 100)
+        throw InputError("--fps", fmt::format("{} must lie in [1, 100]", o.fps));
+
+    const TensorTexture model = read_ttex(o.model);
+    const ShapeScene scene(shape);
+    const TexelShader shader(model);
+    const FrameRenderer renderer(scene, shader);
+    std::filesystem::create_directories(o.out);
+
+    const bool move_camera = o.orbit != "light", move_light = o.orbit != "camera";
+    AnimateResult result;
+    result.exposure = o.exposure.value_or(1);
+    std::vector<std::vector<uint8_t>> gif_frames;
+    ProgressBar progress("animating", size_t(o.frames), o.quiet);
+    for (int i = 0; i < o.frames; ++i) {
+        const double turn = 360.0 * i / o.frames;
+        const PinholeCamera camera =
+            orbit_camera(scene, Degrees(o.camera_theta_deg),
+                         Degrees(o.camera_phi_deg + (move_camera ? turn : 0)), o.fov_deg, width,
+                         height);
+        const SceneLight light = orbit_light(scene, Degrees(o.light_theta_deg),
+                                             Degrees(o.light_phi_deg + (move_light ? turn : 0)),
+                                             o.point_light);
+        // Shadows only matter where the shape can shadow itself: the open tube's inside.
+        const TraceOptions trace{shape.kind == ShapeKind::Cylinder && o.open, true};
+        const Image frame = renderer.render(camera, light, trace);
+        if (i == 0 && !o.exposure) result.exposure = auto_exposure(frame);
+        std::vector<uint8_t> srgb = srgb_rgb(frame, float(result.exposure));
+        result.frames.push_back(frame_path(o.out / "frame_####.png", i, o.frames));
+        write_png8(result.frames.back(), width, height, 3, srgb);
+        if (o.exr) {
+            result.exr_frames.push_back(frame_path(o.out / "frame_####.exr", i, o.frames));
+            write_image(result.exr_frames.back(), frame,
+                        {{"btf:frame", i}, {"btf:shape", std::string(shape_kind_name(shape.kind))}});
+        }
+        gif_frames.push_back(std::move(srgb));
+        progress.advance();
+    }
+    progress.finish();
+    result.gif = o.out / "animation.gif";
+    write_animated_gif(result.gif, width, height, gif_frames, o.fps);
+    result.seconds = seconds_since(start);
+    return result;
+}
+
+}  // namespace btf

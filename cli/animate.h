@@ -1,0 +1,99 @@
+// `btf animate`: a TensorTexture mapped onto a plane, cylinder or box, ray traced with
+// Embree under a moving camera and/or light. Every pixel gets its own local view and light
+// directions in the surface's tangent frame and the model is evaluated there (TexelShader);
+// frames go to numbered sRGB PNGs (and optionally linear EXRs) plus an animated GIF preview.
+#pragma once
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/image.h"
+#include "fitting/texel_shader.h"
+#include "simulator/shape_scene.h"
+
+namespace btf {
+
+/// How a frame's pixels are evaluated.
+enum class ShadeMode {
+    Fast,        ///< direction tables, texel-major basis, light contracted per flat face
+    FullPerPixel,///< direction tables and texel-major basis, full Rv·Rl contraction per pixel
+    Naive,       ///< per-pixel triangulation weights and the image-major basis (reference)
+};
+
+/// Wall time of one frame's phases (seconds).
+struct FrameTimings {
+    double trace = 0, contract = 0, shade = 0;
+    int hits = 0;
+    double total() const { return trace + contract + shade; }
+};
+
+/// Renders frames of one shape with one model: ray tracing (ShapeScene) then shading
+/// (TexelShader). Thread-safe; parallel over rows with oneTBB; the result does not depend on
+/// the thread count.
+class FrameRenderer {
+  public:
+    /// Keeps references to both, which must outlive the renderer.
+    FrameRenderer(const ShapeScene& scene, const TexelShader& shader);
+
+    /// A linear image (the model's channels) of camera.width × camera.height; pixels that
+    /// miss the shape are 0. Radiance = model value × the light's irradiance there.
+    Image render(const PinholeCamera& camera, const SceneLight& light,
+                 const TraceOptions& trace = {}, ShadeMode mode = ShadeMode::Fast,
+                 FrameTimings* timings = nullptr) const;
+
+  private:
+    const ShapeScene& scene_;
+    const TexelShader& shader_;
+};
+
+/// A camera on a sphere about the shape, looking at its centre with +z up, seen from
+/// `theta` off the shape's axis at azimuth `phi`, far enough that the shape fills the frame.
+PinholeCamera orbit_camera(const ShapeScene& scene, Degrees theta, Degrees phi, double vfov_deg,
+                           int width, int height);
+
+/// A light from direction (theta, phi): directional (irradiance 1), or a point light at
+/// three bounding radii with its intensity set for irradiance 1 at the centre.
+SceneLight orbit_light(const ShapeScene& scene, Degrees theta, Degrees phi, bool point);
+
+/// "WIDTHxHEIGHT", each in [1, 16384]; throws InputError naming `option`.
+std::pair<int, int> parse_image_size(const std::string& text, const std::string& option);
+
+struct AnimateOptions {
+    std::filesystem::path model;
+    std::filesystem::path out = "frames";
+    std::string shape = "plane";  ///< plane | cylinder | box
+    int frames = 36;
+    std::string orbit = "light";  ///< camera | light | both
+    std::string size = "640x480";
+    double fov_deg = 30;
+    double camera_theta_deg = 45, camera_phi_deg = -90;
+    double light_theta_deg = 45, light_phi_deg = -30;
+    double tiles_per_unit = 2;
+    bool open = false;         ///< cylinder without caps (its inside shows, shadowed)
+    bool point_light = false;
+    bool exr = false;          ///< also write linear half-float EXR frames
+    std::optional<double> exposure;  ///< linear scale before sRGB; default: from frame 0
+    int fps = 12;
+    bool quiet = false;
+};
+
+struct AnimateResult {
+    std::vector<std::filesystem::path> frames;  ///< the PNGs
+    std::vector<std::filesystem::path> exr_frames;
+    std::filesystem::path gif;
+    double exposure = 1;
+    double seconds = 0;
+};
+
+/// The exposure that puts the 99th percentile of the brightest channel of the lit pixels
+/// at 0.9 (so highlights keep a little headroom and a mostly dark frame is not blown up
+/// by noise); 1 if nothing is lit.
+double auto_exposure(const Image& frame);
+
+/// Checks every option (throws InputError naming it), reads the model, renders the frames
+/// into options.out (frame_0000.png ..., animation.gif) with a progress bar on stderr.
+AnimateResult run_animate(const AnimateOptions& options);
+
+}  // namespace btf
