@@ -141,6 +141,9 @@ ShapeScene::ShapeScene(const Shape& shape) : shape_(shape) {
     validate(shape_);
     build_mesh();
     scene_ = rtcNewScene(device_.get());
+    // Watertight traversal: without it rays through a shared edge (a quad's diagonal, the
+    // seam between two facets) can slip through and leave holes in the frame.
+    rtcSetSceneFlags(scene_, RTC_SCENE_FLAG_ROBUST);
     RTCGeometry geom = rtcNewGeometry(device_.get(), RTC_GEOMETRY_TYPE_QUAD);
     rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, vertices_.data(),
                                0, 3 * sizeof(float), (vertices_.size() - 1) / 3);
