@@ -19,6 +19,44 @@ using RowMajorMap = Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, Eigen:
 using VectorMap = Eigen::Map<Eigen::VectorXf>;
 using ConstVectorMap = Eigen::Map<const Eigen::VectorXf>;
 
+namespace {
+
+// The per-pixel kernels, compiled twice (AVX2/FMA and the portable baseline) with the
+// CPU's choice made once at load time: the build targets plain x86-64, and these short
+// loops are where a frame's shading time goes. Written as element-wise loops and a dot
+// product with eight explicit partial sums, which the compiler vectorises without being
+// allowed to reassociate floats.
+#define BTF_TEXEL_KERNEL __attribute__((target_clones("arch=haswell", "default")))
+
+/// out[j] = sum_i w[i] · rows[i][j] for j < n: the bilinear blend of four texels' values.
+BTF_TEXEL_KERNEL void blend4(const float* r0, const float* r1, const float* r2, const float* r3,
+                             const float* w, float* out, int n) {
+    const float w0 = w[0], w1 = w[1], w2 = w[2], w3 = w[3];
+    for (int j = 0; j < n; ++j) out[j] = w0 * r0[j] + w1 * r1[j] + w2 * r2[j] + w3 * r3[j];
+}
+
+/// The dots of `rows` consecutive rows of length n with x: out[q] = rows_q · x.
+BTF_TEXEL_KERNEL void dot_rows(const float* m, const float* x, int rows, int n, float* out) {
+    for (int q = 0; q < rows; ++q) {
+        const float* row = m + size_t(q) * size_t(n);
+        float acc[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+        int k = 0;
+        for (; k + 8 <= n; k += 8)
+            for (int j = 0; j < 8; ++j) acc[j] += row[k + j] * x[k + j];
+        float sum = 0;
+        for (; k < n; ++k) sum += row[k] * x[k];
+        out[q] = sum + ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7]));
+    }
+}
+
+/// w[r·nb + s] = a[r] · b[s].
+BTF_TEXEL_KERNEL void outer(const float* a, int na, const float* b, int nb, float* w) {
+    for (int r = 0; r < na; ++r)
+        for (int s = 0; s < nb; ++s) w[r * nb + s] = a[r] * b[s];
+}
+
+}  // namespace
+
 Vector2f hemisphere_to_square(const Vector3f& d) {
     const float s = std::abs(d.x()) + std::abs(d.y()) + std::max(d.z(), 0.0f);
     const float px = d.x() / s, py = d.y() / s;
@@ -60,9 +98,8 @@ void HemisphereTable::lookup(const Vector3f& d, float* out) const {
     const float* r10 = r00 + stride;
     const float* r01 = r00 + size_t(n_) * stride;
     const float* r11 = r01 + stride;
-    const float w00 = (1 - fx) * (1 - fy), w10 = fx * (1 - fy), w01 = (1 - fx) * fy, w11 = fx * fy;
-    for (int c = 0; c < cols_; ++c)
-        out[c] = w00 * r00[c] + w10 * r10[c] + w01 * r01[c] + w11 * r11[c];
+    const float w[4] = {(1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy};
+    blend4(r00, r10, r01, r11, w, out, cols_);
 }
 
 TexelFootprint texel_footprint(float u, float v, int width, int height) {
@@ -115,16 +152,8 @@ void TexelShader::shade(float u, float v, const Vector3f& view, const Vector3f& 
     s.w.resize(size_t(m_));
     view_table_.lookup(view, s.a.data());
     light_table_.lookup(light, s.b.data());
-    for (int r = 0; r < rv_; ++r)
-        for (int q = 0; q < rl_; ++q) s.w[size_t(r * rl_ + q)] = s.a[size_t(r)] * s.b[size_t(q)];
-    const ConstVectorMap w(s.w.data(), m_);
-    VectorMap o(out, C);
-    const TexelFootprint f = texel_footprint(u, v, model_.width, model_.height);
-    const size_t stride = size_t(C) * size_t(m_);
-    for (int i = 0; i < 4; ++i) {
-        const RowMajorMap T(&texels_[size_t(f.texel[i]) * stride], C, m_);
-        o.noalias() += f.weight[i] * (T * w);
-    }
+    outer(s.a.data(), rv_, s.b.data(), rl_, s.w.data());
+    shade_texels(texels_.data(), size_t(m_), u, v, s.w.data(), out, s);
 }
 
 TexelShader::LightContraction TexelShader::contract_light(const Vector3f& light) const {
@@ -158,14 +187,20 @@ void TexelShader::shade(const LightContraction& light, float u, float v, const V
     if (light.dark || view.z() <= 0) return;
     s.a.resize(size_t(rv_));
     view_table_.lookup(view, s.a.data());
-    const ConstVectorMap a(s.a.data(), rv_);
-    VectorMap o(out, C);
+    shade_texels(light.values.data(), size_t(rv_), u, v, s.a.data(), out, s);
+}
+
+void TexelShader::shade_texels(const float* data, size_t length, float u, float v,
+                               const float* x, float* out, Scratch& s) const {
+    // Blend the four texels (all channels' coefficient rows), then one dot per channel.
+    const int C = model_.channels;
+    const size_t stride = size_t(C) * length;
+    s.blend.resize(stride);
     const TexelFootprint f = texel_footprint(u, v, model_.width, model_.height);
-    const size_t stride = size_t(C) * size_t(rv_);
-    for (int i = 0; i < 4; ++i) {
-        const RowMajorMap F(&light.values[size_t(f.texel[i]) * stride], C, rv_);
-        o.noalias() += f.weight[i] * (F * a);
-    }
+    blend4(data + size_t(f.texel[0]) * stride, data + size_t(f.texel[1]) * stride,
+           data + size_t(f.texel[2]) * stride, data + size_t(f.texel[3]) * stride, f.weight,
+           s.blend.data(), int(stride));
+    dot_rows(s.blend.data(), x, C, int(length), out);
 }
 
 void TexelShader::shade_reference(float u, float v, const Vector3f& view, const Vector3f& light,

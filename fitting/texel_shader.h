@@ -62,7 +62,7 @@ class TexelShader {
 
     /// Per-thread working memory for shade().
     struct Scratch {
-        std::vector<float> a, b, w;
+        std::vector<float> a, b, w, blend;
     };
 
     /// The model's value at (u, v) (tiles) for local view and light directions (unit
@@ -88,6 +88,10 @@ class TexelShader {
                          const Eigen::Vector3f& light, float* out) const;
 
   private:
+    /// out[c] = (bilinear blend at (u, v) of data's per-texel rows, `length` per channel) · x.
+    void shade_texels(const float* data, size_t length, float u, float v, const float* x,
+                      float* out, Scratch& s) const;
+
     const TensorTexture& model_;
     Synthesizer synth_;
     HemisphereTable view_table_, light_table_;
