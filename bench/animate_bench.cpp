@@ -100,6 +100,21 @@ int main(int argc, char** argv) {
     std::printf("shader set-up (direction tables %d², texel-major basis): %.1f ms\n",
                 TexelShaderOptions{}.table_size, seconds_since(t0) * 1e3);
 
+    {
+        // The light contraction alone: one streaming pass over the texel-major basis.
+        std::vector<double> wall;
+        const Eigen::Vector3f l = Eigen::Vector3f(0.61f, -0.35f, 0.707f).normalized();
+        for (int i = 0; i < 11; ++i) {
+            const auto t = Clock::now();
+            const auto lc = shader.contract_light(l);
+            if (i > 0) wall.push_back(seconds_since(t));
+        }
+        const double bytes = double(model.pixels()) * model.tucker.view_rank() *
+                             model.tucker.light_rank() * sizeof(float);
+        std::printf("light contraction: median %.1f ms (%.1f GB/s over the %.0f MB basis)\n",
+                    median(wall) * 1e3, bytes / median(wall) * 1e-9, bytes * 1e-6);
+    }
+
     struct Case {
         ShapeKind kind;
         bool point;

@@ -24,7 +24,6 @@ using Eigen::Vector3f;
 namespace {
 
 constexpr int kRowsPerTask = 4;
-constexpr int kFaces = int(Face::NegZ) + 1;
 
 double seconds_since(std::chrono::steady_clock::time_point t) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
@@ -54,7 +53,9 @@ Image FrameRenderer::render(const PinholeCamera& camera, const SceneLight& light
                             const TraceOptions& trace, ShadeMode mode, FrameTimings* timings) const {
     validate(camera);
     const int W = camera.width, H = camera.height, C = shader_.channels();
-    std::vector<TracedPixel> pixels(size_t(W) * size_t(H));
+    std::lock_guard lock(mutex_);
+    std::vector<TracedPixel>& pixels = pixels_;
+    pixels.resize(size_t(W) * size_t(H));
     FrameTimings t;
     auto start = std::chrono::steady_clock::now();
     tbb::parallel_for(tbb::blocked_range<int>(0, H, kRowsPerTask), [&](const auto& rows) {
@@ -66,17 +67,19 @@ Image FrameRenderer::render(const PinholeCamera& camera, const SceneLight& light
     // Under a directional light every pixel of a flat face shares its local light
     // direction: contract the light mode once for each such face in view.
     start = std::chrono::steady_clock::now();
-    std::array<const TracedPixel*, kFaces> first{};
+    std::array<const TracedPixel*, kFaceCount> first{};
     for (const TracedPixel& p : pixels)
         if (p.hit) {
             ++t.hits;
             if (!first[size_t(p.face)] && p.irradiance > 0) first[size_t(p.face)] = &p;
         }
-    std::array<std::optional<TexelShader::LightContraction>, kFaces> contracted;
+    std::array<const TexelShader::LightContraction*, kFaceCount> contracted{};
     if (mode == ShadeMode::Fast && light.directional)
-        for (int f = 0; f < kFaces; ++f)
-            if (first[size_t(f)] && Face(f) != Face::Side)
-                contracted[size_t(f)] = shader_.contract_light(first[size_t(f)]->light);
+        for (int f = 0; f < kFaceCount; ++f)
+            if (first[size_t(f)] && Face(f) != Face::Side) {
+                shader_.contract_light(first[size_t(f)]->light, contractions_[size_t(f)]);
+                contracted[size_t(f)] = &contractions_[size_t(f)];
+            }
     t.contract = seconds_since(start);
 
     start = std::chrono::steady_clock::now();
@@ -88,7 +91,7 @@ Image FrameRenderer::render(const PinholeCamera& camera, const SceneLight& light
                 const TracedPixel& p = pixels[size_t(y) * size_t(W) + size_t(x)];
                 if (!p.hit || p.irradiance <= 0) continue;
                 float* out = &image.at(x, y, 0);
-                const auto& lc = contracted[size_t(p.face)];
+                const TexelShader::LightContraction* lc = contracted[size_t(p.face)];
                 if (mode == ShadeMode::Naive)
                     shader_.shade_reference(p.u, p.v, p.view, p.light, out);
                 else if (lc)

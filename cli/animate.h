@@ -4,7 +4,9 @@
 // frames go to numbered sRGB PNGs (and optionally linear EXRs) plus an animated GIF preview.
 #pragma once
 
+#include <array>
 #include <filesystem>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
@@ -46,6 +48,10 @@ class FrameRenderer {
   private:
     const ShapeScene& scene_;
     const TexelShader& shader_;
+    // Working memory kept between frames (one frame at a time; each is parallel inside).
+    mutable std::mutex mutex_;
+    mutable std::vector<TracedPixel> pixels_;
+    mutable std::array<TexelShader::LightContraction, kFaceCount> contractions_;
 };
 
 /// A camera on a sphere about the shape, looking at its centre with +z up, seen from

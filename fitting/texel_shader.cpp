@@ -5,7 +5,6 @@
 #include <tbb/parallel_for.h>
 #include <tbb/partitioner.h>
 
-#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 
@@ -15,9 +14,6 @@ namespace btf {
 
 using Eigen::Vector2f;
 using Eigen::Vector3f;
-using RowMajorMap = Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>;
-using VectorMap = Eigen::Map<Eigen::VectorXf>;
-using ConstVectorMap = Eigen::Map<const Eigen::VectorXf>;
 
 namespace {
 
@@ -46,6 +42,19 @@ BTF_TEXEL_KERNEL void dot_rows(const float* m, const float* x, int rows, int n, 
         float sum = 0;
         for (; k < n; ++k) sum += row[k] * x[k];
         out[q] = sum + ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7]));
+    }
+}
+
+/// out_i[r] = sum_s b[s] · rows_i[s · na + r] for `count` blocks of nb rows of na values:
+/// the light mode contracted, vectorised along the view factors.
+BTF_TEXEL_KERNEL void contract_blocks(const float* rows, const float* b, int nb, int na,
+                                      size_t count, float* out) {
+    for (size_t i = 0; i < count; ++i) {
+        const float* t = rows + i * size_t(nb) * size_t(na);
+        float* o = out + i * size_t(na);
+        for (int r = 0; r < na; ++r) o[r] = b[0] * t[r];
+        for (int q = 1; q < nb; ++q)
+            for (int r = 0; r < na; ++r) o[r] += b[q] * t[q * na + r];
     }
 }
 
@@ -133,12 +142,15 @@ TexelShader::TexelShader(const TensorTexture& model, const TexelShaderOptions& o
         images = built.data();
     }
     texels_.resize(M * P);
+    const size_t Rv = size_t(rv_), Rl = size_t(rl_);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, texels, 512), [&](const auto& range) {
-        for (size_t k = 0; k < M; ++k) {
-            const float* image = images + k * P;
-            for (size_t x = range.begin(); x < range.end(); ++x)
-                for (size_t c = 0; c < C; ++c) texels_[(x * C + c) * M + k] = image[x * C + c];
-        }
+        for (size_t r = 0; r < Rv; ++r)
+            for (size_t q = 0; q < Rl; ++q) {
+                const float* image = images + (r * Rl + q) * P;  // basis image r·Rl + q
+                const size_t k = q * Rv + r;                     // light-major in a texel
+                for (size_t x = range.begin(); x < range.end(); ++x)
+                    for (size_t c = 0; c < C; ++c) texels_[(x * C + c) * M + k] = image[x * C + c];
+            }
     });
 }
 
@@ -152,32 +164,32 @@ void TexelShader::shade(float u, float v, const Vector3f& view, const Vector3f& 
     s.w.resize(size_t(m_));
     view_table_.lookup(view, s.a.data());
     light_table_.lookup(light, s.b.data());
-    outer(s.a.data(), rv_, s.b.data(), rl_, s.w.data());
+    outer(s.b.data(), rl_, s.a.data(), rv_, s.w.data());  // light-major, as texels_
     shade_texels(texels_.data(), size_t(m_), u, v, s.w.data(), out, s);
 }
 
 TexelShader::LightContraction TexelShader::contract_light(const Vector3f& light) const {
     LightContraction lc;
-    if (light.z() <= 0) {
-        lc.dark = true;
-        return lc;
-    }
+    contract_light(light, lc);
+    return lc;
+}
+
+void TexelShader::contract_light(const Vector3f& light, LightContraction& lc) const {
+    lc.dark = light.z() <= 0;
+    if (lc.dark) return;
     std::vector<float> b(static_cast<size_t>(rl_));
     light_table_.lookup(light, b.data());
-    const ConstVectorMap bm(b.data(), rl_);
-    const size_t rows = texels_.size() / size_t(rl_);  // (texel, channel, r)
-    lc.values.resize(rows);
-    // A simple partitioner splits the same way for any thread count: the chunks (and so
-    // the vectorised sums) and the result do not depend on it.
+    const size_t blocks = texels_.size() / size_t(m_);  // (texel, channel)
+    lc.values.resize(blocks * size_t(rv_));
+    // One streaming pass over the basis, split into fixed chunks (the same for any thread
+    // count, so the result is too).
     tbb::parallel_for(
-        tbb::blocked_range<size_t>(0, rows, 4096),
+        tbb::blocked_range<size_t>(0, blocks, 1024),
         [&](const auto& range) {
-            const size_t n = range.end() - range.begin();
-            const RowMajorMap T(&texels_[range.begin() * size_t(rl_)], long(n), rl_);
-            VectorMap(&lc.values[range.begin()], long(n)).noalias() = T * bm;
+            contract_blocks(&texels_[range.begin() * size_t(m_)], b.data(), rl_, rv_,
+                            range.end() - range.begin(), &lc.values[range.begin() * size_t(rv_)]);
         },
         tbb::simple_partitioner());
-    return lc;
 }
 
 void TexelShader::shade(const LightContraction& light, float u, float v, const Vector3f& view,

@@ -78,6 +78,9 @@ class TexelShader {
         std::vector<float> values;  ///< texel-major: texel, channel, view factor
     };
     LightContraction contract_light(const Eigen::Vector3f& light) const;
+    /// The same into `out`, reusing its memory (fresh pages for every frame cost more
+    /// than the contraction itself).
+    void contract_light(const Eigen::Vector3f& light, LightContraction& out) const;
     void shade(const LightContraction& light, float u, float v, const Eigen::Vector3f& view,
                float* out, Scratch& scratch) const;
 
@@ -96,7 +99,7 @@ class TexelShader {
     Synthesizer synth_;
     HemisphereTable view_table_, light_table_;
     int rv_ = 0, rl_ = 0, m_ = 0;
-    std::vector<float> texels_;  // texel-major: texel, channel, r·Rl + s
+    std::vector<float> texels_;  // texel-major: texel, channel, light factor, view factor
 };
 
 }  // namespace btf

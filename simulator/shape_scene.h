@@ -45,6 +45,7 @@ void validate(const Shape& shape);
 
 /// Faces of a shape: each has its own texture chart and tangent frame.
 enum class Face : uint8_t { Plane, Side, CapTop, CapBottom, PosX, NegX, PosY, NegY, PosZ, NegZ };
+inline constexpr int kFaceCount = int(Face::NegZ) + 1;
 
 /// An orthonormal right-handed frame: tangent = ∂P/∂u direction, bitangent = ∂P/∂v direction,
 /// normal = tangent × bitangent (outward). Local x, y, z of the texture (sample) frame.
