@@ -65,18 +65,25 @@ Image FrameRenderer::render(const PinholeCamera& camera, const SceneLight& light
     t.trace = seconds_since(start);
 
     // Under a directional light every pixel of a flat face shares its local light
-    // direction: contract the light mode once for each such face in view.
+    // direction: contract the light mode once for each such face in view — where it pays.
+    // The contraction reads every texel's Rv·Rl·C values once; shading without it reads
+    // four texels' worth per pixel: it pays once a face has a quarter as many lit pixels
+    // as the texture has texels.
     start = std::chrono::steady_clock::now();
     std::array<const TracedPixel*, kFaceCount> first{};
+    std::array<size_t, kFaceCount> lit{};
     for (const TracedPixel& p : pixels)
         if (p.hit) {
             ++t.hits;
-            if (!first[size_t(p.face)] && p.irradiance > 0) first[size_t(p.face)] = &p;
+            if (p.irradiance <= 0 || p.light.z() <= 0 || p.view.z() <= 0) continue;
+            if (!first[size_t(p.face)]) first[size_t(p.face)] = &p;
+            ++lit[size_t(p.face)];
         }
+    const size_t texels = size_t(shader_.model().width) * size_t(shader_.model().height);
     std::array<const TexelShader::LightContraction*, kFaceCount> contracted{};
     if (mode == ShadeMode::Fast && light.directional)
         for (int f = 0; f < kFaceCount; ++f)
-            if (first[size_t(f)] && Face(f) != Face::Side) {
+            if (first[size_t(f)] && Face(f) != Face::Side && 4 * lit[size_t(f)] >= texels) {
                 shader_.contract_light(first[size_t(f)]->light, contractions_[size_t(f)]);
                 contracted[size_t(f)] = &contractions_[size_t(f)];
             }
@@ -112,13 +119,30 @@ PinholeCamera orbit_camera(const ShapeScene& scene, Degrees theta, Degrees phi, 
     c.width = width;
     c.height = height;
     c.vfov_deg = vfov_deg;
-    const double half_v = 0.5 * vfov_deg * std::numbers::pi / 180;
-    const double half_h = std::atan(std::tan(half_v) * width / std::max(height, 1));
-    const double distance = 1.02 * scene.bounding_radius() / std::sin(std::min(half_v, half_h));
     c.target = Vector3f::Zero();
-    c.eye = world_direction(theta, phi) * float(distance);
+    const Vector3f dir = world_direction(theta, phi);
     // Straight down the axis, +z cannot be "up": use the direction towards phi instead.
     c.up = std::abs(theta.value) < 1e-3 ? world_direction(Degrees(90), phi) : Vector3f(0, 0, 1);
+    const Vector3f f = -dir, r = f.cross(c.up).normalized(), u = r.cross(f);
+    const double ty = std::tan(0.5 * vfov_deg * std::numbers::pi / 180) / 1.05;
+    const double tx = ty * width / height;
+    const Vector3f h = half_extent(scene.shape());
+    auto fits = [&](double distance) {
+        const Vector3f eye = dir * float(distance);
+        for (int k = 0; k < 8; ++k) {
+            const Vector3f corner((k & 1 ? 1 : -1) * h.x(), (k & 2 ? 1 : -1) * h.y(),
+                                  (k & 4 ? 1 : -1) * h.z());
+            const Vector3f q = corner - eye;
+            const double z = q.dot(f);
+            if (z <= 0 || std::abs(q.dot(r)) > tx * z || std::abs(q.dot(u)) > ty * z) return false;
+        }
+        return true;
+    };
+    // The nearest distance that fits (monotone along the ray from the centre): bisection.
+    double lo = 0, hi = 2 * scene.bounding_radius() + 1;
+    while (!fits(hi)) hi *= 2;
+    for (int i = 0; i < 40; ++i) (fits(0.5 * (lo + hi)) ? hi : lo) = 0.5 * (lo + hi);
+    c.eye = dir * float(hi);
     return c;
 }
 
@@ -164,6 +188,15 @@ double auto_exposure(const Image& frame) {
     return 0.9 / double(peaks[k]);
 }
 
+double auto_exposure(const std::vector<Image>& frames) {
+    double e = 0;
+    for (const Image& f : frames) {
+        const double fe = auto_exposure(f);
+        e = e == 0 ? fe : std::min(e, fe);
+    }
+    return e == 0 ? 1 : e;
+}
+
 AnimateResult run_animate(const AnimateOptions& o) {
     const auto start = std::chrono::steady_clock::now();
     Shape shape;
@@ -197,23 +230,34 @@ AnimateResult run_animate(const AnimateOptions& o) {
     std::filesystem::create_directories(o.out);
 
     const bool move_camera = o.orbit != "light", move_light = o.orbit != "camera";
-    AnimateResult result;
-    result.exposure = o.exposure.value_or(1);
-    std::vector<std::vector<uint8_t>> gif_frames;
-    ProgressBar progress("animating", size_t(o.frames), o.quiet);
-    for (int i = 0; i < o.frames; ++i) {
+    auto frame_setup = [&](int i, int w, int h) {
         const double turn = 360.0 * i / o.frames;
         const PinholeCamera camera =
             orbit_camera(scene, Degrees(o.camera_theta_deg),
-                         Degrees(o.camera_phi_deg + (move_camera ? turn : 0)), o.fov_deg, width,
-                         height);
+                         Degrees(o.camera_phi_deg + (move_camera ? turn : 0)), o.fov_deg, w, h);
         const SceneLight light = orbit_light(scene, Degrees(o.light_theta_deg),
                                              Degrees(o.light_phi_deg + (move_light ? turn : 0)),
                                              o.point_light);
-        // Shadows only matter where the shape can shadow itself: the open tube's inside.
-        const TraceOptions trace{shape.kind == ShapeKind::Cylinder && o.open, true};
+        return std::pair{camera, light};
+    };
+    // Shadows only matter where the shape can shadow itself: the open tube's inside.
+    const TraceOptions trace{shape.kind == ShapeKind::Cylinder && o.open, true};
+    AnimateResult result;
+    result.exposure = o.exposure.value_or(1);
+    if (!o.exposure) {
+        std::vector<Image> previews;
+        for (int q = 0; q < 4; ++q) {
+            const auto [camera, light] =
+                frame_setup(q * o.frames / 4, std::max(1, width / 4), std::max(1, height / 4));
+            previews.push_back(renderer.render(camera, light, trace));
+        }
+        result.exposure = auto_exposure(previews);
+    }
+    std::vector<std::vector<uint8_t>> gif_frames;
+    ProgressBar progress("animating", size_t(o.frames), o.quiet);
+    for (int i = 0; i < o.frames; ++i) {
+        const auto [camera, light] = frame_setup(i, width, height);
         const Image frame = renderer.render(camera, light, trace);
-        if (i == 0 && !o.exposure) result.exposure = auto_exposure(frame);
         std::vector<uint8_t> srgb = srgb_rgb(frame, float(result.exposure));
         result.frames.push_back(frame_path(o.out / "frame_####.png", i, o.frames));
         write_png8(result.frames.back(), width, height, 3, srgb);

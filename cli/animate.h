@@ -55,7 +55,8 @@ class FrameRenderer {
 };
 
 /// A camera on a sphere about the shape, looking at its centre with +z up, seen from
-/// `theta` off the shape's axis at azimuth `phi`, far enough that the shape fills the frame.
+/// `theta` off the shape's axis at azimuth `phi`, at the distance where the shape's bounding
+/// box just fits the frame (5 % margin).
 PinholeCamera orbit_camera(const ShapeScene& scene, Degrees theta, Degrees phi, double vfov_deg,
                            int width, int height);
 
@@ -74,13 +75,15 @@ struct AnimateOptions {
     std::string orbit = "light";  ///< camera | light | both
     std::string size = "640x480";
     double fov_deg = 30;
-    double camera_theta_deg = 45, camera_phi_deg = -90;
-    double light_theta_deg = 45, light_phi_deg = -30;
+    double camera_theta_deg = 45, camera_phi_deg = -65;
+    double light_theta_deg = 45, light_phi_deg = -20;
     double tiles_per_unit = 2;
     bool open = false;         ///< cylinder without caps (its inside shows, shadowed)
     bool point_light = false;
     bool exr = false;          ///< also write linear half-float EXR frames
-    std::optional<double> exposure;  ///< linear scale before sRGB; default: from frame 0
+    /// Linear scale before sRGB; default: auto_exposure of four quarter-size previews spread
+    /// over the orbit.
+    std::optional<double> exposure;
     int fps = 12;
     bool quiet = false;
 };
@@ -97,6 +100,9 @@ struct AnimateResult {
 /// at 0.9 (so highlights keep a little headroom and a mostly dark frame is not blown up
 /// by noise); 1 if nothing is lit.
 double auto_exposure(const Image& frame);
+/// The smallest auto_exposure of several frames: one exposure for a whole sequence, set by
+/// its brightest frame, so the sequence does not flicker and no frame is blown out.
+double auto_exposure(const std::vector<Image>& frames);
 
 /// Checks every option (throws InputError naming it), reads the model, renders the frames
 /// into options.out (frame_0000.png ..., animation.gif) with a progress bar on stderr.

@@ -76,6 +76,16 @@ void validate(const Shape& s) {
         throw InputError("cylinder segments", fmt::format("{} must lie in [3, 2^20]", s.segments));
 }
 
+Vector3f half_extent(const Shape& s) {
+    const float h = float(0.5 * s.size), r = float(s.radius);
+    switch (s.kind) {
+        case ShapeKind::Plane: return {h, h, 0};
+        case ShapeKind::Cylinder: return {r, r, h};
+        case ShapeKind::Box: return {h, h, h};
+    }
+    return {h, h, h};
+}
+
 int cylinder_tiles_around(const Shape& s) {
     return std::max(1, int(std::lround(kTwoPi * s.radius * s.tiles_per_unit)));
 }

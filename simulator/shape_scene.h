@@ -68,6 +68,9 @@ struct SurfacePoint {
 /// Pure: the cylinder side uses p's azimuth about the axis, the flat faces p's coordinates.
 SurfacePoint surface_point(const Shape& shape, Face face, const Eigen::Vector3f& p);
 
+/// Half the edges of the shape's axis-aligned bounding box (centred on the origin).
+Eigen::Vector3f half_extent(const Shape& shape);
+
 /// Texture tiles around the cylinder: a whole number so the texture wraps seamlessly.
 int cylinder_tiles_around(const Shape& shape);
 
