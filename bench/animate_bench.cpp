@@ -61,14 +61,14 @@ struct Measured {
 };
 
 Measured measure(const FrameRenderer& r, const PinholeCamera& cam, const SceneLight& light,
-                 ShadeMode mode, int reps) {
+                 ShadeMode mode, int reps, const TraceOptions& trace_options = {}) {
     std::vector<double> wall, cpu, trace, contract, shade;
     Measured m;
     for (int i = 0; i < reps + 1; ++i) {
         FrameTimings t;
         const auto t0 = Clock::now();
         const double c0 = cpu_seconds();
-        r.render(cam, light, {}, mode, &t);
+        r.render(cam, light, trace_options, mode, &t);
         if (i == 0) continue;  // warm-up
         wall.push_back(seconds_since(t0));
         cpu.push_back(cpu_seconds() - c0);
@@ -147,6 +147,9 @@ int main(int argc, char** argv) {
         line("fast", fast);
         line("full Rv*Rl per pixel", full);
         line("naive (baseline)", naive);
+        const Measured singles = measure(r, cam, light, ShadeMode::Fast, reps, {false, false});
+        std::printf("  tracing: packets of 8 (rtcIntersect8) %.1f ms, single rays %.1f ms = %.2fx\n",
+                    fast.trace * 1e3, singles.trace * 1e3, singles.trace / fast.trace);
         std::printf("  shading ns/hit pixel: fast %.0f, full %.0f, naive %.0f; tracing %.0f ns/ray\n",
                     fast.shade * 1e9 / fast.hits, full.shade * 1e9 / full.hits,
                     naive.shade * 1e9 / naive.hits, fast.trace * 1e9 / (640 * 480));

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 #include <tbb/blocked_range.h>
+#include <tbb/blocked_range2d.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -24,6 +25,7 @@ using Eigen::Vector3f;
 namespace {
 
 constexpr int kRowsPerTask = 4;
+constexpr int kShadeTile = 16;
 
 double seconds_since(std::chrono::steady_clock::time_point t) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
@@ -91,10 +93,12 @@ Image FrameRenderer::render(const PinholeCamera& camera, const SceneLight& light
 
     start = std::chrono::steady_clock::now();
     Image image(W, H, C);
-    tbb::parallel_for(tbb::blocked_range<int>(0, H, kRowsPerTask), [&](const auto& rows) {
+    // Shaded in small square tiles: neighbouring pixels share texels, and a tile's texels
+    // stay in cache where a full row's would not.
+    tbb::parallel_for(tbb::blocked_range2d<int>(0, H, kShadeTile, 0, W, kShadeTile), [&](const auto& tile) {
         TexelShader::Scratch scratch;
-        for (int y = rows.begin(); y < rows.end(); ++y)
-            for (int x = 0; x < W; ++x) {
+        for (int y = tile.rows().begin(); y < tile.rows().end(); ++y)
+            for (int x = tile.cols().begin(); x < tile.cols().end(); ++x) {
                 const TracedPixel& p = pixels[size_t(y) * size_t(W) + size_t(x)];
                 if (!p.hit || p.irradiance <= 0) continue;
                 float* out = &image.at(x, y, 0);
