@@ -21,10 +21,7 @@
 #include "simulator/surface.h"
 
 using namespace btf;
-using btf::bench::Clock;
-using btf::bench::cpu_seconds;
-using btf::bench::median;
-using btf::bench::seconds_since;
+using namespace btf::bench;
 
 namespace {
 

@@ -13,17 +13,19 @@ using Eigen::Vector3f;
 
 namespace {
 
+/// Rings of directions: (theta in degrees, count) each, azimuths evenly spaced from 0.
+std::vector<Direction> rings(std::initializer_list<std::pair<double, int>> list) {
+    std::vector<Direction> out;
+    for (const auto& [theta, count] : list)
+        for (int i = 0; i < count; ++i)
+            out.push_back(Direction::from_spherical(Degrees(theta), Degrees(360.0 * i / count)));
+    return out;
+}
+
 // 15 views × 6 lights over an 8 × 6 RGB texture whose texels all differ.
 TensorTexture small_model(int pixel_rank) {
-    std::vector<Direction> views, lights;
-    views.push_back(Direction::from_spherical(Degrees(0), Degrees(0)));
-    for (int i = 0; i < 6; ++i)
-        views.push_back(Direction::from_spherical(Degrees(30), Degrees(60.0 * i)));
-    for (int i = 0; i < 8; ++i)
-        views.push_back(Direction::from_spherical(Degrees(60), Degrees(45.0 * i)));
-    lights.push_back(Direction::from_spherical(Degrees(0), Degrees(0)));
-    for (int i = 0; i < 5; ++i)
-        lights.push_back(Direction::from_spherical(Degrees(45), Degrees(72.0 * i)));
+    const std::vector<Direction> views = rings({{0, 1}, {30, 6}, {60, 8}});
+    const std::vector<Direction> lights = rings({{0, 1}, {45, 5}});
     const int V = int(views.size()), L = int(lights.size());
     DataTensor D(V, L, 8, 6, 3, 64);
     for (int v = 0; v < V; ++v)
