@@ -48,8 +48,27 @@ std::vector<uint8_t> srgb_rgb(const Image& image, float exposure) {
 
 }  // namespace
 
-FrameRenderer::FrameRenderer(const ShapeScene& scene, const TexelShader& shader)
-    : scene_(scene), shader_(shader) {}
+FrameRenderer::FrameRenderer(const ShapeScene& scene, const TexelShader& shader, bool mipmaps)
+    : scene_(scene), shader_(shader), mipmaps_(mipmaps) {}
+
+float texture_lod(const TracedPixel* pixels, int width, int height, int x, int y, int tex_width,
+                  int tex_height) {
+    const TracedPixel& p = pixels[size_t(y) * size_t(width) + size_t(x)];
+    float longest = 0;
+    auto step = [&](int nx, int ny) {
+        if (nx < 0 || ny < 0 || nx >= width || ny >= height) return false;
+        const TracedPixel& q = pixels[size_t(ny) * size_t(width) + size_t(nx)];
+        if (!q.hit || q.face != p.face) return false;
+        float du = q.u - p.u, dv = q.v - p.v;
+        du -= std::round(du);  // the texture repeats: a whole tile is no step (the seam)
+        dv -= std::round(dv);
+        longest = std::max(longest, std::hypot(du * float(tex_width), dv * float(tex_height)));
+        return true;
+    };
+    if (!step(x + 1, y)) step(x - 1, y);
+    if (!step(x, y + 1)) step(x, y - 1);
+    return longest > 0 ? std::log2(longest) : 0.0f;
+}
 
 Image FrameRenderer::render(const PinholeCamera& camera, const SceneLight& light,
                             const TraceOptions& trace, ShadeMode mode, FrameTimings* timings) const {
@@ -81,7 +100,8 @@ Image FrameRenderer::render(const PinholeCamera& camera, const SceneLight& light
             if (!first[size_t(p.face)]) first[size_t(p.face)] = &p;
             ++lit[size_t(p.face)];
         }
-    const size_t texels = size_t(shader_.model().width) * size_t(shader_.model().height);
+    const int tex_w = shader_.model().width, tex_h = shader_.model().height;
+    const size_t texels = size_t(tex_w) * size_t(tex_h);
     std::array<const TexelShader::LightContraction*, kFaceCount> contracted{};
     if (mode == ShadeMode::Fast && light.directional)
         for (int f = 0; f < kFaceCount; ++f)
@@ -103,12 +123,14 @@ Image FrameRenderer::render(const PinholeCamera& camera, const SceneLight& light
                 if (!p.hit || p.irradiance <= 0) continue;
                 float* out = &image.at(x, y, 0);
                 const TexelShader::LightContraction* lc = contracted[size_t(p.face)];
+                const float lod =
+                    mipmaps_ ? texture_lod(pixels.data(), W, H, x, y, tex_w, tex_h) : 0.0f;
                 if (mode == ShadeMode::Naive)
                     shader_.shade_reference(p.u, p.v, p.view, p.light, out);
                 else if (lc)
-                    shader_.shade(*lc, p.u, p.v, p.view, out, scratch);
+                    shader_.shade(*lc, p.u, p.v, p.view, out, scratch, lod);
                 else
-                    shader_.shade(p.u, p.v, p.view, p.light, out, scratch);
+                    shader_.shade(p.u, p.v, p.view, p.light, out, scratch, lod);
                 for (int c = 0; c < C; ++c) out[c] *= p.irradiance;
             }
     });

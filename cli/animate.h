@@ -36,8 +36,9 @@ struct FrameTimings {
 /// the thread count.
 class FrameRenderer {
   public:
-    /// Keeps references to both, which must outlive the renderer.
-    FrameRenderer(const ShapeScene& scene, const TexelShader& shader);
+    /// Keeps references to both, which must outlive the renderer. Without mipmaps every
+    /// lookup reads the full-resolution texture (minified frames alias).
+    FrameRenderer(const ShapeScene& scene, const TexelShader& shader, bool mipmaps = true);
 
     /// A linear image (the model's channels) of camera.width × camera.height; pixels that
     /// miss the shape are 0. Radiance = model value × the light's irradiance there.
@@ -48,11 +49,19 @@ class FrameRenderer {
   private:
     const ShapeScene& scene_;
     const TexelShader& shader_;
+    bool mipmaps_ = true;
     // Working memory kept between frames (one frame at a time; each is parallel inside).
     mutable std::mutex mutex_;
     mutable std::vector<TracedPixel> pixels_;
     mutable std::array<TexelShader::LightContraction, kFaceCount> contractions_;
 };
+
+/// log2 of the footprint of pixel (x, y) of a traced frame (width × height) in texels of
+/// a tex_width × tex_height texture: the longer of its uv steps to the horizontal and the
+/// vertical neighbour on the same face (a step across the cylinder's seam taken modulo one
+/// tile); 0 where it has no such neighbour.
+float texture_lod(const TracedPixel* pixels, int width, int height, int x, int y, int tex_width,
+                  int tex_height);
 
 /// A camera on a sphere about the shape, looking at its centre with +z up, seen from
 /// `theta` off the shape's axis at azimuth `phi`, at the distance where the shape's bounding

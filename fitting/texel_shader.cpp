@@ -141,7 +141,16 @@ TexelShader::TexelShader(const TensorTexture& model, const TexelShaderOptions& o
         tbb::parallel_for(0, m_, [&](int k) { t.basis_image(k, built.data() + size_t(k) * P); });
         images = built.data();
     }
-    texels_.resize(M * P);
+    // The pyramid's sizes: halving (at least 1) down to a single texel.
+    levels_.push_back({model.width, model.height, 0});
+    while (levels_.back().width > 1 || levels_.back().height > 1) {
+        const MipLevel& l = levels_.back();
+        levels_.push_back({std::max(1, l.width / 2), std::max(1, l.height / 2),
+                           l.first + size_t(l.width) * size_t(l.height)});
+    }
+    const MipLevel& last = levels_.back();
+    const size_t block = C * M;  // floats per texel
+    texels_.resize((last.first + size_t(last.width) * size_t(last.height)) * block);
     const size_t Rv = size_t(rv_), Rl = size_t(rl_);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, texels, 512), [&](const auto& range) {
         for (size_t r = 0; r < Rv; ++r)
@@ -152,10 +161,25 @@ TexelShader::TexelShader(const TensorTexture& model, const TexelShaderOptions& o
                     for (size_t c = 0; c < C; ++c) texels_[(x * C + c) * M + k] = image[x * C + c];
             }
     });
+    for (size_t l = 1; l < levels_.size(); ++l) {
+        const MipLevel &fine = levels_[l - 1], &coarse = levels_[l];
+        tbb::parallel_for(0, coarse.height, [&](int y) {
+            for (int x = 0; x < coarse.width; ++x) {
+                float* out = &texels_[(coarse.first + size_t(y) * size_t(coarse.width) + size_t(x)) * block];
+                const float* in[4];
+                for (int k = 0; k < 4; ++k) {
+                    const int fx = (2 * x + (k & 1)) % fine.width, fy = (2 * y + (k >> 1)) % fine.height;
+                    in[k] = &texels_[(fine.first + size_t(fy) * size_t(fine.width) + size_t(fx)) * block];
+                }
+                const float quarter[4] = {0.25f, 0.25f, 0.25f, 0.25f};
+                blend4(in[0], in[1], in[2], in[3], quarter, out, int(block));
+            }
+        });
+    }
 }
 
 void TexelShader::shade(float u, float v, const Vector3f& view, const Vector3f& light, float* out,
-                        Scratch& s) const {
+                        Scratch& s, float lod) const {
     const int C = model_.channels;
     std::fill(out, out + C, 0.0f);
     if (view.z() <= 0 || light.z() <= 0) return;
@@ -165,7 +189,7 @@ void TexelShader::shade(float u, float v, const Vector3f& view, const Vector3f& 
     view_table_.lookup(view, s.a.data());
     light_table_.lookup(light, s.b.data());
     outer(s.b.data(), rl_, s.a.data(), rv_, s.w.data());  // light-major, as texels_
-    shade_texels(texels_.data(), size_t(m_), u, v, s.w.data(), out, s);
+    shade_texels(texels_.data(), size_t(m_), u, v, lod, s.w.data(), out, s);
 }
 
 TexelShader::LightContraction TexelShader::contract_light(const Vector3f& light) const {
@@ -193,24 +217,27 @@ void TexelShader::contract_light(const Vector3f& light, LightContraction& lc) co
 }
 
 void TexelShader::shade(const LightContraction& light, float u, float v, const Vector3f& view,
-                        float* out, Scratch& s) const {
+                        float* out, Scratch& s, float lod) const {
     const int C = model_.channels;
     std::fill(out, out + C, 0.0f);
     if (light.dark || view.z() <= 0) return;
     s.a.resize(size_t(rv_));
     view_table_.lookup(view, s.a.data());
-    shade_texels(light.values.data(), size_t(rv_), u, v, s.a.data(), out, s);
+    shade_texels(light.values.data(), size_t(rv_), u, v, lod, s.a.data(), out, s);
 }
 
-void TexelShader::shade_texels(const float* data, size_t length, float u, float v,
+void TexelShader::shade_texels(const float* data, size_t length, float u, float v, float lod,
                                const float* x, float* out, Scratch& s) const {
     // Blend the four texels (all channels' coefficient rows), then one dot per channel.
     const int C = model_.channels;
     const size_t stride = size_t(C) * length;
     s.blend.resize(stride);
-    const TexelFootprint f = texel_footprint(u, v, model_.width, model_.height);
-    blend4(data + size_t(f.texel[0]) * stride, data + size_t(f.texel[1]) * stride,
-           data + size_t(f.texel[2]) * stride, data + size_t(f.texel[3]) * stride, f.weight,
+    const int level = lod < 0.5f ? 0 : std::min(int(lod + 0.5f), int(levels_.size()) - 1);
+    const MipLevel& l = levels_[size_t(level)];
+    const TexelFootprint f = texel_footprint(u, v, l.width, l.height);
+    const float* base = data + l.first * stride;
+    blend4(base + size_t(f.texel[0]) * stride, base + size_t(f.texel[1]) * stride,
+           base + size_t(f.texel[2]) * stride, base + size_t(f.texel[3]) * stride, f.weight,
            s.blend.data(), int(stride));
     dot_rows(s.blend.data(), x, C, int(length), out);
 }

@@ -3,8 +3,11 @@
 // own directions. What does not change per pixel is precomputed: the interpolated view and
 // light coefficient rows on a table over the hemisphere (an octahedral map, bilinearly
 // looked up), and the basis re-laid texel-major so one texel's coefficients for all channels
-// are contiguous. When every pixel shares the local light direction, the light mode is
-// contracted once per frame (contract_light). Texture lookups wrap and filter bilinearly.
+// are contiguous, with a mipmap pyramid of it (2 × 2 box filtered: the model is linear in
+// the basis, so filtering the basis filters every image it makes). When every pixel shares
+// the local light direction, the light mode is contracted once per frame (contract_light).
+// Texture lookups wrap and filter bilinearly within the mip level nearest the pixel's
+// footprint.
 #pragma once
 
 #include <Eigen/Core>
@@ -65,11 +68,15 @@ class TexelShader {
         std::vector<float> a, b, w, blend;
     };
 
+    /// Mip levels: level 0 is the model's texture, each next one half its size.
+    int levels() const { return int(levels_.size()); }
+
     /// The model's value at (u, v) (tiles) for local view and light directions (unit
-    /// vectors in the texture frame), channels() values into out. Either direction at or
-    /// below the horizon gives black.
+    /// vectors in the texture frame), channels() values into out, looked up in the mip
+    /// level nearest `lod` = log2(pixel footprint in level-0 texels). Either direction at
+    /// or below the horizon gives black.
     void shade(float u, float v, const Eigen::Vector3f& view, const Eigen::Vector3f& light,
-               float* out, Scratch& scratch) const;
+               float* out, Scratch& scratch, float lod = 0) const;
 
     /// The light mode contracted for one local light direction: per texel, Rv values per
     /// channel. Costs one pass over the basis; then shade(LightContraction) is Rl× cheaper.
@@ -82,24 +89,31 @@ class TexelShader {
     /// than the contraction itself).
     void contract_light(const Eigen::Vector3f& light, LightContraction& out) const;
     void shade(const LightContraction& light, float u, float v, const Eigen::Vector3f& view,
-               float* out, Scratch& scratch) const;
+               float* out, Scratch& scratch, float lod = 0) const;
 
-    /// The same value computed the naive way, as a reference: barycentric weights found in
-    /// the triangulations for this pixel, coefficients as Synthesizer makes them, and the
-    /// basis read image-major (one basis image after another).
+    /// The same value computed the naive way (level 0), as a reference: barycentric weights
+    /// found in the triangulations for this pixel, coefficients as Synthesizer makes them,
+    /// and the basis read image-major (one basis image after another).
     void shade_reference(float u, float v, const Eigen::Vector3f& view,
                          const Eigen::Vector3f& light, float* out) const;
 
   private:
-    /// out[c] = (bilinear blend at (u, v) of data's per-texel rows, `length` per channel) · x.
-    void shade_texels(const float* data, size_t length, float u, float v, const float* x,
-                      float* out, Scratch& s) const;
+    struct MipLevel {
+        int width, height;
+        size_t first;  ///< index of its texel (0, 0) in the concatenated levels
+    };
+    /// out[c] = (bilinear blend at (u, v) in the level nearest lod of data's per-texel rows,
+    /// `length` per channel) · x.
+    void shade_texels(const float* data, size_t length, float u, float v, float lod,
+                      const float* x, float* out, Scratch& s) const;
 
     const TensorTexture& model_;
     Synthesizer synth_;
     HemisphereTable view_table_, light_table_;
     int rv_ = 0, rl_ = 0, m_ = 0;
-    std::vector<float> texels_;  // texel-major: texel, channel, light factor, view factor
+    std::vector<MipLevel> levels_;
+    // Texel-major, all levels one after another: texel, channel, light factor, view factor.
+    std::vector<float> texels_;
 };
 
 }  // namespace btf

@@ -123,7 +123,7 @@ TEST_CASE("TexelShader reproduces the model at sampled directions and texel cent
     }
 }
 
-TEST_CASE("TexelShader: fast = naive between samples; light contraction = full contraction") {
+TEST_CASE("TexelShader: fast = naive between samples, and the light contraction = the full one") {
     const TensorTexture m = small_model(0);
     const TexelShader shader(m);
     TexelShader::Scratch s;
@@ -174,4 +174,44 @@ TEST_CASE("TexelShader: directions at or below the horizon give black") {
     CHECK(out[0] == 0);
     shader.shade(0.3f, 0.3f, up, Vector3f(0.1f, 0, 1).normalized(), out, s);
     CHECK(out[0] > 0);  // and not black just above it
+}
+
+TEST_CASE("TexelShader mipmaps: each level is the 2 x 2 average of the one below") {
+    const TensorTexture m = small_model(0);  // 8 × 6 → 4 × 3 → 2 × 1 → 1 × 1
+    const TexelShader shader(m);
+    REQUIRE(shader.levels() == 4);
+    TexelShader::Scratch s;
+    const Vector3f view = Vector3f(0.2f, -0.3f, 0.9f).normalized();
+    const Vector3f light = Vector3f(-0.4f, 0.1f, 0.8f).normalized();
+    const TexelShader::LightContraction lc = shader.contract_light(light);
+    for (int y = 0; y < 3; ++y)
+        for (int x = 0; x < 4; ++x) {
+            // Level-1 texel (x, y) covers level-0 texels 2x, 2x+1 × 2y, 2y+1.
+            float want[3] = {0, 0, 0}, got[3], got_lc[3], fine[3];
+            for (int k = 0; k < 4; ++k) {
+                const Vector2f c = texel_centre(2 * x + (k & 1), 2 * y + (k >> 1), 8, 6);
+                shader.shade(c.x(), c.y(), view, light, fine, s, 0.0f);
+                for (int ch = 0; ch < 3; ++ch) want[ch] += 0.25f * fine[ch];
+            }
+            const Vector2f c1 = texel_centre(x, y, 4, 3);
+            shader.shade(c1.x(), c1.y(), view, light, got, s, 1.0f);
+            shader.shade(lc, c1.x(), c1.y(), view, got_lc, s, 1.2f);  // nearest level: 1
+            for (int ch = 0; ch < 3; ++ch) {
+                CHECK(got[ch] == Approx(want[ch]).margin(1e-5));
+                CHECK(got_lc[ch] == Approx(want[ch]).margin(1e-5));
+            }
+            shader.shade(c1.x(), c1.y(), view, light, got, s, 0.4f);  // still level 0
+            shader.shade(c1.x(), c1.y(), view, light, fine, s, 0.0f);
+            CHECK(got[0] == fine[0]);
+        }
+    // The coarsest level is the texture's mean (8 and 6 halve evenly down to 2 × 1).
+    float mean[3] = {0, 0, 0}, top[3], v[3];
+    for (int y = 0; y < 6; ++y)
+        for (int x = 0; x < 8; ++x) {
+            const Vector2f c = texel_centre(x, y, 8, 6);
+            shader.shade(c.x(), c.y(), view, light, v, s, 0.0f);
+            for (int ch = 0; ch < 3; ++ch) mean[ch] += v[ch] / 48;
+        }
+    shader.shade(0.37f, 0.81f, view, light, top, s, 10.0f);
+    for (int ch = 0; ch < 3; ++ch) CHECK(top[ch] == Approx(mean[ch]).margin(1e-5));
 }

@@ -258,7 +258,7 @@ TEST_CASE("Below the horizon: a plane lit from beneath or seen from beneath is b
     CHECK(image_peak(from_below) == 0);
 }
 
-TEST_CASE("Shading modes agree; frames are identical run to run and on 1 or 2 threads") {
+TEST_CASE("Shading modes agree, and frames are identical run to run and on 1 or 2 threads") {
     const Fixture f = make_fixture({12, 8, 0});
     const TexelShader shader(f.model);
     for (ShapeKind kind : {ShapeKind::Box, ShapeKind::Cylinder}) {
@@ -266,7 +266,7 @@ TEST_CASE("Shading modes agree; frames are identical run to run and on 1 or 2 th
         s.kind = kind;
         s.tiles_per_unit = 2;
         const ShapeScene scene(s);
-        const FrameRenderer r(scene, shader);
+        const FrameRenderer r(scene, shader, false);  // the naive evaluation has no mipmaps
         const PinholeCamera cam = orbit_camera(scene, Degrees(50), Degrees(-70), 30, 64, 48);
         for (bool point : {false, true}) {
             INFO(shape_kind_name(kind) << (point ? " point light" : " directional light"));
@@ -292,6 +292,55 @@ TEST_CASE("Shading modes agree; frames are identical run to run and on 1 or 2 th
     }
 }
 
+TEST_CASE("texture_lod: the footprint in texels, across the seam, at the frame's edge") {
+    // A 3 × 2 frame on a 32 × 16 texture: u steps 1/16 tile per pixel (2 texels), v steps
+    // 1/8 tile per row (2 texels); the last column wraps across a seam (u from 2.9375 to 0).
+    std::vector<TracedPixel> px(6);
+    for (int y = 0; y < 2; ++y)
+        for (int x = 0; x < 3; ++x) {
+            TracedPixel& p = px[size_t(y * 3 + x)];
+            p.hit = true;
+            p.face = Face::Side;
+            p.u = x == 2 ? 0.0f : 2.875f + 0.0625f * float(x);
+            p.v = 0.5f - 0.125f * float(y);
+        }
+    for (int y = 0; y < 2; ++y)
+        for (int x = 0; x < 3; ++x)
+            CHECK(texture_lod(px.data(), 3, 2, x, y, 32, 16) == Approx(1.0f).margin(1e-4));
+    px[1].face = Face::CapTop;  // no neighbour on its own face: no footprint
+    px[4].hit = false;
+    CHECK(texture_lod(px.data(), 3, 2, 1, 0, 32, 16) == 0.0f);
+}
+
+TEST_CASE("Mipmaps: a minified plane is closer to a supersampled render than without them") {
+    const Fixture f = make_fixture({12, 8, 0});
+    const TexelShader shader(f.model);
+    Shape s;
+    s.size = 8;
+    s.tiles_per_unit = 2;  // 16 × 16 tiles of 32² texels on the plane
+    const ShapeScene scene(s);
+    SceneLight sun;
+    sun.direction = vec(f.lights[2]);
+    const PinholeCamera small = orbit_camera(scene, Degrees(30), Degrees(-60), 30, 48, 36);
+    PinholeCamera big = small;  // 4 × 4 samples per pixel of `small`
+    big.width *= 4;
+    big.height *= 4;
+    const Image mip = FrameRenderer(scene, shader, true).render(small, sun);
+    const Image plain = FrameRenderer(scene, shader, false).render(small, sun);
+    const Image fine = FrameRenderer(scene, shader, false).render(big, sun);
+    double e_mip = 0, e_plain = 0;
+    for (int y = 0; y < small.height; ++y)
+        for (int x = 0; x < small.width; ++x)
+            for (int c = 0; c < 3; ++c) {
+                double ref = 0;
+                for (int k = 0; k < 16; ++k) ref += fine.at(4 * x + k % 4, 4 * y + k / 4, c) / 16;
+                e_mip += std::pow(mip.at(x, y, c) - ref, 2);
+                e_plain += std::pow(plain.at(x, y, c) - ref, 2);
+            }
+    INFO("squared error with mipmaps " << e_mip << ", without " << e_plain);
+    CHECK(e_mip < 0.7 * e_plain);
+}
+
 TEST_CASE("auto_exposure puts the 99th percentile of the lit pixels at 0.9") {
     Image img(100, 2, 3);
     for (int x = 0; x < 100; ++x) img.at(x, 0, 1) = float(x + 1);  // row 1 stays black
@@ -299,7 +348,7 @@ TEST_CASE("auto_exposure puts the 99th percentile of the lit pixels at 0.9") {
     CHECK(auto_exposure(Image(4, 4, 3)) == 1);
 }
 
-TEST_CASE("btf animate writes numbered frames and an animated GIF; bad input exits 2") {
+TEST_CASE("btf animate writes numbered frames and an animated GIF, and bad input exits 2") {
     fs::create_directories(kRoot);
     const Fixture f = make_fixture({8, 6, 0});
     const fs::path model = kRoot / "model.ttex";
