@@ -1,11 +1,13 @@
 // animate_bench: `btf animate` frames per second at 640×480 on 2 threads for the plane, the
 // cylinder and the box (the command's default camera and light), with a TensorTexture of
 // ranks (12, 8) fitted to simulated coins captures at 256² RGB on the default 37 × 21
-// sampling. Per shape: the fast path (direction tables, texel-major basis, the light
-// contracted once per flat face under the directional light), the full per-pixel Rv·Rl
-// contraction, and the naive baseline measured on the same frame (barycentric weights found
-// in the triangulations per pixel, the basis read image-major), with the ratios; and the
-// split between tracing, contraction and shading. Medians of repeated frames.
+// sampling. Per shape: the fast path (direction tables, texel-major mipmapped basis, the
+// light contracted once per flat face with enough lit pixels under a directional light), the
+// full per-pixel Rv·Rl contraction with and without mipmaps, and the naive baseline measured
+// on the same frame (barycentric weights found in the triangulations per pixel, the basis
+// read image-major at full resolution), with the ratios (wall and CPU time: the machine is
+// shared); the split between tracing, contraction and shading; packets against single rays.
+// Medians of repeated frames.
 #include <fmt/format.h>
 #include <tbb/global_control.h>
 
@@ -132,6 +134,10 @@ int main(int argc, char** argv) {
                                              Degrees(defaults.light_phi_deg), c.point);
         const Measured fast = measure(r, cam, light, ShadeMode::Fast, reps);
         const Measured full = measure(r, cam, light, ShadeMode::FullPerPixel, reps);
+        // The same without mipmaps: every lookup at full resolution, as the naive baseline
+        // reads, so its ratio shows what the tables and the texel-major layout alone buy.
+        const FrameRenderer level0(scene, shader, false);
+        const Measured flat = measure(level0, cam, light, ShadeMode::FullPerPixel, reps);
         const Measured naive = measure(r, cam, light, ShadeMode::Naive, std::max(3, reps / 5));
         std::printf("\n%s, %s light: %d of %d pixels hit\n", shape_kind_name(c.kind),
                     c.point ? "point" : "directional", fast.hits, 640 * 480);
@@ -143,6 +149,7 @@ int main(int argc, char** argv) {
         };
         line("fast", fast);
         line("full Rv*Rl per pixel", full);
+        line("full, no mipmaps", flat);
         line("naive (baseline)", naive);
         const Measured singles = measure(r, cam, light, ShadeMode::Fast, reps, {false, false});
         std::printf("  tracing: packets of 8 (rtcIntersect8) %.1f ms, single rays %.1f ms = %.2fx\n",

@@ -87,9 +87,9 @@ Image FrameRenderer::render(const PinholeCamera& camera, const SceneLight& light
 
     // Under a directional light every pixel of a flat face shares its local light
     // direction: contract the light mode once for each such face in view — where it pays.
-    // The contraction reads every texel's Rv·Rl·C values once; shading without it reads
-    // four texels' worth per pixel: it pays once a face has a quarter as many lit pixels
-    // as the texture has texels.
+    // The contraction streams the whole basis (every level) once; it saves the Rl-fold
+    // work per pixel. bench_animate measures the break-even near 0.7 lit pixels per
+    // texel (256², ranks (12, 8), 2 cores): contract a face with at least one per texel.
     start = std::chrono::steady_clock::now();
     std::array<const TracedPixel*, kFaceCount> first{};
     std::array<size_t, kFaceCount> lit{};
@@ -105,7 +105,7 @@ Image FrameRenderer::render(const PinholeCamera& camera, const SceneLight& light
     std::array<const TexelShader::LightContraction*, kFaceCount> contracted{};
     if (mode == ShadeMode::Fast && light.directional)
         for (int f = 0; f < kFaceCount; ++f)
-            if (first[size_t(f)] && Face(f) != Face::Side && 4 * lit[size_t(f)] >= texels) {
+            if (first[size_t(f)] && Face(f) != Face::Side && lit[size_t(f)] >= texels) {
                 shader_.contract_light(first[size_t(f)]->light, contractions_[size_t(f)]);
                 contracted[size_t(f)] = &contractions_[size_t(f)];
             }
