@@ -41,8 +41,9 @@ TensorTexture fit_coins(int size) {
     auto t0 = Clock::now();
     for (int v = 0; v < D.views(); ++v)
         for (int l = 0; l < D.lights(); ++l)
-            D.set_image(v, l, renderer.render(views[size_t(v)], lights[size_t(l)],
-                                              uint64_t(v * 1000 + l)).data());
+            D.set_image(v, l,
+                        renderer.render(views[size_t(v)], lights[size_t(l)], uint64_t(v * 1000 + l))
+                            .data());
     std::printf("rendered %d x %d coins captures at %dx%d in %.1f s\n", D.views(), D.lights(),
                 D.width(), D.height(), seconds_since(t0));
     t0 = Clock::now();
@@ -90,9 +91,10 @@ int main(int argc, char** argv) {
     const int size = argc > 1 ? std::stoi(argv[1]) : 256;
     const int reps = argc > 2 ? std::stoi(argv[2]) : 15;
     tbb::global_control threads(tbb::global_control::max_allowed_parallelism, 2);
-    std::printf("animate_bench: 640x480, 2 threads, model %dx%d RGB ranks (12, 8), %d frames "
-                "per median\n",
-                size, size, reps);
+    std::printf(
+        "animate_bench: 640x480, 2 threads, model %dx%d RGB ranks (12, 8), %d frames "
+        "per median\n",
+        size, size, reps);
     const TensorTexture model = fit_coins(size);
     auto t0 = Clock::now();
     const TexelShader shader(model);
@@ -128,8 +130,8 @@ int main(int argc, char** argv) {
         const FrameRenderer r(scene, shader);
         const AnimateOptions defaults;
         const PinholeCamera cam =
-            orbit_camera(scene, Degrees(defaults.camera_theta_deg), Degrees(defaults.camera_phi_deg),
-                         defaults.fov_deg, 640, 480);
+            orbit_camera(scene, Degrees(defaults.camera_theta_deg),
+                         Degrees(defaults.camera_phi_deg), defaults.fov_deg, 640, 480);
         const SceneLight light = orbit_light(scene, Degrees(defaults.light_theta_deg),
                                              Degrees(defaults.light_phi_deg), c.point);
         const Measured fast = measure(r, cam, light, ShadeMode::Fast, reps);
@@ -142,21 +144,24 @@ int main(int argc, char** argv) {
         std::printf("\n%s, %s light: %d of %d pixels hit\n", shape_kind_name(c.kind),
                     c.point ? "point" : "directional", fast.hits, 640 * 480);
         auto line = [&](const char* name, const Measured& m) {
-            std::printf("  %-28s %7.1f ms/frame = %6.1f fps (trace %5.1f, contract %5.1f, shade "
-                        "%6.1f ms; CPU %6.1f ms)  %6.1fx naive (CPU %6.1fx)\n",
-                        name, m.wall * 1e3, 1 / m.wall, m.trace * 1e3, m.contract * 1e3,
-                        m.shade * 1e3, m.cpu * 1e3, naive.wall / m.wall, naive.cpu / m.cpu);
+            std::printf(
+                "  %-28s %7.1f ms/frame = %6.1f fps (trace %5.1f, contract %5.1f, shade "
+                "%6.1f ms; CPU %6.1f ms)  %6.1fx naive (CPU %6.1fx)\n",
+                name, m.wall * 1e3, 1 / m.wall, m.trace * 1e3, m.contract * 1e3, m.shade * 1e3,
+                m.cpu * 1e3, naive.wall / m.wall, naive.cpu / m.cpu);
         };
         line("fast", fast);
         line("full Rv*Rl per pixel", full);
         line("full, no mipmaps", flat);
         line("naive (baseline)", naive);
         const Measured singles = measure(r, cam, light, ShadeMode::Fast, reps, {false, false});
-        std::printf("  tracing: packets of 8 (rtcIntersect8) %.1f ms, single rays %.1f ms = %.2fx\n",
-                    fast.trace * 1e3, singles.trace * 1e3, singles.trace / fast.trace);
-        std::printf("  shading ns/hit pixel: fast %.0f, full %.0f, naive %.0f; tracing %.0f ns/ray\n",
-                    fast.shade * 1e9 / fast.hits, full.shade * 1e9 / full.hits,
-                    naive.shade * 1e9 / naive.hits, fast.trace * 1e9 / (640 * 480));
+        std::printf(
+            "  tracing: packets of 8 (rtcIntersect8) %.1f ms, single rays %.1f ms = %.2fx\n",
+            fast.trace * 1e3, singles.trace * 1e3, singles.trace / fast.trace);
+        std::printf(
+            "  shading ns/hit pixel: fast %.0f, full %.0f, naive %.0f; tracing %.0f ns/ray\n",
+            fast.shade * 1e9 / fast.hits, full.shade * 1e9 / full.hits,
+            naive.shade * 1e9 / naive.hits, fast.trace * 1e9 / (640 * 480));
     }
     return 0;
 }

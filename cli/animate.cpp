@@ -42,7 +42,8 @@ std::vector<uint8_t> srgb_rgb(const Image& image, float exposure) {
     const int C = image.channels();
     for (size_t p = 0; p < image.pixel_count(); ++p)
         for (int c = 0; c < 3; ++c)
-            rgb.data()[p * 3 + size_t(c)] = image.data()[p * size_t(C) + size_t(std::min(c, C - 1))];
+            rgb.data()[p * 3 + size_t(c)] =
+                image.data()[p * size_t(C) + size_t(std::min(c, C - 1))];
     return to_srgb8(rgb, exposure);
 }
 
@@ -71,7 +72,8 @@ float texture_lod(const TracedPixel* pixels, int width, int height, int x, int y
 }
 
 Image FrameRenderer::render(const PinholeCamera& camera, const SceneLight& light,
-                            const TraceOptions& trace, ShadeMode mode, FrameTimings* timings) const {
+                            const TraceOptions& trace, ShadeMode mode,
+                            FrameTimings* timings) const {
     validate(camera);
     const int W = camera.width, H = camera.height, C = shader_.channels();
     std::lock_guard lock(mutex_);
@@ -115,25 +117,26 @@ Image FrameRenderer::render(const PinholeCamera& camera, const SceneLight& light
     Image image(W, H, C);
     // Shaded in small square tiles: neighbouring pixels share texels, and a tile's texels
     // stay in cache where a full row's would not.
-    tbb::parallel_for(tbb::blocked_range2d<int>(0, H, kShadeTile, 0, W, kShadeTile), [&](const auto& tile) {
-        TexelShader::Scratch scratch;
-        for (int y = tile.rows().begin(); y < tile.rows().end(); ++y)
-            for (int x = tile.cols().begin(); x < tile.cols().end(); ++x) {
-                const TracedPixel& p = pixels[size_t(y) * size_t(W) + size_t(x)];
-                if (!p.hit || p.irradiance <= 0) continue;
-                float* out = &image.at(x, y, 0);
-                const TexelShader::LightContraction* lc = contracted[size_t(p.face)];
-                const float lod =
-                    mipmaps_ ? texture_lod(pixels.data(), W, H, x, y, tex_w, tex_h) : 0.0f;
-                if (mode == ShadeMode::Naive)
-                    shader_.shade_reference(p.u, p.v, p.view, p.light, out);
-                else if (lc)
-                    shader_.shade(*lc, p.u, p.v, p.view, out, scratch, lod);
-                else
-                    shader_.shade(p.u, p.v, p.view, p.light, out, scratch, lod);
-                for (int c = 0; c < C; ++c) out[c] *= p.irradiance;
-            }
-    });
+    tbb::parallel_for(
+        tbb::blocked_range2d<int>(0, H, kShadeTile, 0, W, kShadeTile), [&](const auto& tile) {
+            TexelShader::Scratch scratch;
+            for (int y = tile.rows().begin(); y < tile.rows().end(); ++y)
+                for (int x = tile.cols().begin(); x < tile.cols().end(); ++x) {
+                    const TracedPixel& p = pixels[size_t(y) * size_t(W) + size_t(x)];
+                    if (!p.hit || p.irradiance <= 0) continue;
+                    float* out = &image.at(x, y, 0);
+                    const TexelShader::LightContraction* lc = contracted[size_t(p.face)];
+                    const float lod =
+                        mipmaps_ ? texture_lod(pixels.data(), W, H, x, y, tex_w, tex_h) : 0.0f;
+                    if (mode == ShadeMode::Naive)
+                        shader_.shade_reference(p.u, p.v, p.view, p.light, out);
+                    else if (lc)
+                        shader_.shade(*lc, p.u, p.v, p.view, out, scratch, lod);
+                    else
+                        shader_.shade(p.u, p.v, p.view, p.light, out, scratch, lod);
+                    for (int c = 0; c < C; ++c) out[c] *= p.irradiance;
+                }
+        });
     t.shade = seconds_since(start);
     if (timings) *timings = t;
     return image;
@@ -238,8 +241,8 @@ AnimateResult run_animate(const AnimateOptions& o) {
     if (!(o.fov_deg > 0 && o.fov_deg < 179))
         throw InputError("--fov", fmt::format("{} degrees must lie in (0, 179)", o.fov_deg));
     if (!(o.tiles_per_unit > 0 && o.tiles_per_unit < 1e6))
-        throw InputError("--tiles", fmt::format("{} must be a positive number below 1e6",
-                                                o.tiles_per_unit));
+        throw InputError("--tiles",
+                         fmt::format("{} must be a positive number below 1e6", o.tiles_per_unit));
     for (const auto& [value, option] : {std::pair{o.camera_theta_deg, "--camera-theta"},
                                         std::pair{o.light_theta_deg, "--light-theta"}})
         if (!(value >= 0 && value <= 90))
@@ -261,9 +264,9 @@ AnimateResult run_animate(const AnimateOptions& o) {
         const PinholeCamera camera =
             orbit_camera(scene, Degrees(o.camera_theta_deg),
                          Degrees(o.camera_phi_deg + (move_camera ? turn : 0)), o.fov_deg, w, h);
-        const SceneLight light = orbit_light(scene, Degrees(o.light_theta_deg),
-                                             Degrees(o.light_phi_deg + (move_light ? turn : 0)),
-                                             o.point_light);
+        const SceneLight light =
+            orbit_light(scene, Degrees(o.light_theta_deg),
+                        Degrees(o.light_phi_deg + (move_light ? turn : 0)), o.point_light);
         return std::pair{camera, light};
     };
     // Shadows only matter where the shape can shadow itself: the open tube's inside.
@@ -289,8 +292,9 @@ AnimateResult run_animate(const AnimateOptions& o) {
         write_png8(result.frames.back(), width, height, 3, srgb);
         if (o.exr) {
             result.exr_frames.push_back(frame_path(o.out / "frame_####.exr", i, o.frames));
-            write_image(result.exr_frames.back(), frame,
-                        {{"btf:frame", i}, {"btf:shape", std::string(shape_kind_name(shape.kind))}});
+            write_image(
+                result.exr_frames.back(), frame,
+                {{"btf:frame", i}, {"btf:shape", std::string(shape_kind_name(shape.kind))}});
         }
         gif_frames.push_back(std::move(srgb));
         progress.advance();

@@ -19,9 +19,9 @@ namespace btf {
 
 /// How a frame's pixels are evaluated.
 enum class ShadeMode {
-    Fast,        ///< direction tables, texel-major basis, light contracted per flat face
-    FullPerPixel,///< direction tables and texel-major basis, full Rv·Rl contraction per pixel
-    Naive,       ///< per-pixel triangulation weights and the image-major basis (reference)
+    Fast,          ///< direction tables, texel-major basis, light contracted per flat face
+    FullPerPixel,  ///< direction tables and texel-major basis, full Rv·Rl contraction per pixel
+    Naive,         ///< per-pixel triangulation weights and the image-major basis (reference)
 };
 
 /// Wall time of one frame's phases (seconds).
@@ -87,9 +87,9 @@ struct AnimateOptions {
     double camera_theta_deg = 45, camera_phi_deg = -65;
     double light_theta_deg = 45, light_phi_deg = -20;
     double tiles_per_unit = 2;
-    bool open = false;         ///< cylinder without caps (its inside shows, shadowed)
+    bool open = false;  ///< cylinder without caps (its inside shows, shadowed)
     bool point_light = false;
-    bool exr = false;          ///< also write linear half-float EXR frames
+    bool exr = false;  ///< also write linear half-float EXR frames
     /// Linear scale before sRGB; default: auto_exposure of four quarter-size previews spread
     /// over the orbit.
     std::optional<double> exposure;

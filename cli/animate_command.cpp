@@ -13,8 +13,9 @@ void setup_animate(CLI::App& app, const GlobalOptions& g) {
     auto o = std::make_shared<AnimateOptions>();
     auto exposure = std::make_shared<double>(0);
     CLI::App* cmd = app.add_subcommand(
-        "animate", "Render a TensorTexture mapped on a plane, cylinder or box (Embree), "
-                   "with per-pixel view and light directions, as frames and an animated GIF");
+        "animate",
+        "Render a TensorTexture mapped on a plane, cylinder or box (Embree), "
+        "with per-pixel view and light directions, as frames and an animated GIF");
     cmd->add_option("--model", o->model, "Model file (.ttex)")->required();
     cmd->add_option("-o,--output", o->out, "Folder for frame_####.png and animation.gif")
         ->required();
@@ -24,7 +25,8 @@ void setup_animate(CLI::App& app, const GlobalOptions& g) {
     cmd->add_option("--orbit", o->orbit, "What orbits the shape's axis: camera, light or both")
         ->capture_default_str();
     cmd->add_option("--size", o->size, "Image size WIDTHxHEIGHT")->capture_default_str();
-    cmd->add_option("--fov", o->fov_deg, "Vertical field of view in degrees")->capture_default_str();
+    cmd->add_option("--fov", o->fov_deg, "Vertical field of view in degrees")
+        ->capture_default_str();
     cmd->add_option("--camera-theta", o->camera_theta_deg,
                     "Camera angle from the shape's axis in degrees")
         ->capture_default_str();

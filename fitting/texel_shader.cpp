@@ -41,7 +41,8 @@ BTF_TEXEL_KERNEL void dot_rows(const float* m, const float* x, int rows, int n, 
             for (int j = 0; j < 8; ++j) acc[j] += row[k + j] * x[k + j];
         float sum = 0;
         for (; k < n; ++k) sum += row[k] * x[k];
-        out[q] = sum + ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7]));
+        out[q] =
+            sum + ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7]));
     }
 }
 
@@ -85,7 +86,8 @@ HemisphereTable::HemisphereTable(const SphericalTriangulation& mesh, const Eigen
     rows_.assign(size_t(n) * size_t(n) * size_t(cols_), 0.0f);
     tbb::parallel_for(0, n, [&](int j) {
         for (int i = 0; i < n; ++i) {
-            const Vector2f q(-1 + 2.0f * float(i) / float(n - 1), -1 + 2.0f * float(j) / float(n - 1));
+            const Vector2f q(-1 + 2.0f * float(i) / float(n - 1),
+                             -1 + 2.0f * float(j) / float(n - 1));
             const Vector3f d = square_to_hemisphere(q);
             const InterpolationWeights w = mesh.weights(Direction(d.x(), d.y(), d.z()));
             float* row = &rows_[(size_t(j) * size_t(n) + size_t(i)) * size_t(cols_)];
@@ -165,11 +167,14 @@ TexelShader::TexelShader(const TensorTexture& model, const TexelShaderOptions& o
         const MipLevel &fine = levels_[l - 1], &coarse = levels_[l];
         tbb::parallel_for(0, coarse.height, [&](int y) {
             for (int x = 0; x < coarse.width; ++x) {
-                float* out = &texels_[(coarse.first + size_t(y) * size_t(coarse.width) + size_t(x)) * block];
+                float* out =
+                    &texels_[(coarse.first + size_t(y) * size_t(coarse.width) + size_t(x)) * block];
                 const float* in[4];
                 for (int k = 0; k < 4; ++k) {
-                    const int fx = (2 * x + (k & 1)) % fine.width, fy = (2 * y + (k >> 1)) % fine.height;
-                    in[k] = &texels_[(fine.first + size_t(fy) * size_t(fine.width) + size_t(fx)) * block];
+                    const int fx = (2 * x + (k & 1)) % fine.width,
+                              fy = (2 * y + (k >> 1)) % fine.height;
+                    in[k] = &texels_[(fine.first + size_t(fy) * size_t(fine.width) + size_t(fx)) *
+                                     block];
                 }
                 const float quarter[4] = {0.25f, 0.25f, 0.25f, 0.25f};
                 blend4(in[0], in[1], in[2], in[3], quarter, out, int(block));

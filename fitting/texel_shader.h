@@ -81,7 +81,7 @@ class TexelShader {
     /// The light mode contracted for one local light direction: per texel, Rv values per
     /// channel. Costs one pass over the basis; then shade(LightContraction) is Rl× cheaper.
     struct LightContraction {
-        bool dark = false;  ///< the light is below the horizon
+        bool dark = false;          ///< the light is below the horizon
         std::vector<float> values;  ///< texel-major: texel, channel, view factor
     };
     LightContraction contract_light(const Eigen::Vector3f& light) const;
@@ -104,8 +104,8 @@ class TexelShader {
     };
     /// out[c] = (bilinear blend at (u, v) in the level nearest lod of data's per-texel rows,
     /// `length` per channel) · x.
-    void shade_texels(const float* data, size_t length, float u, float v, float lod,
-                      const float* x, float* out, Scratch& s) const;
+    void shade_texels(const float* data, size_t length, float u, float v, float lod, const float* x,
+                      float* out, Scratch& s) const;
 
     const TensorTexture& model_;
     Synthesizer synth_;

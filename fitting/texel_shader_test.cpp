@@ -41,7 +41,9 @@ TensorTexture small_model(int pixel_rank) {
     return fit_tensor_texture(D, views, lights, o);
 }
 
-Vector3f vec(const Direction& d) { return Vector3f(float(d.x()), float(d.y()), float(d.z())); }
+Vector3f vec(const Direction& d) {
+    return Vector3f(float(d.x()), float(d.y()), float(d.z()));
+}
 
 // The texture coordinates of the centre of texel (x, y) (row 0 at the top).
 Vector2f texel_centre(int x, int y, int w, int h) {
@@ -61,7 +63,7 @@ TEST_CASE("Octahedral hemisphere map: round trip, the normal at the centre, hori
         CHECK((hemisphere_to_square(d) - q).norm() < 1e-5);
     }
     CHECK((square_to_hemisphere({0, 0}) - Vector3f(0, 0, 1)).norm() < 1e-7);
-    CHECK(square_to_hemisphere({1, 1}).x() == Approx(1));   // (px, py) = (1, 0)
+    CHECK(square_to_hemisphere({1, 1}).x() == Approx(1));  // (px, py) = (1, 0)
     CHECK(square_to_hemisphere({0, 0}).z() == Approx(1));
     CHECK(square_to_hemisphere({1, -1}).y() == Approx(1));   // (px, py) = (0, 1)
     CHECK(square_to_hemisphere({-1, 1}).y() == Approx(-1));  // (px, py) = (0, -1)
@@ -116,8 +118,9 @@ TEST_CASE("TexelShader reproduces the model at sampled directions and texel cent
                         shader.shade_reference(uv.x(), uv.y(), vec(m.views[size_t(v)]),
                                                vec(m.lights[size_t(l)]), got);
                         for (int c = 0; c < 3; ++c)
-                            REQUIRE(got[c] == Approx(want[size_t(y * m.width + x) * 3 + size_t(c)])
-                                                  .margin(1e-4));
+                            REQUIRE(
+                                got[c] ==
+                                Approx(want[size_t(y * m.width + x) * 3 + size_t(c)]).margin(1e-4));
                     }
             }
     }

@@ -32,14 +32,21 @@ TangentFrame flat_frame(Face face) {
     switch (face) {
         case Face::Plane:
         case Face::CapTop:
-        case Face::PosZ: return frame_of(x, y);
+        case Face::PosZ:
+            return frame_of(x, y);
         case Face::CapBottom:
-        case Face::NegZ: return frame_of(x, -y);
-        case Face::PosX: return frame_of(y, z);
-        case Face::NegX: return frame_of(-y, z);
-        case Face::PosY: return frame_of(-x, z);
-        case Face::NegY: return frame_of(x, z);
-        case Face::Side: break;
+        case Face::NegZ:
+            return frame_of(x, -y);
+        case Face::PosX:
+            return frame_of(y, z);
+        case Face::NegX:
+            return frame_of(-y, z);
+        case Face::PosY:
+            return frame_of(-x, z);
+        case Face::NegY:
+            return frame_of(x, z);
+        case Face::Side:
+            break;
     }
     return frame_of(x, y);
 }
@@ -55,9 +62,12 @@ ShapeKind parse_shape_kind(const std::string& name, const std::string& option) {
 
 const char* shape_kind_name(ShapeKind kind) {
     switch (kind) {
-        case ShapeKind::Plane: return "plane";
-        case ShapeKind::Cylinder: return "cylinder";
-        case ShapeKind::Box: return "box";
+        case ShapeKind::Plane:
+            return "plane";
+        case ShapeKind::Cylinder:
+            return "cylinder";
+        case ShapeKind::Box:
+            return "box";
     }
     return "?";
 }
@@ -79,9 +89,12 @@ void validate(const Shape& s) {
 Vector3f half_extent(const Shape& s) {
     const float h = float(0.5 * s.size), r = float(s.radius);
     switch (s.kind) {
-        case ShapeKind::Plane: return {h, h, 0};
-        case ShapeKind::Cylinder: return {r, r, h};
-        case ShapeKind::Box: return {h, h, h};
+        case ShapeKind::Plane:
+            return {h, h, 0};
+        case ShapeKind::Cylinder:
+            return {r, r, h};
+        case ShapeKind::Box:
+            return {h, h, h};
     }
     return {h, h, h};
 }
@@ -105,7 +118,8 @@ SurfacePoint surface_point(const Shape& s, Face face, const Vector3f& p) {
     // Flat faces: u and v measured along the frame's axes from the face's corner.
     out.frame = flat_frame(face);
     const float half = float(s.kind == ShapeKind::Cylinder ? s.radius : 0.5 * s.size);
-    out.uv = Vector2f((out.frame.tangent.dot(p) + half) * k, (out.frame.bitangent.dot(p) + half) * k);
+    out.uv =
+        Vector2f((out.frame.tangent.dot(p) + half) * k, (out.frame.bitangent.dot(p) + half) * k);
     return out;
 }
 
@@ -138,8 +152,8 @@ Vector3f PinholeCamera::ray_direction(double px, double py) const {
 
 void validate(const PinholeCamera& c) {
     if (c.width < 1 || c.height < 1 || c.width > 16384 || c.height > 16384)
-        throw InputError("--size", fmt::format("{}x{} must lie in 1x1 .. 16384x16384", c.width,
-                                               c.height));
+        throw InputError("--size",
+                         fmt::format("{}x{} must lie in 1x1 .. 16384x16384", c.width, c.height));
     if (!(c.vfov_deg > 0 && c.vfov_deg < 179))
         throw InputError("--fov", fmt::format("{} degrees must lie in (0, 179)", c.vfov_deg));
     const Vector3f f = c.target - c.eye;
@@ -193,7 +207,9 @@ void ShapeScene::build_mesh() {
     };
     const float half = float(0.5 * shape_.size);
     switch (shape_.kind) {
-        case ShapeKind::Plane: square(Face::Plane, half, 0); break;
+        case ShapeKind::Plane:
+            square(Face::Plane, half, 0);
+            break;
         case ShapeKind::Box:
             for (Face f : {Face::PosX, Face::NegX, Face::PosY, Face::NegY, Face::PosZ, Face::NegZ})
                 square(f, half, half);
@@ -230,13 +246,15 @@ void ShapeScene::build_mesh() {
 double ShapeScene::bounding_radius() const {
     const double h = 0.5 * shape_.size;
     switch (shape_.kind) {
-        case ShapeKind::Plane: return h * std::sqrt(2.0);
-        case ShapeKind::Box: return h * std::sqrt(3.0);
-        case ShapeKind::Cylinder: return std::hypot(shape_.radius, h);
+        case ShapeKind::Plane:
+            return h * std::sqrt(2.0);
+        case ShapeKind::Box:
+            return h * std::sqrt(3.0);
+        case ShapeKind::Cylinder:
+            return std::hypot(shape_.radius, h);
     }
     return h;
 }
-
 
 std::optional<ShapeHit> ShapeScene::intersect(const Vector3f& origin, const Vector3f& d) const {
     RTCIntersectContext context;
@@ -311,12 +329,12 @@ void ShapeScene::trace_rows(const PinholeCamera& camera, const SceneLight& light
         for (int x0 = 0; x0 < w; x0 += 8) {
             const int count = std::min(8, w - x0);
             Vector3f dirs[8];
-            for (int k = 0; k < count; ++k)
-                dirs[k] = rays.direction(x0 + k + 0.5, y + 0.5);
+            for (int k = 0; k < count; ++k) dirs[k] = rays.direction(x0 + k + 0.5, y + 0.5);
             if (!options.packets) {
                 for (int k = 0; k < count; ++k) {
                     const auto hit = intersect(camera.eye, dirs[k]);
-                    row[x0 + k] = hit ? shade_inputs(*hit, camera.eye, light, options) : TracedPixel{};
+                    row[x0 + k] =
+                        hit ? shade_inputs(*hit, camera.eye, light, options) : TracedPixel{};
                 }
                 continue;
             }

@@ -109,10 +109,10 @@ struct ShapeHit {
 struct TracedPixel {
     bool hit = false;
     Face face = Face::Plane;
-    float u = 0, v = 0;           ///< texture coordinates in tiles
-    Eigen::Vector3f view{0, 0, 1}; ///< local (tangent-frame) direction towards the camera
-    Eigen::Vector3f light{0, 0, 1};///< local direction towards the light
-    float irradiance = 0;         ///< light arriving (facing it), 0 when shadowed
+    float u = 0, v = 0;              ///< texture coordinates in tiles
+    Eigen::Vector3f view{0, 0, 1};   ///< local (tangent-frame) direction towards the camera
+    Eigen::Vector3f light{0, 0, 1};  ///< local direction towards the light
+    float irradiance = 0;            ///< light arriving (facing it), 0 when shadowed
 };
 
 struct TraceOptions {

@@ -86,10 +86,9 @@ TEST_CASE("surface_point: frames are orthonormal, right-handed, outward, tangent
             };
             const SurfacePoint du = surface_point(s, fp.face, on_surface(fp.p + h * f.tangent));
             const SurfacePoint dv = surface_point(s, fp.face, on_surface(fp.p + h * f.bitangent));
-            const double rate_u =
-                fp.face == Face::Side
-                    ? cylinder_tiles_around(s) / (2 * std::numbers::pi * s.radius)
-                    : s.tiles_per_unit;
+            const double rate_u = fp.face == Face::Side
+                                      ? cylinder_tiles_around(s) / (2 * std::numbers::pi * s.radius)
+                                      : s.tiles_per_unit;
             CHECK((du.uv.x() - sp.uv.x()) / h == Approx(rate_u).epsilon(2e-3));
             CHECK(std::abs(du.uv.y() - sp.uv.y()) < 1e-5);
             CHECK((dv.uv.y() - sp.uv.y()) / h == Approx(s.tiles_per_unit).epsilon(2e-3));

@@ -31,7 +31,9 @@ namespace {
 const fs::path kRoot = fs::path(BTF_BINARY_DIR) / "test_tmp" / "animate";
 const std::string kBtf = std::string(BTF_BINARY_DIR) + "/bin/btf";
 
-Vector3f vec(const Direction& d) { return Vector3f(float(d.x()), float(d.y()), float(d.z())); }
+Vector3f vec(const Direction& d) {
+    return Vector3f(float(d.x()), float(d.y()), float(d.z()));
+}
 
 /// Simulated captures of the coins surface (32², 2 spp) on a small ring sampling, the model
 /// fitted to them at `ranks`, and the captures themselves (index view · lights + light).
@@ -60,8 +62,8 @@ Fixture make_fixture(TuckerRanks ranks) {
     DataTensor D(V, L, renderer.image_width(), renderer.image_height(), 3);
     for (int v = 0; v < V; ++v)
         for (int l = 0; l < L; ++l) {
-            f.captures.push_back(renderer.render(f.views[size_t(v)], f.lights[size_t(l)],
-                                                 uint64_t(v * 1000 + l)));
+            f.captures.push_back(
+                renderer.render(f.views[size_t(v)], f.lights[size_t(l)], uint64_t(v * 1000 + l)));
             D.set_image(v, l, f.captures.back().data());
         }
     TuckerOptions o;
@@ -76,7 +78,8 @@ void sample_rectified(const Image& image, float u, float v, float* out) {
     for (int c = 0; c < image.channels(); ++c) {
         out[c] = 0;
         for (int i = 0; i < 4; ++i)
-            out[c] += fp.weight[i] * image.data()[size_t(fp.texel[i]) * size_t(image.channels()) + size_t(c)];
+            out[c] += fp.weight[i] *
+                      image.data()[size_t(fp.texel[i]) * size_t(image.channels()) + size_t(c)];
     }
 }
 
@@ -238,8 +241,8 @@ TEST_CASE("A plane seen head-on reproduces the synthesized rectified image, any 
 TEST_CASE("Below the horizon: a plane lit from beneath or seen from beneath is black") {
     const Fixture f = make_fixture({6, 4, 0});
     const TexelShader shader(f.model);
-    const PlaneShot above = narrow_plane_shot(Direction::from_spherical(Degrees(30), Degrees(20)),
-                                              10, 32, 24);
+    const PlaneShot above =
+        narrow_plane_shot(Direction::from_spherical(Degrees(30), Degrees(20)), 10, 32, 24);
     const FrameRenderer r(*above.scene, shader);
     SceneLight sun;
     sun.direction = Vector3f(0.2f, 0.3f, 0.9f).normalized();
@@ -281,7 +284,7 @@ TEST_CASE("Shading modes agree, and frames are identical run to run and on 1 or 
             }
             const double peak = image_peak(naive);
             CHECK(peak > 0.05);
-            CHECK(e_full < 1e-4 * peak);  // contraction order only
+            CHECK(e_full < 1e-4 * peak);   // contraction order only
             CHECK(e_naive < 0.02 * peak);  // the direction tables
             Image one, two;
             tbb::task_arena(1).execute([&] { one = r.render(cam, light); });
@@ -355,9 +358,10 @@ TEST_CASE("btf animate writes numbered frames and an animated GIF, and bad input
     write_ttex(model, f.model);
     const fs::path out = kRoot / "cyl";
     fs::remove_all(out);
-    Run r = run_btf(fmt::format("animate --model {} --shape cylinder --frames 3 --orbit both "
-                                "--size 64x48 --exr -o {}",
-                                model.string(), out.string()));
+    Run r =
+        run_btf(fmt::format("animate --model {} --shape cylinder --frames 3 --orbit both "
+                            "--size 64x48 --exr -o {}",
+                            model.string(), out.string()));
     INFO(r.output);
     REQUIRE(r.status == 0);
     CHECK(r.output.find("animating") != std::string::npos);  // the progress bar
@@ -371,7 +375,8 @@ TEST_CASE("btf animate writes numbered frames and an animated GIF, and bad input
     CHECK(!fs::exists(out / "frame_0003.png"));
     CHECK(count_frames(out / "animation.gif") == 3);
     // The frames move: the orbit changes the picture.
-    CHECK(read_image(out / "frame_0000.png").values() != read_image(out / "frame_0001.png").values());
+    CHECK(read_image(out / "frame_0000.png").values() !=
+          read_image(out / "frame_0001.png").values());
     r = run_btf(fmt::format("-q animate --model {} --shape box --frames 2 --size 32x24 -o {}",
                             model.string(), (kRoot / "box").string()));
     CHECK(r.status == 0);
@@ -384,7 +389,8 @@ TEST_CASE("btf animate writes numbered frames and an animated GIF, and bad input
     const std::string m = model.string();
     for (const Bad& b :
          {Bad{"--model " + (kRoot / "none.ttex").string(), "none.ttex"},
-          Bad{"--model " + m + " --shape sphere", "--shape: 'sphere' is not plane, cylinder or box"},
+          Bad{"--model " + m + " --shape sphere",
+              "--shape: 'sphere' is not plane, cylinder or box"},
           Bad{"--model " + m + " --frames 0", "--frames: 0 is not a positive frame count"},
           Bad{"--model " + m + " --size 64by48", "--size: '64by48' is not WIDTHxHEIGHT"},
           Bad{"--model " + m + " --orbit moon", "--orbit: 'moon' is not camera, light or both"}}) {
