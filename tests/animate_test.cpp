@@ -293,6 +293,23 @@ TEST_CASE("Shading modes agree, and frames are identical run to run and on 1 or 
             CHECK(two.values() == fast.values());
         }
     }
+    // The default path — mipmaps, and the light contracted on a plane that fills the frame
+    // (more lit pixels than texels) — is as deterministic.
+    Shape plane;
+    plane.tiles_per_unit = 3;
+    const ShapeScene scene(plane);
+    const FrameRenderer r(scene, shader);
+    const PinholeCamera cam = orbit_camera(scene, Degrees(35), Degrees(-80), 30, 64, 48);
+    const SceneLight sun = orbit_light(scene, Degrees(40), Degrees(10), false);
+    FrameTimings t;
+    const Image ref = r.render(cam, sun, {}, ShadeMode::Fast, &t);
+    CHECK(t.hits > f.model.width * f.model.height);
+    CHECK(image_peak(ref) > 0.05);
+    Image one, two;
+    tbb::task_arena(1).execute([&] { one = r.render(cam, sun); });
+    tbb::task_arena(2).execute([&] { two = r.render(cam, sun); });
+    CHECK(one.values() == ref.values());
+    CHECK(two.values() == ref.values());
 }
 
 TEST_CASE("texture_lod: the footprint in texels, across the seam, at the frame's edge") {
