@@ -38,8 +38,10 @@ void setup_animate(CLI::App& app, const GlobalOptions& g) {
     cmd->add_flag("--point-light", o->point_light,
                   "A point light at three bounding radii instead of a directional light");
     cmd->add_flag("--exr", o->exr, "Also write linear half-float EXR frames");
-    cmd->add_option("--exposure", *exposure,
-                    "Linear scale before sRGB (default: the 99th percentile of frame 0 at 0.9)");
+    cmd->add_option(
+        "--exposure", *exposure,
+        "Linear scale before sRGB (default: 0.9 over the 99th percentile of the brightest of "
+        "four previews spread over the orbit)");
     cmd->add_option("--fps", o->fps, "GIF frame rate")->capture_default_str();
     cmd->callback([o, exposure, cmd, &g] {
         if (cmd->count("--exposure")) o->exposure = *exposure;
