@@ -52,6 +52,7 @@ function(btf_add_tests name)
   target_compile_definitions(${name} PRIVATE BTF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                              BTF_BINARY_DIR="${PROJECT_BINARY_DIR}")
   catch_discover_tests(${name} TEST_PREFIX "${name}:" PROPERTIES TIMEOUT 300)
+  set_property(GLOBAL APPEND PROPERTY BTF_TEST_BINARIES "$<TARGET_FILE:${name}>")
 endfunction()
 
 add_subdirectory(core)
@@ -65,4 +66,9 @@ if(BTF_BUILD_BENCH)
 endif()
 if(BTF_BUILD_TESTS)
   add_subdirectory(tests)
+  # Every Catch2 test name must reach ctest whole (see cmake/check_test_names.cmake).
+  get_property(btf_test_binaries GLOBAL PROPERTY BTF_TEST_BINARIES)
+  list(JOIN btf_test_binaries "|" btf_test_binaries)
+  add_test(NAME test_names COMMAND ${CMAKE_COMMAND} "-DBINARIES=${btf_test_binaries}" -P
+                                   ${PROJECT_SOURCE_DIR}/cmake/check_test_names.cmake)
 endif()

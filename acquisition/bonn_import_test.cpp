@@ -14,7 +14,7 @@
 using namespace btf;
 namespace fs = std::filesystem;
 
-TEST_CASE("bonn: names parse in any token order; partial names are errors") {
+TEST_CASE("bonn: names parse in any token order — partial names are errors") {
     auto a = parse_bonn_name("/x/sample_tl015_pl000_tv030_pv120.png");
     REQUIRE(a);
     CHECK(a->light_theta == 15);

@@ -217,7 +217,7 @@ TEST_CASE("e2e: render-only capture killed with SIGKILL and resumed is bit-ident
     CHECK(test::dataset_bytes(dir) == test::dataset_bytes(ref));
 }
 
-TEST_CASE("e2e: SIGINT stops cleanly with a resume hint; the resumed run completes") {
+TEST_CASE("e2e: SIGINT stops cleanly with a resume hint — the resumed run completes") {
     fs::path root = test::fresh_dir("e2e_sigint");
     fs::path sampling = small_sampling_file(root);
     fs::path dir = root / "ds", log = root / "log.txt";

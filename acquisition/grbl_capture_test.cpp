@@ -119,7 +119,7 @@ TEST_CASE("grbl capture: arm4 on a simulated board over a pty, triggers and reac
     }
 }
 
-TEST_CASE("grbl capture: a dropped link is reconnected and re-homed; the data are the same") {
+TEST_CASE("grbl capture: a dropped link is reconnected and re-homed — the data are the same") {
     RigModel rig = load_rig("arm4");
     fs::path ref_dir = test::fresh_dir("grbl_ref"), dir = test::fresh_dir("grbl_drop");
     {

@@ -57,7 +57,7 @@ TEST_CASE("journal: a garbled line is recognised") {
     CHECK_THAT(why, Catch::Contains("garbled"));
 }
 
-TEST_CASE("journal: appended records read back; a torn last line is skipped and cut") {
+TEST_CASE("journal: appended records read back — a torn last line is skipped and cut") {
     fs::path dir = test::fresh_dir("journal");
     CHECK(read_journal(dir).empty());
     {

@@ -233,7 +233,7 @@ TEST_CASE("dropped connection: hang-up reported, reconnect through the pty link,
     CHECK(ctl.position()['Y'] == Approx(30).margin(1e-3));
 }
 
-TEST_CASE("garbage bytes on the line are skipped; stalled replies hit the timeout/watchdog") {
+TEST_CASE("garbage bytes on the line are skipped — stalled replies hit the timeout/watchdog") {
     SECTION("garbage") {
         GrblSimulatorOptions o = arm4_board();
         o.faults = parse_fault_spec("garbage:match=G53; garbage:line=1");
@@ -288,7 +288,7 @@ TEST_CASE("lost steps are caught by the position check after the move") {
     CHECK_FALSE(ctl.positions_trusted());
 }
 
-TEST_CASE("feed hold stops the motion, resume finishes it; soft reset mid-move is ALARM:3") {
+TEST_CASE("feed hold stops the motion, resume finishes it — soft reset mid-move is ALARM:3") {
     GrblSimulator sim(arm4_board());
     GrblController ctl(arm4_controller(sim.address()));
     ctl.connect();

@@ -195,7 +195,7 @@ TEST_CASE("streamer: character counting fills the receive buffer and never overf
     }
 }
 
-TEST_CASE("streamer: an error stops the stream; grblHAL's latch rejects what was in flight") {
+TEST_CASE("streamer: an error stops the stream — grblHAL's latch rejects what was in flight") {
     std::vector<std::string> lines = {"G0 X1", "G0 Q5", "G0 X2", "G0 X3", "G0 X4"};
     SECTION("grblHAL latches the error") {
         GrblSimulatorOptions o = arm4_board();
