@@ -21,6 +21,7 @@
 #include "rig/sampling.h"
 #include "simulator/renderer.h"
 #include "simulator/surface.h"
+#include "tests/btf_command.h"
 
 using namespace btf;
 namespace fs = std::filesystem;
@@ -29,7 +30,6 @@ using Eigen::Vector3f;
 namespace {
 
 const fs::path kRoot = fs::path(BTF_BINARY_DIR) / "test_tmp" / "animate";
-const std::string kBtf = std::string(BTF_BINARY_DIR) + "/bin/btf";
 
 Vector3f vec(const Direction& d) {
     return Vector3f(float(d.x()), float(d.y()), float(d.z()));
@@ -147,19 +147,7 @@ double sample_psnr(const Fixture& f, int v, int l) {
     return psnr_db(image_peak(capture), std::sqrt(sum / double(rec.size())));
 }
 
-struct Run {
-    int status;
-    std::string output;
-};
-
-Run run_btf(const std::string& args) {
-    const fs::path out = kRoot / "cmd_output.txt";
-    const int rc = std::system(fmt::format("{} {} > {} 2>&1", kBtf, args, out.string()).c_str());
-    std::ifstream in(out);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, ss.str()};
-}
+using test::run_btf;
 
 }  // namespace
 
@@ -375,7 +363,7 @@ TEST_CASE("btf animate writes numbered frames and an animated GIF, and bad input
     write_ttex(model, f.model);
     const fs::path out = kRoot / "cyl";
     fs::remove_all(out);
-    Run r =
+    auto r =
         run_btf(fmt::format("animate --model {} --shape cylinder --frames 3 --orbit both "
                             "--size 64x48 --exr -o {}",
                             model.string(), out.string()));

@@ -11,28 +11,13 @@
 
 #include "rig/rig_model.h"
 #include "rig/schedule.h"
+#include "tests/btf_command.h"
 
 namespace fs = std::filesystem;
 
 namespace {
 
-struct Run {
-    int status;
-    std::string output;  // stdout and stderr together
-};
-
-Run run_btf(const std::string& args) {
-    std::string cmd = std::string(BTF_BINARY_DIR "/bin/btf ") + args + " 2>&1";
-    FILE* p = popen(cmd.c_str(), "r");
-    REQUIRE(p != nullptr);
-    Run r;
-    char buf[4096];
-    size_t n;
-    while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.output.append(buf, n);
-    int st = pclose(p);
-    r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-    return r;
-}
+using btf::test::run_btf;
 
 // A fresh folder per test case (ctest runs them in parallel).
 fs::path scratch(const std::string& name) {
@@ -54,7 +39,7 @@ TEST_CASE("btf plan: a bad rig file exits 2 with one line naming file:line and k
     std::string rig(btf::builtin_rig_yaml("arm4"));
     rig.replace(rig.find("max_rate_deg_per_min: 1200"), 26, "max_rate_deg_per_min: 0");
     std::ofstream(dir / "rig.yaml") << rig;
-    Run r =
+    auto r =
         run_btf("plan --rig " + (dir / "rig.yaml").string() + " -o " + (dir / "s.yaml").string());
     CHECK(r.status == 2);
     CHECK(r.output == "btf: error: " + (dir / "rig.yaml").string() +
@@ -70,7 +55,7 @@ TEST_CASE("btf plan: a bad rig file exits 2 with one line naming file:line and k
 
 TEST_CASE("btf plan: bad options exit 2 with one line") {
     fs::path dir = scratch("bad_options");
-    Run r = run_btf("plan --order fast -o " + (dir / "s.yaml").string());
+    auto r = run_btf("plan --order fast -o " + (dir / "s.yaml").string());
     CHECK(r.status == 2);
     CHECK(r.output == "btf: error: --order: 'fast' is not an order (optimized, naive)\n");
     r = run_btf("plan --plot plan.jpg -o " + (dir / "s.yaml").string());
@@ -88,8 +73,8 @@ TEST_CASE("btf plan: bad options exit 2 with one line") {
 TEST_CASE("btf plan writes a schedule read_schedule accepts, a plot, and the summary") {
     fs::path dir = scratch("plan");
     std::ofstream(dir / "small.yaml") << kSmallSampling;
-    Run r = run_btf("-q plan --sampling " + (dir / "small.yaml").string() + " -o " +
-                    (dir / "schedule.yaml").string() + " --plot " + (dir / "plan.svg").string());
+    auto r = run_btf("-q plan --sampling " + (dir / "small.yaml").string() + " -o " +
+                     (dir / "schedule.yaml").string() + " --plot " + (dir / "plan.svg").string());
     INFO(r.output);
     REQUIRE(r.status == 0);
     CHECK_THAT(r.output, Catch::Contains("pairs requested  45"));
@@ -115,7 +100,7 @@ TEST_CASE("btf plan writes a schedule read_schedule accepts, a plot, and the sum
 }
 
 TEST_CASE("btf plan --help explains every option") {
-    Run r = run_btf("plan --help");
+    auto r = run_btf("plan --help");
     CHECK(r.status == 0);
     for (const char* opt : {"--rig", "--sampling", "--order", "--output", "--plot", "--seed",
                             "naive", "tensortextures-777", "bonn-81", ".svg or .png"})

@@ -18,6 +18,7 @@
 #include "rig/sampling.h"
 #include "simulator/renderer.h"
 #include "simulator/surface.h"
+#include "tests/btf_command.h"
 
 using namespace btf;
 namespace fs = std::filesystem;
@@ -25,7 +26,6 @@ namespace fs = std::filesystem;
 namespace {
 
 const fs::path kRoot = fs::path(BTF_BINARY_DIR) / "test_tmp" / "fit_e2e";
-const std::string kBtf = std::string(BTF_BINARY_DIR) + "/bin/btf";
 
 // Renders every pair of `sampling` except `excluded` into a dataset folder.
 Dataset render_dataset(const fs::path& dir, const Sampling& sampling,
@@ -56,18 +56,8 @@ Dataset render_dataset(const fs::path& dir, const Sampling& sampling,
     return d;
 }
 
-struct Run {
-    int status;
-    std::string output;
-};
-
-Run run_btf(const std::string& args) {
-    const fs::path out = kRoot / "cmd_output.txt";
-    const int rc = std::system(fmt::format("{} -q {} > {} 2>&1", kBtf, args, out.string()).c_str());
-    std::ifstream in(out);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, ss.str()};
+test::BtfRun run_btf(const std::string& args) {
+    return test::run_btf("-q " + args);
 }
 
 }  // namespace
@@ -91,8 +81,8 @@ TEST_CASE("btf fit/synth/basis/eval on simulated captures") {
 
     const fs::path model_path = kRoot / "model.ttex";
     fs::remove(model_path);
-    Run r = run_btf(fmt::format("fit --dataset {} --energy 0.95 -o {}", (kRoot / "train").string(),
-                                model_path.string()));
+    auto r = run_btf(fmt::format("fit --dataset {} --energy 0.95 -o {}", (kRoot / "train").string(),
+                                 model_path.string()));
     INFO(r.output);
     REQUIRE(r.status == 0);
     CHECK(r.output.find("completed 3 missing samples") != std::string::npos);

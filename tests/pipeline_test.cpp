@@ -23,8 +23,8 @@ namespace fs = std::filesystem;
 namespace {
 
 fs::path scratch(const std::string& name) {
-    const fs::path p = fs::temp_directory_path() /
-                       ("btf-pipeline-" + name + "-" + std::to_string(::getpid()));
+    const fs::path p =
+        fs::temp_directory_path() / ("btf-pipeline-" + name + "-" + std::to_string(::getpid()));
     fs::remove_all(p);
     fs::create_directories(p);
     return p;
@@ -86,7 +86,8 @@ TEST_CASE("pipeline: reduced run through the pty rig, Embree camera, fit, synthe
     // moving shadows dominate the error; the nearest sample reaches ~20 dB on this surface and
     // the model must do better than it, and stay above 20 dB.
     REQUIRE(r.heldout_eval.methods.size() == 4);
-    const double tt = r.heldout_eval.methods[0].psnr_db, nearest = r.heldout_eval.methods[2].psnr_db;
+    const double tt = r.heldout_eval.methods[0].psnr_db,
+                 nearest = r.heldout_eval.methods[2].psnr_db;
     INFO("held-out PSNR " << tt << " dB, nearest " << nearest << " dB");
     CHECK(tt > 20.0);
     CHECK(tt > nearest);

@@ -15,32 +15,21 @@
 #include "rig/rig_model.h"
 #include "rig/sampling.h"
 #include "rig/schedule.h"
+#include "tests/btf_command.h"
 
 namespace fs = std::filesystem;
 using namespace btf;
 
 namespace {
 
-struct Result {
-    int status;
-    std::string output;  // stdout and stderr
-};
-
-Result run(const std::string& args) {
-    std::string command = std::string(BTF_BINARY_DIR "/bin/btf ") + args + " 2>&1";
-    FILE* p = ::popen(command.c_str(), "r");
-    REQUIRE(p);
-    std::string out;
-    char buf[4096];
-    size_t n;
-    while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, n);
-    int status = ::pclose(p);
-    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+test::BtfRun run(const std::string& args) {
+    return test::run_btf(args);
 }
 
 fs::path fresh_dir(const std::string& name) {
     // Unique per process: other checkouts may run these tests at the same time.
-    fs::path dir = fs::temp_directory_path() / ("btf_render_cli_" + name + "_" + std::to_string(::getpid()));
+    fs::path dir =
+        fs::temp_directory_path() / ("btf_render_cli_" + name + "_" + std::to_string(::getpid()));
     fs::remove_all(dir);
     fs::create_directories(dir);
     return dir;
@@ -57,8 +46,10 @@ size_t count_lines(const std::string& s) {
 TEST_CASE("btf render: a single capture is a float EXR with the angles, surface and seed") {
     fs::path dir = fresh_dir("single");
     fs::path out = dir / "flat.exr", preview = dir / "flat.png";
-    Result r = run("-q render --surface flat:size=16,albedo=0.5 --view 30,45 --light 60,120 --size 16 "
-                   "--spp 4 --seed 9 -o " + out.string() + " --preview " + preview.string());
+    auto r =
+        run("-q render --surface flat:size=16,albedo=0.5 --view 30,45 --light 60,120 --size 16 "
+            "--spp 4 --seed 9 -o " +
+            out.string() + " --preview " + preview.string());
     INFO(r.output);
     REQUIRE(r.status == 0);
     REQUIRE(fs::exists(preview));
@@ -91,14 +82,18 @@ TEST_CASE("btf render: bad input is one line, exit 2, and leaves no output file"
         std::string args, message;
     } cases[] = {
         {"--surface vgroove:slop=3 " + ok_dirs, "unknown key 'slop'"},
-        {"--surface vgroove:slope_deg=abc " + ok_dirs, "key 'slope_deg': 'abc' is not a finite number"},
+        {"--surface vgroove:slope_deg=abc " + ok_dirs,
+         "key 'slope_deg': 'abc' is not a finite number"},
         {"--surface vgroove:period=7 " + ok_dirs, "key 'period'"},
         {"--surface marble " + ok_dirs, "unknown surface type"},
-        {"--surface heightmap:file=" + (dir / "missing.png").string() + " " + ok_dirs, "missing.png"},
-        {"--surface heightmap:file=" + (dir / "garbage.png").string() + " " + ok_dirs, "garbage.png"},
-        {"--surface heightmap:file=" + (dir / "nan.exr").string() + " " + ok_dirs, "height at pixel (3, 2) is nan"},
-        {"--surface heightmap:file=" + (dir / "h8.exr").string() + ",albedo_map=" + (dir / "a4.exr").string() +
-             " " + ok_dirs,
+        {"--surface heightmap:file=" + (dir / "missing.png").string() + " " + ok_dirs,
+         "missing.png"},
+        {"--surface heightmap:file=" + (dir / "garbage.png").string() + " " + ok_dirs,
+         "garbage.png"},
+        {"--surface heightmap:file=" + (dir / "nan.exr").string() + " " + ok_dirs,
+         "height at pixel (3, 2) is nan"},
+        {"--surface heightmap:file=" + (dir / "h8.exr").string() +
+             ",albedo_map=" + (dir / "a4.exr").string() + " " + ok_dirs,
          "albedo map is 4 x 4"},
         {"--surface flat --view 100,0 --light 45,0", "--view: theta 100"},
         {"--surface flat --view 30,0 --light -5,0", "--light: theta -5"},
@@ -110,7 +105,7 @@ TEST_CASE("btf render: bad input is one line, exit 2, and leaves no output file"
     };
     for (const Case& c : cases) {
         fs::path out = dir / "out.exr";
-        Result r = run("render " + c.args + " -o " + out.string());
+        auto r = run("render " + c.args + " -o " + out.string());
         INFO(c.args << "\n" << r.output);
         CHECK(r.status == 2);
         CHECK(r.output.find(c.message) != std::string::npos);
@@ -126,11 +121,13 @@ TEST_CASE("btf render: bad input is one line, exit 2, and leaves no output file"
 
 TEST_CASE("btf render --sampling renders every pair into a folder") {
     fs::path dir = fresh_dir("set");
-    std::ofstream(dir / "small.yaml") << "name: small\n"
-                                         "views: [{theta_deg: 0, count: 1}, {theta_deg: 40, count: 2}]\n"
-                                         "lights: [{theta_deg: 30, count: 2, phi_offset_deg: 10}]\n";
-    Result r = run("-q render --surface vgroove:size=16,period=8 --sampling " + (dir / "small.yaml").string() +
-                   " --size 16 --spp 1 --seed 4 --half -o " + (dir / "out").string());
+    std::ofstream(dir / "small.yaml")
+        << "name: small\n"
+           "views: [{theta_deg: 0, count: 1}, {theta_deg: 40, count: 2}]\n"
+           "lights: [{theta_deg: 30, count: 2, phi_offset_deg: 10}]\n";
+    auto r = run("-q render --surface vgroove:size=16,period=8 --sampling " +
+                 (dir / "small.yaml").string() + " --size 16 --spp 1 --seed 4 --half -o " +
+                 (dir / "out").string());
     INFO(r.output);
     REQUIRE(r.status == 0);
     for (int v = 0; v < 3; ++v)
@@ -153,8 +150,10 @@ TEST_CASE("btf render: shadow, lamp, bounce and sensor options reach the rendere
     fs::path dir = fresh_dir("options");
     auto mean_of = [&](const std::string& extra) {
         fs::path out = dir / "o.exr";
-        Result r = run("-q render --surface vgroove:size=16,period=8,slope_deg=50 --view 0,0 --light 70,0 "
-                       "--size 16 --spp 4 -o " + out.string() + " " + extra);
+        auto r =
+            run("-q render --surface vgroove:size=16,period=8,slope_deg=50 --view 0,0 --light 70,0 "
+                "--size 16 --spp 4 -o " +
+                out.string() + " " + extra);
         INFO(extra << "\n" << r.output);
         REQUIRE(r.status == 0);
         Image img = read_image(out);
@@ -173,8 +172,8 @@ TEST_CASE("btf render: shadow, lamp, bounce and sensor options reach the rendere
     Image img = read_image(dir / "o.exr");
     for (float v : img.values()) REQUIRE(v * 126 == Approx(std::round(v * 126)).margin(1e-3));
 
-    Result bad = run("render --surface flat --view 0,0 --light 0,0 --sensor --exposure -1 -o " +
-                     (dir / "x.exr").string());
+    auto bad = run("render --surface flat --view 0,0 --light 0,0 --sensor --exposure -1 -o " +
+                   (dir / "x.exr").string());
     CHECK(bad.status == 2);
     CHECK(bad.output.find("exposure") != std::string::npos);
     CHECK(!fs::exists(dir / "x.exr"));
@@ -183,13 +182,14 @@ TEST_CASE("btf render: shadow, lamp, bounce and sensor options reach the rendere
 TEST_CASE("btf render --schedule renders the scheduled pairs and skips the excluded ones") {
     fs::path dir = fresh_dir("schedule");
     // Views and lights that coincide at the pole violate the rig's minimum separation.
-    Sampling sampling = make_ring_sampling("tiny", {{Degrees(0), 1, Degrees(0)}, {Degrees(30), 2, Degrees(0)}},
-                                           {{Degrees(0), 1, Degrees(0)}, {Degrees(45), 2, Degrees(90)}});
+    Sampling sampling =
+        make_ring_sampling("tiny", {{Degrees(0), 1, Degrees(0)}, {Degrees(30), 2, Degrees(0)}},
+                           {{Degrees(0), 1, Degrees(0)}, {Degrees(45), 2, Degrees(90)}});
     Schedule schedule = plan_schedule(load_rig("arm4"), sampling);
     REQUIRE(!schedule.excluded.empty());
     write_schedule(dir / "schedule.yaml", schedule);
-    Result r = run("-q render --surface flat:size=8 --schedule " + (dir / "schedule.yaml").string() +
-                   " --size 8 --spp 1 -o " + (dir / "out").string());
+    auto r = run("-q render --surface flat:size=8 --schedule " + (dir / "schedule.yaml").string() +
+                 " --size 8 --spp 1 -o " + (dir / "out").string());
     INFO(r.output);
     REQUIRE(r.status == 0);
     size_t files = 0;
@@ -208,8 +208,8 @@ TEST_CASE("btf render --schedule renders the scheduled pairs and skips the exclu
         std::snprintf(name, sizeof name, "v%03d_l%03d.exr", e.view, e.light);
         CHECK(!fs::exists(dir / "out" / name));
     }
-    Result both = run("render --surface flat --sampling bonn-81 --schedule " + (dir / "schedule.yaml").string() +
-                      " -o " + (dir / "x").string());
+    auto both = run("render --surface flat --sampling bonn-81 --schedule " +
+                    (dir / "schedule.yaml").string() + " -o " + (dir / "x").string());
     CHECK(both.status == 2);
     CHECK(both.output.find("not both") != std::string::npos);
 }
