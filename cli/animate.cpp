@@ -257,6 +257,12 @@ AnimateResult run_animate(const AnimateOptions& o) {
     const TexelShader shader(model);
     const FrameRenderer renderer(scene, shader);
     std::filesystem::create_directories(o.out);
+    // Frames of an earlier, longer run would mix with these: the folder keeps one sequence.
+    for (const auto& f : std::filesystem::directory_iterator(o.out)) {
+        const std::string name = f.path().filename().string(), ext = f.path().extension().string();
+        if (name.rfind("frame_", 0) == 0 && (ext == ".png" || ext == ".exr"))
+            std::filesystem::remove(f.path());
+    }
 
     const bool move_camera = o.orbit != "light", move_light = o.orbit != "camera";
     auto frame_setup = [&](int i, int w, int h) {

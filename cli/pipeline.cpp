@@ -16,6 +16,7 @@
 #include "acquisition/capture_runner.h"
 #include "acquisition/grbl_capture_rig.h"
 #include "acquisition/simulated_camera.h"
+#include "cli/animate.h"
 #include "cli/animation.h"
 #include "cli/svg_chart.h"
 #include "core/atomic_file.h"
@@ -485,7 +486,21 @@ PipelineReport run_pipeline(const PipelineOptions& o) {
     r.animation = "orbit.gif";
     r.frames_dir = "frames";
     r.frames = o.frames;
-    stages.end(fmt::format("{} held-out examples, {} frames", n_examples, o.frames));
+    // The model mapped on a cylinder (the seed's corn cob), camera and light orbiting.
+    AnimateOptions ao;
+    ao.model = out / "model.ttex";
+    ao.out = out / "cylinder";
+    ao.shape = "cylinder";
+    ao.frames = o.frames;
+    ao.orbit = "both";
+    ao.size = "480x360";
+    ao.quiet = true;
+    const AnimateResult shape = run_animate(ao);
+    r.shape = ao.shape;
+    r.shape_frames_dir = "cylinder";
+    r.shape_animation = fs::relative(shape.gif, out).string();
+    stages.end(fmt::format("{} held-out examples, {} frames, {} frames on a cylinder", n_examples,
+                           o.frames, shape.frames.size()));
 
     // 7. Report.
     write_report(out, r);

@@ -61,7 +61,7 @@ Chart rank_chart(const PipelineReport& r) {
     c.x_label = "core size Rv × Rl (basis images)";
     c.y_label = "PSNR (dB)";
     c.log_x = true;
-    ChartSeries held{"held-out (fresh renders)", "#d62728"}, cap{"captured set", "#1f77b4"};
+    ChartSeries held{"held-out (fresh renders)", "#d62728", {}}, cap{"captured set", "#1f77b4", {}};
     for (const auto& p : r.sweep) {
         const double x = double(p.view_rank) * p.light_rank;
         held.points.push_back({x, p.heldout_psnr});
@@ -78,9 +78,9 @@ Chart storage_chart(const PipelineReport& r) {
     c.x_label = "stored values (floats)";
     c.y_label = "PSNR (dB)";
     c.log_x = true;
-    ChartSeries tt_h{"TensorTexture, held-out", "#d62728"},
+    ChartSeries tt_h{"TensorTexture, held-out", "#d62728", {}},
         pca_h{"PCA, held-out", "#ff7f0e", {}, true, true},
-        tt_c{"TensorTexture, captured", "#1f77b4"}, pca_c{"PCA, captured", "#17becf", {}, true, true};
+        tt_c{"TensorTexture, captured", "#1f77b4", {}}, pca_c{"PCA, captured", "#17becf", {}, true, true};
     for (const auto& p : r.sweep) {
         const double x = double(p.stored_values);
         tt_h.points.push_back({x, p.heldout_psnr});
@@ -198,6 +198,15 @@ std::string report_html(const PipelineReport& r) {
         "Frames as PNG in <a href=\"{}/\">{}/</a>.</p>\n"
         "<img class=\"px\" width=\"{}\" src=\"{}\" alt=\"orbit animation\">\n",
         r.frames, esc(r.frames_dir), esc(r.frames_dir), std::max(256, r.width), esc(r.animation));
+    if (!r.shape_animation.empty())
+        h += fmt::format(
+            "<h2>On a shape</h2>\n<p>The TensorTexture mapped on a {0} and ray traced "
+            "(<code>btf animate</code>): every pixel is evaluated for its own view and light "
+            "directions in the surface's tangent frame, so the relief's shading, parallax and "
+            "shadows follow the curvature; faces turned from the light are black. Camera and "
+            "light orbit the axis. Frames in <a href=\"{1}/\">{1}/</a>.</p>\n"
+            "<img src=\"{2}\" alt=\"animation on a {0}\">\n",
+            esc(r.shape), esc(r.shape_frames_dir), esc(r.shape_animation));
     h += "<p class=\"note\">Written by <code>btf pipeline</code> (btfkit).</p>\n</body></html>\n";
     return h;
 }

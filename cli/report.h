@@ -61,6 +61,8 @@ struct PipelineReport {
     std::string animation;  ///< animated GIF
     std::string frames_dir;
     int frames = 0;
+    /// The model on a shape (btf animate): its animated GIF and frames folder, if made.
+    std::string shape, shape_animation, shape_frames_dir;
 
     std::vector<StageTime> stages;
 };

@@ -125,6 +125,9 @@ TEST_CASE("pipeline: reduced run through the pty rig, Embree camera, fit, synthe
     const Image truth = read_image(o.out / "heldout_0_truth.png");
     CHECK(truth.width() == 32);
     CHECK(count_frames(o.out / "orbit.gif") == o.frames);
+    CHECK(html.find("cylinder/animation.gif") != std::string::npos);
+    CHECK(count_frames(o.out / "cylinder" / "animation.gif") == o.frames);
+    CHECK(fs::exists(o.out / "cylinder" / "frame_0005.png"));
     CHECK(fs::exists(o.out / "frames" / "frame_005.png"));
     CHECK(fs::exists(o.out / "model.ttex"));
 
@@ -135,6 +138,8 @@ TEST_CASE("pipeline: reduced run through the pty rig, Embree camera, fit, synthe
     CHECK(again.captured == again.pairs);
     CHECK(again.capture_mode.find("render-only") != std::string::npos);
     CHECK_FALSE(fs::exists(o.out / "frames" / "frame_005.png"));
+    CHECK_FALSE(fs::exists(o.out / "cylinder" / "frame_0005.png"));
+    CHECK(count_frames(o.out / "cylinder" / "animation.gif") == 2);
     fs::remove_all(dir);
 }
 
