@@ -33,29 +33,23 @@ PrefetchRange next_view_panel(const DataTensor& D, size_t b, int v) {
     return {next, next < end ? std::min(panel, size_t(end - next)) : 0};
 }
 
-// Runs f(b) for D's blocks in parallel, each task on consecutive blocks in order (so that
-// the next-panel prefetches land in the task's own next block).
+// Runs f(i) for items [0, count) in parallel, each task on consecutive items in order (so
+// that a kernel's next-panel prefetch lands in what the same task reads next).
 template <class F>
-void for_each_block(const DataTensor& D, F f) {
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, D.block_count()),
+void parallel_in_order(size_t count, F f) {
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, count),
                       [&](const tbb::blocked_range<size_t>& r) {
-                          for (size_t b = r.begin(); b != r.end(); ++b) f(b);
+                          for (size_t i = r.begin(); i != r.end(); ++i) f(i);
                       });
 }
 
-// The parallel loop over D's blocks, as parallel_gram takes it.
-auto blocks_of(const DataTensor& D) {
-    return [&D](const auto& f) { for_each_block(D, f); };
-}
-
-// Runs `add(item, work)` for items [0, count) in parallel (through `each`, a parallel loop
-// over the items) and sums the n × n Grams.
-template <class Each, class AddItem>
-Eigen::MatrixXd parallel_gram(int n, Each each, AddItem add) {
+// Runs `add(item, work)` for items [0, count) in parallel and sums the n × n Grams.
+template <class AddItem>
+Eigen::MatrixXd parallel_gram(int n, size_t count, AddItem add) {
     tbb::enumerable_thread_specific<Work> works([n] {
         return Work{std::vector<double>(size_t(n) * size_t(n), 0.0), {}, {}};
     });
-    each([&](size_t i) { add(i, works.local()); });
+    parallel_in_order(count, [&](size_t i) { add(i, works.local()); });
     std::vector<double> G(size_t(n) * size_t(n), 0.0);
     for (const Work& w : works)
         for (size_t i = 0; i < G.size(); ++i) G[i] += w.G[i];
@@ -99,7 +93,7 @@ void project_views(const DataTensor& D, size_t b, const std::vector<float>& UvT,
 Eigen::MatrixXd light_gram_after_views(const DataTensor& D, const std::vector<float>& UvT, int rv) {
     const int L = D.lights();
     const size_t S = D.run_stride();
-    return parallel_gram(L, blocks_of(D), [&](size_t b, Work& w) {
+    return parallel_gram(L, D.block_count(), [&](size_t b, Work& w) {
         project_views(D, b, UvT, rv, w);
         const size_t len = D.block_range(b).size();
         for (int r = 0; r < rv; ++r)
@@ -122,7 +116,7 @@ void project_lights(const DataTensor& D, size_t b, const std::vector<float>& UlT
 Eigen::MatrixXd view_gram_after_lights(const DataTensor& D, const std::vector<float>& UlT, int rl) {
     const int V = D.views();
     const size_t S = D.run_stride();
-    return parallel_gram(V, blocks_of(D), [&](size_t b, Work& w) {
+    return parallel_gram(V, D.block_count(), [&](size_t b, Work& w) {
         const size_t len = D.block_range(b).size();
         project_lights(D, b, UlT, rl, w);
         for (int s = 0; s < rl; ++s)
@@ -176,7 +170,7 @@ int rank_for_energy(const Eigen::VectorXd& values, double energy) {
 }
 
 Eigen::MatrixXd view_gram(const DataTensor& D) {
-    return parallel_gram(D.views(), blocks_of(D), [&](size_t b, Work& w) {
+    return parallel_gram(D.views(), D.block_count(), [&](size_t b, Work& w) {
         const size_t len = D.block_range(b).size();
         for (int l = 0; l < D.lights(); ++l)
             add_gram(D.run(b, 0, l), D.views(), D.view_row_stride(), len, w.G.data(), w.scratch);
@@ -184,7 +178,7 @@ Eigen::MatrixXd view_gram(const DataTensor& D) {
 }
 
 Eigen::MatrixXd light_gram(const DataTensor& D) {
-    return parallel_gram(D.lights(), blocks_of(D), [&](size_t b, Work& w) {
+    return parallel_gram(D.lights(), D.block_count(), [&](size_t b, Work& w) {
         const size_t len = D.block_range(b).size();
         for (int v = 0; v < D.views(); ++v)
             add_gram(D.run(b, v, 0), D.lights(), D.light_row_stride(), len, w.G.data(), w.scratch,
@@ -291,7 +285,7 @@ TuckerModel fit_tucker(const DataTensor& D, const TuckerOptions& options, FitRep
     {
         const std::vector<float> UvT = leading_transposed(ev, rv), UlT = leading_transposed(el, rl);
         tbb::enumerable_thread_specific<Work> works;
-        for_each_block(D, [&](size_t b) {
+        parallel_in_order(D.block_count(), [&](size_t b) {
             Work& w = works.local();
             project_lights(D, b, UlT, rl, w);
             const PixelRange pr = D.block_range(b);
@@ -309,10 +303,7 @@ TuckerModel fit_tucker(const DataTensor& D, const TuckerOptions& options, FitRep
         // Pixel-mode truncation: eigen-decompose the M × M Gram of the basis images,
         // K = W Λ Wᵀ; U_pixel = Λ^-½ Wᵀ T (orthonormal), Z = Λ^½ Wᵀ, so T ≈ Zᵀ U_pixel.
         const std::vector<PixelRange> ranges = pixel_blocks(P, DataTensor::kDefaultBlock);
-        const auto each_range = [&](const auto& f) {
-            tbb::parallel_for(size_t(0), ranges.size(), f);
-        };
-        const Eigen::MatrixXd K = parallel_gram(M, each_range, [&](size_t i, Work& w) {
+        const Eigen::MatrixXd K = parallel_gram(M, ranges.size(), [&](size_t i, Work& w) {
             add_gram(model.basis.data() + ranges[i].begin, M, P, ranges[i].size(), w.G.data(),
                      w.scratch);
         });
