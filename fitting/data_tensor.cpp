@@ -5,6 +5,7 @@
 #include <tbb/parallel_reduce.h>
 
 #include <algorithm>
+#include <cmath>
 
 #include "core/error.h"
 #include "fitting/block_kernels.h"
@@ -55,6 +56,23 @@ void DataTensor::get_image(int view, int light, float* out) const {
 
 size_t DataTensor::missing_count() const {
     return size_t(std::count(present_.begin(), present_.end(), uint8_t(0)));
+}
+
+double DataTensor::max_abs(bool present_only) const {
+    return tbb::parallel_reduce(
+        tbb::blocked_range<size_t>(0, blocks_), 0.0,
+        [&](const tbb::blocked_range<size_t>& r, double m) {
+            for (size_t b = r.begin(); b < r.end(); ++b)
+                for (int v = 0; v < views_; ++v)
+                    for (int l = 0; l < lights_; ++l) {
+                        if (present_only && !present(v, l)) continue;
+                        const float* x = run(b, v, l);
+                        for (size_t k = 0; k < block_range(b).size(); ++k)
+                            m = std::max(m, double(std::abs(x[k])));
+                    }
+            return m;
+        },
+        [](double a, double b) { return std::max(a, b); });
 }
 
 double DataTensor::energy() const {

@@ -80,6 +80,9 @@ class DataTensor {
 
     /// Sum of squares of all values, in double: one parallel read of the tensor.
     double energy() const;
+    /// The largest |value| (the PSNR reference), over the present samples only or over all
+    /// (filled ones included).
+    double max_abs(bool present_only) const;
     /// Floats held, padding included.
     size_t stored_floats() const { return data_.size(); }
 

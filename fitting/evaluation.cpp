@@ -3,10 +3,8 @@
 #include <optional>
 
 #include <fmt/format.h>
-#include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
-#include <tbb/parallel_reduce.h>
 
 #include <algorithm>
 #include <cmath>
@@ -20,23 +18,6 @@
 namespace btf {
 
 namespace {
-
-double max_abs(const DataTensor& D) {
-    return tbb::parallel_reduce(
-        tbb::blocked_range<size_t>(0, D.block_count()), 0.0,
-        [&](const tbb::blocked_range<size_t>& r, double m) {
-            for (size_t b = r.begin(); b < r.end(); ++b)
-                for (int l = 0; l < D.lights(); ++l)
-                    for (int v = 0; v < D.views(); ++v) {
-                        if (!D.present(v, l)) continue;
-                        const float* run = D.run(b, v, l);
-                        for (size_t k = 0; k < D.block_range(b).size(); ++k)
-                            m = std::max(m, double(std::abs(run[k])));
-                    }
-            return m;
-        },
-        [](double a, double b) { return std::max(a, b); });
-}
 
 // PCA of the training images (rows j = D.sample_run(v, l)): basis images B (k × P) and each image's
 // coefficients, so image j ≈ sum_q coeff(j, q) B_q.
@@ -171,7 +152,7 @@ Evaluation evaluate_model(const TensorTexture& model, const DatasetTensor& test,
                                                   model.height, model.channels));
     const size_t P = model.pixels();
     Evaluation ev;
-    ev.peak = max_abs(T);
+    ev.peak = T.max_abs(true);
     ev.baselines = train != nullptr;
     const Synthesizer synth(model);
 

@@ -1,8 +1,6 @@
 #include "fitting/tensor_texture.h"
 
 #include <fmt/format.h>
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_reduce.h>
 
 #include <algorithm>
 #include <cmath>
@@ -55,19 +53,7 @@ TensorTexture fit_tensor_texture(DataTensor& D, std::vector<Direction> views,
     s.completion_iterations = report.completion_iterations;
     s.completion_change = report.completion_change;
     s.hooi_sweeps = options.hooi_sweeps;
-    s.peak = tbb::parallel_reduce(
-        tbb::blocked_range<size_t>(0, D.block_count()), 0.0,
-        [&](const tbb::blocked_range<size_t>& r, double m) {
-            for (size_t b = r.begin(); b < r.end(); ++b)
-                for (int l = 0; l < D.lights(); ++l)
-                    for (int v = 0; v < D.views(); ++v) {
-                        const float* run = D.run(b, v, l);
-                        for (size_t k = 0; k < D.block_range(b).size(); ++k)
-                            m = std::max(m, double(std::abs(run[k])));
-                    }
-            return m;
-        },
-        [](double a, double b) { return std::max(a, b); });
+    s.peak = D.max_abs(false);  // the tensor as fitted, filled samples included
     const double values = double(D.views()) * D.lights() * double(D.pixels());
     s.rmse = std::sqrt(s.residual_energy / values);
     s.psnr_db = psnr_db(s.peak, s.rmse);
