@@ -1,15 +1,10 @@
 add_library(btf_acquisition
   bonn_import.cpp
   capture_runner.cpp
-  checksum.cpp
   command_camera.cpp
-  dataset.cpp
-  dataset_inspect.cpp
   grbl_capture_rig.cpp
-  journal.cpp
-  npy_export.cpp
   srgb.cpp)
-target_link_libraries(btf_acquisition PUBLIC btf_core btf_rig TBB::tbb)
+target_link_libraries(btf_acquisition PUBLIC btf_dataset btf_rig TBB::tbb)
 
 # The `btf capture` workflow and the simulator as a camera: kept apart so that readers of
 # datasets (fitting/) do not link Embree.
@@ -20,17 +15,12 @@ add_library(btf_capture
 target_link_libraries(btf_capture PUBLIC btf_acquisition btf_simulator)
 
 btf_add_tests(acquisition_tests
-  test_support.cpp
   bonn_import_test.cpp
   capture_e2e_test.cpp
   capture_runner_test.cpp
   command_camera_test.cpp
-  dataset_inspect_test.cpp
-  dataset_test.cpp
   grbl_capture_test.cpp
-  journal_test.cpp
-  npy_export_test.cpp
-  LIBS btf_capture)
+  LIBS btf_capture btf_test_support)
 if(TARGET acquisition_tests)
   add_dependencies(acquisition_tests btf)  # the end-to-end tests run the btf program
 endif()

@@ -8,7 +8,7 @@
 #include <cmath>
 #include <map>
 
-#include "acquisition/checksum.h"
+#include "dataset/checksum.h"
 #include "acquisition/srgb.h"
 #include "core/error.h"
 #include "core/progress.h"

@@ -7,7 +7,7 @@
 #include <optional>
 #include <string>
 
-#include "acquisition/dataset.h"
+#include "dataset/dataset.h"
 
 namespace btf {
 

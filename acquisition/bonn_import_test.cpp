@@ -6,8 +6,8 @@
 
 #include <fmt/format.h>
 
-#include "acquisition/dataset_inspect.h"
-#include "acquisition/test_support.h"
+#include "dataset/dataset_inspect.h"
+#include "dataset/test_support.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
 

@@ -13,8 +13,8 @@
 #include <random>
 #include <thread>
 
-#include "acquisition/dataset_inspect.h"
-#include "acquisition/test_support.h"
+#include "dataset/dataset_inspect.h"
+#include "dataset/test_support.h"
 #include "core/atomic_file.h"
 #include "rig/schedule.h"
 

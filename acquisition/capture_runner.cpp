@@ -16,9 +16,9 @@
 #include <optional>
 #include <thread>
 
-#include "acquisition/checksum.h"
-#include "acquisition/dataset_inspect.h"
-#include "acquisition/journal.h"
+#include "dataset/checksum.h"
+#include "dataset/dataset_inspect.h"
+#include "dataset/journal.h"
 #include "core/atomic_file.h"
 #include "core/progress.h"
 

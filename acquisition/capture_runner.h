@@ -11,7 +11,7 @@
 
 #include "acquisition/camera.h"
 #include "acquisition/capture_rig.h"
-#include "acquisition/dataset.h"
+#include "dataset/dataset.h"
 
 namespace btf {
 

@@ -7,9 +7,9 @@
 #include <map>
 #include <set>
 
-#include "acquisition/dataset_inspect.h"
-#include "acquisition/journal.h"
-#include "acquisition/test_support.h"
+#include "dataset/dataset_inspect.h"
+#include "dataset/journal.h"
+#include "dataset/test_support.h"
 
 using namespace btf;
 namespace fs = std::filesystem;

@@ -13,7 +13,7 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "rig/grbl_simulator.h"
-#include "rig/sampling.h"
+#include "core/sampling.h"
 #include "rig/schedule.h"
 
 namespace btf {

@@ -5,7 +5,7 @@
 #include <chrono>
 #include <thread>
 
-#include "acquisition/test_support.h"
+#include "dataset/test_support.h"
 #include "core/atomic_file.h"
 
 using namespace btf;

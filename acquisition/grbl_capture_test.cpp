@@ -6,7 +6,7 @@
 
 #include "acquisition/capture_runner.h"
 #include "acquisition/simulated_camera.h"
-#include "acquisition/test_support.h"
+#include "dataset/test_support.h"
 #include "rig/grbl_simulator.h"
 
 using namespace btf;

@@ -23,7 +23,7 @@
 #include "acquisition/grbl_capture_rig.h"
 #include "acquisition/simulated_camera.h"
 #include "rig/grbl_simulator.h"
-#include "rig/sampling.h"
+#include "core/sampling.h"
 #include "simulator/random.h"
 
 #include "bench/bench_timing.h"

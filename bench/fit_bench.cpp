@@ -21,7 +21,7 @@
 #include "fitting/data_tensor.h"
 #include "fitting/synthesis.h"
 #include "fitting/tucker.h"
-#include "rig/sampling.h"
+#include "core/sampling.h"
 
 #include "bench/bench_timing.h"
 

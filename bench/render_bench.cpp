@@ -26,7 +26,7 @@
 #include <string>
 #include <vector>
 
-#include "rig/sampling.h"
+#include "core/sampling.h"
 #include "simulator/capture_set.h"
 #include "simulator/renderer.h"
 

@@ -1,24 +1,16 @@
+# The btf program: option parsing and calls into the libraries, one file per subcommand.
 add_executable(btf
   main.cpp
-  plan_command.cpp)
-target_link_libraries(btf PRIVATE btf_rig CLI11::CLI11)
+  animate_command.cpp
+  basis_command.cpp
+  capture_command.cpp
+  dataset_command.cpp
+  eval_command.cpp
+  fit_command.cpp
+  pipeline_command.cpp
+  plan_command.cpp
+  render_command.cpp
+  rig_command.cpp
+  synth_command.cpp)
+target_link_libraries(btf PRIVATE btf_pipeline CLI11::CLI11)
 set_target_properties(btf PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
-target_sources(btf PRIVATE render_command.cpp)
-target_link_libraries(btf PRIVATE btf_simulator)
-target_sources(btf PRIVATE dataset_command.cpp)
-target_link_libraries(btf PRIVATE btf_acquisition)
-target_sources(btf PRIVATE rig_command.cpp)
-target_sources(btf PRIVATE fit_command.cpp synth_command.cpp basis_command.cpp eval_command.cpp)
-target_link_libraries(btf PRIVATE btf_fitting)
-target_sources(btf PRIVATE capture_command.cpp)
-target_link_libraries(btf PRIVATE btf_capture)
-# The end-to-end pipeline and its report, as a library the tests call.
-add_library(btf_pipeline pipeline.cpp report.cpp svg_chart.cpp animation.cpp)
-target_include_directories(btf_pipeline PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(btf_pipeline PUBLIC btf_capture btf_fitting btf_rig PkgConfig::OIIO fmt::fmt)
-target_sources(btf PRIVATE pipeline_command.cpp)
-target_link_libraries(btf PRIVATE btf_pipeline)
-# btf animate: shapes ray traced with a TensorTexture (glue in btf_pipeline).
-target_sources(btf_pipeline PRIVATE animate.cpp)
-target_link_libraries(btf_pipeline PUBLIC btf_simulator)
-target_sources(btf PRIVATE animate_command.cpp)

@@ -4,7 +4,7 @@
 
 #include <memory>
 
-#include "cli/animate.h"
+#include "pipeline/animate.h"
 #include "cli/commands.h"
 
 namespace btf::cli {

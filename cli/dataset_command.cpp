@@ -4,8 +4,8 @@
 #include <memory>
 
 #include "acquisition/bonn_import.h"
-#include "acquisition/dataset_inspect.h"
-#include "acquisition/npy_export.h"
+#include "dataset/dataset_inspect.h"
+#include "dataset/npy_export.h"
 #include "cli/commands.h"
 #include "core/error.h"
 

@@ -4,7 +4,7 @@
 #include <memory>
 #include <optional>
 
-#include "acquisition/dataset.h"
+#include "dataset/dataset.h"
 #include "cli/commands.h"
 #include "core/atomic_file.h"
 #include "fitting/evaluation.h"

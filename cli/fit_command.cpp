@@ -5,7 +5,7 @@
 #include <filesystem>
 #include <memory>
 
-#include "acquisition/dataset.h"
+#include "dataset/dataset.h"
 #include "cli/commands.h"
 #include "core/error.h"
 #include "fitting/cli_parse.h"

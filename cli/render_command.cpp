@@ -8,7 +8,7 @@
 
 #include "cli/commands.h"
 #include "core/error.h"
-#include "rig/sampling.h"
+#include "core/sampling.h"
 #include "rig/schedule.h"
 #include "simulator/capture_set.h"
 #include "simulator/renderer.h"

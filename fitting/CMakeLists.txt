@@ -12,7 +12,7 @@ add_library(btf_fitting
   texel_shader.cpp
   ttex.cpp
   tucker.cpp)
-target_link_libraries(btf_fitting PUBLIC btf_core btf_acquisition Eigen3::Eigen TBB::tbb)
+target_link_libraries(btf_fitting PUBLIC btf_dataset Eigen3::Eigen TBB::tbb)
 
 btf_add_tests(fitting_tests block_kernels_test.cpp evaluation_test.cpp interpolation_test.cpp synthesis_test.cpp
   texel_shader_test.cpp

@@ -4,7 +4,7 @@
 
 #include <vector>
 
-#include "acquisition/dataset.h"
+#include "dataset/dataset.h"
 #include "core/direction.h"
 #include "fitting/data_tensor.h"
 

@@ -5,9 +5,7 @@ add_library(btf_rig
   plan_plot.cpp
   planner.cpp
   rig_model.cpp
-  sampling.cpp
   schedule.cpp
-  yaml_text.cpp
   transport.cpp
   grbl_protocol.cpp
   grbl_streamer.cpp
@@ -23,7 +21,6 @@ btf_add_tests(rig_tests
   motion_test.cpp
   planner_test.cpp
   rig_model_test.cpp
-  sampling_test.cpp
   schedule_test.cpp
   transport_test.cpp
   grbl_protocol_test.cpp

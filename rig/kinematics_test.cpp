@@ -4,7 +4,7 @@
 
 #include <random>
 
-#include "rig/sampling.h"
+#include "core/sampling.h"
 
 using namespace btf;
 

@@ -9,7 +9,7 @@
 
 #include "core/error.h"
 #include "core/yaml_fields.h"
-#include "rig/yaml_text.h"
+#include "core/yaml_text.h"
 
 namespace btf {
 

@@ -10,7 +10,7 @@
 #include "core/error.h"
 #include "core/yaml_fields.h"
 #include "rig/planner.h"
-#include "rig/yaml_text.h"
+#include "core/yaml_text.h"
 
 namespace btf {
 

@@ -11,7 +11,7 @@
 
 #include "rig/kinematics.h"
 #include "rig/rig_model.h"
-#include "rig/sampling.h"
+#include "core/sampling.h"
 
 namespace btf {
 

@@ -11,11 +11,11 @@
 #include <fstream>
 #include <sstream>
 
-#include "acquisition/checksum.h"
-#include "acquisition/dataset.h"
+#include "dataset/checksum.h"
+#include "dataset/dataset.h"
 #include "fitting/evaluation.h"
 #include "fitting/ttex.h"
-#include "rig/sampling.h"
+#include "core/sampling.h"
 #include "simulator/renderer.h"
 #include "simulator/surface.h"
 #include "tests/btf_command.h"

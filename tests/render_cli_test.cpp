@@ -13,7 +13,7 @@
 
 #include "core/image.h"
 #include "rig/rig_model.h"
-#include "rig/sampling.h"
+#include "core/sampling.h"
 #include "rig/schedule.h"
 #include "tests/btf_command.h"
 

@@ -1,11 +1,11 @@
-#include "acquisition/dataset.h"
+#include "dataset/dataset.h"
 
 #include <catch2/catch.hpp>
 
 #include <fstream>
 
-#include "acquisition/checksum.h"
-#include "acquisition/test_support.h"
+#include "dataset/checksum.h"
+#include "dataset/test_support.h"
 #include "core/error.h"
 
 using namespace btf;

@@ -5,7 +5,7 @@
 #include <map>
 #include <string>
 
-#include "acquisition/dataset.h"
+#include "dataset/dataset.h"
 
 namespace btf::test {
 

@@ -1,4 +1,4 @@
-#include "acquisition/checksum.h"
+#include "dataset/checksum.h"
 
 #include <fmt/format.h>
 

@@ -1,4 +1,4 @@
-#include "rig/yaml_text.h"
+#include "core/yaml_text.h"
 
 #include <fmt/format.h>
 #include <yaml-cpp/yaml.h>

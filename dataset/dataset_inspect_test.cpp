@@ -1,11 +1,11 @@
-#include "acquisition/dataset_inspect.h"
+#include "dataset/dataset_inspect.h"
 
 #include <catch2/catch.hpp>
 
 #include <fstream>
 
-#include "acquisition/checksum.h"
-#include "acquisition/test_support.h"
+#include "dataset/checksum.h"
+#include "dataset/test_support.h"
 
 using namespace btf;
 namespace fs = std::filesystem;

@@ -1,4 +1,4 @@
-#include "acquisition/npy_export.h"
+#include "dataset/npy_export.h"
 
 #include <fmt/format.h>
 

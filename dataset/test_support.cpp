@@ -1,4 +1,4 @@
-#include "acquisition/test_support.h"
+#include "dataset/test_support.h"
 
 #include <unistd.h>
 

@@ -1,11 +1,11 @@
-#include "acquisition/dataset_inspect.h"
+#include "dataset/dataset_inspect.h"
 
 #include <fmt/format.h>
 
 #include <algorithm>
 #include <set>
 
-#include "acquisition/checksum.h"
+#include "dataset/checksum.h"
 #include "core/error.h"
 #include "core/progress.h"
 

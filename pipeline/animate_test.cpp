@@ -14,11 +14,11 @@
 #include <fstream>
 #include <sstream>
 
-#include "cli/animate.h"
-#include "cli/animation.h"
+#include "pipeline/animate.h"
+#include "pipeline/animation.h"
 #include "fitting/synthesis.h"
 #include "fitting/ttex.h"
-#include "rig/sampling.h"
+#include "core/sampling.h"
 #include "simulator/renderer.h"
 #include "simulator/surface.h"
 #include "tests/btf_command.h"

@@ -1,4 +1,4 @@
-#include "cli/animate.h"
+#include "pipeline/animate.h"
 
 #include <fmt/format.h>
 #include <tbb/blocked_range.h>
@@ -12,7 +12,7 @@
 #include <cmath>
 #include <numbers>
 
-#include "cli/animation.h"
+#include "pipeline/animation.h"
 #include "core/error.h"
 #include "core/progress.h"
 #include "fitting/synthesis.h"

@@ -9,8 +9,8 @@
 #include <filesystem>
 #include <string>
 
-#include "cli/report.h"
-#include "rig/sampling.h"
+#include "pipeline/report.h"
+#include "core/sampling.h"
 
 namespace btf {
 

@@ -12,7 +12,7 @@
 
 #include "core/direction.h"
 #include "core/image.h"
-#include "rig/sampling.h"
+#include "core/sampling.h"
 
 namespace btf {
 

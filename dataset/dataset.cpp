@@ -1,4 +1,4 @@
-#include "acquisition/dataset.h"
+#include "dataset/dataset.h"
 
 #include <fmt/format.h>
 
@@ -9,7 +9,7 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/yaml_fields.h"
-#include "rig/yaml_text.h"
+#include "core/yaml_text.h"
 
 namespace btf {
 

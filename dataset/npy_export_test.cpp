@@ -1,11 +1,11 @@
-#include "acquisition/npy_export.h"
+#include "dataset/npy_export.h"
 
 #include <catch2/catch.hpp>
 
 #include <cstdio>
 
-#include "acquisition/checksum.h"
-#include "acquisition/test_support.h"
+#include "dataset/checksum.h"
+#include "dataset/test_support.h"
 
 using namespace btf;
 namespace fs = std::filesystem;

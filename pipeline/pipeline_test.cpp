@@ -9,11 +9,11 @@
 #include <fstream>
 #include <sstream>
 
-#include "acquisition/dataset.h"
-#include "cli/animation.h"
-#include "cli/pipeline.h"
-#include "cli/report.h"
-#include "cli/svg_chart.h"
+#include "dataset/dataset.h"
+#include "pipeline/animation.h"
+#include "pipeline/pipeline.h"
+#include "pipeline/report.h"
+#include "pipeline/svg_chart.h"
 #include "core/error.h"
 #include "core/image.h"
 

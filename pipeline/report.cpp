@@ -1,5 +1,5 @@
 // The pipeline's HTML report and its two error plots.
-#include "cli/report.h"
+#include "pipeline/report.h"
 
 #include <fmt/format.h>
 
@@ -7,7 +7,7 @@
 #include <cmath>
 #include <regex>
 
-#include "cli/svg_chart.h"
+#include "pipeline/svg_chart.h"
 #include "core/atomic_file.h"
 
 namespace btf {

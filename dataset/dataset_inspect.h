@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "acquisition/dataset.h"
+#include "dataset/dataset.h"
 
 namespace btf {
 

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "acquisition/dataset.h"
+#include "dataset/dataset.h"
 
 namespace btf {
 

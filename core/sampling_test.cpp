@@ -1,4 +1,4 @@
-#include "rig/sampling.h"
+#include "core/sampling.h"
 
 #include <catch2/catch.hpp>
 

@@ -1,4 +1,4 @@
-#include "acquisition/journal.h"
+#include "dataset/journal.h"
 
 #include <fcntl.h>
 #include <fmt/format.h>
@@ -11,7 +11,7 @@
 #include <map>
 #include <sstream>
 
-#include "acquisition/checksum.h"
+#include "dataset/checksum.h"
 #include "core/error.h"
 
 namespace btf {

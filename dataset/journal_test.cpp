@@ -1,10 +1,10 @@
-#include "acquisition/journal.h"
+#include "dataset/journal.h"
 
 #include <catch2/catch.hpp>
 
 #include <fstream>
 
-#include "acquisition/test_support.h"
+#include "dataset/test_support.h"
 #include "core/error.h"
 
 using namespace btf;

@@ -1,4 +1,4 @@
-#include "rig/sampling.h"
+#include "core/sampling.h"
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>

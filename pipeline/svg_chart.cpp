@@ -1,5 +1,5 @@
 // SVG line charts for the pipeline report.
-#include "cli/svg_chart.h"
+#include "pipeline/svg_chart.h"
 
 #include <fmt/format.h>
 

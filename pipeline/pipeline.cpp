@@ -1,6 +1,6 @@
 // btf pipeline: plan → capture (simulated GRBL board on a pty, simulated camera) → fit →
 // evaluate (captured and held-out, with baselines) → synthesize an orbit → report.
-#include "cli/pipeline.h"
+#include "pipeline/pipeline.h"
 
 #include <fmt/format.h>
 
@@ -16,9 +16,9 @@
 #include "acquisition/capture_runner.h"
 #include "acquisition/grbl_capture_rig.h"
 #include "acquisition/simulated_camera.h"
-#include "cli/animate.h"
-#include "cli/animation.h"
-#include "cli/svg_chart.h"
+#include "pipeline/animate.h"
+#include "pipeline/animation.h"
+#include "pipeline/svg_chart.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "fitting/basis_sheet.h"
