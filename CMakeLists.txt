@@ -13,11 +13,21 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(BTF_NATIVE "Optimise for this machine's CPU (-march=native); for benchmarks only" OFF)
 option(BTF_BUILD_TESTS "Build the unit and end-to-end tests" ON)
 option(BTF_BUILD_BENCH "Build the benchmarks" ON)
+option(BTF_WERROR "Treat compiler warnings as errors (CI sets it)" OFF)
 
-add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+# Static libraries, position-independent so that a shared module (Python) can link them.
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 if(BTF_NATIVE)
   add_compile_options(-march=native)
 endif()
+
+# The warnings btfkit's own code meets, linked privately into every target built here
+# (never exported: a consumer chooses its own).
+add_library(btf_warnings INTERFACE)
+target_compile_options(btf_warnings INTERFACE
+  -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Woverloaded-virtual
+  -Wcast-qual -Wformat=2 -Wimplicit-fallthrough -Wmissing-declarations -Wno-unused-parameter
+  $<$<BOOL:${BTF_WERROR}>:-Werror>)
 
 find_package(Threads REQUIRED)
 find_package(fmt REQUIRED)
@@ -27,10 +37,10 @@ find_package(TBB REQUIRED)
 find_package(embree 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(PkgConfig REQUIRED)
-pkg_check_modules(SERIALPORT REQUIRED IMPORTED_TARGET libserialport)
+pkg_check_modules(btfkit_serialport REQUIRED IMPORTED_TARGET libserialport)
 # Debian 12's OpenImageIOConfig.cmake lists /usr/include/opencv4 (absent without OpenCV)
 # as an include directory, which CMake rejects; its pkg-config file is clean.
-pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
+pkg_check_modules(btfkit_oiio REQUIRED IMPORTED_TARGET OpenImageIO)
 
 if(BTF_BUILD_TESTS)
   enable_testing()
@@ -66,6 +76,23 @@ add_subdirectory(cli)
 if(BTF_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
+include(cmake/install.cmake)
+
+# Every target defined in the project's folders gets the warnings.
+function(btf_link_warnings dir)
+  get_property(targets DIRECTORY ${dir} PROPERTY BUILDSYSTEM_TARGETS)
+  foreach(t IN LISTS targets)
+    get_target_property(type ${t} TYPE)
+    if(NOT type STREQUAL "INTERFACE_LIBRARY" AND NOT type STREQUAL "UTILITY")
+      target_link_libraries(${t} PRIVATE $<BUILD_INTERFACE:btf_warnings>)
+    endif()
+  endforeach()
+  get_property(subdirs DIRECTORY ${dir} PROPERTY SUBDIRECTORIES)
+  foreach(sub IN LISTS subdirs)
+    btf_link_warnings(${sub})
+  endforeach()
+endfunction()
+
 if(BTF_BUILD_TESTS)
   add_subdirectory(tests)
   # Every Catch2 test name must reach ctest whole (see cmake/check_test_names.cmake).
@@ -74,3 +101,4 @@ if(BTF_BUILD_TESTS)
   add_test(NAME test_names COMMAND ${CMAKE_COMMAND} "-DBINARIES=${btf_test_binaries}" -P
                                    ${PROJECT_SOURCE_DIR}/cmake/check_test_names.cmake)
 endif()
+btf_link_warnings(${PROJECT_SOURCE_DIR})

@@ -13,7 +13,7 @@ add_library(btf_rig
   grbl_controller.cpp
   rig_driver.cpp
   rig_operations.cpp)
-target_link_libraries(btf_rig PUBLIC btf_core PkgConfig::SERIALPORT)
+target_link_libraries(btf_rig PUBLIC btf_core PkgConfig::btfkit_serialport)
 
 btf_add_tests(rig_tests
   drawing_test.cpp

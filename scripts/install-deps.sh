@@ -11,7 +11,7 @@ packages=(
   libeigen3-dev
   libyaml-cpp-dev
   libcli11-dev libfmt-dev libspdlog-dev
-  catch2
+  catch2 clang-format
   python3 python3-numpy
 )
 

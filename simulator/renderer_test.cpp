@@ -107,13 +107,13 @@ struct VProfile2D {
         auto n = normal(x);
         double nl = n[0] * l.x() + n[1] * l.z();
         if (nl <= 0) return 0;
-        double xh, zh, z = height(x);
+        double xh = 0, zh = 0, z = height(x);
         if (hit(x + 1e-9 * n[0], z + 1e-9 * n[1], l.x(), l.z(), xh, zh)) return 0;
         return rho / kPi * E * nl;
     }
     /// The surface point the rectified texel at base-plane xb shows, along view v.
     double seen_from(double xb, const Direction& v) const {
-        double xh, zh;
+        double xh = 0, zh = 0;
         double x0 = xb + v.x() / v.z() * 0.001, z0 = 0.001;  // just above the ridges
         bool ok = hit(x0, z0, -v.x(), -v.z(), xh, zh);
         REQUIRE(ok);
@@ -150,7 +150,7 @@ double vgroove_mean_one_bounce(double slope_deg, double rho, double E, const Dir
             // Rotate the normal by phi in the cross-section.
             double dx = nrm[0] * std::cos(phi) + nrm[1] * std::sin(phi);
             double dz = -nrm[0] * std::sin(phi) + nrm[1] * std::cos(phi);
-            double xh, zh;
+            double xh = 0, zh = 0;
             if (g.hit(x + 1e-9 * nrm[0], z + 1e-9 * nrm[1], dx, dz, xh, zh))
                 indirect += g.direct(xh, rho, E, l) * std::cos(phi) * (kPi / m);
         }

@@ -11,3 +11,9 @@ btf_add_tests(cli_tests cli_plan_test.cpp LIBS btf_rig)
 if(TARGET cli_tests)
   add_dependencies(cli_tests btf)
 endif()
+# The installed package, used from a project outside this tree (cmake/consumer_test.cmake).
+add_test(NAME consumer_package
+         COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+                 -DGENERATOR=${CMAKE_GENERATOR} -DCXX=${CMAKE_CXX_COMPILER}
+                 -P ${PROJECT_SOURCE_DIR}/cmake/consumer_test.cmake)
+set_tests_properties(consumer_package PROPERTIES TIMEOUT 300)

@@ -1,0 +1,33 @@
+# The format check (ctest `format`): every C++ source in the project's folders must be as
+# .clang-format lays it out. Lists the files that differ and how to fix them.
+# Arguments: -DSOURCE_DIR= -DCLANG_FORMAT=
+set(folders core rig simulator dataset acquisition fitting pipeline python cli bench tests)
+set(files)
+foreach(folder IN LISTS folders)
+  file(GLOB_RECURSE found ${SOURCE_DIR}/${folder}/*.cpp ${SOURCE_DIR}/${folder}/*.h)
+  list(APPEND files ${found})
+endforeach()
+list(SORT files)
+# One clang-format process for all files; each difference is reported as FILE:LINE:COL: error.
+execute_process(COMMAND ${CLANG_FORMAT} --style=file --dry-run --Werror ${files}
+                WORKING_DIRECTORY ${SOURCE_DIR} RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
+set(differ)
+if(NOT rc EQUAL 0)
+  string(REGEX MATCHALL "[^\n]*:[0-9]+:[0-9]+: (error|warning)" hits "${err}")
+  foreach(hit IN LISTS hits)
+    string(REGEX REPLACE ":[0-9]+:[0-9]+: (error|warning)$" "" f "${hit}")
+    file(RELATIVE_PATH rel ${SOURCE_DIR} ${f})
+    list(APPEND differ ${rel})
+  endforeach()
+  list(REMOVE_DUPLICATES differ)
+  if(NOT differ)
+    message(FATAL_ERROR "clang-format failed (${rc}):\n${err}")
+  endif()
+endif()
+list(LENGTH files n)
+list(LENGTH differ bad)
+if(bad GREATER 0)
+  list(JOIN differ "\n  " shown)
+  message(FATAL_ERROR "${bad} of ${n} files differ from .clang-format (fix: clang-format -i FILE):\n  ${shown}")
+endif()
+message(STATUS "format: ${n} files as .clang-format lays them out")
