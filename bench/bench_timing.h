@@ -8,13 +8,13 @@
 #include <chrono>
 #include <vector>
 
+#include "core/clock.h"
+
 namespace btf::bench {
 
 using Clock = std::chrono::steady_clock;
 
-inline double seconds_since(Clock::time_point t) {
-    return std::chrono::duration<double>(Clock::now() - t).count();
-}
+using btf::seconds_since;
 
 /// CPU seconds used by the whole process (all threads).
 inline double cpu_seconds() {

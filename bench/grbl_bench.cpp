@@ -8,6 +8,7 @@
 #include <chrono>
 #include <vector>
 
+#include "core/clock.h"
 #include "rig/grbl_controller.h"
 #include "rig/rig_driver.h"
 #include "rig/grbl_simulator.h"
@@ -24,10 +25,6 @@ namespace {
 double median(std::vector<double> v) {
     std::sort(v.begin(), v.end());
     return v[v.size() / 2];
-}
-
-double seconds_since(Clock::time_point t) {
-    return std::chrono::duration<double>(Clock::now() - t).count();
 }
 
 GrblSimulatorOptions board(bool tcp, double time_scale) {

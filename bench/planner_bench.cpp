@@ -10,16 +10,13 @@
 #include <string>
 #include <vector>
 
+#include "core/clock.h"
 #include "rig/planner.h"
 #include "rig/schedule.h"
 
 using namespace btf;
 
 namespace {
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 double median(std::vector<double> v) {
     std::sort(v.begin(), v.end());

@@ -13,6 +13,7 @@
 #include <numbers>
 
 #include "pipeline/animation.h"
+#include "core/clock.h"
 #include "core/error.h"
 #include "core/progress.h"
 #include "fitting/synthesis.h"
@@ -26,10 +27,6 @@ namespace {
 
 constexpr int kRowsPerTask = 4;
 constexpr int kShadeTile = 16;
-
-double seconds_since(std::chrono::steady_clock::time_point t) {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
-}
 
 Vector3f world_direction(Degrees theta, Degrees phi) {
     const Direction d = Direction::from_spherical(theta, phi);

@@ -20,6 +20,7 @@
 #include "pipeline/animation.h"
 #include "pipeline/svg_chart.h"
 #include "core/atomic_file.h"
+#include "core/clock.h"
 #include "core/error.h"
 #include "fitting/basis_sheet.h"
 #include "fitting/dataset_tensor.h"
@@ -36,10 +37,6 @@ namespace fs = std::filesystem;
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-double seconds_since(Clock::time_point t0) {
-    return std::chrono::duration<double>(Clock::now() - t0).count();
-}
 
 /// Stage announcements and timings.
 class Stages {

@@ -9,6 +9,7 @@
 
 #include "pipeline/svg_chart.h"
 #include "core/atomic_file.h"
+#include "core/clock.h"
 
 namespace btf {
 
@@ -20,12 +21,6 @@ std::string db(double v) { return std::isfinite(v) ? fmt::format("{:.2f}", v) : 
 
 std::string angles(const Direction& d) {
     return fmt::format("({:.1f}°, {:.1f}°)", d.theta_deg().value, d.phi_deg().value);
-}
-
-std::string hms(double s) {
-    const long t = std::lround(s);
-    return t >= 3600 ? fmt::format("{}:{:02d}:{:02d}", t / 3600, (t / 60) % 60, t % 60)
-                     : fmt::format("{}:{:02d}", t / 60, t % 60);
 }
 
 std::string evaluation_table(const Evaluation& e, const std::string& caption) {
@@ -130,7 +125,7 @@ std::string report_html(const PipelineReport& r) {
         "or out of reach). Estimated time on the real rig: <b>{}</b> in the optimized order "
         "against {} in the naive view-by-view order ({:.2f}× faster){}.</p>\n"
         "<img src=\"{}\" alt=\"optimized schedule\"><br>\n<img src=\"{}\" alt=\"naive schedule\">\n",
-        r.scheduled, r.pairs, r.excluded, hms(r.optimized_s), hms(r.naive_s),
+        r.scheduled, r.pairs, r.excluded, format_hms(r.optimized_s), format_hms(r.naive_s),
         r.optimized_s > 0 ? r.naive_s / r.optimized_s : 0.0,
         r.time_scale > 0 ? fmt::format("; the simulated board ran {:.0f}× faster than real time",
                                        r.time_scale)

@@ -7,6 +7,7 @@
 #include <set>
 
 #include "core/atomic_file.h"
+#include "core/clock.h"
 #include "core/error.h"
 #include "core/yaml_fields.h"
 #include "rig/planner.h"
@@ -240,11 +241,6 @@ std::string schedule_summary(const Schedule& s, std::optional<double> naive_tota
                            format_hms(*naive_total_s), *naive_total_s,
                            s.total_s > 0 ? *naive_total_s / s.total_s : 1.0);
     return out;
-}
-
-std::string format_hms(double seconds) {
-    long s = std::lround(std::max(seconds, 0.0));
-    return fmt::format("{}:{:02d}:{:02d}", s / 3600, (s / 60) % 60, s % 60);
 }
 
 }  // namespace btf

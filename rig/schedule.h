@@ -69,7 +69,4 @@ Schedule parse_schedule_yaml(const std::string& text, const std::string& source)
 /// the estimated total time, and the naive order's total when given.
 std::string schedule_summary(const Schedule& schedule, std::optional<double> naive_total_s = {});
 
-/// Hours:minutes:seconds, "1:02:03".
-std::string format_hms(double seconds);
-
 }  // namespace btf

@@ -156,9 +156,3 @@ TEST_CASE("read_schedule is strict") {
     CHECK_THROWS_WITH(parse_schedule_yaml(dup, "s.yaml"), Catch::Contains("appears twice"));
     CHECK_THROWS_AS(read_schedule("/nonexistent/schedule.yaml"), InputError);
 }
-
-TEST_CASE("format_hms") {
-    CHECK(format_hms(0) == "0:00:00");
-    CHECK(format_hms(59.6) == "0:01:00");
-    CHECK(format_hms(3723) == "1:02:03");
-}
