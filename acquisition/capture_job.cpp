@@ -2,8 +2,9 @@
 
 #include <fmt/format.h>
 
-#include <charconv>
+#include <optional>
 
+#include "core/capture_header.h"
 #include "core/error.h"
 #include "core/yaml_fields.h"
 #include "core/yaml_text.h"
@@ -89,9 +90,9 @@ CaptureJob read_capture_job(const fs::path& dir) {
         r.finish();
     }
     std::string seed = top.required<std::string>("seed");
-    auto [end, err] = std::from_chars(seed.data(), seed.data() + seed.size(), j.seed);
-    if (err != std::errc() || end != seed.data() + seed.size())
-        top.fail("seed", "'" + seed + "' is not an unsigned 64-bit integer");
+    std::optional<uint64_t> parsed = parse_seed(seed);
+    if (!parsed) top.fail("seed", "'" + seed + "' is not an unsigned 64-bit integer");
+    j.seed = *parsed;
     j.pixel_format = parse_pixel_format(top.required<std::string>("pixel_format"), file.string());
     {
         YamlMap c = top.map("camera");

@@ -7,6 +7,7 @@
 #include <map>
 #include <set>
 
+#include "core/capture_header.h"
 #include "dataset/dataset_inspect.h"
 #include "dataset/journal.h"
 #include "dataset/test_support.h"
@@ -177,8 +178,9 @@ TEST_CASE("runner: render-only captures every pair, deterministic in any order")
     CHECK(test::dataset_bytes(a) == test::dataset_bytes(b));  // parallel and sequential: same bytes
     ImageAttributes attrs;
     read_image(a / "images/v002_l001.exr", &attrs);
-    CHECK(std::get<double>(attrs.at("btf:view_theta_deg")) == Approx(30));
-    CHECK(std::get<std::string>(attrs.at("btf:seed")) == "5");
+    CaptureHeader h = read_capture_header(attrs, "v002_l001.exr");
+    CHECK(h.view.theta_deg().value == Approx(30));
+    CHECK(h.seed == 5);
 }
 
 TEST_CASE("runner: a run into an existing capture is refused — resuming a complete one is a no-op") {

@@ -1,5 +1,6 @@
 add_library(btf_core
   atomic_file.cpp
+  capture_header.cpp
   clock.cpp
   direction.cpp
   image.cpp
@@ -10,4 +11,4 @@ add_library(btf_core
 target_include_directories(btf_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(btf_core PUBLIC fmt::fmt yaml-cpp PkgConfig::OIIO Threads::Threads)
 
-btf_add_tests(core_tests clock_test.cpp direction_test.cpp image_test.cpp yaml_fields_test.cpp sampling_test.cpp LIBS btf_core)
+btf_add_tests(core_tests capture_header_test.cpp clock_test.cpp direction_test.cpp image_test.cpp yaml_fields_test.cpp sampling_test.cpp LIBS btf_core)

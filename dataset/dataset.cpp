@@ -2,11 +2,12 @@
 
 #include <fmt/format.h>
 
-#include <charconv>
 #include <map>
+#include <optional>
 #include <utility>
 
 #include "core/atomic_file.h"
+#include "core/capture_header.h"
 #include "core/error.h"
 #include "core/yaml_fields.h"
 #include "core/yaml_text.h"
@@ -79,23 +80,15 @@ std::string sample_file_name(int view, int light) {
 }
 
 ImageAttributes sample_attributes(const Dataset& d, const DatasetEntry& e) {
-    return {
-        {"btf:view", e.view},
-        {"btf:light", e.light},
-        {"btf:view_theta_deg", e.view_achieved.theta_deg().value},
-        {"btf:view_phi_deg", e.view_achieved.phi_deg().value},
-        {"btf:light_theta_deg", e.light_achieved.theta_deg().value},
-        {"btf:light_phi_deg", e.light_achieved.phi_deg().value},
-        {"btf:view_requested_theta_deg", e.view_requested.theta_deg().value},
-        {"btf:view_requested_phi_deg", e.view_requested.phi_deg().value},
-        {"btf:light_requested_theta_deg", e.light_requested.theta_deg().value},
-        {"btf:light_requested_phi_deg", e.light_requested.phi_deg().value},
-        {"btf:seed", std::to_string(d.seed)},
-        {"btf:camera", d.camera},
-        // OpenImageIO stamps the write time unless given one; empty means none, so a
-        // sample's file depends only on its pixels and angles (resumed runs bit-identical).
-        {"DateTime", std::string()},
-    };
+    ImageAttributes a;
+    add_capture_header(a, {e.view, e.light, e.view_achieved, e.light_achieved, d.seed});
+    add_direction_attributes(a, "view_requested", e.view_requested);
+    add_direction_attributes(a, "light_requested", e.light_requested);
+    a["btf:camera"] = d.camera;
+    // OpenImageIO stamps the write time unless given one; empty means none, so a sample's
+    // file depends only on its pixels and angles (resumed runs bit-identical).
+    a["DateTime"] = std::string();
+    return a;
 }
 
 // ---- writing ----------------------------------------------------------------------------
@@ -208,13 +201,11 @@ std::vector<SampleDirection> read_directions(YamlMap& sampling, const std::strin
     return out;
 }
 
-uint64_t read_u64(YamlMap& m, const std::string& key) {
+uint64_t read_seed(YamlMap& m, const std::string& key) {
     std::string s = m.required<std::string>(key);
-    uint64_t v = 0;
-    auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
-    if (ec != std::errc() || end != s.data() + s.size())
-        m.fail(key, fmt::format("expected an unsigned 64-bit integer, got '{}'", s));
-    return v;
+    std::optional<uint64_t> seed = parse_seed(s);
+    if (!seed) m.fail(key, fmt::format("expected an unsigned 64-bit integer, got '{}'", s));
+    return *seed;
 }
 
 SampleStatus parse_status(YamlMap& m, const std::string& key) {
@@ -252,7 +243,7 @@ Dataset read_dataset(const fs::path& dir) {
         top.fail("format", fmt::format("'{}' is not {}", format, kDatasetFormat));
     d.rig_name = top.required<std::string>("rig");
     d.camera = top.required<std::string>("camera");
-    d.seed = read_u64(top, "seed");
+    d.seed = read_seed(top, "seed");
     {
         YamlMap image = top.map("image");
         d.width = image.required<int>("width");

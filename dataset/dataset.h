@@ -71,7 +71,8 @@ Dataset make_dataset(std::filesystem::path dir, Sampling sampling, std::string r
 /// The relative file name of a pair's image: "images/v012_l003.exr".
 std::string sample_file_name(int view, int light);
 
-/// The EXR header attributes of a sample: ids, requested and achieved angles, seed.
+/// The EXR header attributes of a sample: the capture header (core/capture_header.h: ids,
+/// achieved angles, seed) plus the requested angles and the camera.
 ImageAttributes sample_attributes(const Dataset& dataset, const DatasetEntry& entry);
 
 /// An angle as manifests and journals write it: 12 significant digits, so that

@@ -4,6 +4,7 @@
 
 #include <fstream>
 
+#include "core/capture_header.h"
 #include "dataset/checksum.h"
 #include "dataset/test_support.h"
 #include "core/error.h"
@@ -94,11 +95,15 @@ TEST_CASE("dataset: sample images carry the angles and seed in the EXR header") 
     Dataset d = captured_dataset(dir);
     ImageAttributes attrs;
     read_image(dir / d.find(1, 1)->file, &attrs);
-    CHECK(std::get<int>(attrs.at("btf:view")) == 1);
-    CHECK(std::get<int>(attrs.at("btf:light")) == 1);
-    CHECK(std::get<double>(attrs.at("btf:view_theta_deg")) == Approx(30.25));
-    CHECK(std::get<double>(attrs.at("btf:light_theta_deg")) == Approx(45));
+    CaptureHeader h = read_capture_header(attrs, "v001_l001.exr");
+    CHECK(h.view_id == 1);
+    CHECK(h.light_id == 1);
+    CHECK(h.view.theta_deg().value == Approx(30.25));
+    CHECK(h.light.theta_deg().value == Approx(45));
+    CHECK(h.seed == 12345678901234567ull);  // beyond int range: stored as text
     CHECK(std::get<std::string>(attrs.at("btf:seed")) == "12345678901234567");
+    CHECK(std::get<double>(attrs.at("btf:view_requested_theta_deg")) == Approx(30));
+    CHECK(std::get<std::string>(attrs.at("btf:camera")) == "simulated: coins:seed=7");
 }
 
 TEST_CASE("dataset: the manifest text is deterministic") {

@@ -4,23 +4,18 @@
 #include <tbb/parallel_for.h>
 
 #include <chrono>
-#include <climits>
 
+#include "core/clock.h"
 #include "core/error.h"
 #include "core/progress.h"
 
 namespace btf {
 
-ImageAttributes capture_attributes(const Direction& view, const Direction& light,
-                                   const std::string& surface_spec, uint64_t seed, int spp) {
+ImageAttributes capture_attributes(const CaptureHeader& header, const std::string& surface_spec,
+                                   int spp) {
     ImageAttributes a;
-    a["btf:view_theta_deg"] = view.theta_deg().value;
-    a["btf:view_phi_deg"] = view.phi_deg().value;
-    a["btf:light_theta_deg"] = light.theta_deg().value;
-    a["btf:light_phi_deg"] = light.phi_deg().value;
+    add_capture_header(a, header);
     a["btf:surface"] = surface_spec;
-    if (seed <= uint64_t(INT_MAX)) a["btf:seed"] = int(seed);
-    else a["btf:seed"] = fmt::format("{}", seed);
     a["btf:spp"] = spp;
     return a;
 }
@@ -29,8 +24,12 @@ void write_capture(const Renderer& renderer, const Direction& view, const Direct
                    uint64_t seed, const std::filesystem::path& path,
                    const std::filesystem::path& preview, const CaptureFileOptions& options) {
     Image image = renderer.render(view, light, seed);
+    CaptureHeader header;
+    header.view = view;
+    header.light = light;
+    header.seed = seed;
     write_image(path, image,
-                capture_attributes(view, light, renderer.surface().spec, seed, renderer.options().spp),
+                capture_attributes(header, renderer.surface().spec, renderer.options().spp),
                 {options.format, "zip"});
     if (!preview.empty()) write_preview_png(preview, image, options.preview_exposure);
 }
@@ -58,11 +57,10 @@ CaptureSetResult write_capture_set(const Renderer& renderer, const std::vector<C
         const CapturePair& job = jobs[k];
         uint64_t s = sample_seed(seed, uint64_t(job.view_id) * uint64_t(light_count) + uint64_t(job.light_id));
         Image image = renderer.render(job.view, job.light, s, &stats[k]);
+        CaptureHeader header{job.view_id, job.light_id, job.view, job.light, seed};
         ImageAttributes attrs =
-            capture_attributes(job.view, job.light, renderer.surface().spec, seed, renderer.options().spp);
+            capture_attributes(header, renderer.surface().spec, renderer.options().spp);
         attrs["btf:sample_seed"] = fmt::format("{}", s);
-        attrs["btf:view_id"] = job.view_id;
-        attrs["btf:light_id"] = job.light_id;
         write_image(dir / capture_file_name(job.view_id, job.light_id), image, attrs,
                     {options.format, "zip"});
         progress.advance();
@@ -70,7 +68,7 @@ CaptureSetResult write_capture_set(const Renderer& renderer, const std::vector<C
     progress.finish();
     CaptureSetResult result;
     result.images = jobs.size();
-    result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    result.seconds = seconds_since(start);
     for (const RenderStats& s : stats) {
         result.stats.primary += s.primary;
         result.stats.shadow += s.shadow;

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "core/capture_header.h"
 #include "core/direction.h"
 #include "core/image.h"
 #include "simulator/renderer.h"
@@ -26,11 +27,10 @@ struct CaptureFileOptions {
     float preview_exposure = float(std::numbers::pi);
 };
 
-/// Header of a capture: "btf:view_theta_deg", "btf:view_phi_deg", "btf:light_theta_deg",
-/// "btf:light_phi_deg", "btf:surface", "btf:seed" (an int, or decimal text beyond int range),
-/// plus "btf:spp".
-ImageAttributes capture_attributes(const Direction& view, const Direction& light,
-                                   const std::string& surface_spec, uint64_t seed, int spp);
+/// Header of a rendered capture: the shared capture header (core/capture_header.h) plus
+/// "btf:surface" (the surface spec) and "btf:spp".
+ImageAttributes capture_attributes(const CaptureHeader& header, const std::string& surface_spec,
+                                   int spp);
 
 /// Renders one capture and writes it atomically to `path` (and an sRGB PNG to `preview`
 /// unless empty).
@@ -48,7 +48,8 @@ struct CaptureSetResult {
 };
 
 /// Renders every job into `dir` (created if needed) as capture_file_name(), captures in
-/// parallel, capture k seeded with sample_seed(seed, view_id * light_count + light_id).
+/// parallel, capture k seeded with sample_seed(seed, view_id * light_count + light_id)
+/// (its header also holds the ids and "btf:sample_seed").
 /// Progress on stderr unless quiet. Each file is written atomically.
 CaptureSetResult write_capture_set(const Renderer& renderer, const std::vector<CapturePair>& jobs,
                                    int light_count, uint64_t seed, const std::filesystem::path& dir,
