@@ -225,6 +225,86 @@ void check_relative_file(YamlMap& m, const std::string& key, const std::string& 
         if (part == "..") m.fail(key, fmt::format("'{}' leaves the dataset folder", file));
 }
 
+void read_image_size(YamlMap& top, Dataset& d) {
+    YamlMap image = top.map("image");
+    d.width = image.required<int>("width");
+    d.height = image.required<int>("height");
+    d.channels = image.required<int>("channels");
+    // 0 x 0 x 0: not known yet (a camera that reports its size with the first picture)
+    bool unknown = d.width == 0 && d.height == 0 && d.channels == 0;
+    if (d.width <= 0 && !unknown) image.fail("width", "must be positive");
+    if (d.height <= 0 && !unknown) image.fail("height", "must be positive");
+    if ((d.channels <= 0 || d.channels > 4) && !unknown) image.fail("channels", "must be 1 to 4");
+    image.finish();
+}
+
+Sampling read_sampling(YamlMap& top) {
+    YamlMap m = top.map("sampling");
+    Sampling s;
+    s.name = m.required<std::string>("name");
+    s.views = read_directions(m, "views");
+    s.lights = read_directions(m, "lights");
+    m.finish();
+    return s;
+}
+
+/// One item of `entries`, checked against the sampling, the image size and the pairs
+/// `seen` before it (and marked there).
+DatasetEntry read_entry(YamlMap& m, const Dataset& d, std::vector<bool>& seen) {
+    size_t nv = d.sampling.views.size(), nl = d.sampling.lights.size();
+    DatasetEntry e;
+    e.view = m.required<int>("view");
+    e.light = m.required<int>("light");
+    if (e.view < 0 || size_t(e.view) >= nv)
+        m.fail("view", fmt::format("{} is not a view id of the sampling (0..{})", e.view, nv - 1));
+    if (e.light < 0 || size_t(e.light) >= nl)
+        m.fail("light",
+               fmt::format("{} is not a light id of the sampling (0..{})", e.light, nl - 1));
+    size_t slot = size_t(e.view) * nl + size_t(e.light);
+    if (seen[slot])
+        m.fail("view", fmt::format("pair view {} light {} listed twice", e.view, e.light));
+    seen[slot] = true;
+    e.status = parse_status(m, "status");
+    e.view_requested = read_angles(m, "view_requested");
+    e.light_requested = read_angles(m, "light_requested");
+    e.view_achieved = read_angles(m, "view_achieved");
+    e.light_achieved = read_angles(m, "light_achieved");
+    e.file = m.optional<std::string>("file", "");
+    e.checksum = m.optional<std::string>("checksum", "");
+    e.reason = m.optional<std::string>("reason", "");
+    if (e.status == SampleStatus::Captured) {
+        if (d.width == 0) m.fail("status", "captured, but the image size is 0 x 0");
+        if (e.file.empty()) m.fail("file", "a captured entry needs a file");
+        if (e.checksum.empty()) m.fail("checksum", "a captured entry needs a checksum");
+    }
+    if (!e.file.empty()) check_relative_file(m, "file", e.file);
+    m.finish();
+    return e;
+}
+
+/// `entries`: exactly one per (view, light) pair of the sampling, kept view-major.
+std::vector<DatasetEntry> read_entries(YamlMap& top, const Dataset& d) {
+    const std::string& source = top.source();
+    size_t nl = d.sampling.lights.size();
+    std::vector<DatasetEntry> slots(d.sampling.views.size() * nl);
+    std::vector<bool> seen(slots.size(), false);
+    YAML::Node entries = top.child("entries");
+    if (!entries.IsSequence())
+        throw InputError(yaml_where(source, entries), "key 'entries': expected a list");
+    for (size_t i = 0; i < entries.size(); ++i) {
+        YamlMap m(entries[i], source, fmt::format("entries[{}]", i));
+        DatasetEntry e = read_entry(m, d, seen);
+        size_t slot = size_t(e.view) * nl + size_t(e.light);
+        slots[slot] = std::move(e);
+    }
+    for (size_t s = 0; s < slots.size(); ++s)
+        if (!seen[s])
+            throw InputError(
+                yaml_where(source, entries),
+                fmt::format("key 'entries': no entry for view {} light {}", s / nl, s % nl));
+    return slots;
+}
+
 }  // namespace
 
 Dataset read_dataset(const fs::path& dir) {
@@ -233,8 +313,7 @@ Dataset read_dataset(const fs::path& dir) {
     if (!fs::is_directory(dir, ec)) throw InputError(dir.string(), "no such dataset folder");
     if (!fs::exists(file, ec))
         throw InputError(dir.string(), "not a dataset folder (no dataset.yaml)");
-    std::string source = file.string();
-    YamlMap top(load_yaml_file(file), source, "");
+    YamlMap top(load_yaml_file(file), file.string(), "");
 
     Dataset d;
     d.dir = dir;
@@ -244,72 +323,10 @@ Dataset read_dataset(const fs::path& dir) {
     d.rig_name = top.required<std::string>("rig");
     d.camera = top.required<std::string>("camera");
     d.seed = read_seed(top, "seed");
-    {
-        YamlMap image = top.map("image");
-        d.width = image.required<int>("width");
-        d.height = image.required<int>("height");
-        d.channels = image.required<int>("channels");
-        // 0 x 0 x 0: not known yet (a camera that reports its size with the first picture)
-        bool unknown = d.width == 0 && d.height == 0 && d.channels == 0;
-        if (d.width <= 0 && !unknown) image.fail("width", "must be positive");
-        if (d.height <= 0 && !unknown) image.fail("height", "must be positive");
-        if ((d.channels <= 0 || d.channels > 4) && !unknown)
-            image.fail("channels", "must be 1 to 4");
-        image.finish();
-    }
+    read_image_size(top, d);
     if (top.has("summary")) top.child("summary");  // derived from the entries; not trusted
-    {
-        YamlMap sampling = top.map("sampling");
-        d.sampling.name = sampling.required<std::string>("name");
-        d.sampling.views = read_directions(sampling, "views");
-        d.sampling.lights = read_directions(sampling, "lights");
-        sampling.finish();
-    }
-
-    size_t nv = d.sampling.views.size(), nl = d.sampling.lights.size();
-    std::vector<DatasetEntry> slots(nv * nl);
-    std::vector<bool> seen(nv * nl, false);
-    YAML::Node entries = top.child("entries");
-    if (!entries.IsSequence())
-        throw InputError(yaml_where(source, entries), "key 'entries': expected a list");
-    for (size_t i = 0; i < entries.size(); ++i) {
-        YamlMap m(entries[i], source, fmt::format("entries[{}]", i));
-        DatasetEntry e;
-        e.view = m.required<int>("view");
-        e.light = m.required<int>("light");
-        if (e.view < 0 || size_t(e.view) >= nv)
-            m.fail("view",
-                   fmt::format("{} is not a view id of the sampling (0..{})", e.view, nv - 1));
-        if (e.light < 0 || size_t(e.light) >= nl)
-            m.fail("light",
-                   fmt::format("{} is not a light id of the sampling (0..{})", e.light, nl - 1));
-        size_t slot = size_t(e.view) * nl + size_t(e.light);
-        if (seen[slot])
-            m.fail("view", fmt::format("pair view {} light {} listed twice", e.view, e.light));
-        seen[slot] = true;
-        e.status = parse_status(m, "status");
-        e.view_requested = read_angles(m, "view_requested");
-        e.light_requested = read_angles(m, "light_requested");
-        e.view_achieved = read_angles(m, "view_achieved");
-        e.light_achieved = read_angles(m, "light_achieved");
-        e.file = m.optional<std::string>("file", "");
-        e.checksum = m.optional<std::string>("checksum", "");
-        e.reason = m.optional<std::string>("reason", "");
-        if (e.status == SampleStatus::Captured) {
-            if (d.width == 0) m.fail("status", "captured, but the image size is 0 x 0");
-            if (e.file.empty()) m.fail("file", "a captured entry needs a file");
-            if (e.checksum.empty()) m.fail("checksum", "a captured entry needs a checksum");
-        }
-        if (!e.file.empty()) check_relative_file(m, "file", e.file);
-        m.finish();
-        slots[slot] = std::move(e);
-    }
-    for (size_t s = 0; s < slots.size(); ++s)
-        if (!seen[s])
-            throw InputError(
-                yaml_where(source, entries),
-                fmt::format("key 'entries': no entry for view {} light {}", s / nl, s % nl));
-    d.entries = std::move(slots);
+    d.sampling = read_sampling(top);
+    d.entries = read_entries(top, d);
     top.finish();
     return d;
 }
