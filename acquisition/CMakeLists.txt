@@ -3,6 +3,7 @@ add_library(btf_acquisition
   capture_runner.cpp
   command_camera.cpp
   grbl_capture_rig.cpp
+  sample_writer.cpp
   srgb.cpp)
 target_link_libraries(btf_acquisition PUBLIC btf_dataset btf_rig TBB::tbb)
 

@@ -1,13 +1,11 @@
 #include "acquisition/capture_runner.h"
 
 #include <fmt/format.h>
-#include <sys/statvfs.h>
 #include <tbb/parallel_for_each.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
-#include <cmath>
 #include <condition_variable>
 #include <cstdio>
 #include <deque>
@@ -16,11 +14,12 @@
 #include <optional>
 #include <thread>
 
-#include "dataset/checksum.h"
+#include "acquisition/sample_writer.h"
+#include "core/atomic_file.h"
+#include "core/clock.h"
+#include "core/progress.h"
 #include "dataset/dataset_inspect.h"
 #include "dataset/journal.h"
-#include "core/atomic_file.h"
-#include "core/progress.h"
 
 namespace btf {
 
@@ -29,106 +28,11 @@ using Clock = std::chrono::steady_clock;
 
 namespace {
 
-double seconds_since(Clock::time_point t0) {
-    return std::chrono::duration<double>(Clock::now() - t0).count();
+bool stop_requested(const CaptureOptions& o) {
+    return o.control && (o.control->stop || o.control->abandon);
 }
 
-std::string hms(double s) {
-    long t = std::lround(std::max(0.0, s));
-    return fmt::format("{}:{:02d}:{:02d}", t / 3600, (t / 60) % 60, t % 60);
-}
-
-void default_log(const std::string& line) {
-    std::fprintf(stderr, "%s\n", line.c_str());
-}
-
-/// Sleeps up to `seconds`, waking early when the run is told to stop (returns false then).
-bool wait_unless_stopped(double seconds, const RunControl* control, bool abandon_only) {
-    auto end = Clock::now() +
-               std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds));
-    while (Clock::now() < end) {
-        if (control && (control->abandon || (!abandon_only && control->stop))) return false;
-        Clock::duration left = end - Clock::now();
-        std::this_thread::sleep_for(std::min<Clock::duration>(left, std::chrono::milliseconds(20)));
-    }
-    return true;
-}
-
-/// Bytes one stored sample may take at most (uncompressed pixels plus header).
-uint64_t sample_bytes_bound(const Dataset& d, PixelFormat format) {
-    uint64_t per = format == PixelFormat::Half ? 2 : 4;
-    uint64_t w = d.width > 0 ? uint64_t(d.width) : 4096,
-             h = d.height > 0 ? uint64_t(d.height) : 4096;
-    uint64_t c = d.channels > 0 ? uint64_t(d.channels) : 3;
-    return w * h * c * per + 64 * 1024;
-}
-
-uint64_t free_bytes(const fs::path& dir) {
-    struct statvfs s {};
-    if (::statvfs(dir.c_str(), &s) != 0) return UINT64_MAX;  // unknown: let writes report it
-    return uint64_t(s.f_bavail) * uint64_t(s.f_frsize);
-}
-
-/// Refuses to start (or go on) when the folder cannot take the next samples, before any
-/// work is spent on them.
-void check_disk(const Dataset& d, size_t samples, const CaptureOptions& o) {
-    uint64_t need = sample_bytes_bound(d, o.pixel_format) * std::max<size_t>(samples, 1);
-    uint64_t have = free_bytes(d.dir);
-    if (have < need + o.keep_free_bytes)
-        throw Error(fmt::format(
-            "{}: not enough disk space: {:.1f} MiB free, {} more samples need up to {:.1f} MiB "
-            "and {:.0f} MiB are kept free; free some space, then {}",
-            d.dir.string(), double(have) / 1048576.0, samples, double(need) / 1048576.0,
-            double(o.keep_free_bytes) / 1048576.0, resume_hint(d)));
-}
-
-/// A record as it reads back from the journal, so an uninterrupted run's manifest is built
-/// from exactly what a resumed run would read.
-JournalRecord canonical(const JournalRecord& r) {
-    JournalRecord back;
-    std::string why;
-    if (!parse_journal_line(format_journal_line(r), &back, &why))
-        throw Error("internal: journal record does not read back: " + why);
-    return back;
-}
-
-/// Progress with an ETA from the schedule's time estimates, scaled by how fast the run has
-/// actually gone so far.
-class ScheduleProgress {
-  public:
-    ScheduleProgress(size_t total, double estimate_total_s, bool quiet)
-        : total_(total),
-          estimate_left_(estimate_total_s),
-          quiet_(quiet),
-          tty_(::isatty(2)),
-          start_(Clock::now()) {}
-    void advance(double estimate_s, const std::string& what) {
-        ++done_;
-        estimate_done_ += estimate_s;
-        estimate_left_ = std::max(0.0, estimate_left_ - estimate_s);
-        if (quiet_) return;
-        int decile = total_ ? int(10 * done_ / total_) : 10;
-        bool last = done_ == total_;
-        if (!tty_ && decile == last_decile_ && !last) return;
-        last_decile_ = decile;
-        double elapsed = seconds_since(start_);
-        double speed = estimate_done_ > 0 ? elapsed / estimate_done_ : 1.0;
-        std::string line = fmt::format("capture {}/{} {} elapsed {} eta {}", done_, total_, what,
-                                       hms(elapsed), hms(estimate_left_ * speed));
-        std::fprintf(stderr, tty_ ? "\r%s\x1b[K%s" : "%s%s", line.c_str(),
-                     tty_ && !last ? "" : "\n");
-    }
-    void interrupt_line() {
-        if (tty_ && !quiet_ && done_ != total_) std::fprintf(stderr, "\n");
-    }
-
-  private:
-    size_t total_, done_ = 0;
-    double estimate_left_, estimate_done_ = 0;
-    bool quiet_, tty_;
-    Clock::time_point start_;
-    int last_decile_ = -1;
-};
+// ---- render-only: every pending pair, in parallel ---------------------------------------
 
 /// A bounded queue of storing jobs run by one thread; the first exception stops it and is
 /// handed back to the caller.
@@ -184,195 +88,240 @@ class StoreQueue {
     std::condition_variable ready_, room_;
 };
 
-/// The work of one sample shared by both modes: capture with retries, then store. Returns
-/// false when the sample was abandoned on request.
-class SampleWriter {
-  public:
-    SampleWriter(Dataset& d, Camera& camera, const CaptureOptions& o, CaptureReport& report)
-        : d_(d), camera_(camera), o_(o), report_(report), journal_(d.dir) {
-        log_ = o.log ? o.log : default_log;
-    }
+/// The pairs not captured yet (none is excluded: those are never pending), in entry order.
+std::vector<std::pair<int, int>> pending_pairs(const Dataset& d) {
+    std::vector<std::pair<int, int>> pending;
+    for (const auto& e : d.entries)
+        if (e.status == SampleStatus::Missing) pending.push_back({e.view, e.light});
+    return pending;
+}
 
-    /// Returns false if abandoned. Throws on a failure that stops the run.
-    /// `defer`, if given, receives the storing (write, checksum, journal) to run elsewhere.
-    bool capture_and_store(int step, int view, int light, const Direction& view_dir,
-                           const Direction& light_dir,
-                           const std::function<void(std::function<void()>)>& defer = {}) {
-        CaptureRequest req;
-        req.step = step;
-        req.view = view;
-        req.light = light;
-        req.view_dir = view_dir;
-        req.light_dir = light_dir;
-        req.seed = d_.seed;
-        req.sample_index = uint64_t(view) * d_.sampling.lights.size() + uint64_t(light);
-        req.abandon = o_.control ? &o_.control->abandon : nullptr;
-
-        JournalRecord rec;
-        rec.view = view;
-        rec.light = light;
-        rec.view_achieved = view_dir;
-        rec.light_achieved = light_dir;
-
-        Image img;
-        std::string failure;
-        auto t0 = Clock::now();
-        for (int attempt = 1; attempt <= o_.camera_attempts; ++attempt) {
-            try {
-                img = camera_.capture(req);
-                check_size(img);
-                failure.clear();
-                break;
-            } catch (const CaptureAbandoned&) {
-                return false;
-            } catch (const CameraError& e) {
-                failure = e.what();
-                log_(fmt::format("view {} light {}: camera failed (attempt {}/{}): {}", view, light,
-                                 attempt, o_.camera_attempts, failure));
-                if (attempt < o_.camera_attempts &&
-                    !wait_unless_stopped(o_.camera_retry_wait_s, o_.control, true))
-                    return false;
-            }
+/// Captures the pairs, in parallel when the camera allows. Rendering keeps every core; files
+/// are written and fsynced on a thread of their own, so the cores do not idle while the
+/// disk flushes. Returns true when stopped on request.
+bool capture_in_parallel(const Dataset& d, const std::vector<std::pair<int, int>>& pending,
+                         Camera& camera, SampleWriter& writer, const CaptureOptions& o) {
+    ProgressBar bar("render", pending.size(), o.quiet);
+    std::atomic<bool> stopped{false};
+    StoreQueue queue(8);
+    std::thread storer([&] { queue.drain(); });
+    auto defer = [&](std::function<void()> job) { queue.push(std::move(job)); };
+    auto one = [&](const std::pair<int, int>& p) {
+        if (stop_requested(o) || queue.failed()) {
+            stopped = true;
+            return;
         }
-        add_time(report_.camera_s, t0);
-        if (!failure.empty()) {
-            rec.status = SampleStatus::Missing;
-            rec.reason = fmt::format("camera failed {} times: {}", o_.camera_attempts, failure);
-            record(rec);
-            {
-                std::lock_guard lock(mutex_);
-                ++report_.missing;
-            }
-            if (o_.stop_on_camera_failure)
-                throw Error(
-                    fmt::format("view {} light {}: {}; the run stopped "
-                                "(--stop-on-camera-failure); fix the camera, then {}",
-                                view, light, rec.reason, resume_hint(d_)));
-            return true;
-        }
-        rec.status = SampleStatus::Captured;
-        rec.file = sample_file_name(view, light);
-        if (defer)
-            defer([this, rec, img = std::move(img)]() mutable { store(rec, img); });
+        const DatasetEntry& e = *d.find(p.first, p.second);
+        int index = int(size_t(p.first) * d.sampling.lights.size() + size_t(p.second));
+        if (!writer.capture_and_store(index, p.first, p.second, e.view_requested, e.light_requested,
+                                      defer))
+            stopped = true;
+        bar.advance();
+    };
+    try {
+        if (camera.concurrent())
+            tbb::parallel_for_each(pending.begin(), pending.end(), one);
         else
-            store(rec, img);
-        return true;
+            std::for_each(pending.begin(), pending.end(), one);
+    } catch (...) {
+        queue.close();
+        storer.join();
+        writer.write_manifest();
+        throw;
     }
-
-    /// Writes a captured image and records it.
-    void store(JournalRecord& rec, const Image& img) {
-        auto t1 = Clock::now();
-        DatasetEntry attrs_entry;
-        {
-            std::lock_guard lock(mutex_);
-            attrs_entry = *d_.find(rec.view, rec.light);
-        }
-        attrs_entry.view_achieved = rec.view_achieved;
-        attrs_entry.light_achieved = rec.light_achieved;
-        check_disk(d_, 1, o_);
-        write_image(d_.dir / rec.file, img, sample_attributes(d_, attrs_entry),
-                    {o_.pixel_format, "zip"});
-        rec.checksum = file_checksum(d_.dir / rec.file);
-        record(rec);
-        add_time(report_.write_s, t1);
-        std::lock_guard lock(mutex_);
-        ++report_.captured;
+    queue.close();
+    storer.join();
+    if (queue.failed()) {
+        writer.write_manifest();
+        queue.rethrow();
     }
+    bar.finish();
+    return stopped;
+}
 
-    void write_manifest() {
-        std::lock_guard lock(mutex_);
-        write_dataset_manifest(d_);
-        since_manifest_ = 0;
+/// No rig: the camera (the simulator) takes each pending pair at its requested directions.
+void run_render_only(Dataset& d, Camera& camera, SampleWriter& writer, const CaptureOptions& o,
+                     CaptureReport& report) {
+    std::vector<std::pair<int, int>> pending = pending_pairs(d);
+    check_disk(d, pending.size(), o);
+    report.stopped = capture_in_parallel(d, pending, camera, writer, o);
+}
+
+// ---- scheduled: the steps in order on the rig -------------------------------------------
+
+/// Progress with an ETA from the schedule's time estimates, scaled by how fast the run has
+/// actually gone so far.
+class ScheduleProgress {
+  public:
+    ScheduleProgress(size_t total, double estimate_total_s, bool quiet)
+        : total_(total),
+          estimate_left_(estimate_total_s),
+          quiet_(quiet),
+          tty_(::isatty(2)),
+          start_(Clock::now()) {}
+    void advance(double estimate_s, const std::string& what) {
+        ++done_;
+        estimate_done_ += estimate_s;
+        estimate_left_ = std::max(0.0, estimate_left_ - estimate_s);
+        if (quiet_) return;
+        int decile = total_ ? int(10 * done_ / total_) : 10;
+        bool last = done_ == total_;
+        if (!tty_ && decile == last_decile_ && !last) return;
+        last_decile_ = decile;
+        double elapsed = seconds_since(start_);
+        double speed = estimate_done_ > 0 ? elapsed / estimate_done_ : 1.0;
+        std::string line = fmt::format("capture {}/{} {} elapsed {} eta {}", done_, total_, what,
+                                       format_hms(elapsed), format_hms(estimate_left_ * speed));
+        std::fprintf(stderr, tty_ ? "\r%s\x1b[K%s" : "%s%s", line.c_str(),
+                     tty_ && !last ? "" : "\n");
+    }
+    void interrupt_line() {
+        if (tty_ && !quiet_ && done_ != total_) std::fprintf(stderr, "\n");
     }
 
   private:
-    void check_size(const Image& img) {
-        std::lock_guard lock(mutex_);
-        if (d_.width == 0) {  // a camera whose image size is learnt from its first picture
-            d_.width = img.width();
-            d_.height = img.height();
-            d_.channels = img.channels();
-            return;
-        }
-        if (img.width() != d_.width || img.height() != d_.height || img.channels() != d_.channels)
-            throw CameraError(fmt::format("image is {}x{}x{}, the dataset's are {}x{}x{}",
-                                          img.width(), img.height(), img.channels(), d_.width,
-                                          d_.height, d_.channels));
-    }
-
-    void record(const JournalRecord& rec) {
-        JournalRecord c = canonical(rec);
-        std::lock_guard lock(mutex_);
-        journal_.append(c);  // fsynced: from here on the sample survives any crash
-        apply_journal(d_, {c});
-        if (++since_manifest_ >= o_.manifest_every) {
-            write_dataset_manifest(d_);
-            since_manifest_ = 0;
-        }
-    }
-
-    void add_time(double& total, Clock::time_point t0) {
-        double s = seconds_since(t0);
-        std::lock_guard lock(mutex_);
-        total += s;
-    }
-
-    Dataset& d_;
-    Camera& camera_;
-    const CaptureOptions& o_;
-    CaptureReport& report_;
-    JournalWriter journal_;
-    std::function<void(const std::string&)> log_;
-    std::mutex mutex_;
-    int since_manifest_ = 0;
+    size_t total_, done_ = 0;
+    double estimate_left_, estimate_done_ = 0;
+    bool quiet_, tty_;
+    Clock::time_point start_;
+    int last_decile_ = -1;
 };
 
-bool stop_requested(const CaptureOptions& o) {
-    return o.control && (o.control->stop || o.control->abandon);
+Error needs_a_person(const RigFault& fault, const Dataset& d) {
+    return Error(fmt::format("rig: {}; this needs a person at the rig; then {}", fault.what(),
+                             resume_hint(d)));
+}
+
+/// How far the recovery from rig faults has got within one move.
+struct Recovery {
+    int reconnects = 0;
+    double backoff_s = 0;
+};
+
+/// Reconnects and homes again after `fault`, waiting a doubling back-off before each
+/// attempt. Throws when the attempts run out or a fault needs a person; false: stopped on
+/// request while waiting.
+bool reconnect_and_home(CaptureRig& driver, const RigFault& fault, Recovery& r,
+                        const CaptureOptions& o, const Dataset& d, const CaptureLog& log) {
+    for (;;) {
+        if (r.reconnects >= o.rig_recoveries)
+            throw Error(
+                fmt::format("rig: still failing after {} reconnects ({}); check the "
+                            "controller and cable, then {}",
+                            o.rig_recoveries, fault.what(), resume_hint(d)));
+        ++r.reconnects;
+        log(
+            fmt::format("rig: paused; reconnecting in {:.1f} s (attempt {}/{}), then homing "
+                        "again before any move",
+                        r.backoff_s, r.reconnects, o.rig_recoveries));
+        if (!wait_unless_stopped(r.backoff_s, o.control, false)) return false;
+        r.backoff_s = std::min(r.backoff_s * 2, 30.0);
+        try {
+            driver.reconnect();
+            driver.home();
+            log("rig: reconnected and homed; continuing");
+            return true;
+        } catch (const RigFault& again) {
+            log(fmt::format("rig: reconnect failed: {}", again.what()));
+            if (!again.reconnect_safe()) throw needs_a_person(again, d);
+        }
+    }
 }
 
 /// Moves to a step, recovering from rig faults by reconnecting and re-homing with back-off.
 /// nullopt: stopped on request while waiting to reconnect.
-std::optional<AxisPositions> move_with_recovery(
-    CaptureRig& driver, const CaptureStep& s, const CaptureOptions& o, const Dataset& d,
-    const std::function<void(const std::string&)>& log) {
-    double backoff = o.rig_backoff_s;
-    int reconnects = 0;
+std::optional<AxisPositions> move_with_recovery(CaptureRig& driver, const CaptureStep& s,
+                                                const CaptureOptions& o, const Dataset& d,
+                                                const CaptureLog& log) {
+    Recovery recovery{0, o.rig_backoff_s};
     for (;;) {
         try {
             return driver.move_to(s.axes);
         } catch (const RigFault& f) {
             log(fmt::format("rig: {} (moving to view {} light {})", f.what(), s.view, s.light));
-            if (!f.reconnect_safe())
-                throw Error(fmt::format("rig: {}; this needs a person at the rig; then {}",
-                                        f.what(), resume_hint(d)));
-            for (;;) {
-                if (reconnects >= o.rig_recoveries)
-                    throw Error(
-                        fmt::format("rig: still failing after {} reconnects ({}); check "
-                                    "the controller and cable, then {}",
-                                    o.rig_recoveries, f.what(), resume_hint(d)));
-                ++reconnects;
-                log(
-                    fmt::format("rig: paused; reconnecting in {:.1f} s (attempt {}/{}), then "
-                                "homing again before any move",
-                                backoff, reconnects, o.rig_recoveries));
-                if (!wait_unless_stopped(backoff, o.control, false)) return std::nullopt;
-                backoff = std::min(backoff * 2, 30.0);
-                try {
-                    driver.reconnect();
-                    driver.home();
-                    log("rig: reconnected and homed; continuing");
-                    break;
-                } catch (const RigFault& again) {
-                    log(fmt::format("rig: reconnect failed: {}", again.what()));
-                    if (!again.reconnect_safe())
-                        throw Error(fmt::format("rig: {}; this needs a person at the rig; then {}",
-                                                again.what(), resume_hint(d)));
-                }
-            }
+            if (!f.reconnect_safe()) throw needs_a_person(f, d);
+            if (!reconnect_and_home(driver, f, recovery, o, d, log)) return std::nullopt;
         }
     }
+}
+
+/// The steps a run still has to capture, and the schedule's estimate of their time.
+struct RemainingSteps {
+    size_t count = 0;
+    double estimate_s = 0;
+};
+
+RemainingSteps remaining_steps(const Dataset& d, const std::vector<CaptureStep>& steps,
+                               const CaptureOptions& o) {
+    RemainingSteps left;
+    for (const auto& s : steps) {
+        const DatasetEntry* e = d.find(s.view, s.light);
+        if (!e)
+            throw InputError("schedule", fmt::format("step view {} light {} is not a pair of "
+                                                     "the sampling",
+                                                     s.view, s.light));
+        if (e->status != SampleStatus::Captured) {
+            ++left.count;
+            left.estimate_s += s.move_s + o.capture_estimate_s;
+        }
+    }
+    return left;
+}
+
+/// One step: move there (recovering from rig faults), settle, trigger, capture and store at
+/// the directions the rig reached. False: stopped on request.
+bool capture_step(int index, const CaptureStep& s, RigConnection& rig, SampleWriter& writer,
+                  const Dataset& d, const CaptureOptions& o, const CaptureLog& log,
+                  CaptureReport& report) {
+    auto t0 = Clock::now();
+    std::optional<AxisPositions> reached = move_with_recovery(*rig.driver, s, o, d, log);
+    report.move_s += seconds_since(t0);
+    if (!reached) return false;
+    auto [view_dir, light_dir] = rig.forward(*reached);
+    auto t1 = Clock::now();
+    if (!wait_unless_stopped(o.settle_wait_s, o.control, true)) return false;
+    rig.driver->trigger();
+    wait_unless_stopped(o.exposure_wait_s, o.control, true);
+    report.settle_s += seconds_since(t1);
+    return writer.capture_and_store(index, s.view, s.light, view_dir, light_dir);
+}
+
+/// Homes once, then takes the steps not captured yet in schedule order.
+void capture_steps(const Dataset& d, const std::vector<CaptureStep>& steps, RigConnection& rig,
+                   SampleWriter& writer, const CaptureOptions& o, ScheduleProgress& progress,
+                   bool any_left, CaptureReport& report) {
+    const CaptureLog log = capture_log_or_stderr(o.log);
+    if (any_left) {
+        auto t0 = Clock::now();
+        rig.driver->home();
+        report.move_s += seconds_since(t0);
+    }
+    for (size_t i = 0; i < steps.size(); ++i) {
+        const CaptureStep& s = steps[i];
+        if (d.find(s.view, s.light)->status == SampleStatus::Captured) continue;
+        if (stop_requested(o) || !capture_step(int(i), s, rig, writer, d, o, log, report)) {
+            report.stopped = true;
+            return;
+        }
+        progress.advance(s.move_s + o.capture_estimate_s,
+                         fmt::format("v{:03d} l{:03d}", s.view, s.light));
+    }
+}
+
+/// With a rig: the schedule's steps in order, each at the directions the rig reached.
+void run_scheduled(Dataset& d, const std::vector<CaptureStep>& steps, RigConnection& rig,
+                   SampleWriter& writer, const CaptureOptions& o, CaptureReport& report) {
+    RemainingSteps left = remaining_steps(d, steps, o);
+    check_disk(d, left.count, o);
+    ScheduleProgress progress(left.count, left.estimate_s, o.quiet);
+    try {
+        capture_steps(d, steps, rig, writer, o, progress, left.count > 0, report);
+    } catch (...) {
+        progress.interrupt_line();
+        writer.write_manifest();
+        throw;
+    }
+    if (report.stopped) progress.interrupt_line();
 }
 
 }  // namespace
@@ -381,10 +330,8 @@ std::string resume_hint(const Dataset& d) {
     return fmt::format("resume with: btf capture --resume {}", d.dir.string());
 }
 
-Dataset open_capture_dataset(Dataset base, bool resume,
-                             const std::function<void(const std::string&)>& log_in,
-                             size_t* redone) {
-    auto log = log_in ? log_in : default_log;
+Dataset open_capture_dataset(Dataset base, bool resume, const CaptureLog& log_in, size_t* redone) {
+    const CaptureLog log = capture_log_or_stderr(log_in);
     const fs::path dir = base.dir;
     std::error_code ec;
     if (!resume) {
@@ -428,115 +375,14 @@ Dataset open_capture_dataset(Dataset base, bool resume,
 
 CaptureReport run_capture(Dataset& d, const std::vector<CaptureStep>& steps, Camera& camera,
                           RigConnection* rig, const CaptureOptions& o) {
-    auto log = o.log ? o.log : default_log;
     CaptureReport report;
     report.already = d.count(SampleStatus::Captured);
     auto t_start = Clock::now();
     SampleWriter writer(d, camera, o, report);
-
-    if (!rig) {
-        std::vector<std::pair<int, int>> pending;
-        for (const auto& e : d.entries)
-            if (e.status == SampleStatus::Missing) pending.push_back({e.view, e.light});
-        check_disk(d, pending.size(), o);
-        ProgressBar bar("render", pending.size(), o.quiet);
-        std::atomic<bool> stopped{false};
-        // Rendering keeps every core; files are written and fsynced on a thread of their own,
-        // so the cores do not idle while the disk flushes.
-        StoreQueue queue(8);
-        std::thread storer([&] { queue.drain(); });
-        auto defer = [&](std::function<void()> job) { queue.push(std::move(job)); };
-        auto one = [&](const std::pair<int, int>& p) {
-            if (stop_requested(o) || queue.failed()) {
-                stopped = true;
-                return;
-            }
-            const DatasetEntry& e = *d.find(p.first, p.second);
-            int index = int(size_t(p.first) * d.sampling.lights.size() + size_t(p.second));
-            if (!writer.capture_and_store(index, p.first, p.second, e.view_requested,
-                                          e.light_requested, defer))
-                stopped = true;
-            bar.advance();
-        };
-        try {
-            if (camera.concurrent())
-                tbb::parallel_for_each(pending.begin(), pending.end(), one);
-            else
-                std::for_each(pending.begin(), pending.end(), one);
-        } catch (...) {
-            queue.close();
-            storer.join();
-            writer.write_manifest();
-            throw;
-        }
-        queue.close();
-        storer.join();
-        if (queue.failed()) {
-            writer.write_manifest();
-            queue.rethrow();
-        }
-        bar.finish();
-        report.stopped = stopped;
-    } else {
-        size_t todo = 0;
-        double estimate = 0;
-        for (const auto& s : steps) {
-            const DatasetEntry* e = d.find(s.view, s.light);
-            if (!e)
-                throw InputError("schedule", fmt::format("step view {} light {} is not a pair of "
-                                                         "the sampling",
-                                                         s.view, s.light));
-            if (e->status != SampleStatus::Captured) {
-                ++todo;
-                estimate += s.move_s + o.capture_estimate_s;
-            }
-        }
-        check_disk(d, todo, o);
-        ScheduleProgress progress(todo, estimate, o.quiet);
-        try {
-            if (todo > 0) {
-                auto t0 = Clock::now();
-                rig->driver->home();
-                report.move_s += seconds_since(t0);
-            }
-            for (size_t i = 0; i < steps.size(); ++i) {
-                const CaptureStep& s = steps[i];
-                if (d.find(s.view, s.light)->status == SampleStatus::Captured) continue;
-                if (stop_requested(o)) {
-                    report.stopped = true;
-                    break;
-                }
-                auto t0 = Clock::now();
-                std::optional<AxisPositions> reached =
-                    move_with_recovery(*rig->driver, s, o, d, log);
-                report.move_s += seconds_since(t0);
-                if (!reached) {
-                    report.stopped = true;
-                    break;
-                }
-                auto [view_dir, light_dir] = rig->forward(*reached);
-                auto t1 = Clock::now();
-                if (!wait_unless_stopped(o.settle_wait_s, o.control, true)) {
-                    report.stopped = true;
-                    break;
-                }
-                rig->driver->trigger();
-                wait_unless_stopped(o.exposure_wait_s, o.control, true);
-                report.settle_s += seconds_since(t1);
-                if (!writer.capture_and_store(int(i), s.view, s.light, view_dir, light_dir)) {
-                    report.stopped = true;
-                    break;
-                }
-                progress.advance(s.move_s + o.capture_estimate_s,
-                                 fmt::format("v{:03d} l{:03d}", s.view, s.light));
-            }
-        } catch (...) {
-            progress.interrupt_line();
-            writer.write_manifest();
-            throw;
-        }
-        if (report.stopped) progress.interrupt_line();
-    }
+    if (rig)
+        run_scheduled(d, steps, *rig, writer, o, report);
+    else
+        run_render_only(d, camera, writer, o, report);
     writer.write_manifest();
     report.elapsed_s = seconds_since(t_start);
     return report;
