@@ -79,6 +79,51 @@ std::unique_ptr<GrblCaptureRig> connect_rig(const RigModel& rig, const RigConnec
     return std::make_unique<GrblCaptureRig>(rig, ro);
 }
 
+/// The dataset a job starts from, before the journal: every pair missing, the schedule's
+/// excluded pairs excluded, and the image size known so far (the simulated camera's, or on
+/// resume what a command camera reported with its first picture, kept in the manifest).
+Dataset base_dataset(const CaptureJob& job, const fs::path& dir, bool resume, const Camera& camera,
+                     const Sampling& sampling, const Schedule* schedule) {
+    int w = 0, h = 0, c = 0;
+    if (auto* sim = dynamic_cast<const SimulatedCamera*>(&camera)) {
+        w = sim->width();
+        h = sim->height();
+        c = 3;
+    } else if (resume && fs::exists(dir / "dataset.yaml")) {
+        Dataset old = read_dataset(dir);
+        w = old.width;
+        h = old.height;
+        c = old.channels;
+    }
+    std::string rig_name = schedule ? schedule->rig.name : "none (render-only)";
+    Dataset base = make_dataset(dir, sampling, rig_name, camera.description(), job.seed, w, h, c);
+    if (!schedule) return base;
+    for (const ExcludedPair& x : schedule->excluded) {
+        DatasetEntry* e = base.find(x.view, x.light);
+        if (!e)
+            throw InputError(job.schedule, fmt::format("excluded pair view {} light {} is not "
+                                                       "in the sampling",
+                                                       x.view, x.light));
+        e->status = SampleStatus::Excluded;
+        e->reason = x.reason;
+    }
+    return base;
+}
+
+/// The schedule's steps as the runner takes them.
+std::vector<CaptureStep> runner_steps(const Schedule& schedule) {
+    std::vector<CaptureStep> steps;
+    for (const ScheduleStep& st : schedule.steps) {
+        CaptureStep cs;
+        cs.view = st.view;
+        cs.light = st.light;
+        cs.axes = st.axes;
+        cs.move_s = st.move_s;
+        steps.push_back(cs);
+    }
+    return steps;
+}
+
 CaptureReport run_job(const fs::path& dir, bool resume, const SessionOptions& so) {
     CaptureJob job = read_capture_job(dir);
     std::optional<Schedule> schedule;
@@ -91,40 +136,10 @@ CaptureReport run_job(const fs::path& dir, bool resume, const SessionOptions& so
         sampling = schedule->sampling;
     }
     std::unique_ptr<Camera> camera = make_camera(job.camera, dir);
-    int w = 0, h = 0, c = 0;
-    if (auto* sim = dynamic_cast<SimulatedCamera*>(camera.get())) {
-        w = sim->width();
-        h = sim->height();
-        c = 3;
-    } else if (resume && fs::exists(dir / "dataset.yaml")) {
-        // A command camera's image size is learnt from its first picture, kept in the manifest.
-        Dataset old = read_dataset(dir);
-        w = old.width;
-        h = old.height;
-        c = old.channels;
-    }
-    std::string rig_name = schedule ? schedule->rig.name : "none (render-only)";
-    Dataset base = make_dataset(dir, sampling, rig_name, camera->description(), job.seed, w, h, c);
+    Dataset base =
+        base_dataset(job, dir, resume, *camera, sampling, schedule ? &*schedule : nullptr);
     std::vector<CaptureStep> steps;
-    if (schedule) {
-        for (const ExcludedPair& x : schedule->excluded) {
-            DatasetEntry* e = base.find(x.view, x.light);
-            if (!e)
-                throw InputError(job.schedule, fmt::format("excluded pair view {} light {} is not "
-                                                           "in the sampling",
-                                                           x.view, x.light));
-            e->status = SampleStatus::Excluded;
-            e->reason = x.reason;
-        }
-        for (const ScheduleStep& st : schedule->steps) {
-            CaptureStep cs;
-            cs.view = st.view;
-            cs.light = st.light;
-            cs.axes = st.axes;
-            cs.move_s = st.move_s;
-            steps.push_back(cs);
-        }
-    }
+    if (schedule) steps = runner_steps(*schedule);
     Dataset d = open_capture_dataset(std::move(base), resume, so.log);
 
     CaptureOptions o;

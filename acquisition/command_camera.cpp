@@ -7,6 +7,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cerrno>
 #include <chrono>
 #include <cstring>
@@ -64,6 +65,108 @@ std::string last_line(const std::string& output) {
                          end + 1 - (start == std::string::npos ? 0 : start + 1));
 }
 
+/// A command started under /bin/sh in a process group of its own (so that a timeout kills
+/// its children too), with its stdout and stderr on one pipe.
+struct RunningCommand {
+    pid_t pid = -1;
+    int output_fd = -1;
+};
+
+RunningCommand start_shell(const std::string& command) {
+    int pipe_fds[2];
+    if (::pipe2(pipe_fds, O_CLOEXEC) != 0)
+        throw Error(fmt::format("camera: cannot create a pipe: {}", std::strerror(errno)));
+    const char* argv[] = {"/bin/sh", "-c", command.c_str(), nullptr};
+    pid_t pid = ::fork();
+    if (pid < 0) {
+        ::close(pipe_fds[0]);
+        ::close(pipe_fds[1]);
+        throw Error(fmt::format("camera: cannot start a process: {}", std::strerror(errno)));
+    }
+    if (pid == 0) {
+        ::setpgid(0, 0);
+        ::dup2(pipe_fds[1], 1);
+        ::dup2(pipe_fds[1], 2);
+        int devnull = ::open("/dev/null", O_RDONLY);
+        if (devnull >= 0) ::dup2(devnull, 0);
+        ::execv("/bin/sh", const_cast<char* const*>(argv));
+        ::_exit(127);
+    }
+    ::setpgid(pid, pid);  // also here: no race with the child's own call
+    ::close(pipe_fds[1]);
+    ::fcntl(pipe_fds[0], F_SETFL, O_NONBLOCK);
+    return {pid, pipe_fds[0]};
+}
+
+/// How a command ended, and the end of what it printed.
+struct CommandOutcome {
+    int status = 0;
+    bool timed_out = false, abandoned = false;
+    std::string output;
+};
+
+/// Collects the command's output until it exits, or kills its process group when it runs
+/// past `timeout_s` or the run abandons the sample.
+CommandOutcome wait_for(RunningCommand c, double timeout_s, const std::atomic<bool>* abandon) {
+    using clock = std::chrono::steady_clock;
+    auto deadline = clock::now() + std::chrono::duration<double>(timeout_s);
+    CommandOutcome out;
+    char buf[4096];
+    for (;;) {
+        pollfd p{c.output_fd, POLLIN, 0};
+        ::poll(&p, 1, 20);
+        for (ssize_t n; (n = ::read(c.output_fd, buf, sizeof buf)) > 0;) {
+            out.output.append(buf, size_t(n));
+            if (out.output.size() > 65536) out.output.erase(0, out.output.size() - 65536);
+        }
+        if (::waitpid(c.pid, &out.status, WNOHANG) == c.pid) break;
+        out.abandoned = abandon && abandon->load();
+        out.timed_out = clock::now() > deadline;
+        if (out.timed_out || out.abandoned) {
+            ::kill(-c.pid, SIGKILL);
+            ::waitpid(c.pid, &out.status, 0);
+            break;
+        }
+    }
+    ::close(c.output_fd);
+    return out;
+}
+
+/// Throws CameraError unless the command exited with status 0 and wrote `path`.
+void check_outcome(const CommandOutcome& done, double timeout_s, const std::string& command,
+                   const fs::path& path) {
+    std::string tail = last_line(done.output);
+    std::string said = tail.empty() ? "" : fmt::format(" (it said: {})", tail);
+    std::error_code ec;
+    if (done.timed_out) {
+        fs::remove(path, ec);
+        throw CameraError(
+            fmt::format("camera command timed out after {} s{}: {}", timeout_s, said, command));
+    }
+    if (WIFSIGNALED(done.status))
+        throw CameraError(fmt::format("camera command killed by signal {}{}: {}",
+                                      WTERMSIG(done.status), said, command));
+    if (WEXITSTATUS(done.status) != 0)
+        throw CameraError(fmt::format("camera command failed with exit status {}{}: {}",
+                                      WEXITSTATUS(done.status), said, command));
+    if (!fs::is_regular_file(path, ec))
+        throw CameraError(fmt::format("camera command wrote no file at {}{}", path.string(), said));
+}
+
+/// Reads the file the command wrote and removes it.
+Image read_back(const fs::path& path) {
+    std::error_code ec;
+    Image img;
+    try {
+        img = read_image(path);
+    } catch (const Error& e) {
+        fs::remove(path, ec);
+        throw CameraError(fmt::format("camera file unreadable: {}", e.what()));
+    }
+    fs::remove(path, ec);
+    return img;
+}
+
 }  // namespace
 
 CommandCamera::CommandCamera(CommandCameraOptions options) : options_(std::move(options)) {
@@ -110,85 +213,13 @@ Image CommandCamera::capture(const CaptureRequest& r) {
     std::error_code ec;
     fs::remove(path, ec);
     std::string command = command_for(r, path);
-
-    int pipe_fds[2];
-    if (::pipe2(pipe_fds, O_CLOEXEC) != 0)
-        throw Error(fmt::format("camera: cannot create a pipe: {}", std::strerror(errno)));
-    const char* argv[] = {"/bin/sh", "-c", command.c_str(), nullptr};
-    pid_t pid = ::fork();
-    if (pid < 0) {
-        ::close(pipe_fds[0]);
-        ::close(pipe_fds[1]);
-        throw Error(fmt::format("camera: cannot start a process: {}", std::strerror(errno)));
-    }
-    if (pid == 0) {
-        // Own process group, so a timeout kills the command's children too.
-        ::setpgid(0, 0);
-        ::dup2(pipe_fds[1], 1);
-        ::dup2(pipe_fds[1], 2);
-        int devnull = ::open("/dev/null", O_RDONLY);
-        if (devnull >= 0) ::dup2(devnull, 0);
-        ::execv("/bin/sh", const_cast<char* const*>(argv));
-        ::_exit(127);
-    }
-    ::setpgid(pid, pid);  // also here: no race with the child's own call
-    ::close(pipe_fds[1]);
-    ::fcntl(pipe_fds[0], F_SETFL, O_NONBLOCK);
-
-    using clock = std::chrono::steady_clock;
-    auto deadline = clock::now() + std::chrono::duration<double>(options_.timeout_s);
-    std::string output;
-    int status = 0;
-    bool exited = false, timed_out = false, abandoned = false;
-    char buf[4096];
-    while (!exited) {
-        pollfd p{pipe_fds[0], POLLIN, 0};
-        ::poll(&p, 1, 20);
-        for (ssize_t n; (n = ::read(pipe_fds[0], buf, sizeof buf)) > 0;) {
-            output.append(buf, size_t(n));
-            if (output.size() > 65536) output.erase(0, output.size() - 65536);
-        }
-        pid_t w = ::waitpid(pid, &status, WNOHANG);
-        if (w == pid) {
-            exited = true;
-            break;
-        }
-        abandoned = r.abandon && r.abandon->load();
-        timed_out = clock::now() > deadline;
-        if (timed_out || abandoned) {
-            ::kill(-pid, SIGKILL);
-            ::waitpid(pid, &status, 0);
-            break;
-        }
-    }
-    ::close(pipe_fds[0]);
-    if (abandoned) {
+    CommandOutcome done = wait_for(start_shell(command), options_.timeout_s, r.abandon);
+    if (done.abandoned) {
         fs::remove(path, ec);
         throw CaptureAbandoned();
     }
-    std::string tail = last_line(output);
-    std::string said = tail.empty() ? "" : fmt::format(" (it said: {})", tail);
-    if (timed_out) {
-        fs::remove(path, ec);
-        throw CameraError(fmt::format("camera command timed out after {} s{}: {}",
-                                      options_.timeout_s, said, command));
-    }
-    if (WIFSIGNALED(status))
-        throw CameraError(fmt::format("camera command killed by signal {}{}: {}", WTERMSIG(status),
-                                      said, command));
-    if (WEXITSTATUS(status) != 0)
-        throw CameraError(fmt::format("camera command failed with exit status {}{}: {}",
-                                      WEXITSTATUS(status), said, command));
-    if (!fs::is_regular_file(path, ec))
-        throw CameraError(fmt::format("camera command wrote no file at {}{}", path.string(), said));
-    Image img;
-    try {
-        img = read_image(path);
-    } catch (const Error& e) {
-        fs::remove(path, ec);
-        throw CameraError(fmt::format("camera file unreadable: {}", e.what()));
-    }
-    fs::remove(path, ec);
+    check_outcome(done, options_.timeout_s, command, path);
+    Image img = read_back(path);
     if (options_.srgb) srgb_decode(img);
     return img;
 }
