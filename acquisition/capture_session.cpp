@@ -74,7 +74,7 @@ std::unique_ptr<GrblCaptureRig> connect_rig(const RigModel& rig, const RigConnec
         ro.timing.banner_wait = std::chrono::milliseconds(300);
         ro.timing.poll = std::chrono::milliseconds(20);
     } else if (!spec.faults.empty()) {
-        throw InputError("--rig-fault", "faults can only be injected into a simulated rig");
+        throw InputError("rig faults", "can only be injected into a simulated rig");
     }
     return std::make_unique<GrblCaptureRig>(rig, ro);
 }
@@ -189,7 +189,7 @@ CaptureReport start_capture(CaptureJob job, const std::string& source, const fs:
         controller_configs(schedule.rig, ro);  // names every override's controller
         parse_fault_spec(job.rig.faults);
         if (!job.rig.simulate && !job.rig.faults.empty())
-            throw InputError("--rig-fault", "faults can only be injected into a simulated rig");
+            throw InputError("rig faults", "can only be injected into a simulated rig");
     }
     make_camera(job.camera, dir);
     fs::create_directories(dir / "inputs", ec);

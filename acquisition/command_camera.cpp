@@ -172,19 +172,19 @@ Image read_back(const fs::path& path) {
 CommandCamera::CommandCamera(CommandCameraOptions options) : options_(std::move(options)) {
     const std::string& t = options_.command_template;
     if (t.find("{path}") == std::string::npos)
-        throw InputError("--camera-command", fmt::format("'{}' has no {{path}} placeholder", t));
+        throw InputError("camera command", fmt::format("'{}' has no {{path}} placeholder", t));
     for (size_t i = t.find('{'); i != std::string::npos; i = t.find('{', i + 1)) {
         size_t close = t.find('}', i);
         std::string name = close == std::string::npos ? "" : t.substr(i + 1, close - i - 1);
         if (name != "path" && name != "view" && name != "light" && name != "step")
             throw InputError(
-                "--camera-command",
+                "camera command",
                 fmt::format("unknown placeholder '{}' (use {{path}} {{view}} "
                             "{{light}} {{step}})",
                             t.substr(i, close == std::string::npos ? 1 : close - i + 1)));
     }
     if (!(options_.timeout_s > 0))
-        throw InputError("--camera-timeout", "must be a positive number of seconds");
+        throw InputError("camera timeout", "must be a positive number of seconds");
 }
 
 std::string CommandCamera::description() const {

@@ -159,8 +159,8 @@ void SampleWriter::record_missing(JournalRecord& rec, const std::string& failure
     }
     if (o_.stop_on_camera_failure)
         throw Error(
-            fmt::format("view {} light {}: {}; the run stopped "
-                        "(--stop-on-camera-failure); fix the camera, then {}",
+            fmt::format("view {} light {}: {}; the run stops on a camera failure "
+                        "(stop_on_camera_failure); fix the camera, then {}",
                         rec.view, rec.light, rec.reason, resume_hint(d_)));
 }
 
