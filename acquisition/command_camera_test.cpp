@@ -7,6 +7,7 @@
 
 #include "dataset/test_support.h"
 #include "core/atomic_file.h"
+#include "core/clock.h"
 
 using namespace btf;
 namespace fs = std::filesystem;
@@ -90,8 +91,7 @@ TEST_CASE("command camera: a hanging command is killed, children included, at th
     Fixture f;
     auto t0 = std::chrono::steady_clock::now();
     CHECK_THAT(camera_error(f.camera("hang", 0.3)), Catch::Contains("timed out after 0.3 s"));
-    double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    CHECK(took < 3);
+    CHECK(seconds_since(t0) < 3);
 }
 
 TEST_CASE("command camera: a stop request abandons the capture") {

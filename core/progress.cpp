@@ -5,6 +5,8 @@
 
 #include <cstdio>
 
+#include "core/clock.h"
+
 namespace btf {
 
 ProgressBar::ProgressBar(std::string label, size_t total, bool quiet)
@@ -33,7 +35,7 @@ void ProgressBar::finish() {
 
 void ProgressBar::draw(bool final) {
     size_t done = std::min(done_.load(), total_);
-    double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    double elapsed = seconds_since(start_);
     double frac = total_ ? double(done) / double(total_) : 1.0;
     int decile = int(frac * 10);
     if (!tty_ && !final && decile == last_decile_) return;
