@@ -2,8 +2,7 @@ add_library(btf_acquisition
   bonn_import.cpp
   capture_runner.cpp
   command_camera.cpp
-  grbl_capture_rig.cpp
-  srgb.cpp)
+  grbl_capture_rig.cpp)
 target_link_libraries(btf_acquisition PUBLIC btf_dataset btf_rig TBB::tbb)
 
 # The `btf capture` workflow and the simulator as a camera: kept apart so that readers of

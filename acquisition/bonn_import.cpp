@@ -9,7 +9,7 @@
 #include <map>
 
 #include "dataset/checksum.h"
-#include "acquisition/srgb.h"
+#include "core/srgb.h"
 #include "core/error.h"
 #include "core/progress.h"
 

@@ -11,7 +11,7 @@
 #include <chrono>
 #include <cstring>
 
-#include "acquisition/srgb.h"
+#include "core/srgb.h"
 
 namespace btf {
 

@@ -1,12 +1,27 @@
 add_library(btf_core
   atomic_file.cpp
   direction.cpp
+  drawing.cpp
+  gif.cpp
   image.cpp
+  image_ops.cpp
   progress.cpp
   sampling.cpp
+  srgb.cpp
+  svg.cpp
   yaml_fields.cpp
   yaml_text.cpp)
 target_include_directories(btf_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(btf_core PUBLIC fmt::fmt yaml-cpp PkgConfig::OIIO Threads::Threads)
 
-btf_add_tests(core_tests direction_test.cpp image_test.cpp yaml_fields_test.cpp sampling_test.cpp LIBS btf_core)
+btf_add_tests(core_tests
+  direction_test.cpp
+  drawing_test.cpp
+  gif_test.cpp
+  image_ops_test.cpp
+  image_test.cpp
+  sampling_test.cpp
+  srgb_test.cpp
+  svg_test.cpp
+  yaml_fields_test.cpp
+  LIBS btf_core)

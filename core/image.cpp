@@ -9,6 +9,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/srgb.h"
 
 namespace btf {
 
@@ -96,21 +97,6 @@ void write_image(const std::filesystem::path& path, const Image& image,
     AtomicFile file(path);
     write_with_oiio(file.temp_path(), spec, OIIO::TypeDesc::FLOAT, image.data(), path);
     file.commit();
-}
-
-std::vector<uint8_t> to_srgb8(const Image& image, float exposure) {
-    int out_c = image.channels() >= 3 ? 3 : 1;
-    std::vector<uint8_t> out(image.pixel_count() * size_t(out_c));
-    for (size_t i = 0; i < image.pixel_count(); ++i) {
-        for (int c = 0; c < out_c; ++c) {
-            float v = image.data()[i * size_t(image.channels()) + size_t(c)] * exposure;
-            if (!std::isfinite(v)) v = 0;
-            v = std::clamp(v, 0.0f, 1.0f);
-            float s = v <= 0.0031308f ? 12.92f * v : 1.055f * std::pow(v, 1.0f / 2.4f) - 0.055f;
-            out[i * size_t(out_c) + size_t(c)] = uint8_t(std::lround(s * 255.0f));
-        }
-    }
-    return out;
 }
 
 void write_png8(const std::filesystem::path& path, int width, int height, int channels,

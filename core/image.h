@@ -62,10 +62,7 @@ Image read_image(const std::filesystem::path& path, ImageAttributes* attributes 
 void write_image(const std::filesystem::path& path, const Image& image,
                  const ImageAttributes& attributes = {}, const ImageWriteOptions& options = {});
 
-/// Converts linear values to 8-bit sRGB after multiplying by `exposure` (1 or 3 channels out).
-std::vector<uint8_t> to_srgb8(const Image& image, float exposure = 1.0f);
-
-/// Writes an 8-bit sRGB PNG preview of a linear image, atomically.
+/// Writes an 8-bit sRGB PNG preview of a linear image (to_srgb8, core/srgb.h), atomically.
 void write_preview_png(const std::filesystem::path& path, const Image& image,
                        float exposure = 1.0f);
 

@@ -55,17 +55,13 @@ TEST_CASE("Image: writing into a missing folder fails cleanly") {
     CHECK_THROWS_WITH(write_image("/nonexistent-btf/x.exr", img), Catch::Contains("does not exist"));
 }
 
-TEST_CASE("Image: sRGB preview encodes the transfer curve") {
+TEST_CASE("Image: an 8-bit sRGB preview PNG reads back") {
     Image img(3, 1, 1);
-    img.at(0, 0, 0) = 0.0f;
     img.at(1, 0, 0) = 0.5f;
-    img.at(2, 0, 0) = 2.0f;
-    auto px = to_srgb8(img);
-    CHECK(int(px[0]) == 0);
-    CHECK(int(px[1]) == 188);  // 0.5 linear is 0.735 in sRGB
-    CHECK(int(px[2]) == 255);
     fs::path dir = temp_dir("png");
     write_preview_png(dir / "p.png", img);
     Image back = read_image(dir / "p.png");
     CHECK(back.width() == 3);
+    CHECK(back.channels() == 1);
+    CHECK(back.at(1, 0, 0) == Approx(188 / 255.0));  // stored encoded, read as stored
 }

@@ -3,6 +3,8 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 
 #include "core/error.h"
@@ -60,6 +62,29 @@ Sampling sampling_from_node(const YAML::Node& node, const std::string& source,
     std::vector<Ring> lights = parse_rings(doc, "lights");
     doc.finish();
     return make_ring_sampling(name, views, lights);
+}
+
+/// Distinct elevations (degrees, ascending) of a set of directions.
+std::vector<double> ring_elevations(const std::vector<SampleDirection>& dirs) {
+    std::vector<double> t;
+    for (const auto& d : dirs) {
+        const double th = d.direction.theta_deg().value;
+        if (std::none_of(t.begin(), t.end(), [&](double x) { return std::abs(x - th) < 0.5; }))
+            t.push_back(th);
+    }
+    std::sort(t.begin(), t.end());
+    return t;
+}
+
+/// At most n of the directions, evenly picked, renumbered from 0.
+std::vector<SampleDirection> evenly_picked(std::vector<SampleDirection> v, size_t n) {
+    if (v.size() > n) {
+        std::vector<SampleDirection> out;
+        for (size_t i = 0; i < n; ++i) out.push_back(v[i * v.size() / n]);
+        v = std::move(out);
+    }
+    for (size_t i = 0; i < v.size(); ++i) v[i].id = int(i);
+    return v;
 }
 
 }  // namespace
@@ -126,6 +151,31 @@ Sampling load_sampling(const std::string& name_or_file) {
                                      fmt::join(sampling_preset_names(), ", ")));
     return sampling_from_node(load_yaml_file(name_or_file), name_or_file,
                               std::filesystem::path(name_or_file).stem().string());
+}
+
+std::vector<Ring> between_rings(const std::vector<SampleDirection>& directions, int count,
+                                Degrees phase) {
+    const std::vector<double> t = ring_elevations(directions);
+    std::vector<Ring> rings;
+    for (size_t i = 0; i + 1 < t.size(); ++i)
+        rings.push_back({Degrees((t[i] + t[i + 1]) / 2), count,
+                         Degrees(phase.value + 360.0 / count * 0.37 * double(i))});
+    if (rings.empty())  // a single ring: halfway up to it
+        rings.push_back(
+            {Degrees(std::max(5.0, t.empty() ? 30.0 : t[0] / 2)), count, Degrees(phase)});
+    return rings;
+}
+
+Sampling heldout_sampling(const Sampling& s) {
+    const int view_count = 3, light_count = 2;
+    const Sampling rings =
+        make_ring_sampling("heldout", between_rings(s.views, view_count, Degrees(17)),
+                           between_rings(s.lights, light_count, Degrees(41)));
+    Sampling h;
+    h.name = "heldout";
+    h.views = evenly_picked(rings.views, 4 * view_count);
+    h.lights = evenly_picked(rings.lights, 3 * light_count);
+    return h;
 }
 
 }  // namespace btf

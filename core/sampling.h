@@ -59,4 +59,15 @@ Sampling parse_sampling_yaml(const std::string& text, const std::string& source)
 /// A preset name, or a YAML ring-list file. Throws InputError naming the file, line and key.
 Sampling load_sampling(const std::string& name_or_file);
 
+/// Rings of `count` directions halfway (in elevation) between successive distinct
+/// elevations of `directions`, ring i's azimuths turned by 0.37 i of a step from `phase`.
+/// Directions on a single ring give one ring halfway up to it (at least 5 degrees).
+std::vector<Ring> between_rings(const std::vector<SampleDirection>& directions, int count,
+                                Degrees phase);
+
+/// Held-out directions between the samples of `sampling`: rings of 3 views and of 2 lights
+/// at the elevations halfway between its rings (between_rings), at most 12 views and 6
+/// lights picked evenly from them (a small set, quick to render).
+Sampling heldout_sampling(const Sampling& sampling);
+
 }  // namespace btf

@@ -145,3 +145,37 @@ TEST_CASE("ring-list YAML errors name file:line and the key") {
     CHECK_THROWS_WITH(bad("views: []\nlights: [{theta_deg: 10, count: 2}]\n"),
                       "s.yaml:1: key 'views': expected a non-empty list of rings");
 }
+
+TEST_CASE("between_rings: halfway between successive elevations, turned ring by ring") {
+    const Sampling s = load_sampling("tensortextures-777");
+    const std::vector<Ring> rings = between_rings(s.views, 3, Degrees(17));
+    REQUIRE(rings.size() == 5);
+    for (size_t i = 0; i < rings.size(); ++i) {
+        CHECK(rings[i].theta.value == Approx(7.5 + 15.0 * double(i)));
+        CHECK(rings[i].count == 3);
+        CHECK(rings[i].phi_offset.value == Approx(17 + 120 * 0.37 * double(i)));
+    }
+    // A single ring: one ring halfway up to it, never below 5 degrees.
+    const Sampling one = make_ring_sampling("one", {{Degrees(40), 4, Degrees(0)}},
+                                            {{Degrees(8), 2, Degrees(0)}});
+    const std::vector<Ring> up = between_rings(one.views, 2, Degrees(10));
+    REQUIRE(up.size() == 1);
+    CHECK(up[0].theta.value == Approx(20));
+    CHECK(up[0].phi_offset.value == Approx(10));
+    CHECK(between_rings(one.lights, 2, Degrees(0))[0].theta.value == Approx(5));
+}
+
+TEST_CASE("heldout_sampling: a small set between the samples, numbered from 0") {
+    const Sampling s = load_sampling("tensortextures-777");
+    const Sampling h = heldout_sampling(s);
+    CHECK(h.name == "heldout");
+    CHECK(h.views.size() == 12);  // 5 rings of 3, evenly thinned
+    CHECK(h.lights.size() == 6);  // 3 rings of 2
+    for (const auto* set : {&h.views, &h.lights})
+        for (size_t i = 0; i < set->size(); ++i) CHECK((*set)[i].id == int(i));
+    // Every held-out direction lies off the sampled rings.
+    for (const auto& [held, sampled] : {std::pair{&h.views, &s.views}, std::pair{&h.lights, &s.lights}})
+        for (const auto& d : *held)
+            for (const auto& x : *sampled)
+                CHECK(d.direction.angle_to(x.direction).degrees().value > 5.0);
+}

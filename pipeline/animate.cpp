@@ -11,9 +11,12 @@
 #include <chrono>
 #include <cmath>
 #include <numbers>
+#include <tuple>
 
-#include "pipeline/animation.h"
+#include "core/gif.h"
 #include "core/error.h"
+#include "core/image_ops.h"
+#include "core/srgb.h"
 #include "core/progress.h"
 #include "fitting/synthesis.h"
 #include "fitting/ttex.h"
@@ -34,17 +37,6 @@ double seconds_since(std::chrono::steady_clock::time_point t) {
 Vector3f world_direction(Degrees theta, Degrees phi) {
     const Direction d = Direction::from_spherical(theta, phi);
     return Vector3f(float(d.x()), float(d.y()), float(d.z()));
-}
-
-/// The first three channels (a single channel repeated) as 8-bit sRGB.
-std::vector<uint8_t> srgb_rgb(const Image& image, float exposure) {
-    Image rgb(image.width(), image.height(), 3);
-    const int C = image.channels();
-    for (size_t p = 0; p < image.pixel_count(); ++p)
-        for (int c = 0; c < 3; ++c)
-            rgb.data()[p * 3 + size_t(c)] =
-                image.data()[p * size_t(C) + size_t(std::min(c, C - 1))];
-    return to_srgb8(rgb, exposure);
 }
 
 }  // namespace
@@ -226,74 +218,103 @@ double auto_exposure(const std::vector<Image>& frames) {
     return e == 0 ? 1 : e;
 }
 
-AnimateResult run_animate(const AnimateOptions& o) {
-    const auto start = std::chrono::steady_clock::now();
+namespace {
+
+/// The shape and the frame size the options give.
+struct Setup {
     Shape shape;
-    shape.kind = parse_shape_kind(o.shape, "--shape");
+    int width = 0, height = 0;
+};
+
+/// Throws InputError naming the field for any bad option.
+Setup checked_setup(const AnimateOptions& o) {
+    Setup setup;
+    Shape& shape = setup.shape;
+    shape.kind = parse_shape_kind(o.shape, "shape");
     shape.capped = !o.open;
     shape.tiles_per_unit = o.tiles_per_unit;
     if (shape.kind == ShapeKind::Box) shape.size = 1.5;
     if (o.frames <= 0)
-        throw InputError("--frames", fmt::format("{} is not a positive frame count", o.frames));
+        throw InputError("frames", fmt::format("{} is not a positive frame count", o.frames));
     if (o.orbit != "camera" && o.orbit != "light" && o.orbit != "both")
-        throw InputError("--orbit", fmt::format("'{}' is not camera, light or both", o.orbit));
-    const auto [width, height] = parse_image_size(o.size, "--size");
+        throw InputError("orbit", fmt::format("'{}' is not camera, light or both", o.orbit));
+    std::tie(setup.width, setup.height) = parse_image_size(o.size, "size");
     if (!(o.fov_deg > 0 && o.fov_deg < 179))
-        throw InputError("--fov", fmt::format("{} degrees must lie in (0, 179)", o.fov_deg));
+        throw InputError("fov_deg", fmt::format("{} degrees must lie in (0, 179)", o.fov_deg));
     if (!(o.tiles_per_unit > 0 && o.tiles_per_unit < 1e6))
-        throw InputError("--tiles",
+        throw InputError("tiles_per_unit",
                          fmt::format("{} must be a positive number below 1e6", o.tiles_per_unit));
-    for (const auto& [value, option] : {std::pair{o.camera_theta_deg, "--camera-theta"},
-                                        std::pair{o.light_theta_deg, "--light-theta"}})
+    for (const auto& [value, field] : {std::pair{o.camera_theta_deg, "camera_theta_deg"},
+                                       std::pair{o.light_theta_deg, "light_theta_deg"}})
         if (!(value >= 0 && value <= 90))
-            throw InputError(option, fmt::format("{} degrees must lie in [0, 90]", value));
+            throw InputError(field, fmt::format("{} degrees must lie in [0, 90]", value));
     if (o.exposure && !(*o.exposure > 0 && std::isfinite(*o.exposure)))
-        throw InputError("--exposure", fmt::format("{} is not a positive number", *o.exposure));
+        throw InputError("exposure", fmt::format("{} is not a positive number", *o.exposure));
     if (o.fps < 1 || o.fps > 100)
-        throw InputError("--fps", fmt::format("{} must lie in [1, 100]", o.fps));
+        throw InputError("fps", fmt::format("{} must lie in [1, 100]", o.fps));
+    return setup;
+}
 
+/// Removes the frames of an earlier run (a longer one would mix with these): the folder
+/// keeps one sequence.
+void remove_old_frames(const std::filesystem::path& dir) {
+    for (const auto& f : std::filesystem::directory_iterator(dir)) {
+        const std::string name = f.path().filename().string(), ext = f.path().extension().string();
+        if (name.rfind("frame_", 0) == 0 && (ext == ".png" || ext == ".exr"))
+            std::filesystem::remove(f.path());
+    }
+}
+
+/// Camera and light of each frame: whichever orbits turns once about the axis over the run.
+struct Orbit {
+    const ShapeScene& scene;
+    const AnimateOptions& o;
+    std::pair<PinholeCamera, SceneLight> at(int frame, int width, int height) const {
+        const double turn = 360.0 * frame / o.frames;
+        const bool camera_moves = o.orbit != "light", light_moves = o.orbit != "camera";
+        return {orbit_camera(scene, Degrees(o.camera_theta_deg),
+                             Degrees(o.camera_phi_deg + (camera_moves ? turn : 0)), o.fov_deg,
+                             width, height),
+                orbit_light(scene, Degrees(o.light_theta_deg),
+                            Degrees(o.light_phi_deg + (light_moves ? turn : 0)), o.point_light)};
+    }
+};
+
+/// auto_exposure of four quarter-size previews spread over the orbit.
+double preview_exposure(const FrameRenderer& renderer, const Orbit& orbit,
+                        const TraceOptions& trace, int width, int height) {
+    std::vector<Image> previews;
+    for (int q = 0; q < 4; ++q) {
+        const auto [camera, light] =
+            orbit.at(q * orbit.o.frames / 4, std::max(1, width / 4), std::max(1, height / 4));
+        previews.push_back(renderer.render(camera, light, trace));
+    }
+    return auto_exposure(previews);
+}
+
+}  // namespace
+
+AnimateResult run_animate(const AnimateOptions& o) {
+    const auto start = std::chrono::steady_clock::now();
+    const auto [shape, width, height] = checked_setup(o);
     const TensorTexture model = read_ttex(o.model);
     const ShapeScene scene(shape);
     const TexelShader shader(model);
     const FrameRenderer renderer(scene, shader);
     std::filesystem::create_directories(o.out);
-    // Frames of an earlier, longer run would mix with these: the folder keeps one sequence.
-    for (const auto& f : std::filesystem::directory_iterator(o.out)) {
-        const std::string name = f.path().filename().string(), ext = f.path().extension().string();
-        if (name.rfind("frame_", 0) == 0 && (ext == ".png" || ext == ".exr"))
-            std::filesystem::remove(f.path());
-    }
+    remove_old_frames(o.out);
 
-    const bool move_camera = o.orbit != "light", move_light = o.orbit != "camera";
-    auto frame_setup = [&](int i, int w, int h) {
-        const double turn = 360.0 * i / o.frames;
-        const PinholeCamera camera =
-            orbit_camera(scene, Degrees(o.camera_theta_deg),
-                         Degrees(o.camera_phi_deg + (move_camera ? turn : 0)), o.fov_deg, w, h);
-        const SceneLight light =
-            orbit_light(scene, Degrees(o.light_theta_deg),
-                        Degrees(o.light_phi_deg + (move_light ? turn : 0)), o.point_light);
-        return std::pair{camera, light};
-    };
+    const Orbit orbit{scene, o};
     // Shadows only matter where the shape can shadow itself: the open tube's inside.
     const TraceOptions trace{shape.kind == ShapeKind::Cylinder && o.open, true};
     AnimateResult result;
-    result.exposure = o.exposure.value_or(1);
-    if (!o.exposure) {
-        std::vector<Image> previews;
-        for (int q = 0; q < 4; ++q) {
-            const auto [camera, light] =
-                frame_setup(q * o.frames / 4, std::max(1, width / 4), std::max(1, height / 4));
-            previews.push_back(renderer.render(camera, light, trace));
-        }
-        result.exposure = auto_exposure(previews);
-    }
+    result.exposure = o.exposure ? *o.exposure : preview_exposure(renderer, orbit, trace, width, height);
     std::vector<std::vector<uint8_t>> gif_frames;
     ProgressBar progress("animating", size_t(o.frames), o.quiet);
     for (int i = 0; i < o.frames; ++i) {
-        const auto [camera, light] = frame_setup(i, width, height);
+        const auto [camera, light] = orbit.at(i, width, height);
         const Image frame = renderer.render(camera, light, trace);
-        std::vector<uint8_t> srgb = srgb_rgb(frame, float(result.exposure));
+        std::vector<uint8_t> srgb = to_srgb8(rgb_channels(frame), float(result.exposure));
         result.frames.push_back(frame_path(o.out / "frame_####.png", i, o.frames));
         write_png8(result.frames.back(), width, height, 3, srgb);
         if (o.exr) {

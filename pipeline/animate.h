@@ -113,7 +113,7 @@ double auto_exposure(const Image& frame);
 /// its brightest frame, so the sequence does not flicker and no frame is blown out.
 double auto_exposure(const std::vector<Image>& frames);
 
-/// Checks every option (throws InputError naming it), reads the model, renders the frames
+/// Checks every option (throws InputError naming its field), reads the model, renders the frames
 /// into options.out (frame_0000.png ..., animation.gif) with a progress bar on stderr.
 AnimateResult run_animate(const AnimateOptions& options);
 

@@ -15,7 +15,7 @@
 #include <sstream>
 
 #include "pipeline/animate.h"
-#include "pipeline/animation.h"
+#include "core/gif.h"
 #include "fitting/synthesis.h"
 #include "fitting/ttex.h"
 #include "core/sampling.h"
@@ -395,10 +395,10 @@ TEST_CASE("btf animate writes numbered frames and an animated GIF, and bad input
     for (const Bad& b :
          {Bad{"--model " + (kRoot / "none.ttex").string(), "none.ttex"},
           Bad{"--model " + m + " --shape sphere",
-              "--shape: 'sphere' is not plane, cylinder or box"},
-          Bad{"--model " + m + " --frames 0", "--frames: 0 is not a positive frame count"},
-          Bad{"--model " + m + " --size 64by48", "--size: '64by48' is not WIDTHxHEIGHT"},
-          Bad{"--model " + m + " --orbit moon", "--orbit: 'moon' is not camera, light or both"}}) {
+              "shape: 'sphere' is not plane, cylinder or box"},
+          Bad{"--model " + m + " --frames 0", "frames: 0 is not a positive frame count"},
+          Bad{"--model " + m + " --size 64by48", "size: '64by48' is not WIDTHxHEIGHT"},
+          Bad{"--model " + m + " --orbit moon", "orbit: 'moon' is not camera, light or both"}}) {
         const fs::path bad = kRoot / "bad";
         fs::remove_all(bad);
         r = run_btf(fmt::format("-q animate {} -o {}", b.args, bad.string()));

@@ -38,12 +38,9 @@ struct PipelineOptions {
     bool quiet = false;
 };
 
-/// Held-out directions between the samples of `sampling`: view and light rings at the
-/// elevations halfway between its rings, at azimuths between its samples.
-Sampling heldout_sampling(const Sampling& sampling);
-
 /// Runs every stage into options.out (its pipeline subfolders are replaced) and writes the
-/// report. Progress on stderr unless quiet. Throws InputError for bad options.
+/// report. Progress on stderr unless quiet. Throws InputError naming the field for bad
+/// options (held-out directions: heldout_sampling, core/sampling.h).
 PipelineReport run_pipeline(const PipelineOptions& options);
 
 }  // namespace btf

@@ -10,10 +10,9 @@
 #include <sstream>
 
 #include "dataset/dataset.h"
-#include "pipeline/animation.h"
+#include "core/gif.h"
 #include "pipeline/pipeline.h"
 #include "pipeline/report.h"
-#include "pipeline/svg_chart.h"
 #include "core/error.h"
 #include "core/image.h"
 
@@ -161,23 +160,4 @@ TEST_CASE("pipeline: bad options and a foreign folder are input errors") {
     CHECK_THROWS_AS(run_pipeline(o), InputError);
     CHECK(fs::exists(o.out / "dataset" / "precious.txt"));
     fs::remove_all(dir);
-}
-
-TEST_CASE("svg chart: ticks, escaping, log axis") {
-    const auto t = nice_ticks(0, 10, 5);
-    REQUIRE(t.size() == 6);
-    CHECK(t[1] == Approx(2));
-    CHECK(xml_escape("a<b&\"c\"") == "a&lt;b&amp;&quot;c&quot;");
-    Chart c;
-    c.title = "T<1>";
-    c.log_x = true;
-    c.series.push_back({"s", "#000", {{10, 1}, {1000, 2}}});
-    const std::string svg = chart_svg(c);
-    CHECK(svg.find("<svg") == 0);
-    CHECK(svg.find("T&lt;1&gt;") != std::string::npos);
-    CHECK(svg.find("<polyline") != std::string::npos);
-    c.series[0].points.push_back({0, 3});
-    CHECK_THROWS_AS(chart_svg(c), Error);
-    Chart empty;
-    CHECK_THROWS_AS(chart_svg(empty), Error);
 }

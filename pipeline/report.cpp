@@ -7,16 +7,21 @@
 #include <cmath>
 #include <regex>
 
-#include "pipeline/svg_chart.h"
 #include "core/atomic_file.h"
+#include "core/svg.h"
+#include "pipeline/svg_chart.h"
 
 namespace btf {
 
 namespace {
 
-std::string esc(const std::string& s) { return xml_escape(s); }
+std::string esc(const std::string& s) {
+    return xml_escape(s);
+}
 
-std::string db(double v) { return std::isfinite(v) ? fmt::format("{:.2f}", v) : "exact"; }
+std::string db(double v) {
+    return std::isfinite(v) ? fmt::format("{:.2f}", v) : "exact";
+}
 
 std::string angles(const Direction& d) {
     return fmt::format("({:.1f}°, {:.1f}°)", d.theta_deg().value, d.phi_deg().value);
@@ -37,11 +42,12 @@ std::string evaluation_table(const Evaluation& e, const std::string& caption) {
         s += fmt::format(
             "<tr><td>{}</td><td>{}</td><td>{}</td><td>{:.5f}</td><td>{}</td><td>{}</td></tr>\n",
             esc(m.name), m.stored_values ? fmt::format("{}", m.stored_values) : "–",
-            m.compression > 0 ? fmt::format("{:.1f}×", m.compression) : "–", m.rmse,
-            db(m.psnr_db), db(m.worst_psnr_db));
-    s += fmt::format("</table><p class=\"note\">{} samples scored; PSNR against the peak value "
-                     "{:.4g} of the scored images.</p>\n",
-                     e.samples.size(), e.peak);
+            m.compression > 0 ? fmt::format("{:.1f}×", m.compression) : "–", m.rmse, db(m.psnr_db),
+            db(m.worst_psnr_db));
+    s += fmt::format(
+        "</table><p class=\"note\">{} samples scored; PSNR against the peak value "
+        "{:.4g} of the scored images.</p>\n",
+        e.samples.size(), e.peak);
     return s;
 }
 
@@ -80,7 +86,8 @@ Chart storage_chart(const PipelineReport& r) {
     c.log_x = true;
     ChartSeries tt_h{"TensorTexture, held-out", "#d62728", {}},
         pca_h{"PCA, held-out", "#ff7f0e", {}, true, true},
-        tt_c{"TensorTexture, captured", "#1f77b4", {}}, pca_c{"PCA, captured", "#17becf", {}, true, true};
+        tt_c{"TensorTexture, captured", "#1f77b4", {}},
+        pca_c{"PCA, captured", "#17becf", {}, true, true};
     for (const auto& p : r.sweep) {
         const double x = double(p.stored_values);
         tt_h.points.push_back({x, p.heldout_psnr});
@@ -105,13 +112,8 @@ figcaption { font-size: .85em; color: #444; }
 tr.chosen td { background: #fff4d6; }
 )";
 
-}  // namespace
-
-std::string report_html(const PipelineReport& r) {
-    double total = 0;
-    for (const auto& s : r.stages) total += s.seconds;
-    const int tile = std::max(128, std::min(256, r.width));
-    std::string h = fmt::format(
+std::string header_section(const PipelineReport& r) {
+    return fmt::format(
         "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n"
         "<title>btfkit pipeline: {0} on {1}</title>\n<style>{2}</style></head><body>\n"
         "<h1>TensorTexture of <code>{0}</code>: acquisition to synthesis</h1>\n"
@@ -119,55 +121,57 @@ std::string report_html(const PipelineReport& r) {
         "per texel, seed {8}. Capture: {9}.</p>\n",
         esc(r.surface), esc(r.sampling), kStyle, r.pairs, esc(r.rig), r.width, r.height, r.spp,
         r.seed, esc(r.capture_mode));
+}
 
-    h += "<h2>Stages</h2>\n<table><tr><th>stage</th><th>wall time (s)</th></tr>\n";
-    for (const auto& s : r.stages)
+std::string stages_section(const PipelineReport& r) {
+    double total = 0;
+    std::string h = "<h2>Stages</h2>\n<table><tr><th>stage</th><th>wall time (s)</th></tr>\n";
+    for (const auto& s : r.stages) {
         h += fmt::format("<tr><td>{}</td><td>{:.1f}</td></tr>\n", esc(s.name), s.seconds);
-    h += fmt::format("<tr><td><b>total</b></td><td><b>{:.1f}</b></td></tr></table>\n", total);
+        total += s.seconds;
+    }
+    return h + fmt::format("<tr><td><b>total</b></td><td><b>{:.1f}</b></td></tr></table>\n", total);
+}
 
-    h += fmt::format(
+std::string schedule_section(const PipelineReport& r) {
+    return fmt::format(
         "<h2>Schedule</h2>\n<p>{} of {} pairs scheduled, {} excluded (camera and light too close, "
         "or out of reach). Estimated time on the real rig: <b>{}</b> in the optimized order "
         "against {} in the naive view-by-view order ({:.2f}× faster){}.</p>\n"
-        "<img src=\"{}\" alt=\"optimized schedule\"><br>\n<img src=\"{}\" alt=\"naive schedule\">\n",
+        "<img src=\"{}\" alt=\"optimized schedule\"><br>\n<img src=\"{}\" alt=\"naive "
+        "schedule\">\n",
         r.scheduled, r.pairs, r.excluded, hms(r.optimized_s), hms(r.naive_s),
         r.optimized_s > 0 ? r.naive_s / r.optimized_s : 0.0,
-        r.time_scale > 0 ? fmt::format("; the simulated board ran {:.0f}× faster than real time",
-                                       r.time_scale)
-                         : "",
+        r.time_scale > 0
+            ? fmt::format("; the simulated board ran {:.0f}× faster than real time", r.time_scale)
+            : "",
         esc(r.schedule_plot), esc(r.schedule_naive_plot));
+}
 
-    h += fmt::format(
-        "<h2>Captures</h2>\n<p>{} captured, {} missing, {} excluded. Views down (ring order), "
-        "lights across; dark tiles were not captured.</p>\n"
-        "<img src=\"{}\" alt=\"contact sheet of the captures\">\n",
-        r.captured, r.missing, r.excluded, esc(r.contact_sheet));
+std::string captures_and_model_sections(const PipelineReport& r) {
+    return fmt::format(
+               "<h2>Captures</h2>\n<p>{} captured, {} missing, {} excluded. Views down (ring "
+               "order), lights across; dark tiles were not captured.</p>\n"
+               "<img src=\"{}\" alt=\"contact sheet of the captures\">\n",
+               r.captured, r.missing, r.excluded, esc(r.contact_sheet)) +
+           fmt::format(
+               "<h2>Model</h2>\n<p>Ranks (view {}, light {}{}) chosen to keep {:.4g} of each "
+               "mode's energy: {} stored values, {:.1f}× smaller than the {} image values. PSNR "
+               "of the fit on the tensor: {} dB.</p>\n<p>Leading basis images (view factors "
+               "down, light factors across; mid-grey is zero):</p>\n"
+               "<img class=\"px\" src=\"{}\" alt=\"basis images\">\n",
+               r.view_rank, r.light_rank,
+               r.pixel_rank > 0 ? fmt::format(", pixel {}", r.pixel_rank) : "", r.energy,
+               r.stored_values,
+               r.stored_values ? double(r.raw_values) / double(r.stored_values) : 0.0, r.raw_values,
+               db(r.fit_psnr), esc(r.basis_sheet));
+}
 
-    h += fmt::format(
-        "<h2>Model</h2>\n<p>Ranks (view {}, light {}{}) chosen to keep {:.4g} of each mode's "
-        "energy: {} stored values, {:.1f}× smaller than the {} image values. PSNR of the fit on "
-        "the tensor: {} dB.</p>\n<p>Leading basis images (view factors down, light factors "
-        "across; mid-grey is zero):</p>\n<img class=\"px\" src=\"{}\" alt=\"basis images\">\n",
-        r.view_rank, r.light_rank, r.pixel_rank > 0 ? fmt::format(", pixel {}", r.pixel_rank) : "",
-        r.energy, r.stored_values,
-        r.stored_values ? double(r.raw_values) / double(r.stored_values) : 0.0, r.raw_values,
-        db(r.fit_psnr), esc(r.basis_sheet));
-
-    h += "<h2>Errors</h2>\n";
-    h += evaluation_table(r.captured_eval, "On the captured set");
-    h += evaluation_table(r.heldout_eval,
-                          fmt::format("On {} held-out pairs rendered fresh (directions between "
-                                      "the samples)",
-                                      r.heldout_pairs));
-    h += "<p class=\"note\">pca-K: PCA of the image ensemble with K components at the "
-         "TensorTexture's storage (held-out: the PCA coefficients of the neighbouring samples blended with the model's interpolation weights); "
-         "nearest: the closest measured sample; blend: the measured images blended with the "
-         "model's interpolation weights.</p>\n";
-    h += "<img src=\"rank_plot.svg\" alt=\"error against ranks\"> "
-         "<img src=\"storage_plot.svg\" alt=\"error against storage\">\n";
-    h += "<table><caption>Rank sweep</caption><tr><th>ranks (view, light)</th><th>stored "
-         "values</th><th>captured PSNR</th><th>held-out PSNR</th><th>PCA components</th>"
-         "<th>PCA captured PSNR</th><th>PCA held-out PSNR</th></tr>\n";
+std::string sweep_table(const PipelineReport& r) {
+    std::string h =
+        "<table><caption>Rank sweep</caption><tr><th>ranks (view, light)</th><th>stored "
+        "values</th><th>captured PSNR</th><th>held-out PSNR</th><th>PCA components</th>"
+        "<th>PCA captured PSNR</th><th>PCA held-out PSNR</th></tr>\n";
     for (const auto& p : r.sweep)
         h += fmt::format(
             "<tr{}><td>({}, {}){}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>"
@@ -175,24 +179,51 @@ std::string report_html(const PipelineReport& r) {
             p.chosen ? " class=\"chosen\"" : "", p.view_rank, p.light_rank,
             p.chosen ? " reported" : "", p.stored_values, db(p.captured_psnr), db(p.heldout_psnr),
             p.pca_components, db(p.pca_captured_psnr), db(p.pca_heldout_psnr));
-    h += "</table>\n";
+    return h + "</table>\n";
+}
 
-    h += "<h2>Held-out directions: ground truth, synthesis, error</h2>\n"
-         "<p class=\"note\">Error: |synthesis − truth| averaged over channels; black is 0, white "
-         "is a quarter of the peak value.</p>\n";
+std::string errors_section(const PipelineReport& r) {
+    std::string h = "<h2>Errors</h2>\n";
+    h += evaluation_table(r.captured_eval, "On the captured set");
+    h += evaluation_table(r.heldout_eval,
+                          fmt::format("On {} held-out pairs rendered fresh (directions between "
+                                      "the samples)",
+                                      r.heldout_pairs));
+    h += "<p class=\"note\">pca-K: PCA of the image ensemble with K components at the "
+         "TensorTexture's storage (held-out: the PCA coefficients of the neighbouring samples "
+         "blended with the model's interpolation weights); "
+         "nearest: the closest measured sample; blend: the measured images blended with the "
+         "model's interpolation weights.</p>\n";
+    h += "<img src=\"rank_plot.svg\" alt=\"error against ranks\"> "
+         "<img src=\"storage_plot.svg\" alt=\"error against storage\">\n";
+    return h + sweep_table(r);
+}
+
+/// One image with its caption, pixelated when scaled up.
+std::string figure(int width, const std::string& src, const char* alt, const char* caption) {
+    return fmt::format(
+        "<figure><img class=\"px\" width=\"{}\" src=\"{}\" alt=\"{}\"><figcaption>{}"
+        "</figcaption></figure>\n",
+        width, esc(src), alt, caption);
+}
+
+std::string examples_section(const PipelineReport& r) {
+    const int tile = std::max(128, std::min(256, r.width));
+    std::string h =
+        "<h2>Held-out directions: ground truth, synthesis, error</h2>\n"
+        "<p class=\"note\">Error: |synthesis − truth| averaged over channels; black is 0, white "
+        "is a quarter of the peak value.</p>\n";
     for (const auto& e : r.examples)
-        h += fmt::format(
-            "<div><p>view {0} light {1}: PSNR {2} dB</p>\n"
-            "<figure><img class=\"px\" width=\"{3}\" src=\"{4}\" alt=\"truth\"><figcaption>ground "
-            "truth (rendered)</figcaption></figure>\n"
-            "<figure><img class=\"px\" width=\"{3}\" src=\"{5}\" alt=\"synthesis\"><figcaption>"
-            "TensorTexture synthesis</figcaption></figure>\n"
-            "<figure><img class=\"px\" width=\"{3}\" src=\"{6}\" alt=\"error\"><figcaption>error"
-            "</figcaption></figure></div>\n",
-            angles(e.view), angles(e.light), db(e.psnr_db), tile, esc(e.truth_png),
-            esc(e.synth_png), esc(e.error_png));
+        h += fmt::format("<div><p>view {} light {}: PSNR {} dB</p>\n", angles(e.view),
+                         angles(e.light), db(e.psnr_db)) +
+             figure(tile, e.truth_png, "truth", "ground truth (rendered)") +
+             figure(tile, e.synth_png, "synthesis", "TensorTexture synthesis") +
+             figure(tile, e.error_png, "error", "error") + "</div>\n";
+    return h;
+}
 
-    h += fmt::format(
+std::string animation_sections(const PipelineReport& r) {
+    std::string h = fmt::format(
         "<h2>Orbit animation</h2>\n<p>{} synthesized frames: the view circles at θ = 45°, the "
         "light turns the other way while rising and falling between 30° and 60°. "
         "Frames as PNG in <a href=\"{}/\">{}/</a>.</p>\n"
@@ -207,15 +238,23 @@ std::string report_html(const PipelineReport& r) {
             "light orbit the axis. Frames in <a href=\"{1}/\">{1}/</a>.</p>\n"
             "<img src=\"{2}\" alt=\"animation on a {0}\">\n",
             esc(r.shape), esc(r.shape_frames_dir), esc(r.shape_animation));
-    h += "<p class=\"note\">Written by <code>btf pipeline</code> (btfkit).</p>\n</body></html>\n";
     return h;
+}
+
+}  // namespace
+
+std::string report_html(const PipelineReport& r) {
+    return header_section(r) + stages_section(r) + schedule_section(r) +
+           captures_and_model_sections(r) + errors_section(r) + examples_section(r) +
+           animation_sections(r) +
+           "<p class=\"note\">Written by <code>btf pipeline</code> (btfkit).</p>\n</body></html>\n";
 }
 
 std::vector<std::string> linked_files(const std::string& html) {
     static const std::regex attr(R"re((?:src|href)="([^"]*)")re");
     std::vector<std::string> out;
-    for (auto it = std::sregex_iterator(html.begin(), html.end(), attr); it != std::sregex_iterator();
-         ++it) {
+    for (auto it = std::sregex_iterator(html.begin(), html.end(), attr);
+         it != std::sregex_iterator(); ++it) {
         const std::string v = (*it)[1].str();
         if (v.empty() || v[0] == '#' || v.find(':') != std::string::npos) continue;
         out.push_back(v);

@@ -8,24 +8,9 @@
 #include <limits>
 
 #include "core/error.h"
+#include "core/svg.h"
 
 namespace btf {
-
-std::string xml_escape(const std::string& text) {
-    std::string out;
-    out.reserve(text.size());
-    for (char c : text) {
-        switch (c) {
-            case '&': out += "&amp;"; break;
-            case '<': out += "&lt;"; break;
-            case '>': out += "&gt;"; break;
-            case '"': out += "&quot;"; break;
-            case '\'': out += "&#39;"; break;
-            default: out += c;
-        }
-    }
-    return out;
-}
 
 std::vector<double> nice_ticks(double lo, double hi, int count) {
     if (!(hi > lo)) return {lo};
@@ -52,9 +37,18 @@ std::string tick_label(double v) {
     return fmt::format("{:.3g}", v);
 }
 
-}  // namespace
+/// Where data points go on the page: the plot area inside the margins and the data ranges
+/// (x in log10 units on a log axis).
+struct Frame {
+    double left = 64, right = 16, top = 30, bottom = 46;
+    double pw = 0, ph = 0, lx0 = 0, lx1 = 0, y0 = 0, y1 = 0;
+    bool log_x = false;
+    double tx(double x) const { return log_x ? std::log10(x) : x; }
+    double px(double x) const { return left + (tx(x) - lx0) / (lx1 - lx0) * pw; }
+    double py(double y) const { return top + (1 - (y - y0) / (y1 - y0)) * ph; }
+};
 
-std::string chart_svg(const Chart& chart) {
+Frame chart_frame(const Chart& chart) {
     double x0 = std::numeric_limits<double>::infinity(), x1 = -x0, y0 = x0, y1 = -x0;
     for (const auto& s : chart.series)
         for (auto [x, y] : s.points) {
@@ -64,92 +58,132 @@ std::string chart_svg(const Chart& chart) {
             x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
         }
     if (!(x1 >= x0)) throw Error(fmt::format("chart '{}' has no points", chart.title));
-    auto tx = [&](double x) { return chart.log_x ? std::log10(x) : x; };
-    double lx0 = tx(x0), lx1 = tx(x1);
-    if (chart.x_range) lx0 = tx(chart.x_range->first), lx1 = tx(chart.x_range->second);
+    Frame f;
+    f.log_x = chart.log_x;
+    f.lx0 = f.tx(x0), f.lx1 = f.tx(x1);
+    if (chart.x_range) f.lx0 = f.tx(chart.x_range->first), f.lx1 = f.tx(chart.x_range->second);
     if (chart.y_range) {
         y0 = chart.y_range->first, y1 = chart.y_range->second;
     } else {
         const double pad = y1 > y0 ? 0.06 * (y1 - y0) : std::max(1.0, std::abs(y0) * 0.1);
         y0 -= pad, y1 += pad;
     }
-    if (!(lx1 > lx0)) lx0 -= 0.5, lx1 += 0.5;
+    f.y0 = y0, f.y1 = y1;
+    if (!(f.lx1 > f.lx0)) f.lx0 -= 0.5, f.lx1 += 0.5;
     if (!chart.x_range && !chart.log_x) {
-        const double pad = 0.03 * (lx1 - lx0);
-        lx0 -= pad, lx1 += pad;
+        const double pad = 0.03 * (f.lx1 - f.lx0);
+        f.lx0 -= pad, f.lx1 += pad;
     }
+    f.pw = chart.width - f.left - f.right;
+    f.ph = chart.height - f.top - f.bottom;
+    return f;
+}
 
-    const double left = 64, right = 16, top = 30, bottom = 46;
-    const double pw = chart.width - left - right, ph = chart.height - top - bottom;
-    auto px = [&](double x) { return left + (tx(x) - lx0) / (lx1 - lx0) * pw; };
-    auto py = [&](double y) { return top + (1 - (y - y0) / (y1 - y0)) * ph; };
-
-    std::string s = fmt::format(
-        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{0}\" height=\"{1}\" "
-        "viewBox=\"0 0 {0} {1}\" font-family=\"sans-serif\" font-size=\"12\">\n"
-        "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n"
-        "<text x=\"{2}\" y=\"18\" text-anchor=\"middle\" font-size=\"14\" "
-        "font-weight=\"bold\">{3}</text>\n",
-        chart.width, chart.height, left + pw / 2, xml_escape(chart.title));
-    // Grid and tick labels.
-    for (double t : nice_ticks(y0, y1, 6)) {
-        s += fmt::format(
-            "<line x1=\"{0:.1f}\" x2=\"{1:.1f}\" y1=\"{2:.1f}\" y2=\"{2:.1f}\" stroke=\"#ddd\"/>"
-            "<text x=\"{3:.1f}\" y=\"{4:.1f}\" text-anchor=\"end\">{5}</text>\n",
-            left, left + pw, py(t), left - 6, py(t) + 4, tick_label(t));
-    }
+/// x tick positions: 1, 2, 5 × 10^k on a log axis, nice_ticks otherwise.
+std::vector<double> x_ticks(const Frame& f) {
+    if (!f.log_x) return nice_ticks(f.lx0, f.lx1, 8);
     std::vector<double> xt;
-    if (chart.log_x) {
-        for (double d = std::floor(lx0); d <= std::ceil(lx1); d += 1)
-            for (double m : {1.0, 2.0, 5.0}) {
-                const double v = m * std::pow(10.0, d);
-                if (std::log10(v) >= lx0 - 1e-9 && std::log10(v) <= lx1 + 1e-9) xt.push_back(v);
-            }
-    } else {
-        xt = nice_ticks(lx0, lx1, 8);
+    for (double d = std::floor(f.lx0); d <= std::ceil(f.lx1); d += 1)
+        for (double m : {1.0, 2.0, 5.0}) {
+            const double v = m * std::pow(10.0, d);
+            if (std::log10(v) >= f.lx0 - 1e-9 && std::log10(v) <= f.lx1 + 1e-9) xt.push_back(v);
+        }
+    return xt;
+}
+
+/// Grid lines with tick labels, the plot's frame and the axis labels.
+void draw_axes(SvgDocument& svg, const Chart& chart, const Frame& f) {
+    for (double t : nice_ticks(f.y0, f.y1, 6)) {
+        svg.element("line", {{"x1", f.left},
+                             {"x2", f.left + f.pw},
+                             {"y1", f.py(t)},
+                             {"y2", f.py(t)},
+                             {"stroke", "#ddd"}});
+        svg.text_element("text", {{"x", f.left - 6}, {"y", f.py(t) + 4}, {"text-anchor", "end"}},
+                         tick_label(t));
     }
-    for (double t : xt)
-        s += fmt::format(
-            "<line x1=\"{0:.1f}\" x2=\"{0:.1f}\" y1=\"{1:.1f}\" y2=\"{2:.1f}\" stroke=\"#ddd\"/>"
-            "<text x=\"{0:.1f}\" y=\"{3:.1f}\" text-anchor=\"middle\">{4}</text>\n",
-            px(t), top, top + ph, top + ph + 16, tick_label(t));
-    s += fmt::format(
-        "<rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"none\" stroke=\"#444\"/>\n"
-        "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">{}</text>\n"
-        "<text transform=\"translate(16 {}) rotate(-90)\" text-anchor=\"middle\">{}</text>\n",
-        left, top, pw, ph, left + pw / 2, chart.height - 8, xml_escape(chart.x_label),
-        top + ph / 2, xml_escape(chart.y_label));
-    // Lines, clipped to the plot area.
-    s += fmt::format(
-        "<clipPath id=\"plot\"><rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\"/></clipPath>\n"
-        "<g clip-path=\"url(#plot)\">\n",
-        left, top, pw, ph);
+    for (double t : x_ticks(f)) {
+        svg.element("line", {{"x1", f.px(t)},
+                             {"x2", f.px(t)},
+                             {"y1", f.top},
+                             {"y2", f.top + f.ph},
+                             {"stroke", "#ddd"}});
+        svg.text_element("text",
+                         {{"x", f.px(t)}, {"y", f.top + f.ph + 16}, {"text-anchor", "middle"}},
+                         tick_label(t));
+    }
+    svg.element("rect", {{"x", f.left},
+                         {"y", f.top},
+                         {"width", f.pw},
+                         {"height", f.ph},
+                         {"fill", "none"},
+                         {"stroke", "#444"}});
+    svg.text_element("text",
+                     {{"x", f.left + f.pw / 2}, {"y", chart.height - 8}, {"text-anchor", "middle"}},
+                     chart.x_label);
+    svg.text_element(
+        "text",
+        {{"transform", fmt::format("translate(16 {}) rotate(-90)", svg_number(f.top + f.ph / 2))},
+         {"text-anchor", "middle"}},
+        chart.y_label);
+}
+
+/// The series' lines and markers, clipped to the plot area.
+void draw_series(SvgDocument& svg, const Chart& chart, const Frame& f) {
+    svg.open("clipPath", {{"id", "plot"}});
+    svg.element("rect", {{"x", f.left}, {"y", f.top}, {"width", f.pw}, {"height", f.ph}});
+    svg.close();
+    svg.open("g", {{"clip-path", "url(#plot)"}});
     for (const auto& series : chart.series) {
         std::string pts;
         for (auto [x, y] : series.points)
-            if (std::isfinite(x) && std::isfinite(y)) pts += fmt::format("{:.1f},{:.1f} ", px(x), py(y));
-        s += fmt::format(
-            "<polyline fill=\"none\" stroke=\"{}\" stroke-width=\"1.8\"{} points=\"{}\"/>\n",
-            series.color, series.dashed ? " stroke-dasharray=\"6 4\"" : "", pts);
+            if (std::isfinite(x) && std::isfinite(y))
+                pts += fmt::format("{},{} ", svg_number(f.px(x)), svg_number(f.py(y)));
+        SvgAttributes line{{"fill", "none"}, {"stroke", series.color}, {"stroke-width", 1.8}};
+        if (series.dashed) line.emplace_back("stroke-dasharray", "6 4");
+        line.emplace_back("points", pts);
+        svg.element("polyline", line);
         if (series.markers)
             for (auto [x, y] : series.points)
                 if (std::isfinite(x) && std::isfinite(y))
-                    s += fmt::format("<circle cx=\"{:.1f}\" cy=\"{:.1f}\" r=\"3\" fill=\"{}\"/>\n",
-                                     px(x), py(y), series.color);
+                    svg.element(
+                        "circle",
+                        {{"cx", f.px(x)}, {"cy", f.py(y)}, {"r", 3}, {"fill", series.color}});
     }
-    s += "</g>\n";
-    // Legend, top right inside the plot.
-    double ly = top + 14;
+    svg.close();
+}
+
+/// The legend, top right inside the plot.
+void draw_legend(SvgDocument& svg, const Chart& chart, const Frame& f) {
+    double ly = f.top + 14;
+    const double x = f.left + f.pw - 170;
     for (const auto& series : chart.series) {
-        s += fmt::format(
-            "<line x1=\"{0:.1f}\" x2=\"{1:.1f}\" y1=\"{2:.1f}\" y2=\"{2:.1f}\" stroke=\"{3}\" "
-            "stroke-width=\"2\"{5}/><text x=\"{4:.1f}\" y=\"{6:.1f}\">{7}</text>\n",
-            left + pw - 170, left + pw - 148, ly, series.color, left + pw - 142,
-            series.dashed ? " stroke-dasharray=\"6 4\"" : "", ly + 4, xml_escape(series.label));
+        SvgAttributes line{{"x1", x},  {"x2", x + 22},           {"y1", ly},
+                           {"y2", ly}, {"stroke", series.color}, {"stroke-width", 2}};
+        if (series.dashed) line.emplace_back("stroke-dasharray", "6 4");
+        svg.element("line", line);
+        svg.text_element("text", {{"x", x + 28}, {"y", ly + 4}}, series.label);
         ly += 16;
     }
-    s += "</svg>\n";
-    return s;
+}
+
+}  // namespace
+
+std::string chart_svg(const Chart& chart) {
+    const Frame f = chart_frame(chart);
+    SvgDocument svg(chart.width, chart.height, {{"font-family", "sans-serif"}, {"font-size", 12}});
+    svg.element("rect", {{"width", "100%"}, {"height", "100%"}, {"fill", "white"}});
+    svg.text_element("text",
+                     {{"x", f.left + f.pw / 2},
+                      {"y", 18},
+                      {"text-anchor", "middle"},
+                      {"font-size", 14},
+                      {"font-weight", "bold"}},
+                     chart.title);
+    draw_axes(svg, chart, f);
+    draw_series(svg, chart, f);
+    draw_legend(svg, chart, f);
+    return svg.str();
 }
 
 }  // namespace btf

@@ -1,5 +1,6 @@
-// SvgChart: small self-contained line charts as SVG text for the pipeline report (error
-// against ranks and storage, axis positions against time). No scripts, no external files.
+// Small self-contained line charts for the pipeline report (error against ranks and
+// storage, axis positions against time), written with SvgDocument (core/svg.h). No scripts,
+// no external files.
 #pragma once
 
 #include <optional>
@@ -33,8 +34,5 @@ std::string chart_svg(const Chart& chart);
 
 /// "Nice" tick positions covering [lo, hi] (1, 2, 5 × 10^k steps), about `count` of them.
 std::vector<double> nice_ticks(double lo, double hi, int count = 6);
-
-/// Escapes &, <, >, " and ' for HTML/SVG text and attributes.
-std::string xml_escape(const std::string& text);
 
 }  // namespace btf

@@ -1,6 +1,5 @@
 add_library(btf_rig
   motion.cpp
-  drawing.cpp
   kinematics.cpp
   plan_plot.cpp
   planner.cpp
@@ -16,9 +15,9 @@ add_library(btf_rig
 target_link_libraries(btf_rig PUBLIC btf_core PkgConfig::SERIALPORT)
 
 btf_add_tests(rig_tests
-  drawing_test.cpp
   kinematics_test.cpp
   motion_test.cpp
+  plan_plot_test.cpp
   planner_test.cpp
   rig_model_test.cpp
   schedule_test.cpp

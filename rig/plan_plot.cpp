@@ -113,8 +113,8 @@ Drawing plan_drawing(const Schedule& s, std::optional<double> naive_total_s) {
 }
 
 void write_plan_plot(const std::filesystem::path& path, const Schedule& schedule,
-                     std::optional<double> naive_total_s, const std::string& where) {
-    write_drawing(path, plan_drawing(schedule, naive_total_s), where);
+                     std::optional<double> naive_total_s) {
+    write_drawing(path, plan_drawing(schedule, naive_total_s));
 }
 
 }  // namespace btf

@@ -6,7 +6,7 @@
 #include <filesystem>
 #include <optional>
 
-#include "rig/drawing.h"
+#include "core/drawing.h"
 #include "rig/schedule.h"
 
 namespace btf {
@@ -14,8 +14,8 @@ namespace btf {
 /// The plot; `naive_total_s`, when given, is quoted in the title for comparison.
 Drawing plan_drawing(const Schedule& schedule, std::optional<double> naive_total_s = {});
 
-/// Writes plan_drawing to a .svg or .png file; `where` names the option in errors.
+/// Writes plan_drawing to a .svg or .png file (write_drawing).
 void write_plan_plot(const std::filesystem::path& path, const Schedule& schedule,
-                     std::optional<double> naive_total_s, const std::string& where = "--plot");
+                     std::optional<double> naive_total_s);
 
 }  // namespace btf

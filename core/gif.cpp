@@ -1,6 +1,6 @@
 // Animated GIFs through OpenImageIO (its GIF writer takes the frame rate from the
-// "FramesPerSecond" rational attribute and appends frames as subimages).
-#include "pipeline/animation.h"
+// "FramesPerSecond" rational attribute and appends frames as subimages), written atomically.
+#include "core/gif.h"
 
 #include <fmt/format.h>
 

@@ -1,5 +1,5 @@
-// Animated GIF output for synthesized sequences (OpenImageIO's GIF writer, one subimage per
-// frame), written atomically.
+// Animated GIF output for synthesized sequences (previews of frame series; the frames
+// themselves go to PNG or EXR), written atomically.
 #pragma once
 
 #include <cstdint>

@@ -52,9 +52,8 @@ class Drawing {
 };
 
 /// Writes the drawing as .svg (text) or .png (rasterised), atomically; any other extension
-/// is an InputError naming `where` (e.g. "--plot").
-void write_drawing(const std::filesystem::path& path, const Drawing& drawing,
-                   const std::string& where);
+/// is an InputError naming the file.
+void write_drawing(const std::filesystem::path& path, const Drawing& drawing);
 
 /// True for the extensions write_drawing understands (.svg, .png).
 bool drawing_extension_supported(const std::filesystem::path& path);

@@ -1,4 +1,6 @@
-#include "rig/drawing.h"
+// Vector drawings written as SVG (core/svg.h) or rasterised with coverage antialiasing and
+// a built-in 5x7 font.
+#include "core/drawing.h"
 
 #include <fmt/format.h>
 
@@ -10,6 +12,7 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/image.h"
+#include "core/svg.h"
 
 namespace btf {
 
@@ -84,23 +87,6 @@ std::string hex(Rgb c) {
     return fmt::format("#{:02x}{:02x}{:02x}", c.r, c.g, c.b);
 }
 
-std::string xml_escape(const std::string& s) {
-    std::string out;
-    for (char c : s) {
-        if (c == '<')
-            out += "&lt;";
-        else if (c == '>')
-            out += "&gt;";
-        else if (c == '&')
-            out += "&amp;";
-        else if (c == '"')
-            out += "&quot;";
-        else
-            out += c;
-    }
-    return out;
-}
-
 // Raster scale of the 5x7 font for capitals `size` pixels tall, and the text's width.
 int font_scale(double size) {
     return std::max(1, int(std::lround(size / 7.0)));
@@ -169,46 +155,53 @@ void Drawing::text(double x, double y, double size, const std::string& s, Rgb co
 }
 
 std::string Drawing::to_svg() const {
-    std::string out = fmt::format(
-        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{0}\" height=\"{1}\" "
-        "viewBox=\"0 0 {0} {1}\">\n<rect width=\"100%\" height=\"100%\" fill=\"{2}\"/>\n",
-        width_, height_, hex(background_));
+    SvgDocument svg(width_, height_);
+    svg.element("rect", {{"width", "100%"}, {"height", "100%"}, {"fill", hex(background_)}});
     for (const Item& it : items_) {
         switch (it.kind) {
             case Kind::Line:
-                out += fmt::format(
-                    "<line x1=\"{:.2f}\" y1=\"{:.2f}\" x2=\"{:.2f}\" y2=\"{:.2f}\" stroke=\"{}\" "
-                    "stroke-width=\"{:.2f}\" stroke-opacity=\"{:.2f}\" "
-                    "stroke-linecap=\"round\"/>\n",
-                    it.a, it.b, it.c, it.d, hex(it.colour), it.width, it.opacity);
+                svg.element("line", {{"x1", it.a},
+                                     {"y1", it.b},
+                                     {"x2", it.c},
+                                     {"y2", it.d},
+                                     {"stroke", hex(it.colour)},
+                                     {"stroke-width", it.width},
+                                     {"stroke-opacity", it.opacity},
+                                     {"stroke-linecap", "round"}});
                 break;
             case Kind::Disc:
-                out += fmt::format(
-                    "<circle cx=\"{:.2f}\" cy=\"{:.2f}\" r=\"{:.2f}\" fill=\"{}\" "
-                    "fill-opacity=\"{:.2f}\"/>\n",
-                    it.a, it.b, it.c, hex(it.colour), it.opacity);
+                svg.element("circle", {{"cx", it.a},
+                                       {"cy", it.b},
+                                       {"r", it.c},
+                                       {"fill", hex(it.colour)},
+                                       {"fill-opacity", it.opacity}});
                 break;
             case Kind::Circle:
-                out += fmt::format(
-                    "<circle cx=\"{:.2f}\" cy=\"{:.2f}\" r=\"{:.2f}\" fill=\"none\" stroke=\"{}\" "
-                    "stroke-width=\"{:.2f}\"/>\n",
-                    it.a, it.b, it.c, hex(it.colour), it.width);
+                svg.element("circle", {{"cx", it.a},
+                                       {"cy", it.b},
+                                       {"r", it.c},
+                                       {"fill", "none"},
+                                       {"stroke", hex(it.colour)},
+                                       {"stroke-width", it.width}});
                 break;
             case Kind::Text: {
                 const char* anchor = it.anchor == TextAnchor::Middle ? "middle"
                                      : it.anchor == TextAnchor::End  ? "end"
                                                                      : "start";
                 // Capitals of a monospace font are about 0.7 em tall; y is the text's top.
-                out += fmt::format(
-                    "<text x=\"{:.2f}\" y=\"{:.2f}\" font-family=\"monospace\" "
-                    "font-size=\"{:.1f}\" "
-                    "fill=\"{}\" text-anchor=\"{}\">{}</text>\n",
-                    it.a, it.b + it.c, it.c / 0.7, hex(it.colour), anchor, xml_escape(it.s));
+                svg.text_element("text",
+                                 {{"x", it.a},
+                                  {"y", it.b + it.c},
+                                  {"font-family", "monospace"},
+                                  {"font-size", it.c / 0.7},
+                                  {"fill", hex(it.colour)},
+                                  {"text-anchor", anchor}},
+                                 it.s);
                 break;
             }
         }
     }
-    return out + "</svg>\n";
+    return svg.str();
 }
 
 std::vector<uint8_t> Drawing::rasterize() const {
@@ -282,16 +275,14 @@ bool drawing_extension_supported(const std::filesystem::path& path) {
     return ext == ".svg" || ext == ".png";
 }
 
-void write_drawing(const std::filesystem::path& path, const Drawing& drawing,
-                   const std::string& where) {
+void write_drawing(const std::filesystem::path& path, const Drawing& drawing) {
     std::string ext = lower_extension(path);
     if (ext == ".svg")
         write_file_atomically(path, drawing.to_svg());
     else if (ext == ".png")
         write_png8(path, drawing.width(), drawing.height(), 3, drawing.rasterize());
     else
-        throw InputError(where,
-                         fmt::format("'{}': the plot must be a .svg or .png file", path.string()));
+        throw InputError(path.string(), "a drawing must be a .svg or .png file");
 }
 
 }  // namespace btf
