@@ -12,7 +12,7 @@
 #include <chrono>
 #include <cstring>
 
-#include "acquisition/srgb.h"
+#include "core/srgb.h"
 
 namespace btf {
 

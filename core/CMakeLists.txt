@@ -3,12 +3,29 @@ add_library(btf_core
   capture_header.cpp
   clock.cpp
   direction.cpp
+  drawing.cpp
+  gif.cpp
   image.cpp
+  image_ops.cpp
   progress.cpp
   sampling.cpp
+  srgb.cpp
+  svg.cpp
   yaml_fields.cpp
   yaml_text.cpp)
 target_include_directories(btf_core PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_link_libraries(btf_core PUBLIC fmt::fmt yaml-cpp PkgConfig::btfkit_oiio Threads::Threads)
 
-btf_add_tests(core_tests capture_header_test.cpp clock_test.cpp direction_test.cpp image_test.cpp yaml_fields_test.cpp sampling_test.cpp LIBS btf_core)
+btf_add_tests(core_tests
+  capture_header_test.cpp
+  clock_test.cpp
+  direction_test.cpp
+  drawing_test.cpp
+  gif_test.cpp
+  image_ops_test.cpp
+  image_test.cpp
+  sampling_test.cpp
+  srgb_test.cpp
+  svg_test.cpp
+  yaml_fields_test.cpp
+  LIBS btf_core)
