@@ -7,8 +7,14 @@ add_library(btf_rig
   rig_model.cpp
   schedule.cpp
   transport.cpp
+  grbl_codes.cpp
   grbl_protocol.cpp
   grbl_streamer.cpp
+  grbl_fault.cpp
+  grbl_sim_gcode.cpp
+  grbl_sim_machine.cpp
+  grbl_sim_endpoints.cpp
+  grbl_sim_interpreter.cpp
   grbl_simulator.cpp
   grbl_controller.cpp
   rig_driver.cpp
@@ -23,6 +29,7 @@ btf_add_tests(rig_tests
   rig_model_test.cpp
   schedule_test.cpp
   transport_test.cpp
+  grbl_codes_test.cpp
   grbl_protocol_test.cpp
   grbl_controller_test.cpp
   rig_driver_test.cpp

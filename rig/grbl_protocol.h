@@ -1,6 +1,7 @@
 // The GRBL 1.1 / grblHAL line protocol as pure functions: classify and parse each line a
 // controller sends (ok, error:N, ALARM:N, <status reports>, [MSG:..] and other bracketed
-// feedback, $N=value settings, welcome banners) and give every error and alarm code in words.
+// feedback, $N=value settings, welcome banners); the codes of error:N and ALARM:N, with their
+// meaning in words, are in rig/grbl_codes.h.
 #pragma once
 
 #include <map>
@@ -8,6 +9,8 @@
 #include <string>
 #include <string_view>
 #include <vector>
+
+#include "rig/grbl_codes.h"
 
 namespace btf {
 
@@ -78,14 +81,6 @@ std::optional<GrblSetting> parse_setting(std::string_view line);
 std::optional<GrblBanner> parse_banner(std::string_view line);
 /// Classifies any line; never throws.
 GrblLine parse_grbl_line(std::string_view line);
-
-/// "Grbl 1.1" name and meaning of an error code, e.g. "Unsupported command: Unsupported or
-/// invalid g-code command found in block". Codes GRBL 1.1 does not define say so.
-std::string grbl_error_text(int code);
-/// Meaning of an alarm code, e.g. "Hard limit: ... Re-homing is highly recommended".
-std::string grbl_alarm_text(int code);
-/// True for alarms after which GRBL cannot vouch for the machine position (re-home).
-bool grbl_alarm_loses_position(int code);
 
 /// Options of a "[OPT:...]" line: "V,15,128" or grblHAL "VNMSL,35,1024,3,0".
 struct GrblBuildOptions {

@@ -3,13 +3,16 @@
 // G53, $H homing against simulated home switches, $X, real-time ? ! ~ 0x18, status reports,
 // alarms, coolant and aux outputs, with motion timed by rig/motion.h's coordinated model
 // (sped up by a time scale) and injectable faults. Runs on its own thread; usable in-process
-// from tests and as `btf rig simulate`.
+// from tests and as `btf rig simulate`. This facade composes the pieces: the endpoints
+// (grbl_sim_endpoints.h), the machine (grbl_sim_machine.h), the interpreter
+// (grbl_sim_interpreter.h, with grbl_sim_gcode.h) and the fault schedule (grbl_fault.h).
 #pragma once
 
 #include <memory>
 #include <string>
 #include <vector>
 
+#include "rig/grbl_fault.h"
 #include "rig/grbl_protocol.h"
 #include "rig/rig_model.h"
 
@@ -26,32 +29,6 @@ struct SimulatedAxis {
     /// has to travel to find the switch).
     double start_offset_deg = 5;
 };
-
-/// An injected fault, triggered by the `line`-th non-empty line received (1-based) or by the
-/// `nth` line containing `match`.
-struct GrblFault {
-    enum class Kind {
-        Drop,       ///< close the connection instead of answering
-        Error,      ///< answer error:code
-        Alarm,      ///< raise ALARM:code halfway through the line's motion
-        Garbage,    ///< send a line of garbage bytes before the reply
-        Stall,      ///< answer only after `seconds` (status reports stall too)
-        LoseSteps,  ///< the line's move ends `deg` off on `axis` (reported, as by an encoder)
-    };
-    Kind kind = Kind::Error;
-    int line = 0;
-    std::string match;
-    int nth = 1;
-    int code = 0;
-    double seconds = 0;
-    char axis = 'X';
-    double deg = 0;
-};
-
-/// Parses "KIND[:key=value,...][; ...]" with KIND one of drop, error, alarm, garbage, stall,
-/// lose-steps and keys line, match, nth, code, seconds, axis, deg; e.g.
-/// "error:match=G53,nth=2,code=20; stall:line=4,seconds=30". Throws InputError("--fault").
-std::vector<GrblFault> parse_fault_spec(const std::string& spec);
 
 struct GrblSimulatorOptions {
     /// The board's axes; any letters of X Y Z A B C. Settings are numbered by GRBL's fixed

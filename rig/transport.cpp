@@ -20,6 +20,7 @@
 #include <limits>
 
 #include "core/error.h"
+#include "rig/unique_fd.h"
 
 namespace btf {
 
@@ -258,26 +259,20 @@ std::unique_ptr<Transport> open_termios(const std::string& path, int baud) {
     speed_t speed = termios_speed(baud);
     if (speed == B0)
         throw InputError(path, fmt::format("unsupported baud rate {} for a terminal device", baud));
-    int fd = ::open(path.c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
-    if (fd < 0) throw Error(fmt::format("{}: cannot open: {}", path, errno_text()));
+    UniqueFd fd(::open(path.c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC));
+    if (!fd.valid()) throw Error(fmt::format("{}: cannot open: {}", path, errno_text()));
     termios t{};
-    if (::tcgetattr(fd, &t) != 0) {
-        std::string why = errno_text();
-        ::close(fd);
-        throw Error(fmt::format("{}: not a terminal: {}", path, why));
-    }
+    if (::tcgetattr(fd.get(), &t) != 0)
+        throw Error(fmt::format("{}: not a terminal: {}", path, errno_text()));
     ::cfmakeraw(&t);
     t.c_cflag |= CLOCAL | CREAD;
     t.c_cflag &= ~(CSTOPB | PARENB | CRTSCTS);
     t.c_cflag = (t.c_cflag & ~CSIZE) | CS8;
     ::cfsetispeed(&t, speed);
     ::cfsetospeed(&t, speed);
-    if (::tcsetattr(fd, TCSANOW, &t) != 0) {
-        std::string why = errno_text();
-        ::close(fd);
-        throw Error(fmt::format("{}: cannot configure the terminal: {}", path, why));
-    }
-    return std::make_unique<TermiosTransport>(path, fd);
+    if (::tcsetattr(fd.get(), TCSANOW, &t) != 0)
+        throw Error(fmt::format("{}: cannot configure the terminal: {}", path, errno_text()));
+    return std::make_unique<TermiosTransport>(path, fd.release());
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -363,36 +358,34 @@ std::unique_ptr<Transport> open_tcp(const std::string& host, int port,
     std::string last_error = "no address";
     auto deadline = Clock::now() + connect_timeout;
     for (addrinfo* ai = res; ai; ai = ai->ai_next) {
-        int fd = ::socket(ai->ai_family, ai->ai_socktype | SOCK_NONBLOCK | SOCK_CLOEXEC,
-                          ai->ai_protocol);
-        if (fd < 0) {
+        UniqueFd fd(::socket(ai->ai_family, ai->ai_socktype | SOCK_NONBLOCK | SOCK_CLOEXEC,
+                             ai->ai_protocol));
+        if (!fd.valid()) {
             last_error = errno_text();
             continue;
         }
-        int rc = ::connect(fd, ai->ai_addr, ai->ai_addrlen);
+        int rc = ::connect(fd.get(), ai->ai_addr, ai->ai_addrlen);
         if (rc != 0 && errno == EINPROGRESS) {
-            pollfd p{fd, POLLOUT, 0};
+            pollfd p{fd.get(), POLLOUT, 0};
             rc = ::poll(&p, 1, remaining_ms(deadline));
             if (rc == 0) {
                 last_error = fmt::format("no answer within {} ms", connect_timeout.count());
-                ::close(fd);
                 continue;
             }
             int err = 0;
             socklen_t len = sizeof err;
-            ::getsockopt(fd, SOL_SOCKET, SO_ERROR, &err, &len);
+            ::getsockopt(fd.get(), SOL_SOCKET, SO_ERROR, &err, &len);
             rc = err == 0 ? 0 : -1;
             errno = err;
         }
         if (rc != 0) {
             last_error = errno_text();
-            ::close(fd);
             continue;
         }
         int one = 1;
-        ::setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+        ::setsockopt(fd.get(), IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
         ::freeaddrinfo(res);
-        return std::make_unique<TcpTransport>(where, fd);
+        return std::make_unique<TcpTransport>(where, fd.release());
     }
     ::freeaddrinfo(res);
     throw Error(fmt::format("{}: cannot connect: {}", where, last_error));
