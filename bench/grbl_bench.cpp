@@ -79,7 +79,7 @@ double timing_ratio(bool tcp) {
     RigDriverOptions ro;
     ro.addresses["main"] = sim.address();
     GrblControllerConfig c = controller_configs(load_rig("arm4"), ro).at(0);
-    c.banner_wait = 200ms;
+    c.timing.banner_wait = 200ms;
     c.trust_position = true;
     GrblController ctl(c);
     ctl.connect();

@@ -51,13 +51,6 @@ std::string_view controller_state_name(ControllerState s) {
     return "?";
 }
 
-TriggerKind parse_trigger_kind(const std::string& text, const std::string& where) {
-    if (text == "none") return TriggerKind::None;
-    if (text == "coolant") return TriggerKind::Coolant;
-    if (text == "aux") return TriggerKind::Aux;
-    throw InputError(where, "trigger must be none, coolant or aux, got '" + text + "'");
-}
-
 std::string SettingMismatch::describe() const {
     if (!controller)
         return fmt::format("${} ({} of axis '{}' {}) not reported by the controller", setting, what,
@@ -123,7 +116,7 @@ void GrblController::connect() {
     GrblStreamer::Options so;
     so.name = config_.name;
     so.mode = config_.mode;
-    so.reply_timeout = config_.reply_timeout;
+    so.reply_timeout = config_.timing.reply_timeout;
     streamer_ = std::make_unique<GrblStreamer>(*transport_, so);
     guarded([&] {
         transport_->discard_input();
@@ -142,13 +135,13 @@ void GrblController::connect() {
             }
             return true;
         };
-        bool alive = pump_banner(config_.banner_wait);
+        bool alive = pump_banner(config_.timing.banner_wait);
         if (!alive) {
             // A blank line answers "ok". A board still booting may print its banner instead
             // (and swallow the line): either proves it alive.
             streamer_->send_async("");
             auto answered = [&] { return streamer_->in_flight() == 0 || streamer_->banner_seen(); };
-            streamer_->pump(Clock::now() + config_.reply_timeout / 5, answered);
+            streamer_->pump(Clock::now() + config_.timing.reply_timeout / 5, answered);
             alive = answered();
             if (streamer_->banner_seen() && streamer_->in_flight() > 0) {
                 streamer_->pump(Clock::now() + std::chrono::milliseconds(200),
@@ -159,7 +152,7 @@ void GrblController::connect() {
         if (!alive) {
             streamer_->begin_reset();
             streamer_->realtime(0x18);
-            alive = pump_banner(config_.banner_wait);
+            alive = pump_banner(config_.timing.banner_wait);
         }
         if (!alive)
             throw GrblLinkError(
@@ -268,11 +261,11 @@ GrblStatus GrblController::query_status() {
         for (int attempt = 0; attempt < 40; ++attempt) {
             long before = streamer_->status_count();
             streamer_->realtime('?');
-            if (!streamer_->pump(Clock::now() + config_.reply_timeout,
+            if (!streamer_->pump(Clock::now() + config_.timing.reply_timeout,
                                  [&] { return streamer_->status_count() > before; }))
                 throw GrblLinkError(
                     fmt::format("{}: no status report within {:.1f} s", config_.name,
-                                config_.reply_timeout.count() / 1000.0),
+                                config_.timing.reply_timeout.count() / 1000.0),
                     GrblLinkError::Kind::Timeout);
             GrblStatus s = *streamer_->last_status();
             if (!s.wco.empty()) wco_ = s.wco;
@@ -305,14 +298,14 @@ void GrblController::home() {
         // GRBL 1.1 answers no status request while a homing cycle runs (grblHAL does), so
         // silence is normal here: the watchdog is the homing timeout itself.
         auto limit = std::chrono::duration_cast<std::chrono::milliseconds>(
-            seconds_d(config_.homing_timeout_s));
+            seconds_d(config_.timing.homing_timeout_s));
         bool done = streamer_->pump_watched(
-            Clock::now() + limit, [&] { return streamer_->in_flight() == 0; }, config_.poll, limit);
+            Clock::now() + limit, [&] { return streamer_->in_flight() == 0; }, config_.timing.poll, limit);
         if (!done)
             throw GrblLinkError(fmt::format("{}: homing did not finish within {:.0f} s",
-                                            config_.name, config_.homing_timeout_s),
+                                            config_.name, config_.timing.homing_timeout_s),
                                 GrblLinkError::Kind::Timeout);
-        streamer_->wait_all(config_.reply_timeout);  // throws on error:N (e.g. 5: disabled)
+        streamer_->wait_all(config_.timing.reply_timeout);  // throws on error:N (SettingDisabled: no homing)
     });
     query_status();
     trusted_ = true;
@@ -354,10 +347,10 @@ void GrblController::wait_motion(double expected_s) {
     require_link();
     guarded([&] {
         streamer_->send_async("G4 P0");  // its ok comes only when all motion has finished
-        double limit = expected_s * config_.motion_timeout_factor + config_.motion_timeout_extra_s;
+        double limit = expected_s * config_.timing.motion_timeout_factor + config_.timing.motion_timeout_extra_s;
         bool done = streamer_->pump_watched(
             Clock::now() + seconds_d(limit), [&] { return streamer_->in_flight() == 0; },
-            config_.poll, config_.watchdog);
+            config_.timing.poll, config_.timing.watchdog);
         if (!done) {
             auto st = streamer_->last_status();
             throw GrblLinkError(
@@ -366,10 +359,10 @@ void GrblController::wait_motion(double expected_s) {
                             st ? std::string(grbl_state_name(st->state)) : "unknown"),
                 GrblLinkError::Kind::Timeout);
         }
-        streamer_->wait_all(config_.reply_timeout);
+        streamer_->wait_all(config_.timing.reply_timeout);
     });
     // G4 P0 answered: motion is done; confirm with an Idle status and check where we are.
-    auto deadline = Clock::now() + config_.reply_timeout;
+    auto deadline = Clock::now() + config_.timing.reply_timeout;
     GrblStatus s = query_status();
     while (s.state == GrblState::Run && Clock::now() < deadline) s = query_status();
     if (s.state != GrblState::Idle)
@@ -411,14 +404,14 @@ void GrblController::soft_reset() {
     guarded([&] {
         streamer_->begin_reset();
         streamer_->realtime(0x18);
-        auto deadline = Clock::now() + config_.reply_timeout;
+        auto deadline = Clock::now() + config_.timing.reply_timeout;
         while (!streamer_->banner_seen()) {
             try {
                 if (!streamer_->pump(deadline, [&] { return streamer_->banner_seen(); }))
                     throw GrblLinkError(
                         fmt::format("{}: no banner within {:.1f} s after a soft "
                                     "reset",
-                                    config_.name, config_.reply_timeout.count() / 1000.0),
+                                    config_.name, config_.timing.reply_timeout.count() / 1000.0),
                         GrblLinkError::Kind::Timeout);
             } catch (const GrblAlarmError&) {
                 // ALARM:3 (reset while moving) comes before the banner.
@@ -435,7 +428,7 @@ void GrblController::trigger() {
     if (config_.trigger == TriggerKind::None) return;
     require_link();
     std::string dwell = fmt::format("G4 P{:.3f}", config_.trigger_pulse_s);
-    auto timeout = config_.reply_timeout +
+    auto timeout = config_.timing.reply_timeout +
                    std::chrono::milliseconds(static_cast<long>(config_.trigger_pulse_s * 1000));
     guarded([&] {
         // M8/M9 and G4 wait for motion to finish: the pulse starts only at rest.

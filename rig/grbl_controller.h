@@ -15,18 +15,13 @@
 
 #include "rig/grbl_protocol.h"
 #include "rig/grbl_streamer.h"
+#include "rig/rig_model.h"
 #include "rig/transport.h"
 
 namespace btf {
 
 enum class ControllerState { Disconnected, Init, Idle, Alarm, Run, Hold };
 std::string_view controller_state_name(ControllerState);
-
-/// How a controller fires the camera: not at all, flood coolant (M8/M9, any GRBL), or a
-/// grblHAL auxiliary output (M64/M65 P<pin>).
-enum class TriggerKind { None, Coolant, Aux };
-/// "none" | "coolant" | "aux"; throws InputError(where) otherwise.
-TriggerKind parse_trigger_kind(const std::string& text, const std::string& where);
 
 /// One rig axis as this controller sees it (degrees are GRBL's "mm").
 struct ControllerAxis {
@@ -35,6 +30,17 @@ struct ControllerAxis {
     double steps_per_deg = 0, max_rate_deg_per_min = 0, accel_deg_per_s2 = 0;
     double min_deg = 0, max_deg = 0;  ///< rig limits; travel ($13x) is max - min
     double home_deg = 0;              ///< the rig angle at machine zero (set by homing)
+};
+
+/// How long a controller is waited for, and how often it is asked for its status.
+struct ControllerTiming {
+    std::chrono::milliseconds banner_wait{1500};  ///< an Arduino resets when the port opens
+    std::chrono::milliseconds reply_timeout{5000};
+    std::chrono::milliseconds poll{100};       ///< status polling while waiting for motion
+    std::chrono::milliseconds watchdog{3000};  ///< silence that counts as a dead controller
+    double homing_timeout_s = 180;
+    /// A move may take its expected time × factor + extra before it counts as stuck.
+    double motion_timeout_factor = 1.5, motion_timeout_extra_s = 10;
 };
 
 struct GrblControllerConfig {
@@ -50,12 +56,7 @@ struct GrblControllerConfig {
     double settings_tolerance = 1e-3;  ///< relative
     /// Accept the controller's position without homing (e.g. homed earlier by `btf rig home`).
     bool trust_position = false;
-    std::chrono::milliseconds banner_wait{1500};  ///< an Arduino resets when the port opens
-    std::chrono::milliseconds reply_timeout{5000};
-    std::chrono::milliseconds poll{100};       ///< status polling while waiting for motion
-    std::chrono::milliseconds watchdog{3000};  ///< silence that counts as a dead controller
-    double homing_timeout_s = 180;
-    double motion_timeout_factor = 1.5, motion_timeout_extra_s = 10;
+    ControllerTiming timing;
     double position_tolerance_deg = 0.005;
 };
 

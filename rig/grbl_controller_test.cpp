@@ -250,7 +250,7 @@ TEST_CASE("garbage bytes on the line are skipped — stalled replies hit the tim
         o.faults = parse_fault_spec("stall:match=G53,seconds=60");
         GrblSimulator sim(o);
         GrblControllerConfig cfg = arm4_controller(sim.address());
-        cfg.reply_timeout = 400ms;
+        cfg.timing.reply_timeout = 400ms;
         GrblController ctl(cfg);
         ctl.connect();
         ctl.home();
@@ -321,7 +321,7 @@ TEST_CASE("no controller, homing disabled: clear errors, no hang") {
         grantpt(master);
         unlockpt(master);
         GrblControllerConfig cfg = arm4_controller(ptsname(master));
-        cfg.reply_timeout = 500ms;
+        cfg.timing.reply_timeout = 500ms;
         GrblController ctl(cfg);
         auto start = Clock::now();
         CHECK_THROWS_WITH(ctl.connect(), Catch::Contains("no GRBL controller answers"));

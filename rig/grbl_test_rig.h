@@ -37,10 +37,10 @@ inline GrblControllerConfig arm4_controller(const std::string& address) {
               {"camera_tilt", 'Y', 80, 1200, 40, 0, 80, 0},
               {"light_azimuth", 'Z', 80, 2400, 60, 0, 360, 0},
               {"light_tilt", 'A', 80, 1200, 40, 0, 85, 0}};
-    c.banner_wait = std::chrono::milliseconds(300);
-    c.reply_timeout = std::chrono::milliseconds(2000);
-    c.watchdog = std::chrono::milliseconds(1000);
-    c.poll = std::chrono::milliseconds(50);
+    c.timing.banner_wait = std::chrono::milliseconds(300);
+    c.timing.reply_timeout = std::chrono::milliseconds(2000);
+    c.timing.watchdog = std::chrono::milliseconds(1000);
+    c.timing.poll = std::chrono::milliseconds(50);
     return c;
 }
 

@@ -1,9 +1,12 @@
 #include "rig/motion.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <stdexcept>
+
+#include "core/error.h"
 
 namespace btf {
 
@@ -18,7 +21,17 @@ double TrapezoidProfile::distance_at(double t) const {
 }
 
 TrapezoidProfile trapezoid_profile(double distance, double rate, double accel) {
-    if (!(rate > 0) || !(accel > 0)) throw std::invalid_argument("rate and acceleration must be > 0");
+    // Rates and accelerations come from rig files and controller settings: say which is wrong.
+    if (!std::isfinite(distance))
+        throw InputError("move", fmt::format("distance {} is not a finite number", distance));
+    if (!(rate > 0))
+        throw InputError("move", fmt::format("rate {} must be a positive number (check the axes' "
+                                             "max_rate_deg_per_min)",
+                                             rate));
+    if (!(accel > 0))
+        throw InputError("move", fmt::format("acceleration {} must be a positive number (check the "
+                                             "axes' accel_deg_per_s2)",
+                                             accel));
     TrapezoidProfile p;
     p.distance = std::max(distance, 0.0);
     p.accel = accel;
@@ -37,7 +50,12 @@ TrapezoidProfile trapezoid_profile(double distance, double rate, double accel) {
 }
 
 PathLimits coordinated_limits(std::span<const double> delta, std::span<const AxisDynamics> axes) {
-    if (delta.size() != axes.size()) throw std::invalid_argument("delta and axes differ in size");
+    if (delta.size() != axes.size())
+        throw Error(fmt::format("coordinated move: {} displacements for {} axes", delta.size(),
+                                axes.size()));
+    for (double d : delta)
+        if (!std::isfinite(d))
+            throw InputError("move", fmt::format("axis displacement {} is not a finite number", d));
     PathLimits l;
     double sq = 0;
     for (double d : delta) sq += d * d;

@@ -25,18 +25,18 @@ std::vector<GrblControllerConfig> controller_configs(const RigModel& rig,
         }
     std::vector<GrblControllerConfig> out;
     for (const ControllerSpec& spec : rig.controllers) {
-        GrblControllerConfig c = options.timing;
+        GrblControllerConfig c;
+        c.timing = options.timing;
         c.name = spec.name;
         auto it = options.addresses.find(spec.name);
         c.address = it != options.addresses.end() ? it->second : spec.address;
         c.baud = spec.baud;
-        c.trigger = parse_trigger_kind(spec.trigger, "controller '" + spec.name + "'");
+        c.trigger = spec.trigger;
         c.trigger_pin = spec.trigger_pin;
         c.trigger_pulse_s = spec.trigger_pulse_s;
         c.mode = options.mode;
         c.ignore_settings_mismatch = options.ignore_settings_mismatch;
         c.trust_position = options.trust_position;
-        c.axes.clear();
         for (Axis a : kAllAxes) {
             const AxisSpec& s = rig.axis(a);
             if (s.controller != spec.name) continue;

@@ -25,8 +25,8 @@ struct RigDriverOptions {
     StreamMode mode = StreamMode::SendAndWait;
     bool ignore_settings_mismatch = false;
     bool trust_position = false;
-    /// Timeouts and polling copied into every controller (the other fields are ignored).
-    GrblControllerConfig timing;
+    /// Timeouts and polling of every controller.
+    ControllerTiming timing;
 };
 
 /// Parses "NAME=ADDRESS" (the --controller option); throws InputError("--controller").

@@ -14,7 +14,7 @@ namespace {
 
 RigDriverOptions fast_options() {
     RigDriverOptions o;
-    o.timing = arm4_controller("");
+    o.timing = arm4_controller("").timing;
     return o;
 }
 
@@ -75,7 +75,7 @@ TEST_CASE("a rig spread over two boards (pty and TCP): a move goes to both and w
     RigModel rig = load_rig("arm4");
     rig.controllers.push_back(rig.controllers[0]);
     rig.controllers[1].name = "arm";
-    rig.controllers[1].trigger = "none";
+    rig.controllers[1].trigger = TriggerKind::None;
     rig.axis(Axis::LightAzimuth).controller = "arm";
     rig.axis(Axis::LightAzimuth).letter = 'X';
     rig.axis(Axis::LightTilt).controller = "arm";

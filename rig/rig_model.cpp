@@ -34,7 +34,8 @@ controllers:
   main: {address: /dev/ttyUSB0, baud: 115200, trigger: coolant, trigger_pulse_s: 0.05}
 )";
 
-const std::set<std::string> kTriggerModes = {"none", "coolant", "aux"};
+constexpr std::array<std::pair<TriggerKind, std::string_view>, 3> kTriggerNames = {
+    {{TriggerKind::None, "none"}, {TriggerKind::Coolant, "coolant"}, {TriggerKind::Aux, "aux"}}};
 
 double non_negative(YamlMap& m, const std::string& key) {
     double v = m.required<double>(key);
@@ -76,9 +77,10 @@ ControllerSpec parse_controller(YamlMap& m, std::string name) {
     if (c.address.empty()) m.fail("address", "must not be empty");
     c.baud = m.optional<int>("baud", c.baud);
     if (c.baud <= 0) m.fail("baud", fmt::format("{} must be positive", c.baud));
-    c.trigger = m.optional<std::string>("trigger", c.trigger);
-    if (!kTriggerModes.count(c.trigger))
-        m.fail("trigger", fmt::format("'{}' is not one of none, coolant, aux", c.trigger));
+    std::string trigger = m.optional<std::string>("trigger", "none");
+    auto kind = trigger_kind_from_name(trigger);
+    if (!kind) m.fail("trigger", fmt::format("'{}' is not one of none, coolant, aux", trigger));
+    c.trigger = *kind;
     c.trigger_pin = m.optional<int>("trigger_pin", c.trigger_pin);
     if (c.trigger_pin < 0)
         m.fail("trigger_pin", fmt::format("{} must not be negative", c.trigger_pin));
@@ -98,6 +100,18 @@ std::string_view axis_name(Axis a) {
 std::optional<Axis> axis_from_name(std::string_view name) {
     for (Axis a : kAllAxes)
         if (axis_name(a) == name) return a;
+    return std::nullopt;
+}
+
+std::string_view trigger_kind_name(TriggerKind k) {
+    for (auto [kind, name] : kTriggerNames)
+        if (kind == k) return name;
+    return "none";
+}
+
+std::optional<TriggerKind> trigger_kind_from_name(std::string_view name) {
+    for (auto [kind, n] : kTriggerNames)
+        if (n == name) return kind;
     return std::nullopt;
 }
 
@@ -202,7 +216,7 @@ std::string rig_to_yaml(const RigModel& rig, const std::string& indent) {
         line(
             fmt::format("  {}: {{address: {}, baud: {}, trigger: {}, trigger_pin: {}, "
                         "trigger_pulse_s: {}}}",
-                        yaml_quoted(c.name), yaml_quoted(c.address), c.baud, c.trigger,
+                        yaml_quoted(c.name), yaml_quoted(c.address), c.baud, trigger_kind_name(c.trigger),
                         c.trigger_pin, n(c.trigger_pulse_s)));
     return out;
 }

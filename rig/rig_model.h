@@ -38,12 +38,20 @@ struct AxisSpec {
     }
 };
 
+/// How a controller fires the camera: not at all, flood coolant (M8/M9, any GRBL), or a
+/// grblHAL auxiliary output (M64/M65 P<pin>).
+enum class TriggerKind { None, Coolant, Aux };
+/// "none", "coolant", "aux": the rig file's spelling.
+std::string_view trigger_kind_name(TriggerKind);
+/// The kind with that name, if any.
+std::optional<TriggerKind> trigger_kind_from_name(std::string_view name);
+
 /// One motion controller (a GRBL board) and how it fires the camera trigger.
 struct ControllerSpec {
     std::string name;
     std::string address;  ///< "/dev/ttyUSB0", a pty path, or "tcp:HOST:PORT"
     int baud = 115200;
-    std::string trigger = "none";  ///< none | coolant (M8/M9) | aux (M64/M65 P<n>)
+    TriggerKind trigger = TriggerKind::None;
     int trigger_pin = 0;
     double trigger_pulse_s = 0.05;
 };

@@ -54,7 +54,7 @@ TEST_CASE("arm4 is built in with the documented axes and timing") {
     REQUIRE(r.controllers.size() == 1);
     CHECK(r.controllers[0].name == "main");
     CHECK(r.controllers[0].address == "/dev/ttyUSB0");
-    CHECK(r.controllers[0].trigger == "coolant");
+    CHECK(r.controllers[0].trigger == TriggerKind::Coolant);
     CHECK(r.controllers[0].trigger_pulse_s == 0.05);
     CHECK(axis_name(Axis::LightAzimuth) == "light_azimuth");
     CHECK(axis_from_name("camera_tilt") == Axis::CameraTilt);
@@ -67,7 +67,7 @@ TEST_CASE("rig files parse, default optional controller keys, and round-trip thr
     REQUIRE(r.controllers.size() == 2);
     CHECK(r.controller("lights")->address == "tcp:localhost:2300");
     CHECK(r.controller("lights")->baud == 115200);
-    CHECK(r.controller("lights")->trigger == "none");
+    CHECK(r.controller("lights")->trigger == TriggerKind::None);
     CHECK(r.controller("nope") == nullptr);
     CHECK(r.axis(Axis::LightAzimuth).controller == "lights");
 
