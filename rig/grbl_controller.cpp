@@ -107,6 +107,19 @@ void GrblController::connect() {
     disconnect();
     state_ = ControllerState::Init;
     trusted_ = false;
+    open_link();
+    guarded([&] {
+        transport_->discard_input();
+        wake_up();
+        read_build_info();
+        read_settings();
+        update_from_status(query_status());
+    });
+    refuse_mismatched_settings();
+    trusted_ = config_.trust_position;
+}
+
+void GrblController::open_link() {
     try {
         transport_ = open_transport(config_.address, config_.baud);
     } catch (...) {
@@ -118,91 +131,96 @@ void GrblController::connect() {
     so.mode = config_.mode;
     so.reply_timeout = config_.timing.reply_timeout;
     streamer_ = std::make_unique<GrblStreamer>(*transport_, so);
-    guarded([&] {
-        transport_->discard_input();
-        // A board that resets when the port opens (Arduino) prints its banner; others (native
-        // USB, TCP) may not. Wait a little, then wake it with a blank line, then a reset.
-        streamer_->begin_reset();
-        auto pump_banner = [&](std::chrono::milliseconds wait) {
-            auto deadline = Clock::now() + wait;
-            while (!streamer_->banner_seen()) {
-                try {
-                    if (!streamer_->pump(deadline, [&] { return streamer_->banner_seen(); }))
-                        return false;
-                } catch (const GrblAlarmError&) {
-                    // ALARM:3 and the like precede the banner after a reset: keep reading.
-                }
-            }
-            return true;
-        };
-        bool alive = pump_banner(config_.timing.banner_wait);
-        if (!alive) {
-            // A blank line answers "ok". A board still booting may print its banner instead
-            // (and swallow the line): either proves it alive.
-            streamer_->send_async("");
-            auto answered = [&] { return streamer_->in_flight() == 0 || streamer_->banner_seen(); };
-            streamer_->pump(Clock::now() + config_.timing.reply_timeout / 5, answered);
-            alive = answered();
-            if (streamer_->banner_seen() && streamer_->in_flight() > 0) {
-                streamer_->pump(Clock::now() + std::chrono::milliseconds(200),
-                                [&] { return streamer_->in_flight() == 0; });
-                streamer_->drop_pending();
-            }
-        }
-        if (!alive) {
-            streamer_->begin_reset();
-            streamer_->realtime(0x18);
-            alive = pump_banner(config_.timing.banner_wait);
-        }
-        if (!alive)
-            throw GrblLinkError(
-                fmt::format("{}: no GRBL controller answers at {} (no banner, no reply to a "
-                            "blank line or a soft reset)",
-                            config_.name, config_.address),
-                GrblLinkError::Kind::Timeout);
-        streamer_->expect_banner(false);
-        banner_ = streamer_->banner();
+}
 
-        // Build info: firmware and the receive-buffer size for character counting.
-        std::string firmware = "Grbl";
+bool GrblController::pump_banner(std::chrono::milliseconds wait) {
+    auto deadline = Clock::now() + wait;
+    while (!streamer_->banner_seen()) {
         try {
-            GrblReply info = streamer_->command("$I");
-            for (const auto& line : info.body) {
-                auto f = parse_feedback(line);
-                if (!f) continue;
-                if (f->tag == "VER") version_ = f->body;
-                if (f->tag == "FIRMWARE") firmware = f->body;
-                if (f->tag == "OPT")
-                    if (auto o = parse_build_options(f->body); o && o->rx_buffer_bytes)
-                        rx_buffer_bytes_ = *o->rx_buffer_bytes;
-            }
-        } catch (const GrblCommandError&) {
-            // GRBL before 1.1 has no $I; the settings check below still applies.
+            if (!streamer_->pump(deadline, [&] { return streamer_->banner_seen(); })) return false;
+        } catch (const GrblAlarmError&) {
+            // ALARM:3 (reset while moving) and the like precede the banner: keep reading.
         }
-        // Without a banner (flushed, or a board that does not reset on connect) name the
-        // firmware from $I: "[VER:1.1f.20240101:...]" and grblHAL's "[FIRMWARE:grblHAL]".
-        if (!banner_ && !version_.empty())
-            banner_ = GrblBanner{firmware, version_.substr(0, version_.find('.', 2))};
-        streamer_->set_rx_buffer_bytes(rx_buffer_bytes_);
-
-        GrblReply all = streamer_->command("$$");
-        settings_.clear();
-        for (const auto& line : all.body)
-            if (auto s = parse_setting(line)) settings_[s->number] = s->value;
-        update_from_status(query_status());
-    });
-    auto mismatches = check_settings();
-    if (!mismatches.empty() && !config_.ignore_settings_mismatch) {
-        std::string list;
-        for (const auto& m : mismatches) list += (list.empty() ? "" : "; ") + m.describe();
-        disconnect();
-        throw Error(
-            fmt::format("{} at {}: controller settings differ from the rig file: {} "
-                        "(fix the controller with $N=value or the rig file, or pass "
-                        "--ignore-settings)",
-                        config_.name, config_.address, list));
     }
-    trusted_ = config_.trust_position;
+    return true;
+}
+
+bool GrblController::answers_blank_line() {
+    // A blank line answers "ok". A board still booting may print its banner instead (and
+    // swallow the line): either proves it alive.
+    streamer_->send_async("");
+    auto answered = [&] { return streamer_->in_flight() == 0 || streamer_->banner_seen(); };
+    streamer_->pump(Clock::now() + config_.timing.reply_timeout / 5, answered);
+    bool alive = answered();
+    if (streamer_->banner_seen() && streamer_->in_flight() > 0) {
+        streamer_->pump(Clock::now() + std::chrono::milliseconds(200),
+                        [&] { return streamer_->in_flight() == 0; });
+        streamer_->drop_pending();
+    }
+    return alive;
+}
+
+// A board that resets when the port opens (Arduino) prints its banner; others (native USB,
+// TCP) may not. Wait a little, then wake it with a blank line, then a reset.
+void GrblController::wake_up() {
+    streamer_->begin_reset();
+    bool alive = pump_banner(config_.timing.banner_wait) || answers_blank_line();
+    if (!alive) {
+        streamer_->begin_reset();
+        streamer_->realtime(0x18);
+        alive = pump_banner(config_.timing.banner_wait);
+    }
+    if (!alive)
+        throw GrblLinkError(fmt::format("{}: no GRBL controller answers at {} (no banner, no "
+                                        "reply to a blank line or a soft reset)",
+                                        config_.name, config_.address),
+                            GrblLinkError::Kind::Timeout);
+    streamer_->expect_banner(false);
+    banner_ = streamer_->banner();
+}
+
+// Build info: firmware and the receive-buffer size for character counting.
+void GrblController::read_build_info() {
+    std::string firmware = "Grbl";
+    try {
+        GrblReply info = streamer_->command("$I");
+        for (const auto& line : info.body) {
+            auto f = parse_feedback(line);
+            if (!f) continue;
+            if (f->tag == "VER") version_ = f->body;
+            if (f->tag == "FIRMWARE") firmware = f->body;
+            if (f->tag == "OPT")
+                if (auto o = parse_build_options(f->body); o && o->rx_buffer_bytes)
+                    rx_buffer_bytes_ = *o->rx_buffer_bytes;
+        }
+    } catch (const GrblCommandError&) {
+        // GRBL before 1.1 has no $I; the settings check still applies.
+    }
+    // Without a banner (flushed, or a board that does not reset on connect) name the
+    // firmware from $I: "[VER:1.1f.20240101:...]" and grblHAL's "[FIRMWARE:grblHAL]".
+    if (!banner_ && !version_.empty())
+        banner_ = GrblBanner{firmware, version_.substr(0, version_.find('.', 2))};
+    streamer_->set_rx_buffer_bytes(rx_buffer_bytes_);
+}
+
+void GrblController::read_settings() {
+    GrblReply all = streamer_->command("$$");
+    settings_.clear();
+    for (const auto& line : all.body)
+        if (auto s = parse_setting(line)) settings_[s->number] = s->value;
+}
+
+void GrblController::refuse_mismatched_settings() {
+    auto mismatches = check_settings();
+    if (mismatches.empty() || config_.ignore_settings_mismatch) return;
+    std::string list;
+    for (const auto& m : mismatches) list += (list.empty() ? "" : "; ") + m.describe();
+    disconnect();
+    throw Error(
+        fmt::format("{} at {}: controller settings differ from the rig file: {} "
+                    "(fix the controller with $N=value or the rig file, or pass "
+                    "--ignore-settings)",
+                    config_.name, config_.address, list));
 }
 
 void GrblController::disconnect() {
@@ -300,12 +318,14 @@ void GrblController::home() {
         auto limit = std::chrono::duration_cast<std::chrono::milliseconds>(
             seconds_d(config_.timing.homing_timeout_s));
         bool done = streamer_->pump_watched(
-            Clock::now() + limit, [&] { return streamer_->in_flight() == 0; }, config_.timing.poll, limit);
+            Clock::now() + limit, [&] { return streamer_->in_flight() == 0; }, config_.timing.poll,
+            limit);
         if (!done)
             throw GrblLinkError(fmt::format("{}: homing did not finish within {:.0f} s",
                                             config_.name, config_.timing.homing_timeout_s),
                                 GrblLinkError::Kind::Timeout);
-        streamer_->wait_all(config_.timing.reply_timeout);  // throws on error:N (SettingDisabled: no homing)
+        streamer_->wait_all(
+            config_.timing.reply_timeout);  // throws on error:N (SettingDisabled: no homing)
     });
     query_status();
     trusted_ = true;
@@ -347,7 +367,8 @@ void GrblController::wait_motion(double expected_s) {
     require_link();
     guarded([&] {
         streamer_->send_async("G4 P0");  // its ok comes only when all motion has finished
-        double limit = expected_s * config_.timing.motion_timeout_factor + config_.timing.motion_timeout_extra_s;
+        double limit = expected_s * config_.timing.motion_timeout_factor +
+                       config_.timing.motion_timeout_extra_s;
         bool done = streamer_->pump_watched(
             Clock::now() + seconds_d(limit), [&] { return streamer_->in_flight() == 0; },
             config_.timing.poll, config_.timing.watchdog);
@@ -404,19 +425,11 @@ void GrblController::soft_reset() {
     guarded([&] {
         streamer_->begin_reset();
         streamer_->realtime(0x18);
-        auto deadline = Clock::now() + config_.timing.reply_timeout;
-        while (!streamer_->banner_seen()) {
-            try {
-                if (!streamer_->pump(deadline, [&] { return streamer_->banner_seen(); }))
-                    throw GrblLinkError(
-                        fmt::format("{}: no banner within {:.1f} s after a soft "
-                                    "reset",
-                                    config_.name, config_.timing.reply_timeout.count() / 1000.0),
-                        GrblLinkError::Kind::Timeout);
-            } catch (const GrblAlarmError&) {
-                // ALARM:3 (reset while moving) comes before the banner.
-            }
-        }
+        if (!pump_banner(config_.timing.reply_timeout))
+            throw GrblLinkError(
+                fmt::format("{}: no banner within {:.1f} s after a soft reset", config_.name,
+                            config_.timing.reply_timeout.count() / 1000.0),
+                GrblLinkError::Kind::Timeout);
         streamer_->expect_banner(false);
     });
     trusted_ = false;

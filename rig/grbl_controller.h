@@ -114,6 +114,15 @@ class GrblController {
     template <class F>
     auto guarded(F&& f) -> decltype(f());
     void require_link() const;
+    // The steps of connect().
+    void open_link();
+    void wake_up();
+    /// Reads until a banner arrives (alarms before it are expected); false after `wait`.
+    bool pump_banner(std::chrono::milliseconds wait);
+    bool answers_blank_line();
+    void read_build_info();
+    void read_settings();
+    void refuse_mismatched_settings();
     void update_from_status(const GrblStatus& s);
     std::vector<double> machine_position(const GrblStatus& s) const;
     const ControllerAxis& axis(char letter) const;

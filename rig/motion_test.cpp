@@ -3,6 +3,10 @@
 #include <catch2/catch.hpp>
 
 #include <array>
+#include <cmath>
+#include <limits>
+
+#include "core/error.h"
 
 using namespace btf;
 
@@ -43,4 +47,17 @@ TEST_CASE("coordinated move: the limiting axis caps rate and acceleration") {
     CHECK(coordinated_move_time(d1, axes) == Approx(2.0));
     std::array<double, 2> none{0, 0};
     CHECK(coordinated_move_time(none, axes) == 0);
+}
+
+TEST_CASE("motion: invalid rates, accelerations and distances are input errors naming the value") {
+    CHECK_THROWS_MATCHES(trapezoid_profile(10, 0, 40), InputError,
+                         Catch::Message("move: rate 0 must be a positive number (check the axes' "
+                                        "max_rate_deg_per_min)"));
+    CHECK_THROWS_WITH(trapezoid_profile(10, 20, -1), Catch::Contains("acceleration -1"));
+    CHECK_THROWS_WITH(trapezoid_profile(std::nan(""), 20, 40), Catch::Contains("distance nan"));
+    std::array<AxisDynamics, 2> axes{{{60, 90}, {0, 40}}};
+    std::array<double, 2> d{10, 10};
+    CHECK_THROWS_AS(coordinated_move_time(d, axes), InputError);
+    std::array<double, 2> inf{std::numeric_limits<double>::infinity(), 0};
+    CHECK_THROWS_WITH(coordinated_move_time(inf, axes), Catch::Contains("displacement inf"));
 }

@@ -216,9 +216,95 @@ std::string rig_to_yaml(const RigModel& rig, const std::string& indent) {
         line(
             fmt::format("  {}: {{address: {}, baud: {}, trigger: {}, trigger_pin: {}, "
                         "trigger_pulse_s: {}}}",
-                        yaml_quoted(c.name), yaml_quoted(c.address), c.baud, trigger_kind_name(c.trigger),
-                        c.trigger_pin, n(c.trigger_pulse_s)));
+                        yaml_quoted(c.name), yaml_quoted(c.address), c.baud,
+                        trigger_kind_name(c.trigger), c.trigger_pin, n(c.trigger_pulse_s)));
     return out;
+}
+
+namespace {
+
+/// Writes "key: value" lines with a comment aligned after each.
+class CommentedYaml {
+  public:
+    void comment(const std::string& text) { out_ += "# " + text + "\n"; }
+    void key(const std::string& indent, const std::string& key, const std::string& value,
+             const std::string& why) {
+        std::string line = indent + key + ":" + (value.empty() ? "" : " " + value);
+        out_ += fmt::format("{:<35} # {}\n", line, why);
+    }
+    void blank() { out_ += "\n"; }
+    const std::string& text() const { return out_; }
+
+  private:
+    std::string out_;
+};
+
+constexpr std::array<std::string_view, kAxisCount> kAxisRoles = {
+    "sample rotation about its normal (tau): sample azimuth phi faces world azimuth phi + tau",
+    "camera elevation: the view's theta",
+    "light azimuth in the world (lambda = light phi + tau)",
+    "light elevation: the light's theta",
+};
+
+void write_rig_header(CommentedYaml& y, const RigModel& rig) {
+    y.comment("A btfkit rig file (btf rig show). Angles are in degrees, rates in degrees per");
+    y.comment("minute, accelerations in degrees per second squared, times in seconds.");
+    y.key("", "name", yaml_quoted(rig.name), "the rig's name, for messages and dataset records");
+    y.comment("arm4: a turntable carries the sample, the camera rides an arc at a fixed world");
+    y.comment("azimuth, the light rides an arm with its own azimuth and elevation (the only");
+    y.comment("kinematics known).");
+    y.key("", "kinematics", yaml_quoted(rig.kinematics), "how the axes move camera and light");
+    y.key("", "camera_azimuth_deg", yaml_number(rig.camera_azimuth_deg),
+          "world azimuth of the camera's arc (deg)");
+    y.key("", "min_separation_deg", yaml_number(rig.min_separation_deg),
+          "camera and light at least this far apart (deg); closer pairs are left out");
+    y.key("", "settle_s", yaml_number(rig.settle_s),
+          "wait after each move before the exposure (s)");
+    y.key("", "exposure_s", yaml_number(rig.exposure_s), "exposure time of one capture (s)");
+}
+
+void write_rig_axis(CommentedYaml& y, Axis a, const AxisSpec& s) {
+    const std::string in = "    ";
+    y.key("  ", std::string(axis_name(a)), "", std::string(kAxisRoles[size_t(a)]));
+    y.key(in, "min", yaml_number(s.min_deg), "lower limit (deg)");
+    y.key(in, "max", yaml_number(s.max_deg), "upper limit (deg)");
+    y.key(in, "max_rate_deg_per_min", yaml_number(s.max_rate_deg_per_min),
+          "top speed (deg/min; GRBL $110..$115)");
+    y.key(in, "accel_deg_per_s2", yaml_number(s.accel_deg_per_s2),
+          "acceleration (deg/s^2; GRBL $120..$125)");
+    y.key(in, "home", yaml_number(s.home_deg), "the rig angle at machine zero after homing (deg)");
+    y.key(in, "controller", yaml_quoted(s.controller),
+          "the board it is wired to (see controllers)");
+    y.key(in, "letter", std::string(1, s.letter), "its GRBL axis letter: X Y Z A B or C");
+    y.key(in, "steps_per_deg", yaml_number(s.steps_per_deg),
+          "motor steps per degree (GRBL $100..$105)");
+}
+
+void write_rig_controller(CommentedYaml& y, const ControllerSpec& c) {
+    const std::string in = "    ";
+    y.key("  ", yaml_quoted(c.name), "", "a GRBL 1.1 / grblHAL board");
+    y.key(in, "address", yaml_quoted(c.address), "/dev/ttyUSB0, a pty path, or tcp:HOST:PORT");
+    y.key(in, "baud", std::to_string(c.baud), "serial speed (bit/s; unused over TCP)");
+    y.key(in, "trigger", std::string(trigger_kind_name(c.trigger)),
+          "camera trigger: none, coolant (M8/M9, any GRBL) or aux (grblHAL M64/M65)");
+    y.key(in, "trigger_pin", std::to_string(c.trigger_pin), "the aux output number (aux only)");
+    y.key(in, "trigger_pulse_s", yaml_number(c.trigger_pulse_s), "trigger pulse length (s)");
+}
+
+}  // namespace
+
+std::string rig_to_commented_yaml(const RigModel& rig) {
+    CommentedYaml y;
+    write_rig_header(y, rig);
+    y.blank();
+    y.comment("Every axis: its limits, speed, acceleration, home and wiring.");
+    y.key("", "axes", "", "all four, by name");
+    for (Axis a : kAllAxes) write_rig_axis(y, a, rig.axis(a));
+    y.blank();
+    y.comment("The motion controllers the axes are wired to, and how each fires the camera.");
+    y.key("", "controllers", "", "by name");
+    for (const ControllerSpec& c : rig.controllers) write_rig_controller(y, c);
+    return y.text();
 }
 
 }  // namespace btf

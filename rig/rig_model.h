@@ -36,6 +36,7 @@ struct AxisSpec {
     bool contains(double deg, double tolerance = 1e-9) const {
         return deg >= min_deg - tolerance && deg <= max_deg + tolerance;
     }
+    friend bool operator==(const AxisSpec&, const AxisSpec&) = default;
 };
 
 /// How a controller fires the camera: not at all, flood coolant (M8/M9, any GRBL), or a
@@ -54,6 +55,7 @@ struct ControllerSpec {
     TriggerKind trigger = TriggerKind::None;
     int trigger_pin = 0;
     double trigger_pulse_s = 0.05;
+    friend bool operator==(const ControllerSpec&, const ControllerSpec&) = default;
 };
 
 /// A complete rig: kinematics, axes, controllers and per-capture timing.
@@ -71,6 +73,7 @@ struct RigModel {
     std::array<AxisDynamics, kAxisCount> dynamics() const;
     /// Time spent per capture once the axes have arrived.
     double capture_s() const { return settle_s + exposure_s; }
+    friend bool operator==(const RigModel&, const RigModel&) = default;
 };
 
 /// Names of the built-in rigs: "arm4".
@@ -87,5 +90,9 @@ RigModel rig_from_yaml(const YAML::Node& node, const std::string& source, const 
 
 /// The rig as YAML text in the rig-file schema, each line prefixed by `indent`.
 std::string rig_to_yaml(const RigModel& rig, const std::string& indent = "");
+
+/// The rig as a commented rig file (`btf rig show`): one key per line, each explained with
+/// its unit, for a person to start their own from. Reads back to the same rig.
+std::string rig_to_commented_yaml(const RigModel& rig);
 
 }  // namespace btf

@@ -155,3 +155,25 @@ TEST_CASE("rig file errors: one line with file:line and the key") {
         load_rig("/nonexistent/rig.yaml"),
         "rig '/nonexistent/rig.yaml': neither a built-in rig (arm4) nor a readable file");
 }
+
+TEST_CASE("the commented rig (btf rig show) reads back to an equal rig") {
+    for (const RigModel& r : {load_rig("arm4"), parse(kGood)}) {
+        std::string text = rig_to_commented_yaml(r);
+        INFO(text);
+        CHECK(parse(text) == r);
+        // Every key line explains itself.
+        size_t start = 0;
+        while (start < text.size()) {
+            size_t end = text.find('\n', start);
+            std::string line = text.substr(start, end - start);
+            start = end + 1;
+            if (!line.empty()) CHECK(line.find('#') != std::string::npos);
+        }
+    }
+    RigModel aux = parse(kGood);
+    aux.controllers[1].trigger = TriggerKind::Aux;
+    aux.controllers[1].trigger_pin = 3;
+    aux.name = "a # tricky: name";
+    CHECK(parse(rig_to_commented_yaml(aux)) == aux);
+    CHECK_THAT(rig_to_commented_yaml(aux), Catch::Contains("trigger: aux"));
+}
