@@ -133,10 +133,11 @@ void setup_rig(CLI::App& app, const GlobalOptions& g) {
                                        "simulate one");
     rig->require_subcommand(1);
 
-    CLI::App* show = rig->add_subcommand("show", "Print a rig as YAML (a start for your own)");
+    CLI::App* show = rig->add_subcommand(
+        "show", "Print a rig as commented YAML, every key explained (a start for your own)");
     show->add_option("--rig", o->rig, "Rig: a built-in name (arm4) or a YAML rig file")
         ->capture_default_str();
-    show->callback([o] { fmt::print("{}", rig_to_yaml(load_rig(o->rig))); });
+    show->callback([o] { fmt::print("{}", rig_to_commented_yaml(load_rig(o->rig))); });
 
     CLI::App* ports = rig->add_subcommand("ports", "List serial ports");
     ports->callback([] { run_ports(); });

@@ -48,7 +48,7 @@ set -e
 [ "$rc" -eq 2 ] || fail "unknown controller gave exit $rc"
 
 # A board whose settings differ from the rig: status reports it, home refuses (exit 1).
-"$BTF" rig show --rig arm4 | sed 's/steps_per_deg: 80}/steps_per_deg: 100}/' >"$work/rig.yaml"
+"$BTF" rig show --rig arm4 | sed 's/steps_per_deg: 80 /steps_per_deg: 100 /' >"$work/rig.yaml"
 grep -q "steps_per_deg: 100" "$work/rig.yaml" || fail "btf rig show: $(cat "$work/rig.yaml")"
 out=$("$BTF" rig status --connect-wait 0.2 --rig "$work/rig.yaml" --controller "main=$link")
 grep -q 'settings mismatch: \$100=80 but the rig has steps per degree 100' <<<"$out" || fail "$out"
