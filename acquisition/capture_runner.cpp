@@ -514,7 +514,7 @@ CaptureReport run_capture(Dataset& d, const std::vector<CaptureStep>& steps, Cam
                     report.stopped = true;
                     break;
                 }
-                auto [view_dir, light_dir] = rig->forward(*reached);
+                const ViewLight achieved = rig->forward(*reached);
                 auto t1 = Clock::now();
                 if (!wait_unless_stopped(o.settle_wait_s, o.control, true)) {
                     report.stopped = true;
@@ -523,7 +523,8 @@ CaptureReport run_capture(Dataset& d, const std::vector<CaptureStep>& steps, Cam
                 rig->driver->trigger();
                 wait_unless_stopped(o.exposure_wait_s, o.control, true);
                 report.settle_s += seconds_since(t1);
-                if (!writer.capture_and_store(int(i), s.view, s.light, view_dir, light_dir)) {
+                if (!writer.capture_and_store(int(i), s.view, s.light, achieved.view,
+                                              achieved.light)) {
                     report.stopped = true;
                     break;
                 }

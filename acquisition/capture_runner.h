@@ -32,7 +32,7 @@ struct RunControl {
 /// positions into the directions the camera and light actually have.
 struct RigConnection {
     CaptureRig* driver = nullptr;
-    std::function<std::pair<Direction, Direction>(const AxisPositions&)> forward;
+    std::function<ViewLight(const AxisPositions&)> forward;
 };
 
 struct CaptureOptions {

@@ -87,7 +87,7 @@ class ScriptedRig : public CaptureRig {
 };
 
 /// Forward kinematics of the test rig: axes 0/1 are the view's phi/theta, 2/3 the light's.
-std::pair<Direction, Direction> test_forward(const AxisPositions& a) {
+ViewLight test_forward(const AxisPositions& a) {
     return {Direction::from_spherical(Degrees(a.deg[1]), Degrees(a.deg[0])),
             Direction::from_spherical(Degrees(a.deg[3]), Degrees(a.deg[2]))};
 }

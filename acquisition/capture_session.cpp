@@ -145,10 +145,8 @@ CaptureReport run_job(const fs::path& dir, bool resume, const SessionOptions& so
     o.rig_backoff_s /= scale;  // a simulated board is back at once
     SimulatedBoards sims;
     std::unique_ptr<GrblCaptureRig> grbl = connect_rig(rig, job.rig, sims);
-    RigConnection conn{grbl.get(), [&rig](const AxisPositions& p) {
-                           ViewLight vl = forward_kinematics(rig, p);
-                           return std::pair{vl.view, vl.light};
-                       }};
+    RigConnection conn{grbl.get(),
+                       [&rig](const AxisPositions& p) { return forward_kinematics(rig, p); }};
     return run_capture(d, steps, *camera, &conn, o);
 }
 

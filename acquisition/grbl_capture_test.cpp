@@ -83,10 +83,7 @@ Run capture(const fs::path& dir, GrblSimulator& sim, const RigModel& rig, bool r
     };
     Dataset d = open_capture_dataset(std::move(base), resume, log);
     GrblCaptureRig grbl(rig, fast(sim.address()));
-    RigConnection conn{&grbl, [&](const AxisPositions& p) {
-                           ViewLight vl = forward_kinematics(rig, p);
-                           return std::pair{vl.view, vl.light};
-                       }};
+    RigConnection conn{&grbl, [&](const AxisPositions& p) { return forward_kinematics(rig, p); }};
     CaptureOptions o;
     o.quiet = true;
     o.keep_free_bytes = 0;

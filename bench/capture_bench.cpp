@@ -164,9 +164,7 @@ int main(int argc, char** argv) {
             n = steps.size();
             ReadyCamera cam(img);
             InstantRig instant;
-            RigConnection conn{&instant, [](const AxisPositions&) {
-                                   return std::pair{Direction(), Direction()};
-                               }};
+            RigConnection conn{&instant, [](const AxisPositions&) { return ViewLight{}; }};
             auto t = Clock::now();
             run_capture(d, steps, cam, &conn, quiet());
             runner.push_back(seconds_since(t) / double(n));
@@ -215,10 +213,8 @@ int main(int argc, char** argv) {
             std::vector<CaptureStep> steps = steps_for(rig, d, &model_s);
             n = steps.size();
             ReadyCamera cam(test_image(64));
-            RigConnection conn{&timed, [&](const AxisPositions& p) {
-                                   ViewLight vl = forward_kinematics(rig, p);
-                                   return std::pair{vl.view, vl.light};
-                               }};
+            RigConnection conn{&timed,
+                               [&](const AxisPositions& p) { return forward_kinematics(rig, p); }};
             CaptureOptions o = quiet();
             o.settle_wait_s = rig.settle_s / scale;
             o.exposure_wait_s = rig.exposure_s / scale;

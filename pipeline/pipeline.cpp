@@ -231,10 +231,7 @@ CaptureReport capture_on_rig(Dataset& d, const Schedule& schedule, Camera& camer
         where.push_back(fmt::format("{} on {}", c.name, boards.back()->address()));
     }
     GrblCaptureRig grbl(rig, ro);
-    RigConnection conn{&grbl, [&](const AxisPositions& p) {
-                           const ViewLight vl = forward_kinematics(rig, p);
-                           return std::pair{vl.view, vl.light};
-                       }};
+    RigConnection conn{&grbl, [&](const AxisPositions& p) { return forward_kinematics(rig, p); }};
     std::vector<CaptureStep> steps;
     for (const auto& s : schedule.steps) steps.push_back({s.view, s.light, s.axes, s.move_s});
     CaptureOptions o;
