@@ -37,7 +37,7 @@ TEST_CASE("grbl codes: every table row round-trips through its wire code, none t
     CHECK(grbl_alarm_table().size() == 9);
 }
 
-TEST_CASE("grbl codes: enum values are the wire codes; unknown codes still get a text") {
+TEST_CASE("grbl codes: enum values are the wire codes, and unknown codes still get a text") {
     CHECK(wire_code(GrblError::GcodeUndefinedFeedRate) == 22);
     CHECK(wire_code(GrblAlarm::HomingFailApproach) == 9);
     CHECK(grbl_error_text(GrblError::GcodeUnsupportedCommand).starts_with("Unsupported command"));
