@@ -277,13 +277,13 @@ bool capture_step(int index, const CaptureStep& s, RigConnection& rig, SampleWri
     std::optional<AxisPositions> reached = move_with_recovery(*rig.driver, s, o, d, log);
     report.move_s += seconds_since(t0);
     if (!reached) return false;
-    auto [view_dir, light_dir] = rig.forward(*reached);
+    const ViewLight achieved = rig.forward(*reached);
     auto t1 = Clock::now();
     if (!wait_unless_stopped(o.settle_wait_s, o.control, true)) return false;
     rig.driver->trigger();
     wait_unless_stopped(o.exposure_wait_s, o.control, true);
     report.settle_s += seconds_since(t1);
-    return writer.capture_and_store(index, s.view, s.light, view_dir, light_dir);
+    return writer.capture_and_store(index, s.view, s.light, achieved.view, achieved.light);
 }
 
 /// Homes once, then takes the steps not captured yet in schedule order.

@@ -54,7 +54,7 @@ TEST_CASE("arm4 is built in with the documented axes and timing") {
     REQUIRE(r.controllers.size() == 1);
     CHECK(r.controllers[0].name == "main");
     CHECK(r.controllers[0].address == "/dev/ttyUSB0");
-    CHECK(r.controllers[0].trigger == "coolant");
+    CHECK(r.controllers[0].trigger == TriggerKind::Coolant);
     CHECK(r.controllers[0].trigger_pulse_s == 0.05);
     CHECK(axis_name(Axis::LightAzimuth) == "light_azimuth");
     CHECK(axis_from_name("camera_tilt") == Axis::CameraTilt);
@@ -67,7 +67,7 @@ TEST_CASE("rig files parse, default optional controller keys, and round-trip thr
     REQUIRE(r.controllers.size() == 2);
     CHECK(r.controller("lights")->address == "tcp:localhost:2300");
     CHECK(r.controller("lights")->baud == 115200);
-    CHECK(r.controller("lights")->trigger == "none");
+    CHECK(r.controller("lights")->trigger == TriggerKind::None);
     CHECK(r.controller("nope") == nullptr);
     CHECK(r.axis(Axis::LightAzimuth).controller == "lights");
 
@@ -154,4 +154,26 @@ TEST_CASE("rig file errors: one line with file:line and the key") {
     CHECK_THROWS_WITH(
         load_rig("/nonexistent/rig.yaml"),
         "rig '/nonexistent/rig.yaml': neither a built-in rig (arm4) nor a readable file");
+}
+
+TEST_CASE("the commented rig (btf rig show) reads back to an equal rig") {
+    for (const RigModel& r : {load_rig("arm4"), parse(kGood)}) {
+        std::string text = rig_to_commented_yaml(r);
+        INFO(text);
+        CHECK(parse(text) == r);
+        // Every key line explains itself.
+        size_t start = 0;
+        while (start < text.size()) {
+            size_t end = text.find('\n', start);
+            std::string line = text.substr(start, end - start);
+            start = end + 1;
+            if (!line.empty()) CHECK(line.find('#') != std::string::npos);
+        }
+    }
+    RigModel aux = parse(kGood);
+    aux.controllers[1].trigger = TriggerKind::Aux;
+    aux.controllers[1].trigger_pin = 3;
+    aux.name = "a # tricky: name";
+    CHECK(parse(rig_to_commented_yaml(aux)) == aux);
+    CHECK_THAT(rig_to_commented_yaml(aux), Catch::Contains("trigger: aux"));
 }
