@@ -147,7 +147,7 @@ Evaluation evaluate_model(const TensorTexture& model, const DatasetTensor& test,
                           const DatasetTensor* train, const EvaluationOptions& options) {
     const DataTensor& T = test.tensor;
     if (T.width() != model.width || T.height() != model.height || T.channels() != model.channels)
-        throw InputError("--dataset", fmt::format("images are {}x{}x{}, the model's {}x{}x{}",
+        throw InputError("scored dataset", fmt::format("images are {}x{}x{}, the model's {}x{}x{}",
                                                   T.width(), T.height(), T.channels(), model.width,
                                                   model.height, model.channels));
     const size_t P = model.pixels();
@@ -161,7 +161,7 @@ Evaluation evaluate_model(const TensorTexture& model, const DatasetTensor& test,
         const DataTensor& D = train->tensor;
         if (D.pixels() != P || D.views() != int(model.views.size()) ||
             D.lights() != int(model.lights.size()))
-            throw InputError("--train", "the training images do not match the model's samples");
+            throw InputError("training dataset", "its images do not match the model's samples");
         ev.raw_values = size_t(D.views()) * D.lights() * P;
         const int N = D.views() * D.lights();
         pca = fit_pca(D, std::clamp(int(model.tucker.stored_values() / (P + size_t(N))), 1, N),
@@ -189,7 +189,7 @@ Evaluation evaluate_model(const TensorTexture& model, const DatasetTensor& test,
     for (int v = 0; v < T.views(); ++v)
         for (int l = 0; l < T.lights(); ++l)
             if (T.present(v, l)) pairs.emplace_back(v, l);
-    if (pairs.empty()) throw InputError("--dataset", "no captured images to score");
+    if (pairs.empty()) throw InputError("scored dataset", "no captured images to score");
 
     std::vector<double> total(ev.methods.size(), 0.0);
     std::vector<float> want(P), got(P);

@@ -85,7 +85,7 @@ Image Synthesizer::render(const Direction& view, const Direction& light) const {
 std::vector<PathFrame> orbit_path(const Direction& view, const Direction& light, int frames,
                                   bool move_view, bool move_light) {
     if (frames <= 0)
-        throw InputError("--frames", fmt::format("{} is not a positive count", frames));
+        throw InputError("orbit", fmt::format("{} frames is not a positive count", frames));
     std::vector<PathFrame> path;
     for (int i = 0; i < frames; ++i) {
         const double turn = 2 * std::numbers::pi * i / frames;

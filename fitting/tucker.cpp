@@ -72,10 +72,7 @@ double tail_sum(const Eigen::VectorXd& values, int from) {
     return s;
 }
 
-int choose_rank(int given, const Eigen::VectorXd& values, double energy, int limit,
-                const char* mode) {
-    if (given < 0 || given > limit)
-        throw InputError("--ranks", fmt::format("{} rank {} is outside 1..{}", mode, given, limit));
+int choose_rank(int given, const Eigen::VectorXd& values, double energy) {
     return given > 0 ? given : rank_for_energy(values, energy);
 }
 
@@ -157,7 +154,7 @@ GramFactors gram_factors(const SymmetricEigen& e, int k) {
 
 int rank_for_energy(const Eigen::VectorXd& values, double energy) {
     if (!(energy > 0 && energy <= 1))
-        throw InputError("--energy", fmt::format("{} is not in (0, 1]", energy));
+        throw InputError("", fmt::format("energy {} is not in (0, 1]", energy));
     double total = 0;
     for (double v : values) total += std::max(v, 0.0);
     if (total <= 0) return 1;
@@ -186,6 +183,22 @@ Eigen::MatrixXd light_gram(const DataTensor& D) {
     });
 }
 
+void check_ranks(const TuckerRanks& ranks, int views, int lights) {
+    const std::string where =
+        ranks.pixel ? fmt::format("ranks ({}, {}, {})", ranks.view, ranks.light, ranks.pixel)
+                    : fmt::format("ranks ({}, {})", ranks.view, ranks.light);
+    const auto fail = [&](const char* mode, int rank, const std::string& why) {
+        throw InputError(where, fmt::format("{} rank {} {}", mode, rank, why));
+    };
+    // 0 leaves a mode to the energy rule (the pixel mode: untruncated).
+    if (ranks.view < 0) fail("view", ranks.view, "is negative");
+    if (ranks.light < 0) fail("light", ranks.light, "is negative");
+    if (ranks.pixel < 0) fail("pixel", ranks.pixel, "is negative");
+    if (ranks.view > views) fail("view", ranks.view, fmt::format("exceeds the {} views", views));
+    if (ranks.light > lights)
+        fail("light", ranks.light, fmt::format("exceeds the {} lights", lights));
+}
+
 double st_hosvd_cost(int views, int lights, int view_rank, int light_rank, ModeOrder order) {
     const double V = views, L = lights, rv = view_rank, rl = light_rank;
     // Symmetric Grams count n(n+1)/2 products per pair of rows.
@@ -210,8 +223,7 @@ TuckerModel fit_tucker(const DataTensor& D, const TuckerOptions& options, FitRep
     const int V = D.views(), L = D.lights();
     const size_t P = D.pixels(), S = D.run_stride();
     const TuckerRanks given = options.ranks.value_or(TuckerRanks{});
-    if (given.pixel < 0)
-        throw InputError("--ranks", fmt::format("pixel rank {} is negative", given.pixel));
+    if (options.ranks) check_ranks(*options.ranks, V, L);
     const ModeOrder order = options.mode_order.value_or(cheapest_mode_order(V, L, options.ranks));
     const bool light_first = order == ModeOrder::LightFirst;
 
@@ -228,12 +240,11 @@ TuckerModel fit_tucker(const DataTensor& D, const TuckerOptions& options, FitRep
     // The two small modes, in the order of truncation. Each mode's Gram: of D itself (no
     // factor for the other mode yet), or of D ×_other Uᵀ; one read of D either way.
     struct Mode {
-        int size, given;
-        const char* name;
+        int given;
         SymmetricEigen e;
         int rank = 0;
     };
-    Mode view{V, given.view, "view", {}}, light{L, given.light, "light", {}};
+    Mode view{given.view, {}}, light{given.light, {}};
     Mode& first = light_first ? light : view;
     Mode& second = light_first ? view : light;
     const auto gram = [&](const Mode& m, const Mode* other) -> Eigen::MatrixXd {
@@ -245,7 +256,7 @@ TuckerModel fit_tucker(const DataTensor& D, const TuckerOptions& options, FitRep
     };
     const auto solve = [&](Mode& m, const Mode* other) {
         m.e = symmetric_eigen(gram(m, other));
-        m.rank = choose_rank(m.given, m.e.values, options.energy, m.size, m.name);
+        m.rank = choose_rank(m.given, m.e.values, options.energy);
     };
 
     // The first mode's Gram, from D: its trace is ||D||².

@@ -22,6 +22,10 @@ struct TuckerRanks {
     int view = 0, light = 0, pixel = 0;
 };
 
+/// Ranks a tensor of `views` × `lights` can have (0: chosen by energy, or the pixel mode
+/// untruncated); InputError "ranks (40, 8): view rank 40 exceeds the 37 views" otherwise.
+void check_ranks(const TuckerRanks& ranks, int views, int lights);
+
 /// Which small mode ST-HOSVD truncates first (the second one's Gram is of D projected on the
 /// first's factor).
 enum class ModeOrder { ViewFirst, LightFirst };

@@ -216,8 +216,8 @@ TEST_CASE("Bad ranks and energies are input errors") {
     DataTensor D = random_tensor(3, 2, 4, 4, 1, 4);
     TuckerOptions o;
     o.ranks = TuckerRanks{4, 1, 0};
-    CHECK_THROWS_WITH(fit_tucker(D, o), Catch::Contains("view rank 4 is outside 1..3"));
+    CHECK_THROWS_WITH(fit_tucker(D, o), "ranks (4, 1): view rank 4 exceeds the 3 views");
     o.ranks.reset();
     o.energy = 1.5;
-    CHECK_THROWS_WITH(fit_tucker(D, o), Catch::Contains("--energy"));
+    CHECK_THROWS_WITH(fit_tucker(D, o), "energy 1.5 is not in (0, 1]");
 }

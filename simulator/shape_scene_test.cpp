@@ -250,8 +250,8 @@ TEST_CASE("ShapeScene: bad input names the option") {
     CHECK_THROWS_AS(ShapeScene(s), InputError);
     PinholeCamera c;
     c.width = 0;
-    CHECK_THROWS_WITH(validate(c), Catch::Contains("--size"));
+    CHECK_THROWS_WITH(validate(c), Catch::Contains("camera: image size"));
     c.width = 10;
     c.vfov_deg = 180;
-    CHECK_THROWS_WITH(validate(c), Catch::Contains("--fov"));
+    CHECK_THROWS_WITH(validate(c), Catch::Contains("camera: field of view"));
 }
