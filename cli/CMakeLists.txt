@@ -1,4 +1,7 @@
 # The btf program: option parsing and calls into the libraries, one file per subcommand.
+add_library(btf_cli_options STATIC option_values.cpp unknown_command.cpp)
+target_link_libraries(btf_cli_options PUBLIC btf_fitting CLI11::CLI11)
+
 add_executable(btf
   main.cpp
   animate_command.cpp
@@ -12,5 +15,8 @@ add_executable(btf
   render_command.cpp
   rig_command.cpp
   synth_command.cpp)
-target_link_libraries(btf PRIVATE btf_pipeline CLI11::CLI11)
+target_link_libraries(btf PRIVATE btf_cli_options btf_pipeline CLI11::CLI11)
+target_compile_definitions(btf PRIVATE BTF_VERSION="${PROJECT_VERSION}")
 set_target_properties(btf PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+
+btf_add_tests(cli_unit_tests option_values_test.cpp unknown_command_test.cpp LIBS btf_cli_options)

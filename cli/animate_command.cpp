@@ -17,7 +17,7 @@ void setup_animate(CLI::App& app, const GlobalOptions& g) {
         "Render a TensorTexture mapped on a plane, cylinder or box (Embree), "
         "with per-pixel view and light directions, as frames and an animated GIF");
     cmd->add_option("--model", o->model, "Model file (.ttex)")->required();
-    cmd->add_option("-o,--output", o->out, "Folder for frame_####.png and animation.gif")
+    cmd->add_option("-o,--out,--output", o->out, "Folder for frame_####.png and animation.gif")
         ->required();
     cmd->add_option("--shape", o->shape, "plane, cylinder or box")->capture_default_str();
     cmd->add_option("--frames", o->frames, "Frames over one full orbit (360 degrees)")
@@ -41,7 +41,8 @@ void setup_animate(CLI::App& app, const GlobalOptions& g) {
     cmd->add_option(
         "--exposure", *exposure,
         "Linear scale before sRGB (default: 0.9 over the 99th percentile of the brightest of "
-        "four previews spread over the orbit)");
+        "four previews spread over the orbit)")
+        ->default_str("auto");
     cmd->add_option("--fps", o->fps, "GIF frame rate")->capture_default_str();
     cmd->callback([o, exposure, cmd, &g] {
         if (cmd->count("--exposure")) o->exposure = *exposure;

@@ -23,7 +23,7 @@ void setup_basis(CLI::App& app, const GlobalOptions&) {
     CLI::App* cmd = app.add_subcommand(
         "basis", "Contact sheet of the leading basis images (view factors down, light across)");
     cmd->add_option("--model", o->model, "Model file (.ttex)")->required();
-    cmd->add_option("-o,--output", o->output, "PNG to write")->required();
+    cmd->add_option("-o,--out,--output", o->output, "PNG to write")->required();
     cmd->add_option("--rows", o->rows, "View factors shown")
         ->capture_default_str()
         ->check(CLI::PositiveNumber);

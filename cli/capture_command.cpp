@@ -12,6 +12,7 @@
 
 #include "acquisition/capture_session.h"
 #include "cli/commands.h"
+#include "cli/option_values.h"
 #include "core/error.h"
 #include "rig/rig_driver.h"
 
@@ -29,7 +30,7 @@ struct CaptureCliOptions {
     std::string camera = "simulated", surface = "coins", camera_command, camera_ext = "jpg";
     int size = 256, spp = 4, camera_attempts = 3;
     double camera_timeout = 30;
-    uint64_t seed = 1;
+    uint64_t seed = kDefaultSeed;
     std::string pixel_format = "half";
     bool stop_on_camera_failure = false;
 };
@@ -109,7 +110,7 @@ void run(const CaptureCliOptions& o, const GlobalOptions& g) {
                 job.rig.time_scale = o.time_scale;
                 job.rig.faults = o.rig_fault;
                 for (const auto& c : o.controllers)
-                    job.rig.addresses.insert(parse_controller_override(c));
+                    job.rig.addresses.insert(parse_name_address("--controller", c));
             }
             job.seed = o.seed;
             job.pixel_format = parse_pixel_format(o.pixel_format, "--pixel-format");
@@ -152,7 +153,8 @@ void setup_capture(CLI::App& app, const GlobalOptions& g) {
                     "Simulated rig: motion, settle and exposure run this many times faster")
         ->check(CLI::PositiveNumber);
     cmd->add_option("--controller", o->controllers,
-                    "NAME=ADDRESS: a controller address replacing the rig file's (repeatable)");
+                    "NAME=ADDRESS: a controller address replacing the rig file's (repeatable)")
+        ->default_str("");
     cmd->add_option("--rig-fault", o->rig_fault,
                     "Simulated rig: faults to inject (drop|error|alarm|stall|...:match=G0,nth=3)");
     cmd->add_option("-o,--out", o->out, "New dataset folder");

@@ -52,7 +52,7 @@ void setup_eval(CLI::App& app, const GlobalOptions& g) {
         "Score a model on a dataset: RMSE/PSNR per sample and in summary, with PCA, "
         "nearest-sample and blending baselines");
     cmd->add_option("--model", o->model, "Model file (.ttex)")->required();
-    cmd->add_option("--dataset", o->dataset, "Dataset to score (e.g. novel directions)")
+    cmd->add_option("DATASET,--dataset", o->dataset, "Dataset to score (e.g. novel directions)")
         ->required();
     cmd->add_option("--train", o->train,
                     "The dataset the model was fitted on, for the baselines (default: the "

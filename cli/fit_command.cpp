@@ -7,8 +7,8 @@
 
 #include "dataset/dataset.h"
 #include "cli/commands.h"
+#include "cli/option_values.h"
 #include "core/error.h"
-#include "fitting/cli_parse.h"
 #include "fitting/dataset_tensor.h"
 #include "fitting/ttex.h"
 
@@ -24,11 +24,15 @@ struct FitOptions {
 };
 
 void run_fit(const FitOptions& o, const GlobalOptions& g) {
+    TuckerOptions options;
+    if (!o.ranks.empty()) options.ranks = parse_ranks("--ranks", o.ranks);
+    options.energy = check_range("--energy", o.energy, {0, true}, {1});
     const Dataset dataset = read_dataset(o.dataset);
     DatasetTensor data = load_dataset_tensor(dataset, g.quiet);
-    TuckerOptions options;
-    if (!o.ranks.empty()) options.ranks = parse_ranks(o.ranks);
-    options.energy = o.energy;
+    if (options.ranks)
+        for_option("--ranks", [&] {
+            check_ranks(*options.ranks, data.tensor.views(), data.tensor.lights());
+        });
     options.hooi_sweeps = o.hooi;
     options.completion_tolerance = o.tolerance;
     options.completion_max_iterations = o.max_iterations;
@@ -66,8 +70,8 @@ void run_fit(const FitOptions& o, const GlobalOptions& g) {
 void setup_fit(CLI::App& app, const GlobalOptions& g) {
     auto o = std::make_shared<FitOptions>();
     CLI::App* cmd = app.add_subcommand("fit", "Learn a TensorTexture model from a dataset");
-    cmd->add_option("--dataset", o->dataset, "Dataset folder")->required();
-    cmd->add_option("-o,--output", o->output, "Model file to write (.ttex)")->required();
+    cmd->add_option("DATASET,--dataset", o->dataset, "Dataset folder")->required();
+    cmd->add_option("-o,--out,--output", o->output, "Model file to write (.ttex)")->required();
     auto* ranks = cmd->add_option("--ranks", o->ranks,
                                   "View,light[,pixel] ranks (default: chosen by --energy)");
     cmd->add_option("--energy", o->energy,

@@ -6,6 +6,7 @@
 #include <exception>
 
 #include "cli/commands.h"
+#include "cli/unknown_command.h"
 #include "core/error.h"
 
 int main(int argc, char** argv) {
@@ -15,6 +16,9 @@ int main(int argc, char** argv) {
     app.name("btf");
     app.require_subcommand(1);
     app.fallthrough();
+    app.set_version_flag("--version", "btf " BTF_VERSION, "Print the btfkit version and exit");
+    // Every option's default shows in --help (subcommands inherit this).
+    app.option_defaults()->always_capture_default();
     btf::cli::GlobalOptions global;
     app.add_flag("-q,--quiet", global.quiet, "No progress output on stderr");
     btf::cli::setup_plan(app, global);
@@ -29,12 +33,17 @@ int main(int argc, char** argv) {
     btf::cli::setup_pipeline(app, global);
     btf::cli::setup_animate(app, global);
 
-
+    if (auto unknown = btf::cli::unknown_command_message(app, argc, argv)) {
+        std::fprintf(stderr, "%s\n", unknown->c_str());
+        return 2;
+    }
     try {
         app.parse(argc, argv);
     } catch (const CLI::CallForHelp& e) {
         return app.exit(e);
     } catch (const CLI::CallForAllHelp& e) {
+        return app.exit(e);
+    } catch (const CLI::CallForVersion& e) {
         return app.exit(e);
     } catch (const CLI::ParseError& e) {
         // Bad command-line input: one line, exit 2 like every other input error.

@@ -5,6 +5,7 @@
 #include <optional>
 
 #include "cli/commands.h"
+#include "cli/option_values.h"
 #include "core/error.h"
 #include "rig/plan_plot.h"
 #include "rig/schedule.h"
@@ -19,7 +20,7 @@ struct PlanCommandOptions {
     std::string order = "optimized";
     std::string output;
     std::string plot;
-    uint64_t seed = 1;
+    uint64_t seed = kDefaultSeed;
 };
 
 void run_plan(const PlanCommandOptions& o, const GlobalOptions& g) {
@@ -65,7 +66,7 @@ void setup_plan(CLI::App& app, const GlobalOptions& g) {
                     "optimized: minimise the total move time; naive: views by id, then lights by "
                     "id (for comparison)")
         ->capture_default_str();
-    cmd->add_option("-o,--output", o->output, "Where to write the schedule (schedule.yaml)")
+    cmd->add_option("-o,--out,--output", o->output, "Where to write the schedule (schedule.yaml)")
         ->required();
     cmd->add_option("--plot", o->plot,
                     "Also draw the samples and the rig's path on the hemisphere to this .svg or "

@@ -2,11 +2,11 @@
 // or every pair of a sampling (or schedule) into a folder.
 #include <fmt/format.h>
 
-#include <charconv>
-#include <cmath>
 #include <optional>
 
+#include "acquisition/capture_job.h"
 #include "cli/commands.h"
+#include "cli/option_values.h"
 #include "core/error.h"
 #include "core/sampling.h"
 #include "rig/schedule.h"
@@ -20,30 +20,13 @@ namespace {
 
 struct RenderCommand {
     std::string surface, view, light, output, preview, sampling, schedule;
+    std::string pixel_format = "half";
     int size = 256, spp = 4;
-    uint64_t seed = 0;
+    uint64_t seed = kDefaultSeed;
     bool no_shadows = false, interreflection = false, half = false, sensor = false;
     double light_radius_deg = 0, irradiance = 1;
     SensorModel sensor_model;
 };
-
-/// "THETA,PHI" in degrees, theta in [0, 90].
-Direction parse_direction(const std::string& text, const std::string& option) {
-    size_t comma = text.find(',');
-    double angles[2];
-    bool ok = comma != std::string::npos;
-    const std::string parts[2] = {text.substr(0, comma), ok ? text.substr(comma + 1) : ""};
-    for (int i = 0; ok && i < 2; ++i) {
-        const std::string& p = parts[i];
-        auto [end, ec] = std::from_chars(p.data(), p.data() + p.size(), angles[i]);
-        ok = !p.empty() && ec == std::errc() && end == p.data() + p.size() && std::isfinite(angles[i]);
-    }
-    if (!ok) throw InputError(option, fmt::format("'{}' is not THETA,PHI in degrees", text));
-    if (angles[0] < 0 || angles[0] > 90)
-        throw InputError(option, fmt::format("theta {} is below the horizon or negative; it must "
-                                             "lie in [0, 90] degrees", angles[0]));
-    return Direction::from_spherical(Degrees(angles[0]), Degrees(angles[1]));
-}
 
 RenderOptions render_options(const RenderCommand& c) {
     RenderOptions o;
@@ -58,11 +41,17 @@ RenderOptions render_options(const RenderCommand& c) {
     return o;
 }
 
+/// --pixel-format, or half when the old --half flag is given.
+PixelFormat pixel_format(const RenderCommand& c) {
+    return c.half ? PixelFormat::Half : parse_pixel_format(c.pixel_format, "--pixel-format");
+}
+
 /// Every (view, light) pair of a sampling, view-major, as capture jobs.
 std::vector<CapturePair> sampling_pairs(const Sampling& sampling) {
     std::vector<CapturePair> jobs;
     for (const SampleDirection& v : sampling.views)
-        for (const SampleDirection& l : sampling.lights) jobs.push_back({v.id, l.id, v.direction, l.direction});
+        for (const SampleDirection& l : sampling.lights)
+            jobs.push_back({v.id, l.id, v.direction, l.direction});
     return jobs;
 }
 
@@ -97,26 +86,28 @@ void run_render_set(const RenderCommand& c, const GlobalOptions& g) {
     RenderOptions options = render_options(c);
     Renderer renderer(make_surface(c.surface), options);
     CaptureFileOptions file;
-    file.format = c.half ? PixelFormat::Half : PixelFormat::Float;
-    CaptureSetResult r = write_capture_set(renderer, jobs, light_count, c.seed, c.output, file, g.quiet);
+    file.format = pixel_format(c);
+    CaptureSetResult r =
+        write_capture_set(renderer, jobs, light_count, c.seed, c.output, file, g.quiet);
     if (!g.quiet)
-        fmt::print(stderr, "render: {} captures of {} ({}) in {:.1f} s, {:.1f} Mrays/s -> {}\n", r.images,
-                   renderer.surface().spec, sampling.name, r.seconds,
+        fmt::print(stderr, "render: {} captures of {} ({}) in {:.1f} s, {:.1f} Mrays/s -> {}\n",
+                   r.images, renderer.surface().spec, sampling.name, r.seconds,
                    double(r.stats.rays()) / r.seconds / 1e6, c.output);
 }
 
 void run_render(const RenderCommand& c, const GlobalOptions& g) {
     if (!c.sampling.empty() || !c.schedule.empty()) return run_render_set(c, g);
     if (c.view.empty() || c.light.empty())
-        throw InputError("btf render",
-                         "give --view and --light (THETA,PHI in degrees), or --sampling, or --schedule");
+        throw InputError(
+            "btf render",
+            "give --view and --light (THETA,PHI in degrees), or --sampling, or --schedule");
     // Check everything before the (slow) surface build and render.
-    Direction view = parse_direction(c.view, "--view");
-    Direction light = parse_direction(c.light, "--light");
+    Direction view = parse_direction("--view", c.view);
+    Direction light = parse_direction("--light", c.light);
     RenderOptions options = render_options(c);
     Renderer renderer(make_surface(c.surface), options);
     CaptureFileOptions file;
-    file.format = c.half ? PixelFormat::Half : PixelFormat::Float;
+    file.format = pixel_format(c);
     write_capture(renderer, view, light, c.seed, c.output, c.preview, file);
     if (!g.quiet)
         fmt::print(stderr, "render: {} ({} x {}, {} spp) -> {}\n", renderer.surface().spec,
@@ -127,7 +118,8 @@ void run_render(const RenderCommand& c, const GlobalOptions& g) {
 
 void setup_render(CLI::App& app, const GlobalOptions& g) {
     auto c = std::make_shared<RenderCommand>();
-    CLI::App* sub = app.add_subcommand("render", "Render simulated captures of a heightfield surface");
+    CLI::App* sub =
+        app.add_subcommand("render", "Render simulated captures of a heightfield surface");
     sub->add_option("--surface", c->surface,
                     "Surface spec (coins:seed=7, vgroove:slope_deg=45,period=16, corn, flat, "
                     "sinusoid, block, heightmap:file=h.png,...) or a surface YAML file")
@@ -140,13 +132,14 @@ void setup_render(CLI::App& app, const GlobalOptions& g) {
     sub->add_option("--schedule", c->schedule,
                     "Render the pairs of a schedule.yaml (btf plan) in its order into the folder "
                     "given by -o; excluded pairs are skipped");
-    sub->add_option("-o,--output", c->output,
+    sub->add_option("-o,--out,--output", c->output,
                     "Output OpenEXR file (a folder with --sampling or --schedule)")
         ->required();
     sub->add_option("--preview", c->preview, "Also write an sRGB PNG preview");
     sub->add_option("--size", c->size, "Image width in texels")->capture_default_str();
     sub->add_option("--spp", c->spp, "Stratified samples per texel")->capture_default_str();
-    sub->add_option("--seed", c->seed, "Random seed (sampling, sensor noise)")->capture_default_str();
+    sub->add_option("--seed", c->seed, "Random seed (sampling, sensor noise)")
+        ->capture_default_str();
     sub->add_flag("--no-shadows", c->no_shadows, "No shadow rays");
     sub->add_flag("--interreflection", c->interreflection, "Add one bounce of interreflection");
     sub->add_option("--light-radius", c->light_radius_deg,
@@ -154,19 +147,25 @@ void setup_render(CLI::App& app, const GlobalOptions& g) {
         ->capture_default_str();
     sub->add_option("--irradiance", c->irradiance, "Irradiance on a surface facing the light")
         ->capture_default_str();
-    sub->add_flag("--half", c->half, "Write half-float EXR (default float)");
-    sub->add_flag("--sensor", c->sensor,
-                  "Apply the sensor model (noise, clipping, quantisation); implied by its settings");
+    sub->add_option("--pixel-format", c->pixel_format, "half | float EXR")
+        ->check(CLI::IsMember({"half", "float"}));
+    sub->add_flag("--half", c->half, "Same as --pixel-format half");
+    sub->add_flag(
+        "--sensor", c->sensor,
+        "Apply the sensor model (noise, clipping, quantisation); implied by its settings");
     // Any sensor setting turns the sensor model on.
     std::vector<CLI::Option*> sensor_options = {
-        sub->add_option("--exposure", c->sensor_model.exposure, "Sensor: radiance x exposure = full well")
+        sub->add_option("--exposure", c->sensor_model.exposure,
+                        "Sensor: radiance x exposure = full well")
             ->capture_default_str(),
-        sub->add_option("--full-well", c->sensor_model.full_well_electrons, "Sensor: full well in electrons")
+        sub->add_option("--full-well", c->sensor_model.full_well_electrons,
+                        "Sensor: full well in electrons")
             ->capture_default_str(),
         sub->add_option("--read-noise", c->sensor_model.read_noise_electrons,
                         "Sensor: read noise in electrons (std. dev.)")
             ->capture_default_str(),
-        sub->add_option("--bits", c->sensor_model.bits, "Sensor: ADC bits (0: unquantised)")->capture_default_str()};
+        sub->add_option("--bits", c->sensor_model.bits, "Sensor: ADC bits (0: unquantised)")
+            ->capture_default_str()};
     sub->callback([c, &g, sensor_options] {
         for (const CLI::Option* o : sensor_options) c->sensor = c->sensor || o->count() > 0;
         run_render(*c, g);

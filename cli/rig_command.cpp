@@ -7,6 +7,7 @@
 #include <memory>
 
 #include "cli/commands.h"
+#include "cli/option_values.h"
 #include "core/error.h"
 #include "rig/grbl_simulator.h"
 #include "rig/rig_operations.h"
@@ -30,7 +31,7 @@ struct RigOptions {
 
 RigDriver make_driver(const RigOptions& o, bool ignore_settings) {
     RigDriverOptions d;
-    for (const auto& c : o.controllers) d.addresses.insert(parse_controller_override(c));
+    for (const auto& c : o.controllers) d.addresses.insert(parse_name_address("--controller", c));
     d.mode = o.char_counting ? StreamMode::CharacterCounting : StreamMode::SendAndWait;
     d.ignore_settings_mismatch = ignore_settings || o.ignore_settings;
     d.trust_position = o.trust_position;
@@ -46,7 +47,8 @@ void add_common(CLI::App* cmd, RigOptions& o) {
         ->capture_default_str();
     cmd->add_option("--controller", o.controllers,
                     "Override a controller's address: NAME=ADDRESS (/dev/ttyUSB0, a pty, "
-                    "tcp:HOST:PORT); repeatable");
+                    "tcp:HOST:PORT); repeatable")
+        ->default_str("");
     cmd->add_flag("--ignore-settings", o.ignore_settings,
                   "Run although the controller's $$ settings differ from the rig file");
     cmd->add_flag("--char-counting", o.char_counting,
@@ -67,8 +69,7 @@ void run_ports() {
 }
 
 void run_goto(const RigOptions& o) {
-    ViewLight target{parse_direction_arg(o.view, "--view"),
-                     parse_direction_arg(o.light, "--light")};
+    ViewLight target{parse_direction("--view", o.view), parse_direction("--light", o.light)};
     RigDriver driver = make_driver(o, false);
     driver.connect();
     if (o.home) driver.home();

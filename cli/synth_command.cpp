@@ -4,9 +4,9 @@
 #include <memory>
 
 #include "cli/commands.h"
+#include "cli/option_values.h"
 #include "core/error.h"
 #include "core/progress.h"
-#include "fitting/cli_parse.h"
 #include "fitting/synthesis.h"
 #include "fitting/ttex.h"
 
@@ -20,8 +20,8 @@ struct SynthOptions {
 };
 
 void run_synth(const SynthOptions& o, const GlobalOptions& g) {
-    const Direction view = parse_direction(o.view, "--view");
-    const Direction light = parse_direction(o.light, "--light");
+    const Direction view = parse_direction("--view", o.view);
+    const Direction light = parse_direction("--light", o.light);
     const TensorTexture model = read_ttex(o.model);
     const Synthesizer synth(model);
     if (o.frames == 0) {
@@ -53,7 +53,7 @@ void setup_synth(CLI::App& app, const GlobalOptions& g) {
     cmd->add_option("--model", o->model, "Model file (.ttex)")->required();
     cmd->add_option("--view", o->view, "View direction THETA,PHI in degrees")->required();
     cmd->add_option("--light", o->light, "Light direction THETA,PHI in degrees")->required();
-    cmd->add_option("-o,--output", o->output,
+    cmd->add_option("-o,--out,--output", o->output,
                     "Image to write (.exr); with --frames a pattern, '####' the frame number")
         ->required();
     cmd->add_option("--frames", o->frames,

@@ -1,7 +1,6 @@
 add_library(btf_fitting
   basis_sheet.cpp
   block_kernels.cpp
-  cli_parse.cpp
   data_tensor.cpp
   dataset_tensor.cpp
   evaluation.cpp

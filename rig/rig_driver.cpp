@@ -6,13 +6,6 @@
 
 namespace btf {
 
-std::pair<std::string, std::string> parse_controller_override(const std::string& text) {
-    auto eq = text.find('=');
-    if (eq == std::string::npos || eq == 0 || eq + 1 == text.size())
-        throw InputError("--controller", "expected NAME=ADDRESS, got '" + text + "'");
-    return {text.substr(0, eq), text.substr(eq + 1)};
-}
-
 std::vector<GrblControllerConfig> controller_configs(const RigModel& rig,
                                                      const RigDriverOptions& options) {
     for (const auto& [name, address] : options.addresses)

@@ -29,9 +29,6 @@ struct RigDriverOptions {
     GrblControllerConfig timing;
 };
 
-/// Parses "NAME=ADDRESS" (the --controller option); throws InputError("--controller").
-std::pair<std::string, std::string> parse_controller_override(const std::string& text);
-
 /// The controller configurations for a rig: its axes grouped by board, addresses overridden.
 /// Throws InputError for an override naming no controller of the rig.
 std::vector<GrblControllerConfig> controller_configs(const RigModel& rig,

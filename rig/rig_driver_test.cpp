@@ -20,11 +20,7 @@ RigDriverOptions fast_options() {
 
 }  // namespace
 
-TEST_CASE("controller overrides parse and must name a controller of the rig") {
-    auto [name, address] = parse_controller_override("main=tcp:127.0.0.1:2000");
-    CHECK(name == "main");
-    CHECK(address == "tcp:127.0.0.1:2000");
-    CHECK_THROWS_WITH(parse_controller_override("main"), Catch::Contains("expected NAME=ADDRESS"));
+TEST_CASE("controller overrides must name a controller of the rig") {
     RigModel rig = load_rig("arm4");
     RigDriverOptions o;
     o.addresses["side"] = "/dev/ttyUSB1";

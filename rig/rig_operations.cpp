@@ -7,26 +7,6 @@
 
 namespace btf {
 
-Direction parse_direction_arg(const std::string& text, const std::string& option) {
-    auto comma = text.find(',');
-    auto number = [&](const std::string& s, const char* what) {
-        char* end = nullptr;
-        double v = std::strtod(s.c_str(), &end);
-        if (s.empty() || *end != '\0' || !std::isfinite(v))
-            throw InputError(option, fmt::format("{} '{}' is not a number (expected THETA,PHI "
-                                                 "in degrees)",
-                                                 what, s));
-        return v;
-    };
-    if (comma == std::string::npos)
-        throw InputError(option, fmt::format("expected THETA,PHI in degrees, got '{}'", text));
-    double theta = number(text.substr(0, comma), "theta");
-    double phi = number(text.substr(comma + 1), "phi");
-    if (theta < 0 || theta > 90)
-        throw InputError(option, fmt::format("theta {:g} is outside [0, 90] degrees", theta));
-    return Direction::from_spherical(Degrees(theta), Degrees(phi));
-}
-
 std::optional<AxisPositions> cheapest_branch(const RigModel& rig, const AxisPositions& from,
                                              const ViewLight& target) {
     std::optional<AxisPositions> best;

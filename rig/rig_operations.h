@@ -11,9 +11,6 @@
 
 namespace btf {
 
-/// Parses "THETA,PHI" in degrees (a --view/--light value); θ in [0, 90]. InputError(option).
-Direction parse_direction_arg(const std::string& text, const std::string& option);
-
 /// The inverse-kinematics branch that is quickest to reach from `from`, if any.
 std::optional<AxisPositions> cheapest_branch(const RigModel& rig, const AxisPositions& from,
                                              const ViewLight& target);

@@ -15,27 +15,12 @@
 
 namespace fs = std::filesystem;
 
-namespace {
-
+using btf::test::kSmallSampling;
 using btf::test::run_btf;
-
-// A fresh folder per test case (ctest runs them in parallel).
-fs::path scratch(const std::string& name) {
-    fs::path dir = fs::path(BTF_BINARY_DIR) / "cli_test_scratch" / name;
-    fs::remove_all(dir);
-    fs::create_directories(dir);
-    return dir;
-}
-
-const char* kSmallSampling =
-    "name: small\n"
-    "views: [{theta_deg: 0, count: 1}, {theta_deg: 30, count: 4}, {theta_deg: 60, count: 4}]\n"
-    "lights: [{theta_deg: 0, count: 1}, {theta_deg: 45, count: 4}]\n";
-
-}  // namespace
+using btf::test::scratch_dir;
 
 TEST_CASE("btf plan: a bad rig file exits 2 with one line naming file:line and key") {
-    fs::path dir = scratch("bad_rig");
+    fs::path dir = scratch_dir("bad_rig");
     std::string rig(btf::builtin_rig_yaml("arm4"));
     rig.replace(rig.find("max_rate_deg_per_min: 1200"), 26, "max_rate_deg_per_min: 0");
     std::ofstream(dir / "rig.yaml") << rig;
@@ -54,7 +39,7 @@ TEST_CASE("btf plan: a bad rig file exits 2 with one line naming file:line and k
 }
 
 TEST_CASE("btf plan: bad options exit 2 with one line") {
-    fs::path dir = scratch("bad_options");
+    fs::path dir = scratch_dir("bad_options");
     auto r = run_btf("plan --order fast -o " + (dir / "s.yaml").string());
     CHECK(r.status == 2);
     CHECK(r.output == "btf: error: --order: 'fast' is not an order (optimized, naive)\n");
@@ -66,12 +51,12 @@ TEST_CASE("btf plan: bad options exit 2 with one line") {
     CHECK_THAT(r.output, Catch::StartsWith("btf: error: sampling 'nope': neither a preset"));
     r = run_btf("plan");
     CHECK(r.status == 2);
-    CHECK_THAT(r.output, Catch::Contains("--output is required"));
+    CHECK_THAT(r.output, Catch::Contains("--out is required"));
     CHECK_FALSE(fs::exists(dir / "s.yaml"));
 }
 
 TEST_CASE("btf plan writes a schedule read_schedule accepts, a plot, and the summary") {
-    fs::path dir = scratch("plan");
+    fs::path dir = scratch_dir("plan");
     std::ofstream(dir / "small.yaml") << kSmallSampling;
     auto r = run_btf("-q plan --sampling " + (dir / "small.yaml").string() + " -o " +
                      (dir / "schedule.yaml").string() + " --plot " + (dir / "plan.svg").string());
@@ -102,7 +87,7 @@ TEST_CASE("btf plan writes a schedule read_schedule accepts, a plot, and the sum
 TEST_CASE("btf plan --help explains every option") {
     auto r = run_btf("plan --help");
     CHECK(r.status == 0);
-    for (const char* opt : {"--rig", "--sampling", "--order", "--output", "--plot", "--seed",
+    for (const char* opt : {"--rig", "--sampling", "--order", "--out", "--output", "--plot", "--seed",
                             "naive", "tensortextures-777", "bonn-81", ".svg or .png"})
         CHECK_THAT(r.output, Catch::Contains(opt));
 }

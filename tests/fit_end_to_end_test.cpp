@@ -117,7 +117,7 @@ TEST_CASE("btf fit/synth/basis/eval on simulated captures") {
     CHECK(tt >= blend - 0.5);
     CHECK(tt > nearest);
 
-    r = run_btf(fmt::format("eval --model {} --dataset {} --train {} --csv {}", model_path.string(),
+    r = run_btf(fmt::format("eval --model {} {} --train {} --csv {}", model_path.string(),
                             (kRoot / "novel").string(), (kRoot / "train").string(),
                             (kRoot / "eval.csv").string()));
     REQUIRE(r.status == 0);
@@ -145,12 +145,24 @@ TEST_CASE("btf fit/synth/basis/eval on simulated captures") {
     r = run_btf(fmt::format("synth --model {} --view 95,0 --light 0,0 -o {}", model_path.string(),
                             (kRoot / "bad.exr").string()));
     CHECK(r.status == 2);
-    CHECK(r.output.find("--view: theta 95 is outside 0..90 degrees") != std::string::npos);
+    CHECK(r.output.find("--view: \"95,0\": theta 95 is outside [0, 90] degrees") !=
+          std::string::npos);
     CHECK(!fs::exists(kRoot / "bad.exr"));
     r = run_btf(fmt::format("fit --dataset {} --ranks 8,x -o {}", (kRoot / "train").string(),
                             (kRoot / "bad.ttex").string()));
     CHECK(r.status == 2);
-    CHECK(r.output.find("--ranks: 'x' is not a number") != std::string::npos);
+    CHECK(r.output.find("--ranks: \"8,x\" is not V,L or V,L,P") != std::string::npos);
+    // The library says what is wrong in its own terms; the command names the option. The
+    // dataset folder is positional (--dataset is the same) and -o is --out.
+    r = run_btf(fmt::format("fit {} --ranks 40,8 --out {}", (kRoot / "train").string(),
+                            (kRoot / "bad.ttex").string()));
+    CHECK(r.status == 2);
+    CHECK(r.output == "btf: error: --ranks: ranks (40, 8): view rank 40 exceeds the 21 views\n");
+    CHECK(!fs::exists(kRoot / "bad.ttex"));
+    r = run_btf(fmt::format("fit {} --energy 1.5 -o {}", (kRoot / "train").string(),
+                            (kRoot / "bad.ttex").string()));
+    CHECK(r.status == 2);
+    CHECK(r.output == "btf: error: --energy: 1.5 is outside (0, 1]\n");
     { std::ofstream(kRoot / "junk.ttex") << "not a model"; }
     r = run_btf(fmt::format("basis --model {} -o {}", (kRoot / "junk.ttex").string(),
                             (kRoot / "junk.png").string()));

@@ -43,12 +43,12 @@ size_t count_lines(const std::string& s) {
 
 }  // namespace
 
-TEST_CASE("btf render: a single capture is a float EXR with the angles, surface and seed") {
+TEST_CASE("btf render: a single capture is an EXR with the angles, surface and seed") {
     fs::path dir = fresh_dir("single");
     fs::path out = dir / "flat.exr", preview = dir / "flat.png";
     auto r =
         run("-q render --surface flat:size=16,albedo=0.5 --view 30,45 --light 60,120 --size 16 "
-            "--spp 4 --seed 9 -o " +
+            "--spp 4 --seed 9 --pixel-format float -o " +
             out.string() + " --preview " + preview.string());
     INFO(r.output);
     REQUIRE(r.status == 0);
@@ -95,9 +95,11 @@ TEST_CASE("btf render: bad input is one line, exit 2, and leaves no output file"
         {"--surface heightmap:file=" + (dir / "h8.exr").string() +
              ",albedo_map=" + (dir / "a4.exr").string() + " " + ok_dirs,
          "albedo map is 4 x 4"},
-        {"--surface flat --view 100,0 --light 45,0", "--view: theta 100"},
-        {"--surface flat --view 30,0 --light -5,0", "--light: theta -5"},
-        {"--surface flat --view 30 --light 45,0", "--view: '30' is not THETA,PHI"},
+        {"--surface flat --view 100,0 --light 45,0",
+         "--view: \"100,0\": theta 100 is outside [0, 90] degrees"},
+        {"--surface flat --view 30,0 --light -5,0", "--light: \"-5,0\": theta -5 is outside"},
+        {"--surface flat --view 30 --light 45,0", "--view: \"30\" is not THETA,PHI in degrees"},
+        {"--surface flat --view 30,1e308 --light 45,0", "--view: \"30,1e308\": phi 1e+308"},
         {"--surface flat --view 90,0 --light 45,0", "too close to the horizon"},
         {"--surface flat --view 30,0 --light 45,0 --size 0", "size: 0"},
         {"--surface flat --view 30,0 --light 45,0 --spp 0", "spp: 0"},
@@ -152,7 +154,7 @@ TEST_CASE("btf render: shadow, lamp, bounce and sensor options reach the rendere
         fs::path out = dir / "o.exr";
         auto r =
             run("-q render --surface vgroove:size=16,period=8,slope_deg=50 --view 0,0 --light 70,0 "
-                "--size 16 --spp 4 -o " +
+                "--size 16 --spp 4 --pixel-format float -o " +
                 out.string() + " " + extra);
         INFO(extra << "\n" << r.output);
         REQUIRE(r.status == 0);
@@ -212,4 +214,22 @@ TEST_CASE("btf render --schedule renders the scheduled pairs and skips the exclu
                     (dir / "schedule.yaml").string() + " -o " + (dir / "x").string());
     CHECK(both.status == 2);
     CHECK(both.output.find("not both") != std::string::npos);
+}
+
+TEST_CASE("btf render writes half-float EXR by default, like btf capture") {
+    fs::path dir = fresh_dir("pixel_format");
+    // Sensor noise keeps the pixels from compressing away: float files are about twice as big.
+    auto size_of = [&](const std::string& extra) {
+        fs::path out = dir / "p.exr";
+        auto r = run("-q render --surface vgroove:size=32,period=8 --view 20,0 --light 40,0 "
+                     "--size 32 --spp 1 --exposure 2 --read-noise 30 -o " +
+                     out.string() + " " + extra);
+        INFO(extra << "\n" << r.output);
+        REQUIRE(r.status == 0);
+        return fs::file_size(out);
+    };
+    const auto by_default = size_of(""), half = size_of("--pixel-format half"),
+               full = size_of("--pixel-format float");
+    CHECK(by_default == half);
+    CHECK(full > 3 * half / 2);
 }

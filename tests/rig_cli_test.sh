@@ -41,7 +41,7 @@ set +e
 "$BTF" rig goto --connect-wait 0.2 --controller "main=$link" --view 95,0 --light 0,0 2>"$work/err"; rc=$?
 set -e
 [ "$rc" -eq 2 ] || fail "bad --view gave exit $rc"
-grep -q -- "--view: theta 95 is outside" "$work/err" || fail "$(cat "$work/err")"
+grep -q -- '--view: "95,0": theta 95 is outside \[0, 90\] degrees' "$work/err" || fail "$(cat "$work/err")"
 set +e
 "$BTF" rig status --connect-wait 0.2 --controller "side=$link" 2>"$work/err"; rc=$?
 set -e
