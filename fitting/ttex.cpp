@@ -181,7 +181,10 @@ void write_ttex(const std::filesystem::path& path, const TensorTexture& m) {
     file.commit();
 }
 
-TensorTexture read_ttex(const std::filesystem::path& path) {
+namespace {
+
+/// The whole file, its magic, version and room for the checksum checked.
+std::vector<unsigned char> ttex_bytes(const std::filesystem::path& path) {
     const std::string name = path.string();
     std::ifstream in(path, std::ios::binary | std::ios::ate);
     if (!in)
@@ -192,7 +195,6 @@ TensorTexture read_ttex(const std::filesystem::path& path) {
     in.seekg(0);
     if (!in.read(reinterpret_cast<char*>(bytes.data()), std::streamsize(bytes.size())))
         throw InputError(name, "cannot read the model file");
-
     if (bytes.size() < sizeof kMagic + 4 || std::memcmp(bytes.data(), kMagic, sizeof kMagic) != 0)
         throw InputError(name, "not a btfkit TensorTexture model (.ttex magic missing)");
     uint32_t version;
@@ -203,12 +205,15 @@ TensorTexture read_ttex(const std::filesystem::path& path) {
                                            version, kTtexVersion));
     if (bytes.size() < sizeof kMagic + 4 + 8)
         throw InputError(name, "truncated: no room for the checksum");
-    const size_t body = bytes.size() - 8;
-    Reader r(bytes, body, name);
-    r.value<uint64_t>("magic");
-    r.value<uint32_t>("version");
+    return bytes;
+}
 
-    TensorTexture m;
+struct TtexRanks {
+    int views, lights, view, light, pixel;
+};
+
+/// Image size, channel layout, sample counts and ranks.
+TtexRanks read_dimensions(Reader& r, TensorTexture& m) {
     m.width = r.value<int32_t>("width");
     m.height = r.value<int32_t>("height");
     m.channels = r.value<int32_t>("channels");
@@ -216,38 +221,50 @@ TensorTexture read_ttex(const std::filesystem::path& path) {
         m.height > kMaxSide || m.channels > 64)
         r.fail(fmt::format("invalid image size {}x{}x{}", m.width, m.height, m.channels));
     m.channel_layout = r.string("channel layout");
-    const int V = r.value<int32_t>("views"), L = r.value<int32_t>("lights");
-    const int rv = r.value<int32_t>("view rank"), rl = r.value<int32_t>("light rank");
-    const int rp = r.value<int32_t>("pixel rank");
+    TtexRanks d;
+    d.views = r.value<int32_t>("views");
+    d.lights = r.value<int32_t>("lights");
+    d.view = r.value<int32_t>("view rank");
+    d.light = r.value<int32_t>("light rank");
+    d.pixel = r.value<int32_t>("pixel rank");
+    const int V = d.views, L = d.lights;
     if (V <= 0 || L <= 0 || V > kMaxSamples || L > kMaxSamples)
         r.fail(fmt::format("invalid sample counts: {} views, {} lights", V, L));
-    if (rv <= 0 || rv > V || rl <= 0 || rl > L || rp < 0 || rp >= rv * rl)
-        r.fail(
-            fmt::format("invalid ranks ({}, {}, {}) for {} views and {} lights", rv, rl, rp, V, L));
-    for (int i = 0; i < V + L; ++i) {
+    if (d.view <= 0 || d.view > V || d.light <= 0 || d.light > L || d.pixel < 0 ||
+        d.pixel >= d.view * d.light)
+        r.fail(fmt::format("invalid ranks ({}, {}, {}) for {} views and {} lights", d.view, d.light,
+                           d.pixel, V, L));
+    return d;
+}
+
+void read_directions(Reader& r, const TtexRanks& d, TensorTexture& m) {
+    for (int i = 0; i < d.views + d.lights; ++i) {
         const double theta = r.value<double>("sample directions");
         const double phi = r.value<double>("sample directions");
         if (!std::isfinite(theta) || !std::isfinite(phi) || theta < 0 || theta > 180)
             r.fail(fmt::format("invalid sample direction theta={} phi={}", theta, phi));
-        (i < V ? m.views : m.lights)
+        (i < d.views ? m.views : m.lights)
             .push_back(Direction::from_spherical(Degrees(theta), Degrees(phi)));
     }
-    TuckerModel& t = m.tucker;
-    t.views = V;
-    t.lights = L;
-    t.pixels = m.pixels();
-    t.U_view = matrix_in(r, V, rv, "U_view");
-    t.U_light = matrix_in(r, L, rl, "U_light");
+}
+
+/// Factors, basis (or U_pixel and Z) and spectra.
+void read_decomposition(Reader& r, const TtexRanks& d, TuckerModel& t) {
+    const int rv = d.view, rl = d.light, rp = d.pixel;
+    t.U_view = matrix_in(r, d.views, rv, "U_view");
+    t.U_light = matrix_in(r, d.lights, rl, "U_light");
     const size_t images = rp > 0 ? size_t(rp) : size_t(rv) * size_t(rl);
     r.need(images * t.pixels * sizeof(float), rp > 0 ? "U_pixel" : "basis");
     FloatBuffer& pixels = rp > 0 ? t.U_pixel : t.basis;
     pixels = FloatBuffer(images * t.pixels);
     r.floats(pixels.data(), pixels.size(), rp > 0 ? "U_pixel" : "basis");
     if (rp > 0) t.Z = matrix_in(r, rp, rv * rl, "Z");
-    t.spectrum_view = r.spectrum("view spectrum", size_t(V));
-    t.spectrum_light = r.spectrum("light spectrum", size_t(L));
+    t.spectrum_view = r.spectrum("view spectrum", size_t(d.views));
+    t.spectrum_light = r.spectrum("light spectrum", size_t(d.lights));
     t.spectrum_pixel = r.spectrum("pixel spectrum", size_t(rv) * size_t(rl));
-    FitStatistics& s = m.stats;
+}
+
+void read_statistics(Reader& r, FitStatistics& s) {
     s.data_energy = r.value<double>("statistics");
     s.residual_energy = r.value<double>("statistics");
     s.discarded_energy = r.value<double>("statistics");
@@ -258,6 +275,26 @@ TensorTexture read_ttex(const std::filesystem::path& path) {
     s.completion_iterations = r.value<int32_t>("statistics");
     s.completion_change = r.value<double>("statistics");
     s.hooi_sweeps = r.value<int32_t>("statistics");
+}
+
+}  // namespace
+
+TensorTexture read_ttex(const std::filesystem::path& path) {
+    const std::vector<unsigned char> bytes = ttex_bytes(path);
+    const size_t body = bytes.size() - 8;
+    Reader r(bytes, body, path.string());
+    r.value<uint64_t>("magic");
+    r.value<uint32_t>("version");
+
+    TensorTexture m;
+    const TtexRanks d = read_dimensions(r, m);
+    read_directions(r, d, m);
+    TuckerModel& t = m.tucker;
+    t.views = d.views;
+    t.lights = d.lights;
+    t.pixels = m.pixels();
+    read_decomposition(r, d, t);
+    read_statistics(r, m.stats);
     if (r.pos() != body)
         r.fail(fmt::format("{} unexpected bytes before the checksum", body - r.pos()));
     uint64_t stored;

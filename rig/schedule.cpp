@@ -9,14 +9,19 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/yaml_fields.h"
-#include "rig/planner.h"
 #include "core/yaml_text.h"
+#include "rig/planner.h"
 
 namespace btf {
 
 namespace {
 
 constexpr const char* kFormat = "btfkit.schedule/1";
+
+/// A time as schedule.yaml holds it: to the millisecond.
+double rounded_seconds(double s) {
+    return std::round(s * 1e3) / 1e3;
+}
 
 Schedule make_schedule(const PlanProblem& problem, const Sampling& sampling,
                        std::span<const int> order, const BranchChoice& choice, PlanOrder how) {
@@ -27,9 +32,9 @@ Schedule make_schedule(const PlanProblem& problem, const Sampling& sampling,
     s.order = std::string(plan_order_name(how));
     for (size_t k = 0; k < order.size(); ++k) {
         const PlanNode& node = problem.nodes[order[k]];
-        s.steps.push_back(
-            {node.view, node.light, node.branches[choice.branch[k]], choice.move_s[k]});
         s.moves_s += choice.move_s[k];
+        s.steps.push_back({node.view, node.light, node.branches[choice.branch[k]], choice.move_s[k],
+                           s.moves_s + double(k + 1) * s.rig.capture_s()});
     }
     s.total_s = s.moves_s + double(s.steps.size()) * s.rig.capture_s();
     return s;
@@ -95,7 +100,10 @@ Schedule plan_schedule(const RigModel& rig, const Sampling& sampling, PlanOption
 }
 
 std::string schedule_to_yaml(const Schedule& s) {
-    auto n = yaml_number;
+    // Angles to 1e-6 degree and times to the millisecond: what they mean, not 17 digits. The
+    // totals and each step's cumulative time t_s (to the end of its capture) add up the
+    // rounded move times, so the file is consistent with itself.
+    const auto deg = yaml_angle;
     std::string out;
     out += fmt::format("format: {}\n", kFormat);
     out += fmt::format("order: {}\n", s.order.empty() ? "optimized" : s.order);
@@ -105,18 +113,25 @@ std::string schedule_to_yaml(const Schedule& s) {
     emit_directions(out, "lights", s.sampling.lights);
     out += "rig:\n" + rig_to_yaml(s.rig, "  ");
     out += s.steps.empty() ? "steps: []\n" : "steps:\n";
-    for (const ScheduleStep& st : s.steps)
+    double moves = 0;
+    for (size_t i = 0; i < s.steps.size(); ++i) {
+        const ScheduleStep& st = s.steps[i];
+        const double move = rounded_seconds(st.move_s);
+        moves += move;
         out += fmt::format(
             "  - {{view: {}, light: {}, axes: {{turntable: {}, camera_tilt: {}, light_azimuth: {}, "
-            "light_tilt: {}}}, move_s: {}}}\n",
-            st.view, st.light, n(st.axes[Axis::Turntable]), n(st.axes[Axis::CameraTilt]),
-            n(st.axes[Axis::LightAzimuth]), n(st.axes[Axis::LightTilt]), n(st.move_s));
+            "light_tilt: {}}}, move_s: {}, t_s: {}}}\n",
+            st.view, st.light, deg(st.axes[Axis::Turntable]), deg(st.axes[Axis::CameraTilt]),
+            deg(st.axes[Axis::LightAzimuth]), deg(st.axes[Axis::LightTilt]), yaml_seconds(move),
+            yaml_seconds(moves + double(i + 1) * s.rig.capture_s()));
+    }
     out += s.excluded.empty() ? "excluded: []\n" : "excluded:\n";
     for (const ExcludedPair& e : s.excluded)
         out += fmt::format("  - {{view: {}, light: {}, reason: {}}}\n", e.view, e.light,
                            yaml_quoted(e.reason));
-    out += fmt::format("estimate: {{moves_s: {}, total_s: {}, captures: {}}}\n", n(s.moves_s),
-                       n(s.total_s), s.steps.size());
+    out += fmt::format(
+        "estimate: {{moves_s: {}, total_s: {}, captures: {}}}\n", yaml_seconds(moves),
+        yaml_seconds(moves + double(s.steps.size()) * s.rig.capture_s()), s.steps.size());
     return out;
 }
 
@@ -126,64 +141,85 @@ void write_schedule(const std::filesystem::path& path, const Schedule& schedule)
 
 namespace {
 
-Schedule schedule_from_yaml(const YAML::Node& node, const std::string& source) {
-    YamlMap doc(node, source, "");
-    std::string format = doc.required<std::string>("format");
-    if (format != kFormat) doc.fail("format", fmt::format("'{}' is not {}", format, kFormat));
-    Schedule s;
-    s.order = doc.optional<std::string>("order", "optimized");
-    if (s.order != "optimized" && s.order != "naive")
-        doc.fail("order", fmt::format("'{}' is not an order (optimized, naive)", s.order));
+Sampling sampling_from_yaml(YamlMap& doc) {
+    YamlMap m = doc.map("sampling");
+    Sampling sampling;
+    sampling.name = m.required<std::string>("name");
+    sampling.views = parse_directions(m, "views");
+    sampling.lights = parse_directions(m, "lights");
+    m.finish();
+    return sampling;
+}
 
-    YamlMap sampling = doc.map("sampling");
-    s.sampling.name = sampling.required<std::string>("name");
-    s.sampling.views = parse_directions(sampling, "views");
-    s.sampling.lights = parse_directions(sampling, "lights");
-    sampling.finish();
-
-    s.rig = rig_from_yaml(doc.child("rig"), source, "rig");
-    const int nv = int(s.sampling.views.size()), nl = int(s.sampling.lights.size());
-    std::set<std::pair<int, int>> seen;
-    auto check_pair = [&](YamlMap& m, int view, int light) {
-        if (view < 0 || view >= nv)
-            m.fail("view", fmt::format("{} is not a view id (0..{})", view, nv - 1));
-        if (light < 0 || light >= nl)
-            m.fail("light", fmt::format("{} is not a light id (0..{})", light, nl - 1));
-        if (!seen.insert({view, light}).second)
+/// Steps and excluded pairs name valid ids, each pair at most once.
+class PairCheck {
+  public:
+    explicit PairCheck(const Sampling& s)
+        : views_(int(s.views.size())), lights_(int(s.lights.size())) {}
+    void operator()(YamlMap& m, int view, int light) {
+        if (view < 0 || view >= views_)
+            m.fail("view", fmt::format("{} is not a view id (0..{})", view, views_ - 1));
+        if (light < 0 || light >= lights_)
+            m.fail("light", fmt::format("{} is not a light id (0..{})", light, lights_ - 1));
+        if (!seen_.insert({view, light}).second)
             m.fail("view", fmt::format("pair (view {}, light {}) appears twice", view, light));
-    };
-
-    YAML::Node steps = doc.child("steps");
-    if (!steps.IsSequence())
-        throw InputError(yaml_where(source, steps), "key 'steps': expected a list");
-    for (size_t i = 0; i < steps.size(); ++i) {
-        YamlMap m(steps[i], source, fmt::format("steps[{}]", i));
-        ScheduleStep st;
-        st.view = m.required<int>("view");
-        st.light = m.required<int>("light");
-        check_pair(m, st.view, st.light);
-        YamlMap axes = m.map("axes");
-        for (Axis a : kAllAxes) {
-            std::string key(axis_name(a));
-            st.axes[a] = axes.required<double>(key);
-            const AxisSpec& spec = s.rig.axis(a);
-            if (!spec.contains(st.axes[a], 1e-6))
-                axes.fail(key, fmt::format("{} is outside the rig's limits [{}, {}]", st.axes[a],
-                                           spec.min_deg, spec.max_deg));
-        }
-        axes.finish();
-        st.move_s = m.required<double>("move_s");
-        if (st.move_s < 0) m.fail("move_s", "must not be negative");
-        m.finish();
-        s.moves_s += st.move_s;
-        s.steps.push_back(st);
     }
 
-    YAML::Node excluded = doc.child("excluded");
-    if (!excluded.IsSequence())
-        throw InputError(yaml_where(source, excluded), "key 'excluded': expected a list");
+  private:
+    int views_, lights_;
+    std::set<std::pair<int, int>> seen_;
+};
+
+YAML::Node list_child(YamlMap& doc, const std::string& key) {
+    YAML::Node list = doc.child(key);
+    if (!list.IsSequence())
+        throw InputError(yaml_where(doc.source(), list),
+                         fmt::format("key '{}': expected a list", key));
+    return list;
+}
+
+/// One step; `elapsed` is the time to the end of the previous step's capture.
+ScheduleStep step_from_yaml(YamlMap& m, const RigModel& rig, PairCheck& check_pair,
+                            double elapsed) {
+    ScheduleStep st;
+    st.view = m.required<int>("view");
+    st.light = m.required<int>("light");
+    check_pair(m, st.view, st.light);
+    YamlMap axes = m.map("axes");
+    for (Axis a : kAllAxes) {
+        std::string key(axis_name(a));
+        st.axes[a] = axes.required<double>(key);
+        const AxisSpec& spec = rig.axis(a);
+        if (!spec.contains(st.axes[a], 1e-6))
+            axes.fail(key, fmt::format("{} is outside the rig's limits [{}, {}]", st.axes[a],
+                                       spec.min_deg, spec.max_deg));
+    }
+    axes.finish();
+    st.move_s = m.required<double>("move_s");
+    if (st.move_s < 0) m.fail("move_s", "must not be negative");
+    // Older schedules have no t_s; written ones round it to the millisecond.
+    const double t = elapsed + st.move_s + rig.capture_s();
+    st.t_s = m.optional<double>("t_s", t);
+    if (std::abs(st.t_s - t) > 1.5e-3)
+        m.fail("t_s", fmt::format("{} but the steps up to here take {}", st.t_s, t));
+    m.finish();
+    return st;
+}
+
+void steps_from_yaml(YamlMap& doc, Schedule& s, PairCheck& check_pair) {
+    const YAML::Node steps = list_child(doc, "steps");
+    for (size_t i = 0; i < steps.size(); ++i) {
+        YamlMap m(steps[i], doc.source(), fmt::format("steps[{}]", i));
+        s.steps.push_back(
+            step_from_yaml(m, s.rig, check_pair, s.steps.empty() ? 0 : s.steps.back().t_s));
+        s.moves_s += s.steps.back().move_s;
+    }
+}
+
+void excluded_from_yaml(YamlMap& doc, Schedule& s, PairCheck& check_pair) {
+    const YAML::Node excluded = list_child(doc, "excluded");
     for (size_t i = 0; i < excluded.size(); ++i) {
-        YamlMap m(excluded[i], source, fmt::format("excluded[{}]", i));
+        YamlMap m(excluded[i], doc.source(), fmt::format("excluded[{}]", i));
         ExcludedPair e;
         e.view = m.required<int>("view");
         e.light = m.required<int>("light");
@@ -192,7 +228,9 @@ Schedule schedule_from_yaml(const YAML::Node& node, const std::string& source) {
         m.finish();
         s.excluded.push_back(e);
     }
+}
 
+void estimate_from_yaml(YamlMap& doc, Schedule& s) {
     YamlMap estimate = doc.map("estimate");
     double moves = estimate.required<double>("moves_s");
     s.total_s = estimate.required<double>("total_s");
@@ -205,6 +243,22 @@ Schedule schedule_from_yaml(const YAML::Node& node, const std::string& source) {
                       fmt::format("{} differs from the steps' sum {}", moves, s.moves_s));
     estimate.finish();
     s.moves_s = moves;
+}
+
+Schedule schedule_from_yaml(const YAML::Node& node, const std::string& source) {
+    YamlMap doc(node, source, "");
+    std::string format = doc.required<std::string>("format");
+    if (format != kFormat) doc.fail("format", fmt::format("'{}' is not {}", format, kFormat));
+    Schedule s;
+    s.order = doc.optional<std::string>("order", "optimized");
+    if (s.order != "optimized" && s.order != "naive")
+        doc.fail("order", fmt::format("'{}' is not an order (optimized, naive)", s.order));
+    s.sampling = sampling_from_yaml(doc);
+    s.rig = rig_from_yaml(doc.child("rig"), source, "rig");
+    PairCheck check_pair(s.sampling);
+    steps_from_yaml(doc, s, check_pair);
+    excluded_from_yaml(doc, s, check_pair);
+    estimate_from_yaml(doc, s);
     doc.finish();
     return s;
 }

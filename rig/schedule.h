@@ -21,6 +21,7 @@ struct ScheduleStep {
     int view = 0, light = 0;
     AxisPositions axes;
     double move_s = 0;
+    double t_s = 0;  ///< estimated time from the start to the end of this step's capture
 };
 
 /// A pair of the sampling that is not captured, with a human-readable reason.
@@ -55,7 +56,8 @@ PlanOrder parse_plan_order(const std::string& text, const std::string& where);
 /// Plans the capture of every feasible pair of `sampling` on `rig` (rig/planner.cpp).
 Schedule plan_schedule(const RigModel& rig, const Sampling& sampling, PlanOptions options = {});
 
-/// Writes schedule.yaml atomically.
+/// Writes schedule.yaml atomically: angles to 1e-6 degree, times to the millisecond, each
+/// step with its cumulative time t_s.
 void write_schedule(const std::filesystem::path& path, const Schedule& schedule);
 /// The schedule as YAML text.
 std::string schedule_to_yaml(const Schedule& schedule);

@@ -2,6 +2,8 @@
 
 #include <catch2/catch.hpp>
 
+#include <cctype>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -90,13 +92,17 @@ TEST_CASE("schedule.yaml round-trips through write_schedule and read_schedule") 
     Schedule r = read_schedule(path);
     CHECK(schedule_to_yaml(r) == schedule_to_yaml(s));
     REQUIRE(r.steps.size() == s.steps.size());
+    // The file holds angles to 1e-6 degree and times to the millisecond.
+    const double slack = 5e-4 * double(s.steps.size());
     for (size_t k = 0; k < s.steps.size(); ++k) {
         CHECK(r.steps[k].view == s.steps[k].view);
-        CHECK(r.steps[k].axes == s.steps[k].axes);
-        CHECK(r.steps[k].move_s == s.steps[k].move_s);
+        for (Axis a : kAllAxes) CHECK(r.steps[k].axes[a] == Approx(s.steps[k].axes[a]).margin(5e-7));
+        CHECK(r.steps[k].move_s == Approx(s.steps[k].move_s).margin(5e-4));
+        CHECK(r.steps[k].t_s == Approx(s.steps[k].t_s).margin(slack));
     }
-    CHECK(r.moves_s == s.moves_s);
-    CHECK(r.total_s == s.total_s);
+    CHECK(r.moves_s == Approx(s.moves_s).margin(slack));
+    CHECK(r.total_s == Approx(s.total_s).margin(slack));
+    CHECK(r.steps.back().t_s == Approx(r.total_s).margin(1e-9));
     CHECK(r.sampling.name == "small");
     CHECK(r.rig.controllers.size() == 1);
     CHECK(r.rig.axis(Axis::LightTilt).letter == 'A');
@@ -112,6 +118,46 @@ TEST_CASE("schedule.yaml round-trips through write_schedule and read_schedule") 
                             "excluded:\n  - {view: 0, light: 0, reason: ", "estimate: {moves_s: "})
         CHECK_THAT(text.str(), Catch::Contains(key));
     std::filesystem::remove(path);
+}
+
+TEST_CASE("schedule.yaml rounds times to the millisecond, angles to 1e-6 degree, and "
+          "records each step's cumulative time") {
+    Schedule s = plan_schedule(load_rig("arm4"), small_sampling());
+    const std::string text = schedule_to_yaml(s);
+    // No number in the file has more than six decimals; times have at most three.
+    for (size_t dot = text.find('.'); dot != std::string::npos; dot = text.find('.', dot + 1)) {
+        size_t digits = 0;
+        while (std::isdigit(static_cast<unsigned char>(text[dot + 1 + digits]))) ++digits;
+        CHECK(digits <= 6);
+    }
+    for (const char* key : {"move_s: ", "t_s: ", "moves_s: ", "total_s: "})
+        for (size_t at = text.find(key); at != std::string::npos; at = text.find(key, at + 1)) {
+            const std::string value = text.substr(at + std::strlen(key), 12);
+            const size_t dot = value.find('.');
+            if (dot == std::string::npos || dot > value.find_first_of(",}")) continue;
+            CHECK(value.find_first_of(",}") - dot - 1 <= 3);
+        }
+    const Schedule r = parse_schedule_yaml(text, "s.yaml");
+    double t = 0;
+    for (const ScheduleStep& st : r.steps) {
+        t += st.move_s + r.rig.capture_s();
+        CHECK(st.t_s == Approx(t).margin(1e-3));
+    }
+
+    // A schedule written before t_s existed still reads, with t_s computed.
+    std::string old = text;
+    for (size_t at = old.find(", t_s: "); at != std::string::npos; at = old.find(", t_s: "))
+        old.erase(at, old.find('}', at) - at);
+    REQUIRE(old.find("t_s:") == std::string::npos);
+    const Schedule o = parse_schedule_yaml(old, "old.yaml");
+    CHECK(o.steps.back().t_s == Approx(r.steps.back().t_s).margin(1e-3));
+
+    // A t_s that does not add up is an error naming the step.
+    std::string bad = text;
+    const size_t at = bad.find("t_s: ") + 5;
+    bad.replace(at, bad.find('}', at) - at, "99999");
+    CHECK_THROWS_WITH(parse_schedule_yaml(bad, "s.yaml"),
+                      Catch::Contains("key 'steps[0].t_s': 99999 but the steps up to here take"));
 }
 
 TEST_CASE("read_schedule is strict") {
