@@ -33,11 +33,6 @@ double seconds_since(Clock::time_point t0) {
     return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-std::string hms(double s) {
-    long t = std::lround(std::max(0.0, s));
-    return fmt::format("{}:{:02d}:{:02d}", t / 3600, (t / 60) % 60, t % 60);
-}
-
 void default_log(const std::string& line) {
     std::fprintf(stderr, "%s\n", line.c_str());
 }
@@ -91,44 +86,6 @@ JournalRecord canonical(const JournalRecord& r) {
         throw Error("internal: journal record does not read back: " + why);
     return back;
 }
-
-/// Progress with an ETA from the schedule's time estimates, scaled by how fast the run has
-/// actually gone so far.
-class ScheduleProgress {
-  public:
-    ScheduleProgress(size_t total, double estimate_total_s, bool quiet)
-        : total_(total),
-          estimate_left_(estimate_total_s),
-          quiet_(quiet),
-          tty_(::isatty(2)),
-          start_(Clock::now()) {}
-    void advance(double estimate_s, const std::string& what) {
-        ++done_;
-        estimate_done_ += estimate_s;
-        estimate_left_ = std::max(0.0, estimate_left_ - estimate_s);
-        if (quiet_) return;
-        int decile = total_ ? int(10 * done_ / total_) : 10;
-        bool last = done_ == total_;
-        if (!tty_ && decile == last_decile_ && !last) return;
-        last_decile_ = decile;
-        double elapsed = seconds_since(start_);
-        double speed = estimate_done_ > 0 ? elapsed / estimate_done_ : 1.0;
-        std::string line = fmt::format("capture {}/{} {} elapsed {} eta {}", done_, total_, what,
-                                       hms(elapsed), hms(estimate_left_ * speed));
-        std::fprintf(stderr, tty_ ? "\r%s\x1b[K%s" : "%s%s", line.c_str(),
-                     tty_ && !last ? "" : "\n");
-    }
-    void interrupt_line() {
-        if (tty_ && !quiet_ && done_ != total_) std::fprintf(stderr, "\n");
-    }
-
-  private:
-    size_t total_, done_ = 0;
-    double estimate_left_, estimate_done_ = 0;
-    bool quiet_, tty_;
-    Clock::time_point start_;
-    int last_decile_ = -1;
-};
 
 /// A bounded queue of storing jobs run by one thread; the first exception stops it and is
 /// handed back to the caller.
@@ -475,8 +432,11 @@ CaptureReport run_capture(Dataset& d, const std::vector<CaptureStep>& steps, Cam
             writer.write_manifest();
             queue.rethrow();
         }
-        bar.finish();
         report.stopped = stopped;
+        if (report.stopped)
+            bar.abandon();
+        else
+            bar.finish();
     } else {
         size_t todo = 0;
         double estimate = 0;
@@ -492,7 +452,7 @@ CaptureReport run_capture(Dataset& d, const std::vector<CaptureStep>& steps, Cam
             }
         }
         check_disk(d, todo, o);
-        ScheduleProgress progress(todo, estimate, o.quiet);
+        ProgressBar progress("capture", todo, estimate, o.quiet);
         try {
             if (todo > 0) {
                 auto t0 = Clock::now();
@@ -531,11 +491,14 @@ CaptureReport run_capture(Dataset& d, const std::vector<CaptureStep>& steps, Cam
                                  fmt::format("v{:03d} l{:03d}", s.view, s.light));
             }
         } catch (...) {
-            progress.interrupt_line();
+            progress.abandon();
             writer.write_manifest();
             throw;
         }
-        if (report.stopped) progress.interrupt_line();
+        if (report.stopped)
+            progress.abandon();
+        else
+            progress.finish();
     }
     writer.write_manifest();
     report.elapsed_s = seconds_since(t_start);

@@ -9,5 +9,5 @@ add_library(btf_core
 target_include_directories(btf_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(btf_core PUBLIC fmt::fmt yaml-cpp PkgConfig::OIIO Threads::Threads)
 
-btf_add_tests(core_tests direction_test.cpp image_test.cpp yaml_fields_test.cpp
+btf_add_tests(core_tests direction_test.cpp image_test.cpp progress_test.cpp yaml_fields_test.cpp
   yaml_text_test.cpp sampling_test.cpp LIBS btf_core)
