@@ -135,7 +135,10 @@ bool capture_in_parallel(const Dataset& d, const std::vector<std::pair<int, int>
         writer.write_manifest();
         queue.rethrow();
     }
-    bar.finish();
+    if (stopped)
+        bar.abandon();
+    else
+        bar.finish();
     return stopped;
 }
 
@@ -148,44 +151,6 @@ void run_render_only(Dataset& d, Camera& camera, SampleWriter& writer, const Cap
 }
 
 // ---- scheduled: the steps in order on the rig -------------------------------------------
-
-/// Progress with an ETA from the schedule's time estimates, scaled by how fast the run has
-/// actually gone so far.
-class ScheduleProgress {
-  public:
-    ScheduleProgress(size_t total, double estimate_total_s, bool quiet)
-        : total_(total),
-          estimate_left_(estimate_total_s),
-          quiet_(quiet),
-          tty_(::isatty(2)),
-          start_(Clock::now()) {}
-    void advance(double estimate_s, const std::string& what) {
-        ++done_;
-        estimate_done_ += estimate_s;
-        estimate_left_ = std::max(0.0, estimate_left_ - estimate_s);
-        if (quiet_) return;
-        int decile = total_ ? int(10 * done_ / total_) : 10;
-        bool last = done_ == total_;
-        if (!tty_ && decile == last_decile_ && !last) return;
-        last_decile_ = decile;
-        double elapsed = seconds_since(start_);
-        double speed = estimate_done_ > 0 ? elapsed / estimate_done_ : 1.0;
-        std::string line = fmt::format("capture {}/{} {} elapsed {} eta {}", done_, total_, what,
-                                       format_hms(elapsed), format_hms(estimate_left_ * speed));
-        std::fprintf(stderr, tty_ ? "\r%s\x1b[K%s" : "%s%s", line.c_str(),
-                     tty_ && !last ? "" : "\n");
-    }
-    void interrupt_line() {
-        if (tty_ && !quiet_ && done_ != total_) std::fprintf(stderr, "\n");
-    }
-
-  private:
-    size_t total_, done_ = 0;
-    double estimate_left_, estimate_done_ = 0;
-    bool quiet_, tty_;
-    Clock::time_point start_;
-    int last_decile_ = -1;
-};
 
 Error needs_a_person(const RigFault& fault, const Dataset& d) {
     return Error(fmt::format("rig: {}; this needs a person at the rig; then {}", fault.what(),
@@ -288,7 +253,7 @@ bool capture_step(int index, const CaptureStep& s, RigConnection& rig, SampleWri
 
 /// Homes once, then takes the steps not captured yet in schedule order.
 void capture_steps(const Dataset& d, const std::vector<CaptureStep>& steps, RigConnection& rig,
-                   SampleWriter& writer, const CaptureOptions& o, ScheduleProgress& progress,
+                   SampleWriter& writer, const CaptureOptions& o, ProgressBar& progress,
                    bool any_left, CaptureReport& report) {
     const CaptureLog log = capture_log_or_stderr(o.log);
     if (any_left) {
@@ -313,15 +278,18 @@ void run_scheduled(Dataset& d, const std::vector<CaptureStep>& steps, RigConnect
                    SampleWriter& writer, const CaptureOptions& o, CaptureReport& report) {
     RemainingSteps left = remaining_steps(d, steps, o);
     check_disk(d, left.count, o);
-    ScheduleProgress progress(left.count, left.estimate_s, o.quiet);
+    ProgressBar progress("capture", left.count, left.estimate_s, o.quiet);
     try {
         capture_steps(d, steps, rig, writer, o, progress, left.count > 0, report);
     } catch (...) {
-        progress.interrupt_line();
+        progress.abandon();
         writer.write_manifest();
         throw;
     }
-    if (report.stopped) progress.interrupt_line();
+    if (report.stopped)
+        progress.abandon();
+    else
+        progress.finish();
 }
 
 }  // namespace

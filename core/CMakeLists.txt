@@ -24,8 +24,10 @@ btf_add_tests(core_tests
   gif_test.cpp
   image_ops_test.cpp
   image_test.cpp
+  progress_test.cpp
   sampling_test.cpp
   srgb_test.cpp
   svg_test.cpp
   yaml_fields_test.cpp
+  yaml_text_test.cpp
   LIBS btf_core)
