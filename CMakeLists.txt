@@ -98,6 +98,11 @@ if(BTF_BUILD_TESTS)
   # Every Catch2 test name must reach ctest whole (see cmake/check_test_names.cmake).
   get_property(btf_test_binaries GLOBAL PROPERTY BTF_TEST_BINARIES)
   list(JOIN btf_test_binaries "|" btf_test_binaries)
+  # The sources as .clang-format lays them out (cmake/check_format.cmake).
+  find_program(BTF_CLANG_FORMAT NAMES clang-format clang-format-14 REQUIRED)
+  add_test(NAME format COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+                               -DCLANG_FORMAT=${BTF_CLANG_FORMAT}
+                               -P ${PROJECT_SOURCE_DIR}/cmake/check_format.cmake)
   add_test(NAME test_names COMMAND ${CMAKE_COMMAND} "-DBINARIES=${btf_test_binaries}" -P
                                    ${PROJECT_SOURCE_DIR}/cmake/check_test_names.cmake)
 endif()

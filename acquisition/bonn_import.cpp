@@ -8,10 +8,10 @@
 #include <cmath>
 #include <map>
 
-#include "dataset/checksum.h"
-#include "core/srgb.h"
 #include "core/error.h"
 #include "core/progress.h"
+#include "core/srgb.h"
+#include "dataset/checksum.h"
 
 namespace btf {
 

@@ -6,10 +6,10 @@
 
 #include <fmt/format.h>
 
-#include "dataset/dataset_inspect.h"
-#include "dataset/test_support.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "dataset/dataset_inspect.h"
+#include "dataset/test_support.h"
 
 using namespace btf;
 namespace fs = std::filesystem;

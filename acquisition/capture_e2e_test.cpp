@@ -13,9 +13,9 @@
 #include <random>
 #include <thread>
 
+#include "core/atomic_file.h"
 #include "dataset/dataset_inspect.h"
 #include "dataset/test_support.h"
-#include "core/atomic_file.h"
 #include "rig/schedule.h"
 
 using namespace btf;

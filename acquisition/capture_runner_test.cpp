@@ -183,7 +183,8 @@ TEST_CASE("runner: render-only captures every pair, deterministic in any order")
     CHECK(h.seed == 5);
 }
 
-TEST_CASE("runner: a run into an existing capture is refused — resuming a complete one is a no-op") {
+TEST_CASE(
+    "runner: a run into an existing capture is refused — resuming a complete one is a no-op") {
     Logged log;
     CaptureOptions o = quiet_options(log);
     fs::path dir = test::fresh_dir("run_twice");

@@ -12,8 +12,8 @@
 #include "acquisition/simulated_camera.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
-#include "rig/grbl_simulator.h"
 #include "core/sampling.h"
+#include "rig/grbl_simulator.h"
 #include "rig/schedule.h"
 
 namespace btf {

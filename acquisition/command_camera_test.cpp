@@ -5,9 +5,9 @@
 #include <chrono>
 #include <thread>
 
-#include "dataset/test_support.h"
 #include "core/atomic_file.h"
 #include "core/clock.h"
+#include "dataset/test_support.h"
 
 using namespace btf;
 namespace fs = std::filesystem;

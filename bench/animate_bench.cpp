@@ -16,9 +16,9 @@
 #include <vector>
 
 #include "bench/bench_timing.h"
-#include "pipeline/animate.h"
-#include "fitting/texel_shader.h"
 #include "core/sampling.h"
+#include "fitting/texel_shader.h"
+#include "pipeline/animate.h"
 #include "simulator/renderer.h"
 #include "simulator/surface.h"
 

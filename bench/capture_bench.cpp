@@ -22,8 +22,8 @@
 #include "acquisition/capture_runner.h"
 #include "acquisition/grbl_capture_rig.h"
 #include "acquisition/simulated_camera.h"
-#include "rig/grbl_simulator.h"
 #include "core/sampling.h"
+#include "rig/grbl_simulator.h"
 #include "simulator/random.h"
 
 #include "bench/bench_timing.h"

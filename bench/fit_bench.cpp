@@ -17,11 +17,11 @@
 #include <string>
 #include <vector>
 
+#include "core/sampling.h"
 #include "fitting/block_kernels.h"
 #include "fitting/data_tensor.h"
 #include "fitting/synthesis.h"
 #include "fitting/tucker.h"
-#include "core/sampling.h"
 
 #include "bench/bench_timing.h"
 

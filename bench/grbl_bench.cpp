@@ -10,10 +10,10 @@
 
 #include "core/clock.h"
 #include "rig/grbl_controller.h"
-#include "rig/rig_driver.h"
 #include "rig/grbl_simulator.h"
 #include "rig/grbl_streamer.h"
 #include "rig/motion.h"
+#include "rig/rig_driver.h"
 #include "rig/transport.h"
 
 using namespace btf;

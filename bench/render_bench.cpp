@@ -17,12 +17,12 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
-#include <ctime>
-#include <mutex>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <filesystem>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -33,11 +33,11 @@
 #include "bench/bench_timing.h"
 
 using namespace btf;
-using Eigen::Vector3f;
 using btf::bench::Clock;
 using btf::bench::cpu_seconds;
 using btf::bench::median;
 using btf::bench::seconds_since;
+using Eigen::Vector3f;
 
 namespace {
 
@@ -53,7 +53,9 @@ Timing timed(F&& f) {
     return {seconds_since(t), cpu_seconds() - c};
 }
 
-Vector3f vec(const Direction& d) { return Vector3f(float(d.x()), float(d.y()), float(d.z())); }
+Vector3f vec(const Direction& d) {
+    return Vector3f(float(d.x()), float(d.y()), float(d.z()));
+}
 
 struct Pair {
     Direction view, light;
@@ -62,7 +64,8 @@ struct Pair {
 /// The same primary rays as the renderer (texel grid x spp, without jitter) and a shadow
 /// ray per front-lit hit, through HeightfieldScene's tile-wrapping queries; no sampling,
 /// no materials, no image.
-uint64_t bare_loop(const HeightfieldScene& scene, int size, int spp, const Pair& pair, bool packets) {
+uint64_t bare_loop(const HeightfieldScene& scene, int size, int spp, const Pair& pair,
+                   bool packets) {
     std::atomic<uint64_t> rays{0};
     const Vector3f v = vec(pair.view), l = vec(pair.light), down = -v;
     const int m = int(std::lround(std::sqrt(double(spp))));
@@ -172,12 +175,18 @@ int main(int argc, char** argv) {
     bool full = true;
     for (int i = 1; i < argc; ++i) {
         std::string a = argv[i];
-        if (a == "--reps" && i + 1 < argc) reps = std::atoi(argv[++i]);
-        else if (a == "--full-reps" && i + 1 < argc) full_reps = std::atoi(argv[++i]);
-        else if (a == "--threads" && i + 1 < argc) threads = std::atoi(argv[++i]);
-        else if (a == "--no-full") full = false;
+        if (a == "--reps" && i + 1 < argc)
+            reps = std::atoi(argv[++i]);
+        else if (a == "--full-reps" && i + 1 < argc)
+            full_reps = std::atoi(argv[++i]);
+        else if (a == "--threads" && i + 1 < argc)
+            threads = std::atoi(argv[++i]);
+        else if (a == "--no-full")
+            full = false;
         else {
-            fmt::print(stderr, "usage: bench_render [--reps N] [--full-reps N] [--threads N] [--no-full]\n");
+            fmt::print(
+                stderr,
+                "usage: bench_render [--reps N] [--full-reps N] [--threads N] [--no-full]\n");
             return 2;
         }
     }
@@ -198,16 +207,20 @@ int main(int argc, char** argv) {
     RenderOptions single_options = options;
     single_options.packets = false;
     Renderer single(surface, single_options);
-    fmt::print("bench_render: {} threads, surface {} ({} x {}) built in {:.3f} s, Embree scene in {:.3f} s\n",
-               threads, surface.spec, surface.field.width(), surface.field.height(), surface_s, scene_s);
+    fmt::print(
+        "bench_render: {} threads, surface {} ({} x {}) built in {:.3f} s, Embree scene in {:.3f} "
+        "s\n",
+        threads, surface.spec, surface.field.width(), surface.field.height(), surface_s, scene_s);
 
     // A spread of pairs from the default set for the per-capture figures.
     std::vector<Pair> pairs;
-    for (size_t k = 0; k < 12; ++k) pairs.push_back({views[(k * 7 + 3) % views.size()], lights[(k * 5 + 1) % lights.size()]});
+    for (size_t k = 0; k < 12; ++k)
+        pairs.push_back({views[(k * 7 + 3) % views.size()], lights[(k * 5 + 1) % lights.size()]});
 
     // Each variant: rays per wall second and per CPU second (all threads), median over reps.
-    const char* names[] = {"renderer, packets of 8", "renderer, single rays", "bare loop, packets of 8",
-                           "bare loop, single rays", "raw rtcIntersect1/Occluded1"};
+    const char* names[] = {"renderer, packets of 8", "renderer, single rays",
+                           "bare loop, packets of 8", "bare loop, single rays",
+                           "raw rtcIntersect1/Occluded1"};
     constexpr int kVariants = 5;
     std::vector<double> wall_rate[kVariants], cpu_rate[kVariants];
     for (int r = 0; r < reps; ++r)
@@ -220,7 +233,8 @@ int main(int argc, char** argv) {
                     if (v == 0) renderer.render(p.view, p.light, k, &stats);
                     if (v == 1) single.render(p.view, p.light, k, &stats);
                     if (v == 0 || v == 1) rays += stats.rays();
-                    if (v == 2 || v == 3) rays += bare_loop(renderer.scene(), options.size, options.spp, p, v == 2);
+                    if (v == 2 || v == 3)
+                        rays += bare_loop(renderer.scene(), options.size, options.spp, p, v == 2);
                     if (v == 4) rays += raw_loop(renderer.scene(), options.size, options.spp, p);
                 }
             });
@@ -237,19 +251,21 @@ int main(int argc, char** argv) {
     fmt::print("  {:30s} {:>14s} {:>18s}\n", "", "Mrays/s (wall)", "Mrays/CPU-second");
     for (int v = 0; v < kVariants; ++v)
         fmt::print("  {:30s} {:14.2f} {:18.2f}\n", names[v], wall[v] / 1e6, cpu[v] / 1e6);
-    fmt::print("  ratio renderer / bare loop, packets      {:.3f} wall, {:.3f} CPU  (target >= 0.8)\n",
-               wall[0] / wall[2], cpu[0] / cpu[2]);
-    fmt::print("  ratio renderer / bare loop, single rays  {:.3f} wall, {:.3f} CPU\n", wall[1] / wall[3],
-               cpu[1] / cpu[3]);
-    fmt::print("  ratio renderer (packets) / raw Embree    {:.3f} wall, {:.3f} CPU\n", wall[0] / wall[4],
-               cpu[0] / cpu[4]);
-    fmt::print("  ratio packets / single rays, renderer    {:.3f} wall, {:.3f} CPU\n", wall[0] / wall[1],
-               cpu[0] / cpu[1]);
+    fmt::print(
+        "  ratio renderer / bare loop, packets      {:.3f} wall, {:.3f} CPU  (target >= 0.8)\n",
+        wall[0] / wall[2], cpu[0] / cpu[2]);
+    fmt::print("  ratio renderer / bare loop, single rays  {:.3f} wall, {:.3f} CPU\n",
+               wall[1] / wall[3], cpu[1] / cpu[3]);
+    fmt::print("  ratio renderer (packets) / raw Embree    {:.3f} wall, {:.3f} CPU\n",
+               wall[0] / wall[4], cpu[0] / cpu[4]);
+    fmt::print("  ratio packets / single rays, renderer    {:.3f} wall, {:.3f} CPU\n",
+               wall[0] / wall[1], cpu[0] / cpu[1]);
 
     if (!full) return 0;
     std::vector<CapturePair> jobs;
     for (size_t v = 0; v < views.size(); ++v)
-        for (size_t l = 0; l < lights.size(); ++l) jobs.push_back({int(v), int(l), views[v], lights[l]});
+        for (size_t l = 0; l < lights.size(); ++l)
+            jobs.push_back({int(v), int(l), views[v], lights[l]});
     std::vector<double> memory_s, memory_cpu, files_s;
     uint64_t rays = 0;
     for (int r = 0; r < full_reps; ++r) {
@@ -265,18 +281,22 @@ int main(int argc, char** argv) {
         memory_cpu.push_back(t.cpu);
         rays = counted;
 
-        auto dir = std::filesystem::temp_directory_path() / ("btf_bench_render_" + std::to_string(::getpid()));
+        auto dir = std::filesystem::temp_directory_path() /
+                   ("btf_bench_render_" + std::to_string(::getpid()));
         std::filesystem::remove_all(dir);
         CaptureFileOptions half;
         half.format = PixelFormat::Half;
-        CaptureSetResult result = write_capture_set(renderer, jobs, int(lights.size()), 1, dir, half, true);
+        CaptureSetResult result =
+            write_capture_set(renderer, jobs, int(lights.size()), 1, dir, half, true);
         files_s.push_back(result.seconds);
         std::filesystem::remove_all(dir);
     }
     fmt::print("full default set: {} pairs at 256², 4 spp, shadows ({:.0f} Mrays), median of {}:\n",
                jobs.size(), double(rays) / 1e6, full_reps);
-    fmt::print("  rendered in memory           {:8.2f} s wall, {:.2f} CPU-s ({:.2f} Mrays/s)  (target < 60 s)\n",
-               median(memory_s), median(memory_cpu), double(rays) / median(memory_s) / 1e6);
+    fmt::print(
+        "  rendered in memory           {:8.2f} s wall, {:.2f} CPU-s ({:.2f} Mrays/s)  (target < "
+        "60 s)\n",
+        median(memory_s), median(memory_cpu), double(rays) / median(memory_s) / 1e6);
     fmt::print("  rendered + half EXR files    {:8.2f} s wall\n", median(files_s));
     return 0;
 }

@@ -3,15 +3,18 @@
 #include <fmt/format.h>
 
 #include <memory>
+#include <tuple>
 
-#include "pipeline/animate.h"
 #include "cli/commands.h"
+#include "cli/option_values.h"
+#include "pipeline/animate.h"
 
 namespace btf::cli {
 
 void setup_animate(CLI::App& app, const GlobalOptions& g) {
     auto o = std::make_shared<AnimateOptions>();
     auto exposure = std::make_shared<double>(0);
+    auto size = std::make_shared<std::string>(fmt::format("{}x{}", o->width, o->height));
     CLI::App* cmd = app.add_subcommand(
         "animate",
         "Render a TensorTexture mapped on a plane, cylinder or box (Embree), "
@@ -24,7 +27,7 @@ void setup_animate(CLI::App& app, const GlobalOptions& g) {
         ->capture_default_str();
     cmd->add_option("--orbit", o->orbit, "What orbits the shape's axis: camera, light or both")
         ->capture_default_str();
-    cmd->add_option("--size", o->size, "Image size WIDTHxHEIGHT")->capture_default_str();
+    cmd->add_option("--size", *size, "Image size WIDTHxHEIGHT in pixels")->capture_default_str();
     cmd->add_option("--fov", o->fov_deg, "Vertical field of view in degrees")
         ->capture_default_str();
     cmd->add_option("--camera-theta", o->camera_theta_deg,
@@ -39,13 +42,14 @@ void setup_animate(CLI::App& app, const GlobalOptions& g) {
                   "A point light at three bounding radii instead of a directional light");
     cmd->add_flag("--exr", o->exr, "Also write linear half-float EXR frames");
     cmd->add_option(
-        "--exposure", *exposure,
-        "Linear scale before sRGB (default: 0.9 over the 99th percentile of the brightest of "
-        "four previews spread over the orbit)")
+           "--exposure", *exposure,
+           "Linear scale before sRGB (default: 0.9 over the 99th percentile of the brightest of "
+           "four previews spread over the orbit)")
         ->default_str("auto");
     cmd->add_option("--fps", o->fps, "GIF frame rate")->capture_default_str();
-    cmd->callback([o, exposure, cmd, &g] {
+    cmd->callback([o, exposure, size, cmd, &g] {
         if (cmd->count("--exposure")) o->exposure = *exposure;
+        std::tie(o->width, o->height) = parse_image_size("--size", *size);
         o->quiet = g.quiet;
         const AnimateResult r = run_animate(*o);
         fmt::print("wrote {} frames ({} ... {}) and {} in {:.1f} s (exposure {:.3g})\n",

@@ -32,5 +32,4 @@ void setup_pipeline(CLI::App& app, const GlobalOptions& g);
 /// btf animate: a TensorTexture on a shape, ray traced (cli/animate.h).
 void setup_animate(CLI::App& app, const GlobalOptions& g);
 
-
 }  // namespace btf::cli

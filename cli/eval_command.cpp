@@ -4,9 +4,9 @@
 #include <memory>
 #include <optional>
 
-#include "dataset/dataset.h"
 #include "cli/commands.h"
 #include "core/atomic_file.h"
+#include "dataset/dataset.h"
 #include "fitting/evaluation.h"
 #include "fitting/ttex.h"
 

@@ -5,10 +5,10 @@
 #include <filesystem>
 #include <memory>
 
-#include "dataset/dataset.h"
 #include "cli/commands.h"
 #include "cli/option_values.h"
 #include "core/error.h"
+#include "dataset/dataset.h"
 #include "fitting/dataset_tensor.h"
 #include "fitting/ttex.h"
 
@@ -30,9 +30,8 @@ void run_fit(const FitOptions& o, const GlobalOptions& g) {
     const Dataset dataset = read_dataset(o.dataset);
     DatasetTensor data = load_dataset_tensor(dataset, g.quiet);
     if (options.ranks)
-        for_option("--ranks", [&] {
-            check_ranks(*options.ranks, data.tensor.views(), data.tensor.lights());
-        });
+        for_option("--ranks",
+                   [&] { check_ranks(*options.ranks, data.tensor.views(), data.tensor.lights()); });
     options.hooi_sweeps = o.hooi;
     options.completion_tolerance = o.tolerance;
     options.completion_max_iterations = o.max_iterations;

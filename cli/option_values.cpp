@@ -49,6 +49,17 @@ bool within(double v, Bound low, Bound high) {
 
 }  // namespace
 
+std::pair<int, int> parse_image_size(std::string_view option, std::string_view text) {
+    const size_t x = text.find('x');
+    double v[2] = {0, 0};
+    if (x == std::string_view::npos || !read_number(text.substr(0, x), v[0]) ||
+        !read_number(text.substr(x + 1), v[1]) || v[0] != std::floor(v[0]) ||
+        v[1] != std::floor(v[1]))
+        not_a(option, text, "WIDTHxHEIGHT in pixels");
+    for (double d : v) check_range(option, d, {1}, {16384});
+    return {int(v[0]), int(v[1])};
+}
+
 Direction parse_direction(std::string_view option, std::string_view text) {
     const std::vector<std::string_view> parts = split_commas(text);
     double theta = 0, phi = 0;

@@ -27,6 +27,9 @@ TuckerRanks parse_ranks(std::string_view option, std::string_view text);
 std::pair<std::string, std::string> parse_name_address(std::string_view option,
                                                        std::string_view text);
 
+/// "WIDTHxHEIGHT" in pixels, each a whole number in [1, 16384].
+std::pair<int, int> parse_image_size(std::string_view option, std::string_view text);
+
 /// Bounds for check_range; `open` excludes the bound itself.
 struct Bound {
     double value;

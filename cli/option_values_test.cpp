@@ -74,3 +74,14 @@ TEST_CASE("for_option puts the option in front of a library's error") {
         "--ranks: ranks (4, 1): too big");
     CHECK(for_option("--ranks", [] { return 3; }) == 3);
 }
+
+TEST_CASE("Image sizes are WIDTHxHEIGHT in whole pixels within 1 .. 16384") {
+    CHECK(parse_image_size("--size", "640x480") == std::pair{640, 480});
+    CHECK(parse_image_size("--size", "1x16384") == std::pair{1, 16384});
+    for (const char* bad : {"640", "640x", "x480", "64by48", "640x480x2", "6.5x4", "nanx4"})
+        CHECK_THROWS_WITH(parse_image_size("--size", bad),
+                          fmt::format("--size: \"{}\" is not WIDTHxHEIGHT in pixels", bad));
+    CHECK_THROWS_WITH(parse_image_size("--size", "0x480"), "--size: 0 is outside [1, 16384]");
+    CHECK_THROWS_WITH(parse_image_size("--size", "640x20000"),
+                      "--size: 20000 is outside [1, 16384]");
+}

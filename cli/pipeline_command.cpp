@@ -14,7 +14,8 @@ void setup_pipeline(CLI::App& app, const GlobalOptions& g) {
         "pipeline",
         "Plan, capture (simulated GRBL rig on a pty + simulated camera), fit, evaluate, "
         "synthesize and write an HTML report; needs no hardware and no files");
-    cmd->add_option("--surface", o->surface, "Simulated surface spec (coins, coins:seed=7, corn, ...)")
+    cmd->add_option("--surface", o->surface,
+                    "Simulated surface spec (coins, coins:seed=7, corn, ...)")
         ->capture_default_str();
     cmd->add_option("--sampling", o->sampling,
                     "Sampling preset (tensortextures-777, bonn-81) or ring-list YAML file")
@@ -25,8 +26,9 @@ void setup_pipeline(CLI::App& app, const GlobalOptions& g) {
     cmd->add_option("--spp", o->spp, "Simulated camera: samples per texel")->capture_default_str();
     cmd->add_option("-o,--out", o->out, "Output folder (schedule, dataset, model, report.html)")
         ->capture_default_str();
-    cmd->add_flag("--no-rig", o->no_rig,
-                  "Render the captures directly (in parallel) instead of driving the simulated rig");
+    cmd->add_flag(
+        "--no-rig", o->no_rig,
+        "Render the captures directly (in parallel) instead of driving the simulated rig");
     cmd->add_option("--time-scale", o->time_scale,
                     "Run the simulated board K times faster than real time (0: automatic, so "
                     "that the motion takes about 30 s)")

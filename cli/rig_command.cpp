@@ -80,7 +80,7 @@ void run_simulate(const RigOptions& o, const GlobalOptions& g) {
     RigModel rig = load_rig(o.rig);
     std::string board = o.board.empty() ? rig.controllers.at(0).name : o.board;
     GrblSimulatorOptions so = simulator_for_rig(rig, board, o.axes);
-    if (!(o.time_scale > 0)) throw InputError("--time-scale", "must be > 0");
+    check_range("--time-scale", o.time_scale, {0, true}, {1e6});
     so.time_scale = o.time_scale;
     so.homing_enabled = !o.no_homing;
     so.report_wpos = o.wpos;
@@ -90,7 +90,8 @@ void run_simulate(const RigOptions& o, const GlobalOptions& g) {
     } else if (o.flavor != "grblhal") {
         throw InputError("--flavor", "expected grblhal or grbl, got '" + o.flavor + "'");
     }
-    if (!o.fault.empty()) so.faults = parse_fault_spec(o.fault);
+    if (!o.fault.empty())
+        so.faults = for_option("--fault", [&] { return parse_fault_spec(o.fault); });
     so.pty_link = o.pty_link;
     so.pty = !o.pty_link.empty() || o.tcp.empty();
     if (!o.tcp.empty()) {

@@ -21,14 +21,26 @@ foreach(f bin/btf include/btfkit/rig/planner.h include/btfkit/core/direction.h)
     message(FATAL_ERROR "install: ${prefix}/${f} missing")
   endif()
 endforeach()
-file(GLOB_RECURSE leaked ${prefix}/include/*_test.h ${prefix}/include/*test_support.h)
+file(GLOB_RECURSE leaked ${prefix}/include/*_test.h ${prefix}/include/*test_support.h
+     ${prefix}/include/*test_rig.h)
 if(leaked)
   message(FATAL_ERROR "install: test headers installed: ${leaked}")
 endif()
+# Every project header an installed header includes must be installed too.
+file(GLOB_RECURSE installed ${prefix}/include/btfkit/*.h)
+foreach(h IN LISTS installed)
+  file(STRINGS ${h} includes REGEX "^#include \"")
+  foreach(line IN LISTS includes)
+    string(REGEX REPLACE "^#include \"([^\"]+)\".*" "\\1" inc "${line}")
+    if(NOT EXISTS ${prefix}/include/btfkit/${inc})
+      message(FATAL_ERROR "install: ${h} includes ${inc}, which is not installed")
+    endif()
+  endforeach()
+endforeach()
 
 run("capture with the installed btf" ${prefix}/bin/btf capture --no-rig --quiet
     --sampling ${SOURCE_DIR}/tests/consumer/sampling.yaml --size 16 --spp 1 --out ${work}/data)
-run("fit with the installed btf" ${prefix}/bin/btf fit --quiet --dataset ${work}/data
+run("fit with the installed btf" ${prefix}/bin/btf fit --quiet ${work}/data
     --ranks 4,3 -o ${work}/model.ttex)
 
 run("configure the consumer" ${CMAKE_COMMAND} -S ${SOURCE_DIR}/tests/consumer -B ${work}/build

@@ -29,6 +29,7 @@ foreach(folder IN LISTS BTF_HEADER_FOLDERS)
   install(DIRECTORY ${folder}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/btfkit/${folder}
     FILES_MATCHING PATTERN "*.h"
     PATTERN "test_support.h" EXCLUDE
+    PATTERN "grbl_test_rig.h" EXCLUDE
     PATTERN "*_test*.h" EXCLUDE)
 endforeach()
 

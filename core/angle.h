@@ -29,7 +29,9 @@ struct Radians {
     friend constexpr auto operator<=>(Radians, Radians) = default;
 };
 
-constexpr Radians Degrees::radians() const { return Radians(value * std::numbers::pi / 180.0); }
+constexpr Radians Degrees::radians() const {
+    return Radians(value * std::numbers::pi / 180.0);
+}
 
 /// Wraps an angle in degrees into [0, 360).
 inline double wrap_degrees_360(double deg) {

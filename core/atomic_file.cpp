@@ -21,14 +21,15 @@ std::atomic<unsigned> temp_counter{0};
 
 void fsync_path(const fs::path& p, const fs::path& reported) {
     int fd = ::open(p.c_str(), O_RDONLY);
-    if (fd < 0) throw Error(fmt::format("{}: cannot reopen to flush: {}", reported.string(),
-                                        std::strerror(errno)));
+    if (fd < 0)
+        throw Error(
+            fmt::format("{}: cannot reopen to flush: {}", reported.string(), std::strerror(errno)));
     int rc = ::fsync(fd);
     int err = errno;
     ::close(fd);
     if (rc != 0)
-        throw Error(fmt::format("{}: cannot flush to disk: {}", reported.string(),
-                                std::strerror(err)));
+        throw Error(
+            fmt::format("{}: cannot flush to disk: {}", reported.string(), std::strerror(err)));
 }
 
 }  // namespace
@@ -58,7 +59,8 @@ void AtomicFile::commit() {
     fsync_path(temp_, path_);
     std::error_code ec;
     fs::rename(temp_, path_, ec);
-    if (ec) throw Error(fmt::format("{}: cannot rename into place: {}", path_.string(), ec.message()));
+    if (ec)
+        throw Error(fmt::format("{}: cannot rename into place: {}", path_.string(), ec.message()));
     committed_ = true;
 }
 

@@ -8,7 +8,7 @@
 namespace btf {
 
 class AtomicFile {
-public:
+  public:
     /// Picks a temporary name beside `path` that keeps its extension (writers that choose
     /// the format by extension, like OpenImageIO, still work). Throws if the folder is
     /// missing or not writable.
@@ -23,7 +23,7 @@ public:
     /// fsyncs the temporary file and renames it over `path`.
     void commit();
 
-private:
+  private:
     std::filesystem::path path_, temp_;
     bool committed_ = false;
 };

@@ -27,7 +27,9 @@ Direction Direction::from_spherical(Radians theta, Radians phi) {
     return spherical_direction(st, ct, phi);
 }
 
-Radians Direction::theta() const { return Radians(std::atan2(std::hypot(x_, y_), z_)); }
+Radians Direction::theta() const {
+    return Radians(std::atan2(std::hypot(x_, y_), z_));
+}
 
 Radians Direction::phi() const {
     if (std::hypot(x_, y_) < kPoleEpsilon) return Radians(0);

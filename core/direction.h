@@ -12,7 +12,7 @@ namespace btf {
 
 /// A unit vector. Constructing from non-unit components normalises them.
 class Direction {
-public:
+  public:
     /// The surface normal (theta = 0, phi = 0).
     Direction() = default;
     /// From Cartesian components; throws btf::Error on a zero or non-finite vector.
@@ -44,7 +44,7 @@ public:
     /// "theta=30.0 phi=120.0" (degrees), for messages.
     std::string to_string() const;
 
-private:
+  private:
     double x_ = 0, y_ = 0, z_ = 1;
 };
 

@@ -13,19 +13,19 @@ enum class ErrorKind { Input, Runtime };
 
 /// An error with a complete, one-line, human-readable message.
 class Error : public std::runtime_error {
-public:
+  public:
     explicit Error(const std::string& message, ErrorKind kind = ErrorKind::Runtime)
         : std::runtime_error(message), kind_(kind) {}
     ErrorKind kind() const { return kind_; }
     int exit_code() const { return kind_ == ErrorKind::Input ? 2 : 1; }
 
-private:
+  private:
     ErrorKind kind_;
 };
 
 /// Bad user input: `where` is a file (optionally with :line) or an option name.
 class InputError : public Error {
-public:
+  public:
     InputError(const std::string& where, const std::string& what)
         : Error(where.empty() ? what : where + ": " + what, ErrorKind::Input) {}
 };

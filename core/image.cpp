@@ -63,14 +63,14 @@ void write_with_oiio(const std::filesystem::path& tmp, const OIIO::ImageSpec& sp
         throw Error(fmt::format("{}: cannot create image writer: {}", final_path.string(),
                                 OIIO::geterror()));
     if (!out->open(tmp.string(), spec))
-        throw Error(fmt::format("{}: cannot open for writing: {}", final_path.string(),
-                                out->geterror()));
+        throw Error(
+            fmt::format("{}: cannot open for writing: {}", final_path.string(), out->geterror()));
     if (!out->write_image(in_type, pixels))
-        throw Error(fmt::format("{}: cannot write pixels: {}", final_path.string(),
-                                out->geterror()));
+        throw Error(
+            fmt::format("{}: cannot write pixels: {}", final_path.string(), out->geterror()));
     if (!out->close())
-        throw Error(fmt::format("{}: cannot finish writing: {}", final_path.string(),
-                                out->geterror()));
+        throw Error(
+            fmt::format("{}: cannot finish writing: {}", final_path.string(), out->geterror()));
 }
 
 }  // namespace
@@ -78,21 +78,23 @@ void write_with_oiio(const std::filesystem::path& tmp, const OIIO::ImageSpec& sp
 void write_image(const std::filesystem::path& path, const Image& image,
                  const ImageAttributes& attributes, const ImageWriteOptions& options) {
     if (image.empty()) throw Error(path.string() + ": refusing to write an empty image");
-    OIIO::ImageSpec spec(image.width(), image.height(), image.channels(),
-                         options.format == PixelFormat::Half ? OIIO::TypeDesc::HALF
-                                                             : OIIO::TypeDesc::FLOAT);
+    OIIO::ImageSpec spec(
+        image.width(), image.height(), image.channels(),
+        options.format == PixelFormat::Half ? OIIO::TypeDesc::HALF : OIIO::TypeDesc::FLOAT);
     if (image.channels() == 1) spec.channelnames = {"Y"};
     if (!options.compression.empty()) spec.attribute("compression", options.compression);
     for (const auto& [name, value] : attributes) {
-        std::visit([&](const auto& v) {
-            using T = std::decay_t<decltype(v)>;
-            if constexpr (std::is_same_v<T, int>)
-                spec.attribute(name, v);
-            else if constexpr (std::is_same_v<T, double>)
-                spec.attribute(name, float(v));
-            else
-                spec.attribute(name, v);
-        }, value);
+        std::visit(
+            [&](const auto& v) {
+                using T = std::decay_t<decltype(v)>;
+                if constexpr (std::is_same_v<T, int>)
+                    spec.attribute(name, v);
+                else if constexpr (std::is_same_v<T, double>)
+                    spec.attribute(name, float(v));
+                else
+                    spec.attribute(name, v);
+            },
+            value);
     }
     AtomicFile file(path);
     write_with_oiio(file.temp_path(), spec, OIIO::TypeDesc::FLOAT, image.data(), path);

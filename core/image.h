@@ -17,7 +17,7 @@ using AttributeValue = std::variant<int, double, std::string>;
 using ImageAttributes = std::map<std::string, AttributeValue>;
 
 class Image {
-public:
+  public:
     Image() = default;
     Image(int width, int height, int channels, float fill = 0.0f);
 
@@ -39,7 +39,7 @@ public:
         return (size_t(y) * size_t(width_) + size_t(x)) * size_t(channels_) + size_t(c);
     }
 
-private:
+  private:
     int width_ = 0, height_ = 0, channels_ = 0;
     std::vector<float> data_;
 };

@@ -22,7 +22,8 @@ TEST_CASE("Image: float EXR round trip keeps pixels and header attributes") {
     fs::path dir = temp_dir("exr");
     Image img(5, 3, 3);
     for (size_t i = 0; i < img.size(); ++i) img.data()[i] = float(i) * 0.125f;
-    ImageAttributes attrs{{"btf:view_theta_deg", 30.0}, {"btf:seed", 7}, {"btf:surface", std::string("coins")}};
+    ImageAttributes attrs{
+        {"btf:view_theta_deg", 30.0}, {"btf:seed", 7}, {"btf:surface", std::string("coins")}};
     write_image(dir / "a.exr", img, attrs, {PixelFormat::Float, "zip"});
     ImageAttributes back;
     Image r = read_image(dir / "a.exr", &back);
@@ -52,7 +53,8 @@ TEST_CASE("Image: reading a missing or corrupt file names the file") {
 
 TEST_CASE("Image: writing into a missing folder fails cleanly") {
     Image img(2, 2, 1);
-    CHECK_THROWS_WITH(write_image("/nonexistent-btf/x.exr", img), Catch::Contains("does not exist"));
+    CHECK_THROWS_WITH(write_image("/nonexistent-btf/x.exr", img),
+                      Catch::Contains("does not exist"));
 }
 
 TEST_CASE("Image: an 8-bit sRGB preview PNG reads back") {

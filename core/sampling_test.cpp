@@ -156,8 +156,8 @@ TEST_CASE("between_rings: halfway between successive elevations, turned ring by 
         CHECK(rings[i].phi_offset.value == Approx(17 + 120 * 0.37 * double(i)));
     }
     // A single ring: one ring halfway up to it, never below 5 degrees.
-    const Sampling one = make_ring_sampling("one", {{Degrees(40), 4, Degrees(0)}},
-                                            {{Degrees(8), 2, Degrees(0)}});
+    const Sampling one =
+        make_ring_sampling("one", {{Degrees(40), 4, Degrees(0)}}, {{Degrees(8), 2, Degrees(0)}});
     const std::vector<Ring> up = between_rings(one.views, 2, Degrees(10));
     REQUIRE(up.size() == 1);
     CHECK(up[0].theta.value == Approx(20));
@@ -174,7 +174,8 @@ TEST_CASE("heldout_sampling: a small set between the samples, numbered from 0") 
     for (const auto* set : {&h.views, &h.lights})
         for (size_t i = 0; i < set->size(); ++i) CHECK((*set)[i].id == int(i));
     // Every held-out direction lies off the sampled rings.
-    for (const auto& [held, sampled] : {std::pair{&h.views, &s.views}, std::pair{&h.lights, &s.lights}})
+    for (const auto& [held, sampled] :
+         {std::pair{&h.views, &s.views}, std::pair{&h.lights, &s.lights}})
         for (const auto& d : *held)
             for (const auto& x : *sampled)
                 CHECK(d.direction.angle_to(x.direction).degrees().value > 5.0);

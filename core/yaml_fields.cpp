@@ -12,7 +12,8 @@ YAML::Node load_yaml_string(const std::string& text, const std::string& source) 
     try {
         return YAML::Load(text);
     } catch (const YAML::Exception& e) {
-        throw InputError(fmt::format("{}:{}", source, e.mark.line + 1), "YAML syntax error: " + e.msg);
+        throw InputError(fmt::format("{}:{}", source, e.mark.line + 1),
+                         "YAML syntax error: " + e.msg);
     }
 }
 
@@ -37,7 +38,9 @@ YamlMap::YamlMap(YAML::Node node, std::string source, std::string path)
                          fmt::format("'{}' must be a mapping", path_.empty() ? "document" : path_));
 }
 
-bool YamlMap::has(const std::string& key) const { return bool(node_[key]); }
+bool YamlMap::has(const std::string& key) const {
+    return bool(node_[key]);
+}
 
 std::string YamlMap::key_path(const std::string& key) const {
     return path_.empty() ? key : path_ + "." + key;
@@ -54,7 +57,9 @@ YAML::Node YamlMap::child(const std::string& key) {
     return node_[key];
 }
 
-YamlMap YamlMap::map(const std::string& key) { return YamlMap(child(key), source_, key_path(key)); }
+YamlMap YamlMap::map(const std::string& key) {
+    return YamlMap(child(key), source_, key_path(key));
+}
 
 std::vector<std::string> YamlMap::keys() const {
     std::vector<std::string> out;
@@ -66,15 +71,16 @@ void YamlMap::finish() const {
     for (const auto& kv : node_) {
         std::string k = kv.first.as<std::string>();
         if (!read_.count(k))
-            throw InputError(yaml_where(source_, kv.first), fmt::format("unknown key '{}'", key_path(k)));
+            throw InputError(yaml_where(source_, kv.first),
+                             fmt::format("unknown key '{}'", key_path(k)));
     }
 }
 
 namespace {
 [[noreturn]] void type_error(const YAML::Node& node, const std::string& source,
                              const std::string& key, const char* expected) {
-    std::string got = node.IsScalar() ? "'" + node.Scalar() + "'"
-                      : node.IsMap()  ? "a mapping"
+    std::string got = node.IsScalar()     ? "'" + node.Scalar() + "'"
+                      : node.IsMap()      ? "a mapping"
                       : node.IsSequence() ? "a list"
                                           : "nothing";
     throw InputError(yaml_where(source, node),

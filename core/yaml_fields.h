@@ -24,7 +24,7 @@ std::string yaml_where(const std::string& source, const YAML::Node& node);
 /// A strict view of one YAML mapping. Read keys with required()/optional()/child(), then
 /// call finish(): any key not read is reported as unknown.
 class YamlMap {
-public:
+  public:
     /// `source` is the file name; `path` the dotted key path for messages ("rig.axes").
     YamlMap(YAML::Node node, std::string source, std::string path);
 
@@ -48,7 +48,7 @@ public:
     /// Error at this key: "file:line: key 'a.b': what".
     [[noreturn]] void fail(const std::string& key, const std::string& what) const;
 
-private:
+  private:
     YAML::Node node_;
     std::string source_, path_;
     std::set<std::string> read_;

@@ -4,7 +4,8 @@
 
 using namespace btf;
 
-TEST_CASE("YamlMap: reads typed keys and reports unknown, missing and mistyped ones with file:line") {
+TEST_CASE(
+    "YamlMap: reads typed keys and reports unknown, missing and mistyped ones with file:line") {
     YAML::Node n = load_yaml_string("a: 1.5\nb: hello\nc: [1, 2]\n", "t.yaml");
     {
         YamlMap m(n, "t.yaml", "");
@@ -14,13 +15,17 @@ TEST_CASE("YamlMap: reads typed keys and reports unknown, missing and mistyped o
     }
     {
         YamlMap m(n, "t.yaml", "top");
-        CHECK_THROWS_WITH(m.required<double>("zz"), Catch::Contains("key 'top.zz': missing required key"));
-        CHECK_THROWS_WITH(m.required<double>("b"), "t.yaml:2: key 'top.b': expected a number, got 'hello'");
-        CHECK_THROWS_WITH(m.required<double>("c"), Catch::Contains("expected a number, got a list"));
+        CHECK_THROWS_WITH(m.required<double>("zz"),
+                          Catch::Contains("key 'top.zz': missing required key"));
+        CHECK_THROWS_WITH(m.required<double>("b"),
+                          "t.yaml:2: key 'top.b': expected a number, got 'hello'");
+        CHECK_THROWS_WITH(m.required<double>("c"),
+                          Catch::Contains("expected a number, got a list"));
         CHECK(m.optional<int>("missing", 4) == 4);
     }
 }
 
 TEST_CASE("load_yaml_string: syntax errors carry the line") {
-    CHECK_THROWS_WITH(load_yaml_string("a: 1\nb: [1, 2\n", "bad.yaml"), Catch::StartsWith("bad.yaml:"));
+    CHECK_THROWS_WITH(load_yaml_string("a: 1\nb: [1, 2\n", "bad.yaml"),
+                      Catch::StartsWith("bad.yaml:"));
 }

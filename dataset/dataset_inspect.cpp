@@ -5,9 +5,9 @@
 #include <algorithm>
 #include <set>
 
-#include "dataset/checksum.h"
 #include "core/error.h"
 #include "core/progress.h"
+#include "dataset/checksum.h"
 
 namespace btf {
 

@@ -5,9 +5,9 @@
 #include <fstream>
 
 #include "core/capture_header.h"
+#include "core/error.h"
 #include "dataset/checksum.h"
 #include "dataset/test_support.h"
-#include "core/error.h"
 
 using namespace btf;
 namespace fs = std::filesystem;

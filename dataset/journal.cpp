@@ -11,8 +11,8 @@
 #include <map>
 #include <sstream>
 
-#include "dataset/checksum.h"
 #include "core/error.h"
+#include "dataset/checksum.h"
 
 namespace btf {
 

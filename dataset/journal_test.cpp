@@ -4,8 +4,8 @@
 
 #include <fstream>
 
-#include "dataset/test_support.h"
 #include "core/error.h"
+#include "dataset/test_support.h"
 
 using namespace btf;
 namespace fs = std::filesystem;

@@ -4,8 +4,8 @@
 
 #include <vector>
 
-#include "dataset/dataset.h"
 #include "core/direction.h"
+#include "dataset/dataset.h"
 #include "fitting/data_tensor.h"
 
 namespace btf {

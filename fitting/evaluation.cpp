@@ -148,8 +148,8 @@ Evaluation evaluate_model(const TensorTexture& model, const DatasetTensor& test,
     const DataTensor& T = test.tensor;
     if (T.width() != model.width || T.height() != model.height || T.channels() != model.channels)
         throw InputError("scored dataset", fmt::format("images are {}x{}x{}, the model's {}x{}x{}",
-                                                  T.width(), T.height(), T.channels(), model.width,
-                                                  model.height, model.channels));
+                                                       T.width(), T.height(), T.channels(),
+                                                       model.width, model.height, model.channels));
     const size_t P = model.pixels();
     Evaluation ev;
     ev.peak = T.max_abs(true);

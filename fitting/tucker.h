@@ -97,7 +97,7 @@ struct FitReport {
     double discarded_energy = 0;  ///< sum of discarded mode eigenvalues (ST-HOSVD: equals it)
     size_t missing = 0;           ///< samples filled by completion
     int completion_iterations = 0;
-    double completion_change = 0;  ///< last relative change of the filled samples
+    double completion_change = 0;            ///< last relative change of the filled samples
     ModeOrder order = ModeOrder::ViewFirst;  ///< the small modes' truncation order
     /// Wall time of the last fit's passes: the first mode's Gram, the second's (+ HOOI),
     /// basis, pixel mode.

@@ -14,11 +14,11 @@
 #include <tuple>
 
 #include "core/clock.h"
-#include "core/gif.h"
 #include "core/error.h"
+#include "core/gif.h"
 #include "core/image_ops.h"
-#include "core/srgb.h"
 #include "core/progress.h"
+#include "core/srgb.h"
 #include "fitting/synthesis.h"
 #include "fitting/ttex.h"
 
@@ -176,22 +176,6 @@ SceneLight orbit_light(const ShapeScene& scene, Degrees theta, Degrees phi, bool
     return l;
 }
 
-std::pair<int, int> parse_image_size(const std::string& text, const std::string& option) {
-    const size_t x = text.find('x');
-    int v[2] = {0, 0};
-    bool ok = x != std::string::npos;
-    const std::string parts[2] = {text.substr(0, x), ok ? text.substr(x + 1) : ""};
-    for (int i = 0; ok && i < 2; ++i) {
-        const std::string& p = parts[i];
-        auto [end, ec] = std::from_chars(p.data(), p.data() + p.size(), v[i]);
-        ok = !p.empty() && ec == std::errc() && end == p.data() + p.size();
-    }
-    if (!ok) throw InputError(option, fmt::format("'{}' is not WIDTHxHEIGHT", text));
-    if (v[0] < 1 || v[1] < 1 || v[0] > 16384 || v[1] > 16384)
-        throw InputError(option, fmt::format("{}x{} must lie in 1x1 .. 16384x16384", v[0], v[1]));
-    return {v[0], v[1]};
-}
-
 double auto_exposure(const Image& frame) {
     std::vector<float> peaks;
     const int C = frame.channels();
@@ -235,7 +219,11 @@ Setup checked_setup(const AnimateOptions& o) {
         throw InputError("frames", fmt::format("{} is not a positive frame count", o.frames));
     if (o.orbit != "camera" && o.orbit != "light" && o.orbit != "both")
         throw InputError("orbit", fmt::format("'{}' is not camera, light or both", o.orbit));
-    std::tie(setup.width, setup.height) = parse_image_size(o.size, "size");
+    if (o.width < 1 || o.height < 1 || o.width > 16384 || o.height > 16384)
+        throw InputError("size",
+                         fmt::format("{}x{} must lie in 1x1 .. 16384x16384", o.width, o.height));
+    setup.width = o.width;
+    setup.height = o.height;
     if (!(o.fov_deg > 0 && o.fov_deg < 179))
         throw InputError("fov_deg", fmt::format("{} degrees must lie in (0, 179)", o.fov_deg));
     if (!(o.tiles_per_unit > 0 && o.tiles_per_unit < 1e6))
@@ -305,7 +293,8 @@ AnimateResult run_animate(const AnimateOptions& o) {
     // Shadows only matter where the shape can shadow itself: the open tube's inside.
     const TraceOptions trace{shape.kind == ShapeKind::Cylinder && o.open, true};
     AnimateResult result;
-    result.exposure = o.exposure ? *o.exposure : preview_exposure(renderer, orbit, trace, width, height);
+    result.exposure =
+        o.exposure ? *o.exposure : preview_exposure(renderer, orbit, trace, width, height);
     std::vector<std::vector<uint8_t>> gif_frames;
     ProgressBar progress("animating", size_t(o.frames), o.quiet);
     for (int i = 0; i < o.frames; ++i) {

@@ -73,16 +73,13 @@ PinholeCamera orbit_camera(const ShapeScene& scene, Degrees theta, Degrees phi, 
 /// three bounding radii with its intensity set for irradiance 1 at the centre.
 SceneLight orbit_light(const ShapeScene& scene, Degrees theta, Degrees phi, bool point);
 
-/// "WIDTHxHEIGHT", each in [1, 16384]; throws InputError naming `option`.
-std::pair<int, int> parse_image_size(const std::string& text, const std::string& option);
-
 struct AnimateOptions {
     std::filesystem::path model;
     std::filesystem::path out = "frames";
     std::string shape = "plane";  ///< plane | cylinder | box
     int frames = 36;
-    std::string orbit = "light";  ///< camera | light | both
-    std::string size = "640x480";
+    std::string orbit = "light";    ///< camera | light | both
+    int width = 640, height = 480;  ///< image size in pixels, each in [1, 16384]
     double fov_deg = 30;
     double camera_theta_deg = 45, camera_phi_deg = -65;
     double light_theta_deg = 45, light_phi_deg = -20;

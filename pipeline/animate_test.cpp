@@ -14,11 +14,11 @@
 #include <fstream>
 #include <sstream>
 
-#include "pipeline/animate.h"
 #include "core/gif.h"
+#include "core/sampling.h"
 #include "fitting/synthesis.h"
 #include "fitting/ttex.h"
-#include "core/sampling.h"
+#include "pipeline/animate.h"
 #include "simulator/renderer.h"
 #include "simulator/surface.h"
 #include "tests/btf_command.h"
@@ -394,10 +394,10 @@ TEST_CASE("btf animate writes numbered frames and an animated GIF, and bad input
     const std::string m = model.string();
     for (const Bad& b :
          {Bad{"--model " + (kRoot / "none.ttex").string(), "none.ttex"},
-          Bad{"--model " + m + " --shape sphere",
-              "shape: 'sphere' is not plane, cylinder or box"},
+          Bad{"--model " + m + " --shape sphere", "shape: 'sphere' is not plane, cylinder or box"},
           Bad{"--model " + m + " --frames 0", "frames: 0 is not a positive frame count"},
-          Bad{"--model " + m + " --size 64by48", "size: '64by48' is not WIDTHxHEIGHT"},
+          Bad{"--model " + m + " --size 64by48",
+              "--size: \"64by48\" is not WIDTHxHEIGHT in pixels"},
           Bad{"--model " + m + " --orbit moon", "orbit: 'moon' is not camera, light or both"}}) {
         const fs::path bad = kRoot / "bad";
         fs::remove_all(bad);

@@ -434,7 +434,8 @@ AnimateResult write_cylinder(Run& run) {
     ao.shape = "cylinder";
     ao.frames = run.o.frames;
     ao.orbit = "both";
-    ao.size = "480x360";
+    ao.width = 480;
+    ao.height = 360;
     ao.quiet = true;
     AnimateResult shape = run_animate(ao);
     run.r.shape = ao.shape;

@@ -9,8 +9,8 @@
 #include <filesystem>
 #include <string>
 
-#include "pipeline/report.h"
 #include "core/sampling.h"
+#include "pipeline/report.h"
 
 namespace btf {
 
@@ -27,8 +27,8 @@ struct PipelineOptions {
     /// Rank choice of the reported model (fraction of each mode's energy kept). Lower than
     /// `btf fit`'s 0.999, which keeps every rank of the default coins set.
     double energy = 0.95;
-    int frames = 36;        ///< orbit animation frames
-    int examples = 4;       ///< held-out pairs shown as images
+    int frames = 36;   ///< orbit animation frames
+    int examples = 4;  ///< held-out pairs shown as images
     /// Rank-sweep points besides the chosen ranks (each one fit and two evaluations, the
     /// costliest part of the run: the PCA baseline decomposes the image ensemble each time).
     int sweep_points = 3;

@@ -9,12 +9,12 @@
 #include <fstream>
 #include <sstream>
 
-#include "dataset/dataset.h"
+#include "core/error.h"
 #include "core/gif.h"
+#include "core/image.h"
+#include "dataset/dataset.h"
 #include "pipeline/pipeline.h"
 #include "pipeline/report.h"
-#include "core/error.h"
-#include "core/image.h"
 
 using namespace btf;
 namespace fs = std::filesystem;

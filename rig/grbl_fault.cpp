@@ -48,7 +48,7 @@ class FaultItemParser {
 
   private:
     [[noreturn]] void fail(const std::string& what) const {
-        throw InputError("--fault", fmt::format("'{}': {}", item_, what));
+        throw InputError("fault", fmt::format("'{}': {}", item_, what));
     }
 
     void set_kind(const std::string& kind) {

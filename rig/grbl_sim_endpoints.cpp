@@ -68,12 +68,12 @@ void SimEndpoints::link_pty() {
     fs::path link(config_.pty_link), tmp(config_.pty_link + ".tmp");
     std::error_code ec;
     if (fs::exists(fs::symlink_status(link)) && !fs::is_symlink(fs::symlink_status(link)))
-        throw InputError("--pty-link", config_.pty_link + " exists and is not a symlink");
+        throw InputError(config_.pty_link, "exists and is not a symlink");
     fs::remove(tmp, ec);
     fs::create_symlink(slave_path_, tmp, ec);
     if (!ec) fs::rename(tmp, link, ec);
     if (ec)
-        throw InputError("--pty-link",
+        throw InputError("pty link",
                          fmt::format("cannot link {}: {}", config_.pty_link, ec.message()));
 }
 

@@ -29,7 +29,7 @@ std::string board_letters(const std::vector<SimulatedAxis>& axes) {
     for (const auto& a : axes) {
         auto i = kAxisOrder.find(a.letter);
         if (i == std::string_view::npos)
-            throw InputError("--axes",
+            throw InputError("axes",
                              fmt::format("'{}' is not a GRBL axis letter (XYZABC)", a.letter));
         highest = std::max(highest, i);
     }

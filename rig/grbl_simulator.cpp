@@ -19,8 +19,8 @@ GrblSimulatorOptions simulator_for_rig(const RigModel& rig, const std::string& c
     if (!rig.controller(controller)) {
         std::string known;
         for (const auto& c : rig.controllers) known += (known.empty() ? "" : ", ") + c.name;
-        throw InputError("--controller", fmt::format("rig '{}' has no controller '{}' (known: {})",
-                                                     rig.name, controller, known));
+        throw InputError("controller", fmt::format("rig '{}' has no controller '{}' (known: {})",
+                                                   rig.name, controller, known));
     }
     GrblSimulatorOptions o;
     for (Axis a : kAllAxes) {
@@ -37,21 +37,22 @@ GrblSimulatorOptions simulator_for_rig(const RigModel& rig, const std::string& c
     }
     for (char c : letters) {
         if (std::string_view("XYZABC").find(c) == std::string_view::npos)
-            throw InputError("--axes", fmt::format("'{}' is not a GRBL axis letter (XYZABC)", c));
+            throw InputError("axes", fmt::format("'{}' is not a GRBL axis letter (XYZABC)", c));
         bool have = false;
         for (const auto& a : o.axes) have |= a.letter == c;
         if (!have) o.axes.push_back(SimulatedAxis{c});
     }
     if (o.axes.empty())
-        throw InputError("--controller", fmt::format("controller '{}' drives no axis of rig '{}'",
-                                                     controller, rig.name));
+        throw InputError("controller", fmt::format("controller '{}' drives no axis of rig '{}'",
+                                                   controller, rig.name));
     return o;
 }
 
 namespace {
 
 GrblSimulatorOptions checked(GrblSimulatorOptions o) {
-    if (!(o.time_scale > 0)) throw InputError("--time-scale", "must be > 0");
+    if (!(o.time_scale > 0))
+        throw InputError("time scale", fmt::format("{} is not > 0", o.time_scale));
     if (o.axes.empty()) throw InputError("simulator", "needs at least one axis");
     if (!o.pty && !o.tcp) throw InputError("simulator", "serve a pty, TCP or both");
     return o;

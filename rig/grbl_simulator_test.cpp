@@ -67,7 +67,7 @@ TEST_CASE("fault specs parse, and bad ones are input errors naming --fault") {
     CHECK(parse_fault_spec("alarm:line=1")[0].code == 1);
     CHECK_THROWS_WITH(
         parse_fault_spec("explode:line=1"),
-        Catch::StartsWith("--fault: 'explode:line=1'") && Catch::Contains("unknown fault kind"));
+        Catch::StartsWith("fault: 'explode:line=1'") && Catch::Contains("unknown fault kind"));
     CHECK_THROWS_WITH(parse_fault_spec("error"), Catch::Contains("needs line=N or match=TEXT"));
     CHECK_THROWS_WITH(parse_fault_spec("stall:line=x"), Catch::Contains("needs a number"));
     CHECK_THROWS_WITH(parse_fault_spec("lose-steps:line=1"), Catch::Contains("needs deg=D"));

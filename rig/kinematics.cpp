@@ -17,7 +17,9 @@ constexpr double kTolDeg = 1e-9;
 // Axis targets are snapped to 1e-9 degree: far below any controller's resolution, and the
 // schedule shows 30 rather than 30.000000000000057.
 // (Dividing by 1e9 gives the double nearest the decimal; multiplying by 1e-9 does not.)
-double snap(double deg) { return std::round(deg * 1e9) / 1e9; }
+double snap(double deg) {
+    return std::round(deg * 1e9) / 1e9;
+}
 
 // Every angle equivalent to `deg` (mod 360) inside [lo, hi], ascending.
 std::vector<double> equivalents_in(double deg, double lo, double hi) {

@@ -12,9 +12,9 @@ std::vector<GrblControllerConfig> controller_configs(const RigModel& rig,
         if (!rig.controller(name)) {
             std::string known;
             for (const auto& c : rig.controllers) known += (known.empty() ? "" : ", ") + c.name;
-            throw InputError("--controller", fmt::format("rig '{}' has no controller '{}' "
-                                                         "(known: {})",
-                                                         rig.name, name, known));
+            throw InputError("controller", fmt::format("rig '{}' has no controller '{}' "
+                                                       "(known: {})",
+                                                       rig.name, name, known));
         }
     std::vector<GrblControllerConfig> out;
     for (const ControllerSpec& spec : rig.controllers) {

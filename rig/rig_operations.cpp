@@ -70,7 +70,7 @@ GotoReport rig_goto(RigDriver& driver, const ViewLight& target) {
     r.from = driver.position();
     auto branch = cheapest_branch(driver.rig(), r.from, target);
     if (!branch)
-        throw InputError("--view/--light",
+        throw InputError("goto",
                          fmt::format("no axis positions of rig '{}' reach view {} with light {} "
                                      "(limits or the {:g} deg minimum separation)",
                                      driver.rig().name, target.view.to_string(),

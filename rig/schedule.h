@@ -9,9 +9,9 @@
 #include <string>
 #include <vector>
 
+#include "core/sampling.h"
 #include "rig/kinematics.h"
 #include "rig/rig_model.h"
-#include "core/sampling.h"
 
 namespace btf {
 

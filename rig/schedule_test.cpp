@@ -96,7 +96,8 @@ TEST_CASE("schedule.yaml round-trips through write_schedule and read_schedule") 
     const double slack = 5e-4 * double(s.steps.size());
     for (size_t k = 0; k < s.steps.size(); ++k) {
         CHECK(r.steps[k].view == s.steps[k].view);
-        for (Axis a : kAllAxes) CHECK(r.steps[k].axes[a] == Approx(s.steps[k].axes[a]).margin(5e-7));
+        for (Axis a : kAllAxes)
+            CHECK(r.steps[k].axes[a] == Approx(s.steps[k].axes[a]).margin(5e-7));
         CHECK(r.steps[k].move_s == Approx(s.steps[k].move_s).margin(5e-4));
         CHECK(r.steps[k].t_s == Approx(s.steps[k].t_s).margin(slack));
     }
@@ -120,8 +121,9 @@ TEST_CASE("schedule.yaml round-trips through write_schedule and read_schedule") 
     std::filesystem::remove(path);
 }
 
-TEST_CASE("schedule.yaml rounds times to the millisecond, angles to 1e-6 degree, and "
-          "records each step's cumulative time") {
+TEST_CASE(
+    "schedule.yaml rounds times to the millisecond, angles to 1e-6 degree, and "
+    "records each step's cumulative time") {
     Schedule s = plan_schedule(load_rig("arm4"), small_sampling());
     const std::string text = schedule_to_yaml(s);
     // No number in the file has more than six decimals; times have at most three.

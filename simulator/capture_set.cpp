@@ -55,7 +55,8 @@ CaptureSetResult write_capture_set(const Renderer& renderer, const std::vector<C
     std::vector<RenderStats> stats(jobs.size());
     tbb::parallel_for(size_t(0), jobs.size(), [&](size_t k) {
         const CapturePair& job = jobs[k];
-        uint64_t s = sample_seed(seed, uint64_t(job.view_id) * uint64_t(light_count) + uint64_t(job.light_id));
+        uint64_t s = sample_seed(
+            seed, uint64_t(job.view_id) * uint64_t(light_count) + uint64_t(job.light_id));
         Image image = renderer.render(job.view, job.light, s, &stats[k]);
         CaptureHeader header{job.view_id, job.light_id, job.view, job.light, seed};
         ImageAttributes attrs =

@@ -36,7 +36,8 @@ ImageAttributes capture_attributes(const CaptureHeader& header, const std::strin
 /// unless empty).
 void write_capture(const Renderer& renderer, const Direction& view, const Direction& light,
                    uint64_t seed, const std::filesystem::path& path,
-                   const std::filesystem::path& preview = {}, const CaptureFileOptions& options = {});
+                   const std::filesystem::path& preview = {},
+                   const CaptureFileOptions& options = {});
 
 /// "v012_l003.exr": a capture's file name in a set.
 std::string capture_file_name(int view_id, int light_id);

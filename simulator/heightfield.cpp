@@ -12,8 +12,7 @@ Heightfield::Heightfield(int width, int height, float albedo)
       heights_(size_t(width) * size_t(height), 0.0f),
       albedo_(size_t(width) * size_t(height), Rgb{albedo, albedo, albedo}),
       lobe_(size_t(width) * size_t(height), 0) {
-    if (width < 1 || height < 1)
-        throw Error("heightfield: size must be at least 1 x 1 texels");
+    if (width < 1 || height < 1) throw Error("heightfield: size must be at least 1 x 1 texels");
 }
 
 uint8_t Heightfield::add_lobe(const GlossyLobe& lobe) {
@@ -22,7 +21,11 @@ uint8_t Heightfield::add_lobe(const GlossyLobe& lobe) {
     return uint8_t(lobes_.size());
 }
 
-float Heightfield::min_height() const { return *std::min_element(heights_.begin(), heights_.end()); }
-float Heightfield::max_height() const { return *std::max_element(heights_.begin(), heights_.end()); }
+float Heightfield::min_height() const {
+    return *std::min_element(heights_.begin(), heights_.end());
+}
+float Heightfield::max_height() const {
+    return *std::max_element(heights_.begin(), heights_.end());
+}
 
 }  // namespace btf

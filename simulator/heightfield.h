@@ -19,7 +19,7 @@ struct GlossyLobe {
 };
 
 class Heightfield {
-public:
+  public:
     Heightfield() = default;
     /// A flat field of `width` x `height` texels at height 0 with grey albedo `albedo`.
     Heightfield(int width, int height, float albedo = 0.8f);
@@ -67,7 +67,7 @@ public:
         return size_t(wrap(j, height_)) * size_t(width_) + size_t(wrap(i, width_));
     }
 
-private:
+  private:
     int width_ = 0, height_ = 0;
     std::vector<float> heights_;
     std::vector<Rgb> albedo_;

@@ -25,7 +25,9 @@ double periodic_delta(double a, double b, double n) {
     return d;
 }
 
-Rgb scale(const Rgb& c, double s) { return {float(c[0] * s), float(c[1] * s), float(c[2] * s)}; }
+Rgb scale(const Rgb& c, double s) {
+    return {float(c[0] * s), float(c[1] * s), float(c[2] * s)};
+}
 }  // namespace
 
 Heightfield make_flat(const FlatParams& p) {
@@ -64,7 +66,9 @@ Heightfield make_block(const BlockParams& p) {
             bool top_vertex = i >= lo && i <= hi && j >= lo && j <= hi;
             f.height_at(i, j) = top_vertex ? float(p.height) : 0.0f;
             bool top_cell = i >= lo && i < hi && j >= lo && j < hi;
-            if (top_cell) f.albedo_at(i, j) = Rgb{float(p.albedo_top), float(p.albedo_top), float(p.albedo_top)};
+            if (top_cell)
+                f.albedo_at(i, j) =
+                    Rgb{float(p.albedo_top), float(p.albedo_top), float(p.albedo_top)};
         }
     return f;
 }
@@ -95,7 +99,7 @@ const Metal kMetals[] = {
 double coin_relief(const Coin& c, double u, double v) {
     double r = std::hypot(u, v);
     double rim = smoothstep(0.84, 0.88, r);  // raised rim
-    double bead_ring = 0;                     // a ring of beads inside the rim
+    double bead_ring = 0;                    // a ring of beads inside the rim
     {
         double a = std::atan2(v, u);
         int n = 40;
@@ -164,7 +168,8 @@ Heightfield make_coins(const CoinsParams& p) {
         c.star = rng.next_u32() % 3 == 0;
         int bumps = 3 + int(rng.next_u32() % 3);
         for (int b = 0; b < bumps; ++b)
-            c.emblem.push_back({rng.uniform(-0.3, 0.3), rng.uniform(-0.35, 0.35), rng.uniform(0.09, 0.16)});
+            c.emblem.push_back(
+                {rng.uniform(-0.3, 0.3), rng.uniform(-0.35, 0.35), rng.uniform(0.09, 0.16)});
         coins.push_back(std::move(c));
     }
 
@@ -177,7 +182,8 @@ Heightfield make_coins(const CoinsParams& p) {
         int ci = int(std::floor(c.cx)), cj = int(std::floor(c.cy));
         double cs = std::cos(c.rotation), sn = std::sin(c.rotation);
         auto local = [&](double x, double y, double& u, double& v) {
-            double dx = periodic_delta(x, c.cx, n) / c.radius, dy = periodic_delta(y, c.cy, n) / c.radius;
+            double dx = periodic_delta(x, c.cx, n) / c.radius,
+                   dy = periodic_delta(y, c.cy, n) / c.radius;
             u = cs * dx + sn * dy;
             v = -sn * dx + cs * dy;
         };
@@ -215,7 +221,8 @@ Heightfield make_corn(const CornParams& p) {
     std::vector<double> row_offset(p.rows);
     Rng rng(hash_combine(p.seed, 0xc024));
     // Neighbouring rows are staggered by about half a kernel, as on a cob.
-    for (int r = 0; r < p.rows; ++r) row_offset[size_t(r)] = (r % 2) * 0.5 * len + rng.uniform(-0.15, 0.15) * len;
+    for (int r = 0; r < p.rows; ++r)
+        row_offset[size_t(r)] = (r % 2) * 0.5 * len + rng.uniform(-0.15, 0.15) * len;
 
     // Which kernel covers (x, y), and where in it (u, v in [-1, 1]).
     auto kernel_at = [&](double x, double y, int& row, int& k, double& u, double& v) {
@@ -247,7 +254,7 @@ Heightfield make_corn(const CornParams& p) {
             }
             Rng kernel(hash_combine(p.seed, uint64_t(row) * 4096 + uint64_t(k)));
             double pick = kernel.uniform_double(), bright = 0.8 + 0.3 * kernel.uniform_double();
-            Rgb base = pick < 0.06 ? Rgb{0.55f, 0.18f, 0.06f}     // a few reddish kernels
+            Rgb base = pick < 0.06   ? Rgb{0.55f, 0.18f, 0.06f}  // a few reddish kernels
                        : pick < 0.12 ? Rgb{0.85f, 0.78f, 0.45f}  // and a few pale ones
                                      : Rgb{0.85f, 0.55f, 0.08f};
             // Kernels are darker towards their edges, where the pericarp thins to the cob.

@@ -37,7 +37,7 @@ Heightfield make_sinusoid(const SinusoidParams& p);
 
 struct BlockParams {
     int size = 64;
-    int width = 16;       ///< the block's top is the square [c - width/2, c + width/2]², c = size/2
+    int width = 16;  ///< the block's top is the square [c - width/2, c + width/2]², c = size/2
     double height = 8.0;  ///< top height; the sides slope over one texel
     double albedo_top = 1.0, albedo_base = 0.0;
 };

@@ -28,8 +28,9 @@ constexpr uint64_t sample_seed(uint64_t seed, uint64_t sample_index) {
 
 /// A small fast generator (PCG-XSH-RR 32) started from a 64-bit seed.
 class Rng {
-public:
-    explicit Rng(uint64_t seed) : state_(mix64(seed)), inc_((mix64(seed ^ 0xda3e39cb94b95bdbull) << 1) | 1u) {
+  public:
+    explicit Rng(uint64_t seed)
+        : state_(mix64(seed)), inc_((mix64(seed ^ 0xda3e39cb94b95bdbull) << 1) | 1u) {
         next_u32();
     }
 
@@ -56,7 +57,7 @@ public:
         return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * std::numbers::pi * u2);
     }
 
-private:
+  private:
     uint64_t state_, inc_;
 };
 

@@ -27,7 +27,9 @@ constexpr int kTile = 32;
 // the capture degenerates.
 constexpr double kMinCosTheta = 1e-3;
 
-Vector3f to_vec(const Direction& d) { return Vector3f(float(d.x()), float(d.y()), float(d.z())); }
+Vector3f to_vec(const Direction& d) {
+    return Vector3f(float(d.x()), float(d.y()), float(d.z()));
+}
 
 /// An orthonormal basis (t, b) completing unit vector n (Duff et al. 2017).
 void basis(const Vector3f& n, Vector3f& t, Vector3f& b) {
@@ -45,16 +47,19 @@ void stratified_positions(int spp, Rng& rng, std::vector<Eigen::Vector2f>& out) 
     if (m * m == spp) {
         for (int k = 0; k < spp; ++k) {
             float u = rng.uniform(), v = rng.uniform();
-            out[size_t(k)] = Eigen::Vector2f((float(k % m) + u) / float(m), (float(k / m) + v) / float(m));
+            out[size_t(k)] =
+                Eigen::Vector2f((float(k % m) + u) / float(m), (float(k / m) + v) / float(m));
         }
         return;
     }
     std::vector<int> perm(static_cast<size_t>(spp));
     std::iota(perm.begin(), perm.end(), 0);
-    for (int k = spp - 1; k > 0; --k) std::swap(perm[size_t(k)], perm[rng.next_u32() % uint32_t(k + 1)]);
+    for (int k = spp - 1; k > 0; --k)
+        std::swap(perm[size_t(k)], perm[rng.next_u32() % uint32_t(k + 1)]);
     for (int k = 0; k < spp; ++k) {
         float u = rng.uniform(), v = rng.uniform();
-        out[size_t(k)] = Eigen::Vector2f((float(k) + u) / float(spp), (float(perm[size_t(k)]) + v) / float(spp));
+        out[size_t(k)] =
+            Eigen::Vector2f((float(k) + u) / float(spp), (float(perm[size_t(k)]) + v) / float(spp));
     }
 }
 
@@ -74,11 +79,14 @@ struct Renderer::Frame {
 void validate(const RenderOptions& o) {
     if (o.size < 1 || o.size > 65536)
         throw InputError("size", fmt::format("{} must lie in [1, 65536]", o.size));
-    if (o.spp < 1 || o.spp > 4096) throw InputError("spp", fmt::format("{} must lie in [1, 4096]", o.spp));
+    if (o.spp < 1 || o.spp > 4096)
+        throw InputError("spp", fmt::format("{} must lie in [1, 4096]", o.spp));
     if (!std::isfinite(o.irradiance) || o.irradiance < 0)
-        throw InputError("irradiance", fmt::format("{} must be a finite number >= 0", o.irradiance));
+        throw InputError("irradiance",
+                         fmt::format("{} must be a finite number >= 0", o.irradiance));
     if (!(o.light_radius_deg >= 0 && o.light_radius_deg <= 45))
-        throw InputError("light radius", fmt::format("{} degrees must lie in [0, 45]", o.light_radius_deg));
+        throw InputError("light radius",
+                         fmt::format("{} degrees must lie in [0, 45]", o.light_radius_deg));
     if (o.sensor) validate(*o.sensor);
 }
 
@@ -117,10 +125,12 @@ Rgb Renderer::material_brdf(const SurfaceHit& hit, const Vector3f& wi, const Vec
     const Heightfield& field = surface_.field;
     size_t cell = field.cell_of(hit.position.x(), hit.position.y());
     uint8_t lobe = field.lobe_of(cell);
-    return evaluate_brdf(field.albedo_of(cell), lobe ? &field.lobe(lobe) : nullptr, hit.normal, wi, wo);
+    return evaluate_brdf(field.albedo_of(cell), lobe ? &field.lobe(lobe) : nullptr, hit.normal, wi,
+                         wo);
 }
 
-Rgb Renderer::bounce_light(const Frame& f, const SurfaceHit& hit, Rng& rng, RenderStats& stats) const {
+Rgb Renderer::bounce_light(const Frame& f, const SurfaceHit& hit, Rng& rng,
+                           RenderStats& stats) const {
     // One bounce: a cosine-weighted direction about the normal (pdf cos/pi), so the
     // estimate f * L * cos / pdf is f * L * pi.
     Vector3f t, b;
@@ -175,12 +185,14 @@ void Renderer::render_tile(const Frame& f, int x0, int y0, int x1, int y1, Image
         // test, and the shadow rays traced (as packets) in turn.
         samples.clear();
         for (int x = x0; x < x1; ++x) {
-            uint64_t texel_seed = hash_combine(f.seed, uint64_t(y) * uint64_t(image_width_) + uint64_t(x));
+            uint64_t texel_seed =
+                hash_combine(f.seed, uint64_t(y) * uint64_t(image_width_) + uint64_t(x));
             Rng rng(texel_seed);
             stratified_positions(spp, rng, positions);
             for (const auto& p : positions) {
                 // Row 0 is the top of the image; texture y points up.
-                Vector3f base((float(x) + p.x()) * sx, (float(image_height_ - y) - p.y()) * sy, 0.0f);
+                Vector3f base((float(x) + p.x()) * sx, (float(image_height_ - y) - p.y()) * sy,
+                              0.0f);
                 samples.push_back({x, scene_->primary_origin(base, f.view), texel_seed});
             }
         }
@@ -195,7 +207,8 @@ void Renderer::render_tile(const Frame& f, int x0, int y0, int x1, int y1, Image
                 scene_->intersect(packet, &hits[k]);
             }
         } else {
-            for (size_t k = 0; k < samples.size(); ++k) hits[k] = scene_->intersect(samples[k].origin, down);
+            for (size_t k = 0; k < samples.size(); ++k)
+                hits[k] = scene_->intersect(samples[k].origin, down);
         }
         stats.primary += samples.size();
 
@@ -214,11 +227,15 @@ void Renderer::render_tile(const Frame& f, int x0, int y0, int x1, int y1, Image
             }
             int x = samples[k].x;
             // Only the lamp and the bounce draw random numbers at the hit.
-            Rng rng = stochastic_shading ? Rng(hash_combine(samples[k].texel_seed, k % size_t(spp) + 1)) : unused_rng;
+            Rng rng = stochastic_shading
+                          ? Rng(hash_combine(samples[k].texel_seed, k % size_t(spp) + 1))
+                          : unused_rng;
             LightSample light;
             if (sample_light(f, *hits[k], f.view, rng, light)) {
-                if (options_.shadows) pending.push_back({light, x});
-                else add(x, light.radiance);
+                if (options_.shadows)
+                    pending.push_back({light, x});
+                else
+                    add(x, light.radiance);
             }
             if (options_.interreflection) add(x, bounce_light(f, *hits[k], rng, stats));
         }
@@ -233,11 +250,13 @@ void Renderer::render_tile(const Frame& f, int x0, int y0, int x1, int y1, Image
                 }
                 scene_->occluded(packet, blocked);
                 for (int q = 0; q < packet.count; ++q)
-                    if (!blocked[q]) add(pending[k + size_t(q)].x, pending[k + size_t(q)].light.radiance);
+                    if (!blocked[q])
+                        add(pending[k + size_t(q)].x, pending[k + size_t(q)].light.radiance);
             }
         } else {
             for (const Pending& p : pending)
-                if (!scene_->occluded(p.light.origin, p.light.direction)) add(p.x, p.light.radiance);
+                if (!scene_->occluded(p.light.origin, p.light.direction))
+                    add(p.x, p.light.radiance);
         }
         for (int x = x0; x < x1; ++x)
             for (int c = 0; c < 3; ++c) image.at(x, y, c) = sums[size_t(x - x0)][c] / float(spp);
@@ -250,7 +269,8 @@ Image Renderer::render(const Direction& view, const Direction& light, uint64_t s
     check_direction(light, "light");
     if (view.cos_theta() < kMinCosTheta)
         throw InputError("view", fmt::format("direction ({}) is too close to the horizon for a "
-                                             "rectified capture", view.to_string()));
+                                             "rectified capture",
+                                             view.to_string()));
     Frame f;
     f.view = to_vec(view);
     f.light = to_vec(light);

@@ -46,7 +46,7 @@ struct RenderStats {
 void validate(const RenderOptions& options);
 
 class Renderer {
-public:
+  public:
     /// Builds the Embree scene for `surface` once; throws InputError for bad options.
     Renderer(const Surface& surface, const RenderOptions& options);
 
@@ -62,7 +62,7 @@ public:
     const RenderOptions& options() const { return options_; }
     const HeightfieldScene& scene() const { return *scene_; }
 
-private:
+  private:
     struct Frame;
     /// Direct light at a hit before its shadow test: unshadowed radiance and shadow ray.
     struct LightSample {
@@ -71,9 +71,10 @@ private:
     };
     void render_tile(const Frame& frame, int x0, int y0, int x1, int y1, Image& image,
                      RenderStats& stats) const;
-    bool sample_light(const Frame& frame, const SurfaceHit& hit, const Eigen::Vector3f& wo, Rng& rng,
-                      LightSample& out) const;
-    Rgb material_brdf(const SurfaceHit& hit, const Eigen::Vector3f& wi, const Eigen::Vector3f& wo) const;
+    bool sample_light(const Frame& frame, const SurfaceHit& hit, const Eigen::Vector3f& wo,
+                      Rng& rng, LightSample& out) const;
+    Rgb material_brdf(const SurfaceHit& hit, const Eigen::Vector3f& wi,
+                      const Eigen::Vector3f& wo) const;
     Rgb bounce_light(const Frame& frame, const SurfaceHit& hit, Rng& rng, RenderStats& stats) const;
 
     Surface surface_;

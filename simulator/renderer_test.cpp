@@ -185,13 +185,17 @@ TEST_CASE("Renderer: grazing rays wrap through many tiles of a small periodic su
     CHECK(stats.primary == 64u * 64u * 4u);
     Surface flat = make_surface("flat:size=4,albedo=0.5,height=3");
     Image img = Renderer(flat, options(16, 1)).render(dir(85, 33), dir(80, 123), 1);
-    for (float x : img.values()) REQUIRE(x == Approx(0.5 / kPi * std::cos(80 * kPi / 180)).epsilon(1e-5));
+    for (float x : img.values())
+        REQUIRE(x == Approx(0.5 / kPi * std::cos(80 * kPi / 180)).epsilon(1e-5));
 }
 
 TEST_CASE("V-groove closed form agrees with a brute-force 2D trace") {
-    for (auto [a, tv, pv, tl, pl] : std::vector<std::array<double, 5>>{
-             {45, 0, 0, 0, 0}, {45, 60, 0, 30, 0}, {45, 60, 180, 50, 180}, {30, 70, 0, 70, 180},
-             {50, 20, 0, 75, 180}, {40, 65, 180, 10, 0}}) {
+    for (auto [a, tv, pv, tl, pl] : std::vector<std::array<double, 5>>{{45, 0, 0, 0, 0},
+                                                                       {45, 60, 0, 30, 0},
+                                                                       {45, 60, 180, 50, 180},
+                                                                       {30, 70, 0, 70, 180},
+                                                                       {50, 20, 0, 75, 180},
+                                                                       {40, 65, 180, 10, 0}}) {
         Direction v = dir(tv, pv), l = dir(tl, pl);
         INFO("slope " << a << " view " << v.to_string() << " light " << l.to_string());
         CHECK(vgroove_mean_closed_form(a, 0.8, 1, v, l) ==
@@ -203,9 +207,14 @@ TEST_CASE("Renderer: V-groove mean radiance matches Torrance-Sparrow V-cavity ma
     Surface s = make_surface("vgroove:size=64,period=16,slope_deg=45,albedo=0.8");
     Renderer r(s, options(64, 16));
     // In-plane and out-of-plane directions, masked and shadowed, front and back lit.
-    for (auto [tv, pv, tl, pl] : std::vector<std::array<double, 4>>{
-             {0, 0, 0, 0}, {60, 0, 30, 0}, {60, 180, 50, 180}, {70, 0, 70, 180}, {20, 0, 75, 180},
-             {65, 180, 10, 0}, {55, 30, 60, 160}, {40, 90, 60, 270}}) {
+    for (auto [tv, pv, tl, pl] : std::vector<std::array<double, 4>>{{0, 0, 0, 0},
+                                                                    {60, 0, 30, 0},
+                                                                    {60, 180, 50, 180},
+                                                                    {70, 0, 70, 180},
+                                                                    {20, 0, 75, 180},
+                                                                    {65, 180, 10, 0},
+                                                                    {55, 30, 60, 160},
+                                                                    {40, 90, 60, 270}}) {
         Direction v = dir(tv, pv), l = dir(tl, pl);
         INFO("view " << v.to_string() << " light " << l.to_string());
         double expected = vgroove_mean_closed_form(45, 0.8, 1, v, l);
@@ -218,7 +227,8 @@ TEST_CASE("Renderer: one-bounce interreflection in a V-groove matches the 2D str
     RenderOptions o = options(32, 256);
     o.interreflection = true;
     Renderer r(s, o);
-    for (auto [tv, pv, tl, pl] : std::vector<std::array<double, 4>>{{0, 0, 0, 0}, {40, 0, 60, 180}, {30, 60, 35, 0}}) {
+    for (auto [tv, pv, tl, pl] :
+         std::vector<std::array<double, 4>>{{0, 0, 0, 0}, {40, 0, 60, 180}, {30, 60, 35, 0}}) {
         Direction v = dir(tv, pv), l = dir(tl, pl);
         INFO("view " << v.to_string() << " light " << l.to_string());
         double direct = vgroove_mean_closed_form(50, 0.7, 1, v, l);
@@ -278,9 +288,12 @@ TEST_CASE("Renderer: a raised block shifts by h * tan(theta_v) in the rectified 
     for (double theta : {0.0, 30.0, 45.0, 60.0}) {
         double shift = 8 * std::tan(theta * kPi / 180);
         INFO("theta_v " << theta);
-        CHECK(centroid(r.render(dir(theta, 0), dir(0, 0), 2), true) == Approx(32 - shift).margin(0.03));
-        CHECK(centroid(r.render(dir(theta, 90), dir(0, 0), 2), false) == Approx(32 - shift).margin(0.03));
-        CHECK(centroid(r.render(dir(theta, 180), dir(0, 0), 2), true) == Approx(32 + shift).margin(0.03));
+        CHECK(centroid(r.render(dir(theta, 0), dir(0, 0), 2), true) ==
+              Approx(32 - shift).margin(0.03));
+        CHECK(centroid(r.render(dir(theta, 90), dir(0, 0), 2), false) ==
+              Approx(32 - shift).margin(0.03));
+        CHECK(centroid(r.render(dir(theta, 180), dir(0, 0), 2), true) ==
+              Approx(32 + shift).margin(0.03));
     }
 }
 
@@ -290,8 +303,8 @@ TEST_CASE("Renderer: reciprocity of the tile-mean reflectance on coins") {
     // integrand times v_z is symmetric in v and l, so L(v, l) v_z = L(l, v) l_z.
     Surface s = make_surface("coins:size=96,seed=3,count=6");
     Renderer r(s, options(96, 16));
-    for (auto [tv, pv, tl, pl] :
-         std::vector<std::array<double, 4>>{{30, 0, 60, 150}, {50, 45, 20, 300}, {70, 200, 40, 10}}) {
+    for (auto [tv, pv, tl, pl] : std::vector<std::array<double, 4>>{
+             {30, 0, 60, 150}, {50, 45, 20, 300}, {70, 200, 40, 10}}) {
         Direction v = dir(tv, pv), l = dir(tl, pl);
         INFO("view " << v.to_string() << " light " << l.to_string());
         double forward = mean(r.render(v, l, 1), 1) * v.z();
@@ -334,7 +347,8 @@ TEST_CASE("Renderer: same image for 1 and 2 threads, and for packets and single 
 TEST_CASE("Renderer: an area light keeps a flat plane exact and softens shadow edges") {
     RenderOptions o = options(32, 16);
     o.light_radius_deg = 8;
-    Image flat = Renderer(make_surface("flat:size=32,albedo=0.5"), o).render(dir(0, 0), dir(40, 0), 9);
+    Image flat =
+        Renderer(make_surface("flat:size=32,albedo=0.5"), o).render(dir(0, 0), dir(40, 0), 9);
     CHECK(mean(flat) == Approx(0.5 / kPi * std::cos(40 * kPi / 180)).epsilon(2e-3));
 
     // The block's shadow on the base, across the penumbra: the fraction of the lamp's
@@ -377,7 +391,8 @@ TEST_CASE("Renderer: directions below the horizon and bad options are input erro
     Renderer r(s, options(8, 1));
     Direction below(0.3, 0.1, -0.5);
     CHECK_THROWS_AS(r.render(below, dir(0, 0), 1), InputError);
-    CHECK_THROWS_WITH(r.render(dir(0, 0), below, 1), Catch::Contains("light") && Catch::Contains("below the horizon"));
+    CHECK_THROWS_WITH(r.render(dir(0, 0), below, 1),
+                      Catch::Contains("light") && Catch::Contains("below the horizon"));
     CHECK_THROWS_WITH(r.render(dir(90, 0), dir(0, 0), 1), Catch::Contains("horizon"));
     CHECK_THROWS_WITH(Renderer(s, options(0, 1)), Catch::Contains("size"));
     CHECK_THROWS_WITH(Renderer(s, options(8, 0)), Catch::Contains("spp"));

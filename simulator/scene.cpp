@@ -25,7 +25,8 @@ constexpr int kMaxSegments = 4096;
 EmbreeDevice::EmbreeDevice() {
     device_ = rtcNewDevice(nullptr);
     if (!device_)
-        throw Error(fmt::format("Embree: cannot create a device (error {})", int(rtcGetDeviceError(nullptr))));
+        throw Error(fmt::format("Embree: cannot create a device (error {})",
+                                int(rtcGetDeviceError(nullptr))));
     rtcSetDeviceErrorFunction(device_, &EmbreeDevice::on_error, this);
 }
 
@@ -37,7 +38,8 @@ void EmbreeDevice::on_error(void* self, RTCError code, const char* message) {
     auto* d = static_cast<EmbreeDevice*>(self);
     std::lock_guard lock(d->mutex_);
     if (d->first_error_.empty())
-        d->first_error_ = fmt::format("error {}: {}", int(code), message ? message : "(no message)");
+        d->first_error_ =
+            fmt::format("error {}: {}", int(code), message ? message : "(no message)");
 }
 
 void EmbreeDevice::check(const std::string& during) const {
@@ -169,14 +171,14 @@ std::optional<SurfaceHit> HeightfieldScene::intersect(Vector3f origin, const Vec
         rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
         rtcIntersect1(scene_, &context, &rh);
         if (rh.hit.geomID != RTC_INVALID_GEOMETRY_ID)
-            return make_hit(origin, d, rh.ray.tfar, rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z, travelled);
+            return make_hit(origin, d, rh.ray.tfar, rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z,
+                            travelled);
         if (s.last) return std::nullopt;
         wrap_at_exit(origin, d, s.exit);
         travelled += s.exit;
     }
     return std::nullopt;
 }
-
 
 void HeightfieldScene::intersect(const RayPacket8& rays, std::optional<SurfaceHit>* hits) const {
     alignas(32) int valid[8];

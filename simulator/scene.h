@@ -19,7 +19,7 @@ namespace btf {
 
 /// An Embree device whose errors are collected by one callback and rethrown by check().
 class EmbreeDevice {
-public:
+  public:
     EmbreeDevice();
     ~EmbreeDevice();
     EmbreeDevice(const EmbreeDevice&) = delete;
@@ -29,7 +29,7 @@ public:
     /// Throws btf::Error with the first error Embree reported since the last check, if any.
     void check(const std::string& during) const;
 
-private:
+  private:
     static void on_error(void* self, RTCError code, const char* message);
     RTCDevice device_ = nullptr;
     mutable std::mutex mutex_;
@@ -51,14 +51,15 @@ struct RayPacket8 {
 };
 
 class HeightfieldScene {
-public:
+  public:
     explicit HeightfieldScene(const Heightfield& field);
     ~HeightfieldScene();
     HeightfieldScene(const HeightfieldScene&) = delete;
     HeightfieldScene& operator=(const HeightfieldScene&) = delete;
 
     /// First hit along origin + t * direction, t > 0, on the periodic surface.
-    std::optional<SurfaceHit> intersect(Eigen::Vector3f origin, const Eigen::Vector3f& direction) const;
+    std::optional<SurfaceHit> intersect(Eigen::Vector3f origin,
+                                        const Eigen::Vector3f& direction) const;
     /// The same for a packet: rtcIntersect8 for the first tile, single rays for the rest.
     void intersect(const RayPacket8& rays, std::optional<SurfaceHit>* hits) const;
     /// Whether anything blocks origin + t * direction, t > 0 (directions at or below the
@@ -73,17 +74,20 @@ public:
     float max_z() const { return max_z_; }
     /// A point on the ray through base-plane point `base` along -`to_camera`, above all
     /// geometry, wrapped into the tile: where primary rays start.
-    Eigen::Vector3f primary_origin(const Eigen::Vector3f& base, const Eigen::Vector3f& to_camera) const;
+    Eigen::Vector3f primary_origin(const Eigen::Vector3f& base,
+                                   const Eigen::Vector3f& to_camera) const;
     /// Where secondary rays from a hit start: lifted straight up off the surface. On a
     /// heightfield "up" is above the surface wherever the hit lies, even when float rounding
     /// has put it a hair across a concave crease (an offset along the facet normal can then
     /// land under the neighbouring facet).
-    Eigen::Vector3f lift(const Eigen::Vector3f& p) const { return p + Eigen::Vector3f(0, 0, epsilon_); }
+    Eigen::Vector3f lift(const Eigen::Vector3f& p) const {
+        return p + Eigen::Vector3f(0, 0, epsilon_);
+    }
 
     /// The Embree handles, for the benchmark's bare loop.
     RTCScene rtc_scene() const { return scene_; }
 
-private:
+  private:
     struct Segment {
         Eigen::Vector3f origin;
         float tfar, exit;  // trace [0, tfar]; on a miss continue from t = exit (or stop if last)

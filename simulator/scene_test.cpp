@@ -34,7 +34,8 @@ TEST_CASE("HeightfieldScene: a field wider than 32767 texels is split into grids
     o.spp = 1;
     Image img = Renderer(s, o).render(Direction(), Direction(), 1);
     REQUIRE(img.height() == 4);
-    for (float v : img.values()) REQUIRE(v == Approx(0.5 / 3.14159265358979 * std::sqrt(0.5)).epsilon(1e-4));
+    for (float v : img.values())
+        REQUIRE(v == Approx(0.5 / 3.14159265358979 * std::sqrt(0.5)).epsilon(1e-4));
 }
 
 TEST_CASE("HeightfieldScene: rays re-enter the tile on the opposite edge") {
@@ -60,6 +61,7 @@ TEST_CASE("EmbreeDevice: errors reach the one callback and are rethrown with con
     EmbreeDevice device;
     CHECK_NOTHROW(device.check("idle"));
     rtcNewGeometry(device.get(), RTCGeometryType(999));
-    CHECK_THROWS_WITH(device.check("testing"), Catch::Contains("Embree error") && Catch::Contains("while testing"));
+    CHECK_THROWS_WITH(device.check("testing"),
+                      Catch::Contains("Embree error") && Catch::Contains("while testing"));
     CHECK_NOTHROW(device.check("after"));
 }

@@ -27,11 +27,14 @@ double poisson(Rng& rng, double mean) {
 
 void validate(const SensorModel& s) {
     if (!(s.exposure > 0) || !std::isfinite(s.exposure))
-        throw InputError("sensor exposure", fmt::format("{} must be a positive number", s.exposure));
+        throw InputError("sensor exposure",
+                         fmt::format("{} must be a positive number", s.exposure));
     if (!(s.full_well_electrons >= 1) || !std::isfinite(s.full_well_electrons))
-        throw InputError("sensor full well", fmt::format("{} must be at least 1 electron", s.full_well_electrons));
+        throw InputError("sensor full well",
+                         fmt::format("{} must be at least 1 electron", s.full_well_electrons));
     if (!(s.read_noise_electrons >= 0) || !std::isfinite(s.read_noise_electrons))
-        throw InputError("sensor read noise", fmt::format("{} must be >= 0", s.read_noise_electrons));
+        throw InputError("sensor read noise",
+                         fmt::format("{} must be >= 0", s.read_noise_electrons));
     if (s.bits < 0 || s.bits > 24)
         throw InputError("sensor bits", fmt::format("{} must lie in [0, 24]", s.bits));
 }
@@ -46,7 +49,8 @@ void apply_sensor(Image& image, const SensorModel& s, uint64_t seed) {
         double e = poisson(rng, std::max(0.0, double(v[i])) * to_electrons);
         if (s.read_noise_electrons > 0) e += s.read_noise_electrons * rng.normal();
         e = std::clamp(e, 0.0, s.full_well_electrons);
-        if (levels > 0) e = std::round(e / s.full_well_electrons * levels) / levels * s.full_well_electrons;
+        if (levels > 0)
+            e = std::round(e / s.full_well_electrons * levels) / levels * s.full_well_electrons;
         v[i] = float(e / to_electrons);
     }
 }

@@ -155,8 +155,8 @@ void validate(const PinholeCamera& c) {
         throw InputError("camera", fmt::format("image size {}x{} must lie in 1x1 .. 16384x16384",
                                                c.width, c.height));
     if (!(c.vfov_deg > 0 && c.vfov_deg < 179))
-        throw InputError("camera", fmt::format("field of view {} degrees must lie in (0, 179)",
-                                               c.vfov_deg));
+        throw InputError("camera",
+                         fmt::format("field of view {} degrees must lie in (0, 179)", c.vfov_deg));
     const Vector3f f = c.target - c.eye;
     if (!(f.norm() > 0) || !(f.normalized().cross(c.up).norm() > 1e-6))
         throw InputError("camera", "the eye, target and up vector do not define a view");

@@ -58,8 +58,9 @@ Surface from_height_map(SurfaceSpec& spec) {
                 for (int c = 0; c < 3; ++c) {
                     float value = albedo_map.at(x, y, std::min(c, albedo_map.channels() - 1));
                     if (!std::isfinite(value) || value < 0)
-                        throw InputError(albedo_file.string(),
-                                         fmt::format("albedo at pixel ({}, {}) is {}", x, y, value));
+                        throw InputError(
+                            albedo_file.string(),
+                            fmt::format("albedo at pixel ({}, {}) is {}", x, y, value));
                     a[c] = std::min(value, 1.0f);
                 }
                 s.field.albedo_at(x, j) = a;
@@ -71,7 +72,8 @@ Surface from_height_map(SurfaceSpec& spec) {
 /// The tile size of a periodic test surface: a multiple of its period.
 int tile_size(SurfaceSpec& spec, int period, int default_periods) {
     int size = spec.integer("size", default_periods * period, period, kMaxSize);
-    if (size % period) spec.fail("size", fmt::format("{} is not a multiple of period {}", size, period));
+    if (size % period)
+        spec.fail("size", fmt::format("{} is not a multiple of period {}", size, period));
     return size;
 }
 
@@ -88,7 +90,8 @@ Surface from_procedural(SurfaceSpec& spec) {
     } else if (name == "vgroove") {
         VGrooveParams p;
         p.period = spec.integer("period", p.period, 2, kMaxSize);
-        if (p.period % 2) spec.fail("period", fmt::format("{} is odd; the period must be even", p.period));
+        if (p.period % 2)
+            spec.fail("period", fmt::format("{} is odd; the period must be even", p.period));
         p.size = tile_size(spec, p.period, 4);
         p.slope_deg = spec.number("slope_deg", p.slope_deg, 0, 85);
         p.albedo = spec.number("albedo", p.albedo, 0, 1);

@@ -28,15 +28,16 @@ SurfaceSpec SurfaceSpec::parse(const std::string& text) {
     size_t pos = 0;
     while (pos <= rest.size()) {
         size_t comma = rest.find(',', pos);
-        std::string item = trim(rest.substr(pos, comma == std::string::npos ? std::string::npos
-                                                                              : comma - pos));
+        std::string item =
+            trim(rest.substr(pos, comma == std::string::npos ? std::string::npos : comma - pos));
         pos = comma == std::string::npos ? rest.size() + 1 : comma + 1;
         if (item.empty()) continue;
         size_t eq = item.find('=');
         if (eq == std::string::npos)
             throw InputError(spec.where_, fmt::format("parameter '{}' is not key=value", item));
         std::string key = trim(item.substr(0, eq)), value = trim(item.substr(eq + 1));
-        if (key.empty()) throw InputError(spec.where_, fmt::format("parameter '{}' has no key", item));
+        if (key.empty())
+            throw InputError(spec.where_, fmt::format("parameter '{}' has no key", item));
         if (spec.find(key)) spec.fail(key, "given twice");
         spec.params_.push_back({key, value, spec.where_});
     }
@@ -104,8 +105,10 @@ int SurfaceSpec::integer(const std::string& key, int fallback, int lo, int hi) {
 std::string SurfaceSpec::text(const std::string& key, const std::string& fallback) {
     const Param* p = find(key);
     std::string v = p ? p->value : fallback;
-    if (p || !fallback.empty()) record(key, v);
-    else read_.insert(key);
+    if (p || !fallback.empty())
+        record(key, v);
+    else
+        read_.insert(key);
     return v;
 }
 
@@ -122,8 +125,8 @@ void SurfaceSpec::finish() const {
         if (read_.count(p.key)) continue;
         std::string known;
         for (const std::string& k : read_) known += (known.empty() ? "" : ", ") + k;
-        throw InputError(p.where, fmt::format("unknown key '{}' for surface '{}' (known: {})", p.key,
-                                              name_, known.empty() ? "none" : known));
+        throw InputError(p.where, fmt::format("unknown key '{}' for surface '{}' (known: {})",
+                                              p.key, name_, known.empty() ? "none" : known));
     }
 }
 

@@ -11,7 +11,7 @@
 namespace btf {
 
 class SurfaceSpec {
-public:
+  public:
     /// Parses "name" or "name:key=value,key=value".
     static SurfaceSpec parse(const std::string& text);
     /// Reads a YAML mapping with key `type` and the parameters as further keys; `source` is
@@ -35,7 +35,7 @@ public:
     /// Error at a parameter: "<where>: key '<key>': <what>".
     [[noreturn]] void fail(const std::string& key, const std::string& what) const;
 
-private:
+  private:
     struct Param {
         std::string key, value, where;
     };

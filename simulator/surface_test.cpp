@@ -20,7 +20,8 @@ namespace fs = std::filesystem;
 namespace {
 fs::path temp_dir(const std::string& name) {
     // Unique per process: other checkouts may run these tests at the same time.
-    fs::path p = fs::temp_directory_path() / ("btf_surface_test_" + name + "_" + std::to_string(::getpid()));
+    fs::path p =
+        fs::temp_directory_path() / ("btf_surface_test_" + name + "_" + std::to_string(::getpid()));
     fs::remove_all(p);
     fs::create_directories(p);
     return p;
@@ -49,23 +50,31 @@ TEST_CASE("SurfaceSpec: parameters, defaults and the canonical spec") {
 
 TEST_CASE("SurfaceSpec: bad parameters name the key") {
     CHECK_THROWS_WITH(make_surface("vgroove:slop=3"),
-                      Catch::Contains("unknown key 'slop' for surface 'vgroove'") && Catch::Contains("slope_deg"));
-    CHECK_THROWS_WITH(make_surface("vgroove:slope_deg=4x"), Catch::Contains("key 'slope_deg': '4x' is not a finite number"));
+                      Catch::Contains("unknown key 'slop' for surface 'vgroove'") &&
+                          Catch::Contains("slope_deg"));
+    CHECK_THROWS_WITH(make_surface("vgroove:slope_deg=4x"),
+                      Catch::Contains("key 'slope_deg': '4x' is not a finite number"));
     CHECK_THROWS_WITH(make_surface("vgroove:slope_deg=nan"), Catch::Contains("key 'slope_deg'"));
     CHECK_THROWS_WITH(make_surface("vgroove:slope_deg=89"), Catch::Contains("outside [0, 85]"));
-    CHECK_THROWS_WITH(make_surface("vgroove:size=20,period=8"), Catch::Contains("key 'size': 20 is not a multiple of period 8"));
-    CHECK_THROWS_WITH(make_surface("coins:seed=1.5"), Catch::Contains("key 'seed': '1.5' is not an integer"));
-    CHECK_THROWS_WITH(make_surface("coins:seed=1,seed=2"), Catch::Contains("key 'seed': given twice"));
+    CHECK_THROWS_WITH(make_surface("vgroove:size=20,period=8"),
+                      Catch::Contains("key 'size': 20 is not a multiple of period 8"));
+    CHECK_THROWS_WITH(make_surface("coins:seed=1.5"),
+                      Catch::Contains("key 'seed': '1.5' is not an integer"));
+    CHECK_THROWS_WITH(make_surface("coins:seed=1,seed=2"),
+                      Catch::Contains("key 'seed': given twice"));
     CHECK_THROWS_WITH(make_surface("coins:seed"), Catch::Contains("'seed' is not key=value"));
-    CHECK_THROWS_WITH(make_surface("velvet"), Catch::Contains("unknown surface type") && Catch::Contains("coins"));
+    CHECK_THROWS_WITH(make_surface("velvet"),
+                      Catch::Contains("unknown surface type") && Catch::Contains("coins"));
     CHECK_THROWS_AS(make_surface(":seed=1"), InputError);
-    CHECK_THROWS_WITH(make_surface("heightmap:texel_size=2"), Catch::Contains("key 'file': missing"));
+    CHECK_THROWS_WITH(make_surface("heightmap:texel_size=2"),
+                      Catch::Contains("key 'file': missing"));
 }
 
 TEST_CASE("SurfaceSpec: the same parameters from a YAML file, errors with file:line") {
     fs::path dir = temp_dir("yaml");
     std::ofstream(dir / "groove.yaml") << "type: vgroove\nslope_deg: 30\nperiod: 8\n";
-    CHECK(make_surface((dir / "groove.yaml").string()).spec == "vgroove:period=8,size=32,slope_deg=30,albedo=0.8");
+    CHECK(make_surface((dir / "groove.yaml").string()).spec ==
+          "vgroove:period=8,size=32,slope_deg=30,albedo=0.8");
     std::ofstream(dir / "bad.yaml") << "type: vgroove\nslope_deg: 30\nperoid: 8\n";
     CHECK_THROWS_WITH(make_surface((dir / "bad.yaml").string()),
                       Catch::Contains("bad.yaml:3") && Catch::Contains("unknown key 'peroid'"));
@@ -76,7 +85,8 @@ TEST_CASE("SurfaceSpec: the same parameters from a YAML file, errors with file:l
 
 TEST_CASE("Procedural surfaces: exact test profiles") {
     Heightfield v = make_vgroove({32, 8, 45, 0.5f});
-    for (int i = 0; i <= 8; ++i) CHECK(v.height_at(i, 3) == Approx(-std::min(i, 8 - i)).margin(1e-5));
+    for (int i = 0; i <= 8; ++i)
+        CHECK(v.height_at(i, 3) == Approx(-std::min(i, 8 - i)).margin(1e-5));
     CHECK(v.albedo_at(5, 5)[1] == 0.5f);
     Heightfield s = make_sinusoid({64, 32, 3.0, 0.8f});
     CHECK(s.height_at(8, 0) == Approx(3.0));
@@ -90,7 +100,8 @@ TEST_CASE("Procedural surfaces: exact test profiles") {
 }
 
 TEST_CASE("Procedural surfaces: coins and corn are deterministic, varied and tile") {
-    Heightfield a = make_coins({128, 7, 10}), b = make_coins({128, 7, 10}), c = make_coins({128, 8, 10});
+    Heightfield a = make_coins({128, 7, 10}), b = make_coins({128, 7, 10}),
+                c = make_coins({128, 8, 10});
     CHECK(a.heights() == b.heights());
     CHECK(a.heights() != c.heights());
     // Metal (glossy) texels cover a good part of the tray; the cloth is darker than the coins.
@@ -112,7 +123,8 @@ TEST_CASE("Procedural surfaces: coins and corn are deterministic, varied and til
     auto max_step = [](const Heightfield& f, bool across_edge) {
         float m = 0;
         for (int j = 0; j < f.height(); ++j) {
-            if (across_edge) m = std::max(m, std::abs(f.height_at(f.width() - 1, j) - f.height_at(0, j)));
+            if (across_edge)
+                m = std::max(m, std::abs(f.height_at(f.width() - 1, j) - f.height_at(0, j)));
             else
                 for (int i = 0; i + 1 < f.width(); ++i)
                     m = std::max(m, std::abs(f.height_at(i, j) - f.height_at(i + 1, j)));
@@ -139,7 +151,8 @@ TEST_CASE("Height maps: 16-bit PNG and TIFF with texel size and height scale, fl
     for (const char* name : {"h.png", "h.tif"}) {
         write_u16(dir / name, w, h, px);
         // Heights in texels: value (0..1) * height_scale / texel_size.
-        Surface s = make_surface("heightmap:file=" + (dir / name).string() + ",texel_size=0.5,height_scale=2");
+        Surface s = make_surface("heightmap:file=" + (dir / name).string() +
+                                 ",texel_size=0.5,height_scale=2");
         REQUIRE(s.field.width() == w);
         REQUIRE(s.field.height() == h);
         CHECK(s.texel_size == 0.5);

@@ -87,7 +87,7 @@ TEST_CASE("btf plan writes a schedule read_schedule accepts, a plot, and the sum
 TEST_CASE("btf plan --help explains every option") {
     auto r = run_btf("plan --help");
     CHECK(r.status == 0);
-    for (const char* opt : {"--rig", "--sampling", "--order", "--out", "--output", "--plot", "--seed",
-                            "naive", "tensortextures-777", "bonn-81", ".svg or .png"})
+    for (const char* opt : {"--rig", "--sampling", "--order", "--out", "--output", "--plot",
+                            "--seed", "naive", "tensortextures-777", "bonn-81", ".svg or .png"})
         CHECK_THAT(r.output, Catch::Contains(opt));
 }

@@ -11,11 +11,11 @@
 #include <fstream>
 #include <sstream>
 
+#include "core/sampling.h"
 #include "dataset/checksum.h"
 #include "dataset/dataset.h"
 #include "fitting/evaluation.h"
 #include "fitting/ttex.h"
-#include "core/sampling.h"
 #include "simulator/renderer.h"
 #include "simulator/surface.h"
 #include "tests/btf_command.h"

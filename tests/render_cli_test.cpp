@@ -12,8 +12,8 @@
 #include <string>
 
 #include "core/image.h"
-#include "rig/rig_model.h"
 #include "core/sampling.h"
+#include "rig/rig_model.h"
 #include "rig/schedule.h"
 #include "tests/btf_command.h"
 
@@ -221,9 +221,10 @@ TEST_CASE("btf render writes half-float EXR by default, like btf capture") {
     // Sensor noise keeps the pixels from compressing away: float files are about twice as big.
     auto size_of = [&](const std::string& extra) {
         fs::path out = dir / "p.exr";
-        auto r = run("-q render --surface vgroove:size=32,period=8 --view 20,0 --light 40,0 "
-                     "--size 32 --spp 1 --exposure 2 --read-noise 30 -o " +
-                     out.string() + " " + extra);
+        auto r =
+            run("-q render --surface vgroove:size=32,period=8 --view 20,0 --light 40,0 "
+                "--size 32 --spp 1 --exposure 2 --read-noise 30 -o " +
+                out.string() + " " + extra);
         INFO(extra << "\n" << r.output);
         REQUIRE(r.status == 0);
         return fs::file_size(out);
