@@ -99,10 +99,15 @@ if(BTF_BUILD_TESTS)
   get_property(btf_test_binaries GLOBAL PROPERTY BTF_TEST_BINARIES)
   list(JOIN btf_test_binaries "|" btf_test_binaries)
   # The sources as .clang-format lays them out (cmake/check_format.cmake).
-  find_program(BTF_CLANG_FORMAT NAMES clang-format clang-format-14 REQUIRED)
-  add_test(NAME format COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
-                               -DCLANG_FORMAT=${BTF_CLANG_FORMAT}
-                               -P ${PROJECT_SOURCE_DIR}/cmake/check_format.cmake)
+  # scripts/install-deps.sh installs clang-format; without it the check cannot run.
+  find_program(BTF_CLANG_FORMAT NAMES clang-format clang-format-14)
+  if(BTF_CLANG_FORMAT)
+    add_test(NAME format COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+                                 -DCLANG_FORMAT=${BTF_CLANG_FORMAT}
+                                 -P ${PROJECT_SOURCE_DIR}/cmake/check_format.cmake)
+  else()
+    message(WARNING "clang-format not found: the format test is left out")
+  endif()
   add_test(NAME test_names COMMAND ${CMAKE_COMMAND} "-DBINARIES=${btf_test_binaries}" -P
                                    ${PROJECT_SOURCE_DIR}/cmake/check_test_names.cmake)
 endif()
