@@ -16,12 +16,7 @@ namespace btf {
 
 GrblSimulatorOptions simulator_for_rig(const RigModel& rig, const std::string& controller,
                                        const std::string& letters) {
-    if (!rig.controller(controller)) {
-        std::string known;
-        for (const auto& c : rig.controllers) known += (known.empty() ? "" : ", ") + c.name;
-        throw InputError("controller", fmt::format("rig '{}' has no controller '{}' (known: {})",
-                                                   rig.name, controller, known));
-    }
+    rig.require_controller(controller);
     GrblSimulatorOptions o;
     for (Axis a : kAllAxes) {
         const AxisSpec& s = rig.axis(a);

@@ -8,14 +8,7 @@ namespace btf {
 
 std::vector<GrblControllerConfig> controller_configs(const RigModel& rig,
                                                      const RigDriverOptions& options) {
-    for (const auto& [name, address] : options.addresses)
-        if (!rig.controller(name)) {
-            std::string known;
-            for (const auto& c : rig.controllers) known += (known.empty() ? "" : ", ") + c.name;
-            throw InputError("controller", fmt::format("rig '{}' has no controller '{}' "
-                                                       "(known: {})",
-                                                       rig.name, name, known));
-        }
+    for (const auto& [name, address] : options.addresses) rig.require_controller(name);
     std::vector<GrblControllerConfig> out;
     for (const ControllerSpec& spec : rig.controllers) {
         GrblControllerConfig c;

@@ -121,6 +121,14 @@ const ControllerSpec* RigModel::controller(std::string_view n) const {
     return nullptr;
 }
 
+const ControllerSpec& RigModel::require_controller(std::string_view n) const {
+    if (const ControllerSpec* c = controller(n)) return *c;
+    std::vector<std::string> known;
+    for (const auto& c : controllers) known.push_back(c.name);
+    throw InputError("controller", fmt::format("rig '{}' has no controller '{}' (known: {})", name,
+                                               n, fmt::join(known, ", ")));
+}
+
 std::array<AxisDynamics, kAxisCount> RigModel::dynamics() const {
     std::array<AxisDynamics, kAxisCount> d;
     for (Axis a : kAllAxes) d[size_t(a)] = axis(a).dynamics();

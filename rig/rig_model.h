@@ -69,6 +69,8 @@ struct RigModel {
     AxisSpec& axis(Axis a) { return axes[size_t(a)]; }
     /// The controller with that name, or nullptr.
     const ControllerSpec* controller(std::string_view name) const;
+    /// The controller with that name; InputError("controller", ... known: ...) if none.
+    const ControllerSpec& require_controller(std::string_view name) const;
     /// Per-axis dynamics in Axis order, for coordinated_move_time.
     std::array<AxisDynamics, kAxisCount> dynamics() const;
     /// Time spent per capture once the axes have arrived.
