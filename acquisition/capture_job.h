@@ -9,6 +9,7 @@
 #include <string>
 
 #include "core/image.h"
+#include "rig/rig_driver.h"
 
 namespace btf {
 
@@ -35,6 +36,9 @@ struct RigConnectionSpec {
     std::map<std::string, std::string> addresses;
     /// Faults injected into the simulated board (rig/grbl_simulator.h spec), for testing.
     std::string faults;
+    /// The settings check, position trust, streaming mode and timing of this run (its
+    /// `addresses` are ignored: the ones above count). Not stored: each run gives its own.
+    RigDriverOptions link;
 };
 
 struct CaptureJob {

@@ -3,6 +3,7 @@
 // The GRBL implementation adapts rig/rig_driver.h (acquisition/grbl_capture_rig.h).
 #pragma once
 
+#include <functional>
 #include <string>
 
 #include "core/error.h"
@@ -14,8 +15,10 @@ namespace btf {
 /// retry the move (a dropped link, a reset, a recoverable alarm); otherwise it stops.
 class RigFault : public Error {
   public:
-    RigFault(const std::string& message, bool reconnect_safe)
-        : Error(message), reconnect_safe_(reconnect_safe) {}
+    /// `kind` Input: the fault is the rig file's or an option's (a port that does not exist).
+    RigFault(const std::string& message, bool reconnect_safe,
+             ErrorKind kind = ErrorKind::Runtime)
+        : Error(message, kind), reconnect_safe_(reconnect_safe) {}
     bool reconnect_safe() const { return reconnect_safe_; }
 
   private:
@@ -36,6 +39,14 @@ class CaptureRig {
     virtual void trigger() = 0;
     /// Drops the connection and opens it again (positions are untrusted until home()).
     virtual void reconnect() = 0;
+    /// How the operator is heard during motion: `abandon` true stops the motion at once
+    /// (safely, then a RigFault that needs a person); `say` reports a hold from the machine;
+    /// `resume` is asked during such a hold whether to send cycle start. Optional.
+    virtual void supervise(std::function<bool()> abandon,
+                           std::function<void(const std::string&)> say,
+                           std::function<bool()> resume) {
+        (void)abandon, (void)say, (void)resume;
+    }
 };
 
 }  // namespace btf

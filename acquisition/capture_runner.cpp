@@ -153,6 +153,9 @@ void run_render_only(Dataset& d, Camera& camera, SampleWriter& writer, const Cap
 // ---- scheduled: the steps in order on the rig -------------------------------------------
 
 Error needs_a_person(const RigFault& fault, const Dataset& d) {
+    if (fault.kind() == ErrorKind::Input)
+        return Error(fmt::format("rig: {}; then {}", fault.what(), resume_hint(d)),
+                     ErrorKind::Input);
     return Error(fmt::format("rig: {}; this needs a person at the rig; then {}", fault.what(),
                              resume_hint(d)));
 }
@@ -193,6 +196,21 @@ bool reconnect_and_home(CaptureRig& driver, const RigFault& fault, Recovery& r,
     }
 }
 
+/// The first homing of a run, recovering from rig faults like a move does. False: stopped on
+/// request while waiting to reconnect.
+bool home_with_recovery(CaptureRig& driver, const CaptureOptions& o, const Dataset& d,
+                        const CaptureLog& log) {
+    Recovery recovery{0, o.rig_backoff_s};
+    try {
+        driver.home();
+        return true;
+    } catch (const RigFault& f) {
+        log(fmt::format("rig: {} (homing before the first sample)", f.what()));
+        if (!f.reconnect_safe()) throw needs_a_person(f, d);
+        return reconnect_and_home(driver, f, recovery, o, d, log);
+    }
+}
+
 /// Moves to a step, recovering from rig faults by reconnecting and re-homing with back-off.
 /// nullopt: stopped on request while waiting to reconnect.
 std::optional<AxisPositions> move_with_recovery(CaptureRig& driver, const CaptureStep& s,
@@ -204,6 +222,8 @@ std::optional<AxisPositions> move_with_recovery(CaptureRig& driver, const Captur
             return driver.move_to(s.axes);
         } catch (const RigFault& f) {
             log(fmt::format("rig: {} (moving to view {} light {})", f.what(), s.view, s.light));
+            // Ctrl-C twice during a move: the rig was halted; this is a stop, not a fault.
+            if (o.control && o.control->abandon) return std::nullopt;
             if (!f.reconnect_safe()) throw needs_a_person(f, d);
             if (!reconnect_and_home(driver, f, recovery, o, d, log)) return std::nullopt;
         }
@@ -238,17 +258,27 @@ RemainingSteps remaining_steps(const Dataset& d, const std::vector<CaptureStep>&
 bool capture_step(int index, const CaptureStep& s, RigConnection& rig, SampleWriter& writer,
                   const Dataset& d, const CaptureOptions& o, const CaptureLog& log,
                   CaptureReport& report) {
-    auto t0 = Clock::now();
-    std::optional<AxisPositions> reached = move_with_recovery(*rig.driver, s, o, d, log);
-    report.move_s += seconds_since(t0);
-    if (!reached) return false;
-    const ViewLight achieved = rig.forward(*reached);
-    auto t1 = Clock::now();
-    if (!wait_unless_stopped(o.settle_wait_s, o.control, true)) return false;
-    rig.driver->trigger();
-    wait_unless_stopped(o.exposure_wait_s, o.control, true);
-    report.settle_s += seconds_since(t1);
-    return writer.capture_and_store(index, s.view, s.light, achieved.view, achieved.light);
+    for (Recovery recovery{0, o.rig_backoff_s};;) {
+        auto t0 = Clock::now();
+        std::optional<AxisPositions> reached = move_with_recovery(*rig.driver, s, o, d, log);
+        report.move_s += seconds_since(t0);
+        if (!reached) return false;
+        const ViewLight achieved = rig.forward(*reached);
+        auto t1 = Clock::now();
+        if (!wait_unless_stopped(o.settle_wait_s, o.control, true)) return false;
+        try {
+            rig.driver->trigger();
+        } catch (const RigFault& f) {
+            // The trigger line is lost with the link as a move is: recover, go there again.
+            log(fmt::format("rig: {} (view {} light {})", f.what(), s.view, s.light));
+            if (!f.reconnect_safe()) throw needs_a_person(f, d);
+            if (!reconnect_and_home(*rig.driver, f, recovery, o, d, log)) return false;
+            continue;
+        }
+        wait_unless_stopped(o.exposure_wait_s, o.control, true);
+        report.settle_s += seconds_since(t1);
+        return writer.capture_and_store(index, s.view, s.light, achieved.view, achieved.light);
+    }
 }
 
 /// Homes once, then takes the steps not captured yet in schedule order.
@@ -258,8 +288,12 @@ void capture_steps(const Dataset& d, const std::vector<CaptureStep>& steps, RigC
     const CaptureLog log = capture_log_or_stderr(o.log);
     if (any_left) {
         auto t0 = Clock::now();
-        rig.driver->home();
+        bool homed = home_with_recovery(*rig.driver, o, d, log);
         report.move_s += seconds_since(t0);
+        if (!homed) {
+            report.stopped = true;
+            return;
+        }
     }
     for (size_t i = 0; i < steps.size(); ++i) {
         const CaptureStep& s = steps[i];
@@ -278,6 +312,10 @@ void run_scheduled(Dataset& d, const std::vector<CaptureStep>& steps, RigConnect
                    SampleWriter& writer, const CaptureOptions& o, CaptureReport& report) {
     RemainingSteps left = remaining_steps(d, steps, o);
     check_disk(d, left.count, o);
+    const CaptureLog log = capture_log_or_stderr(o.log);
+    RunControl* control = o.control;
+    rig.driver->supervise([control] { return control && control->abandon.load(); }, log,
+                          control ? control->operator_continue : std::function<bool()>());
     ProgressBar progress("capture", left.count, left.estimate_s, o.quiet);
     try {
         capture_steps(d, steps, rig, writer, o, progress, left.count > 0, report);
@@ -295,7 +333,11 @@ void run_scheduled(Dataset& d, const std::vector<CaptureStep>& steps, RigConnect
 }  // namespace
 
 std::string resume_hint(const Dataset& d) {
-    return fmt::format("resume with: btf capture --resume {}", d.dir.string());
+    return resume_hint(d.dir);
+}
+
+std::string resume_hint(const fs::path& dir) {
+    return fmt::format("resume with: btf capture --resume {}", dir.string());
 }
 
 Dataset open_capture_dataset(Dataset base, bool resume, const CaptureLog& log_in, size_t* redone) {

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <atomic>
+#include <filesystem>
 #include <functional>
 #include <string>
 #include <vector>
@@ -26,6 +27,9 @@ struct CaptureStep {
 /// and stops; `abandon` gives the current sample up at once (it is not recorded).
 struct RunControl {
     std::atomic<bool> stop{false}, abandon{false};
+    /// Polled while the machine holds by itself: true when the operator asks to continue
+    /// (the CLI: Enter on its terminal). Not for signal handlers.
+    std::function<bool()> operator_continue;
 };
 
 /// The rig side of a capture: the driver and the forward kinematics that turn the reported
@@ -83,5 +87,6 @@ CaptureReport run_capture(Dataset& dataset, const std::vector<CaptureStep>& step
 
 /// The words printed when a run stops early: how to continue.
 std::string resume_hint(const Dataset& dataset);
+std::string resume_hint(const std::filesystem::path& dir);
 
 }  // namespace btf

@@ -9,10 +9,12 @@
 
 #include "acquisition/command_camera.h"
 #include "acquisition/grbl_capture_rig.h"
+#include "acquisition/sample_writer.h"
 #include "acquisition/simulated_camera.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/sampling.h"
+#include "dataset/journal.h"
 #include "rig/grbl_simulator.h"
 #include "rig/schedule.h"
 
@@ -53,7 +55,7 @@ struct SimulatedBoards {
 /// The rig side of a rig-mode job: simulated boards if asked for, and the GRBL driver.
 std::unique_ptr<GrblCaptureRig> connect_rig(const RigModel& rig, const RigConnectionSpec& spec,
                                             SimulatedBoards& sims) {
-    RigDriverOptions ro;
+    RigDriverOptions ro = spec.link;
     ro.addresses = spec.addresses;
     if (spec.simulate) {
         std::vector<GrblFault> faults = parse_fault_spec(spec.faults);
@@ -124,8 +126,57 @@ std::vector<CaptureStep> runner_steps(const Schedule& schedule) {
     return steps;
 }
 
-CaptureReport run_job(const fs::path& dir, bool resume, const SessionOptions& so) {
+/// A folder that holds no capture, or one that never journaled a sample (stopped or failed
+/// before its first one): a new run may start there.
+bool never_started(const fs::path& dir) {
+    std::error_code ec;
+    if (!fs::exists(dir / "journal.log", ec)) return !fs::exists(dir / "dataset.yaml", ec) ||
+                                                     !fs::exists(dir / "images", ec) ||
+                                                     fs::is_empty(dir / "images", ec);
+    try {
+        return read_journal(dir).empty();
+    } catch (const Error&) {
+        return false;  // a damaged journal is for --resume to explain
+    }
+}
+
+/// Removes what a capture that never started wrote: the whole folder if this run made it.
+void remove_unstarted(const fs::path& dir, bool created) {
+    std::error_code ec;
+    if (created) {
+        fs::remove_all(dir, ec);
+        return;
+    }
+    for (const char* f : {"capture.yaml", "dataset.yaml", "journal.log", "inputs", "images"})
+        fs::remove_all(dir / f, ec);
+}
+
+/// A resumed job with its changes applied: new addresses are checked against the schedule's
+/// rig and recorded in capture.yaml, so that later resumes use them too.
+CaptureJob resumed_job(const fs::path& dir, const ResumeChanges& changes,
+                       const SessionOptions& so) {
     CaptureJob job = read_capture_job(dir);
+    job.rig.link = changes.link;
+    if (changes.addresses.empty()) return job;
+    if (job.render_only)
+        throw InputError("--controller", "a render-only capture has no controllers");
+    RigDriverOptions ro;
+    ro.addresses = changes.addresses;
+    controller_configs(read_schedule(dir / "inputs" / job.schedule).rig, ro);  // names them
+    const CaptureLog log = capture_log_or_stderr(so.log);
+    for (const auto& [name, address] : changes.addresses) {
+        auto it = job.rig.addresses.find(name);
+        if (it != job.rig.addresses.end() && it->second == address) continue;
+        log(fmt::format("controller '{}': now at {} (was {}; recorded in capture.yaml)", name,
+                        address, it == job.rig.addresses.end() ? "the rig file's" : it->second));
+        job.rig.addresses[name] = address;
+    }
+    write_file_atomically(dir / "capture.yaml", format_capture_job(job));
+    return job;
+}
+
+CaptureReport run_job(const fs::path& dir, bool resume, const SessionOptions& so,
+                      CaptureJob job) {
     std::optional<Schedule> schedule;
     Sampling sampling;
     if (job.render_only) {
@@ -170,11 +221,13 @@ CaptureReport run_job(const fs::path& dir, bool resume, const SessionOptions& so
 CaptureReport start_capture(CaptureJob job, const std::string& source, const fs::path& dir,
                             const SessionOptions& options) {
     std::error_code ec;
+    bool unstarted = never_started(dir);
     for (const char* f : {"capture.yaml", "dataset.yaml", "journal.log"})
-        if (fs::exists(dir / f, ec))
+        if (fs::exists(dir / f, ec) && !unstarted)
             throw InputError(dir.string(),
                              "already holds a capture; use --resume to continue it "
                              "or choose a new folder");
+    bool created = !fs::exists(dir, ec);
     // Check every input before anything is written.
     bool copy = true;
     if (job.render_only) {
@@ -206,12 +259,37 @@ CaptureReport start_capture(CaptureJob job, const std::string& source, const fs:
     } else {
         job.schedule = stored;
     }
+    if (unstarted && fs::exists(dir / "capture.yaml", ec)) {
+        capture_log_or_stderr(options.log)(
+            fmt::format("{}: replacing a capture that never took a sample", dir.string()));
+        remove_unstarted(dir, false);
+        fs::create_directories(dir / "inputs", ec);
+    }
     write_file_atomically(dir / "capture.yaml", format_capture_job(job));
-    return run_job(dir, false, options);
+    try {
+        CaptureJob stored = read_capture_job(dir);  // a start runs exactly what a resume would
+        stored.rig.link = job.rig.link;
+        return run_job(dir, false, options, stored);
+    } catch (const Error& e) {
+        // A run that failed before its first sample (a missing port, a controller that
+        // refuses) leaves nothing behind that would block the retry.
+        if (!never_started(dir)) throw;
+        remove_unstarted(dir, created);
+        std::string message = e.what(), hint = resume_hint(dir);
+        std::string instead = "nothing was captured, so the folder was removed: fix that and "
+                              "run the same command again";
+        auto at = message.find(hint);
+        if (at != std::string::npos)
+            message.replace(at, hint.size(), instead);
+        else
+            message += "; " + instead;
+        throw Error(message, e.kind());
+    }
 }
 
-CaptureReport resume_capture(const fs::path& dir, const SessionOptions& options) {
-    return run_job(dir, true, options);
+CaptureReport resume_capture(const fs::path& dir, const SessionOptions& options,
+                             const ResumeChanges& changes) {
+    return run_job(dir, true, options, resumed_job(dir, changes, options));
 }
 
 }  // namespace btf

@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <string>
 
 #include "acquisition/capture_job.h"
@@ -24,7 +25,15 @@ struct SessionOptions {
 CaptureReport start_capture(CaptureJob job, const std::string& source,
                             const std::filesystem::path& dir, const SessionOptions& options);
 
+/// What a resumed run may change: new controller addresses (after a power cut USB ports are
+/// often renumbered; recorded in capture.yaml for later resumes) and this run's link options.
+struct ResumeChanges {
+    std::map<std::string, std::string> addresses;
+    RigDriverOptions link;
+};
+
 /// Continues the capture stored in `dir`: verifies what is there and captures the rest.
-CaptureReport resume_capture(const std::filesystem::path& dir, const SessionOptions& options);
+CaptureReport resume_capture(const std::filesystem::path& dir, const SessionOptions& options,
+                             const ResumeChanges& changes = {});
 
 }  // namespace btf

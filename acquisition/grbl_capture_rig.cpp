@@ -34,9 +34,11 @@ auto GrblCaptureRig::guarded(const char* doing, F&& f) -> decltype(f()) {
     } catch (const RigFault&) {
         throw;
     } catch (const Error& e) {
-        // Bad rig files and mismatched controller settings do not mend by reconnecting; a
-        // position check failure after a move (lost steps) does, by re-homing.
-        throw RigFault(fmt::format("{}: {}", doing, e.what()), e.kind() != ErrorKind::Input);
+        // Bad rig files, missing ports and mismatched controller settings do not mend by
+        // reconnecting; a position check failure after a move (lost steps) does, by re-homing.
+        // An operator's stop is final.
+        bool safe = e.kind() != ErrorKind::Input && !(abandon_ && abandon_());
+        throw RigFault(fmt::format("{}: {}", doing, e.what()), safe, e.kind());
     }
 }
 
@@ -53,6 +55,13 @@ AxisPositions GrblCaptureRig::move_to(const AxisPositions& targets) {
 
 void GrblCaptureRig::trigger() {
     guarded("triggering the camera", [&] { driver_.trigger(); });
+}
+
+void GrblCaptureRig::supervise(std::function<bool()> abandon,
+                               std::function<void(const std::string&)> say,
+                               std::function<bool()> resume) {
+    abandon_ = abandon;
+    driver_.set_operator({std::move(abandon), std::move(say), std::move(resume)});
 }
 
 void GrblCaptureRig::reconnect() {

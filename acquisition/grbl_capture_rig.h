@@ -20,6 +20,8 @@ class GrblCaptureRig : public CaptureRig {
     AxisPositions move_to(const AxisPositions& targets) override;
     void trigger() override;
     void reconnect() override;
+    void supervise(std::function<bool()> abandon, std::function<void(const std::string&)> say,
+                   std::function<bool()> resume) override;
 
     RigDriver& driver() { return driver_; }
 
@@ -27,6 +29,7 @@ class GrblCaptureRig : public CaptureRig {
     template <class F>
     auto guarded(const char* doing, F&& f) -> decltype(f());
     RigDriver driver_;
+    std::function<bool()> abandon_;
 };
 
 /// Whether an ALARM:N leaves the rig safe to reconnect, re-home and go on without a person.

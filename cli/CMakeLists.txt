@@ -14,6 +14,7 @@ add_executable(btf
   plan_command.cpp
   render_command.cpp
   rig_command.cpp
+  rig_link_options.cpp
   synth_command.cpp)
 target_link_libraries(btf PRIVATE btf_cli_options btf_pipeline CLI11::CLI11)
 target_compile_definitions(btf PRIVATE BTF_VERSION="${PROJECT_VERSION}")

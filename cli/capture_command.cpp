@@ -3,6 +3,7 @@
 // current sample and stops (a second SIGINT abandons it); SIGTERM abandons it at once. Either way
 // the folder is left consistent and the command says how to resume.
 #include <fmt/format.h>
+#include <poll.h>
 #include <signal.h>
 #include <unistd.h>
 
@@ -13,6 +14,7 @@
 #include "acquisition/capture_session.h"
 #include "cli/commands.h"
 #include "cli/option_values.h"
+#include "cli/rig_link_options.h"
 #include "core/error.h"
 #include "rig/rig_driver.h"
 
@@ -24,7 +26,7 @@ struct CaptureCliOptions {
     std::string schedule, sampling, out, resume;
     bool simulate_rig = false;
     double time_scale = 1;
-    std::vector<std::string> controllers;
+    RigLinkOptions link;
     std::string rig_fault;
     bool no_rig = false, no_shadows = false, linear = false;
     std::string camera = "simulated", surface = "coins", camera_command, camera_ext = "jpg";
@@ -78,8 +80,21 @@ class SignalScope {
     }, old_term_{};
 };
 
+/// True when the operator pressed Enter on this terminal (consumes the line): the go-ahead to
+/// continue after the machine's own feed hold. Never true without a terminal.
+bool enter_pressed() {
+    if (!::isatty(0)) return false;
+    pollfd p{0, POLLIN, 0};
+    if (::poll(&p, 1, 0) <= 0 || !(p.revents & POLLIN)) return false;
+    char buf[256];
+    ssize_t n = ::read(0, buf, sizeof buf);
+    return n > 0;
+}
+
 void run(const CaptureCliOptions& o, const GlobalOptions& g) {
     RunControl control;
+    control.operator_continue = enter_pressed;
+    RigDriverOptions link = rig_driver_options(o.link);
     SessionOptions so;
     so.quiet = g.quiet;
     so.control = &control;
@@ -88,7 +103,7 @@ void run(const CaptureCliOptions& o, const GlobalOptions& g) {
     {
         SignalScope signals(control);
         if (!o.resume.empty()) {
-            r = resume_capture(o.resume, so);
+            r = resume_capture(o.resume, so, {link.addresses, link});
         } else {
             if (o.out.empty()) throw InputError("--out", "the dataset folder is required");
             CaptureJob job;
@@ -109,8 +124,8 @@ void run(const CaptureCliOptions& o, const GlobalOptions& g) {
                 job.rig.simulate = o.simulate_rig;
                 job.rig.time_scale = o.time_scale;
                 job.rig.faults = o.rig_fault;
-                for (const auto& c : o.controllers)
-                    job.rig.addresses.insert(parse_name_address("--controller", c));
+                job.rig.addresses = link.addresses;
+                job.rig.link = link;
             }
             job.seed = o.seed;
             job.pixel_format = parse_pixel_format(o.pixel_format, "--pixel-format");
@@ -152,9 +167,7 @@ void setup_capture(CLI::App& app, const GlobalOptions& g) {
     cmd->add_option("--time-scale", o->time_scale,
                     "Simulated rig: motion, settle and exposure run this many times faster")
         ->check(CLI::PositiveNumber);
-    cmd->add_option("--controller", o->controllers,
-                    "NAME=ADDRESS: a controller address replacing the rig file's (repeatable)")
-        ->default_str("");
+    add_rig_link_options(cmd, o->link);
     cmd->add_option("--rig-fault", o->rig_fault,
                     "Simulated rig: faults to inject (drop|error|alarm|stall|...:match=G0,nth=3)");
     cmd->add_option("-o,--out", o->out, "New dataset folder");

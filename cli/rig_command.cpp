@@ -1,15 +1,24 @@
-// btf rig show|ports|status|home|goto|simulate: talk to the rig's GRBL controllers, or be one.
+// btf rig show|ports|status|configure|home|unlock|goto|jog|watch|console|simulate: talk to the
+// rig's GRBL controllers like an operator at the machine, or be one.
 #include <fmt/format.h>
 
 #include <pthread.h>
+#include <unistd.h>
+
+#include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
+#include <iostream>
 #include <memory>
+#include <thread>
 
 #include "cli/commands.h"
 #include "cli/option_values.h"
+#include "cli/rig_link_options.h"
 #include "core/error.h"
 #include "rig/grbl_simulator.h"
+#include "rig/rig_console.h"
 #include "rig/rig_operations.h"
 #include "rig/transport.h"
 
@@ -19,10 +28,13 @@ namespace {
 
 struct RigOptions {
     std::string rig = "arm4";
-    std::vector<std::string> controllers;  // NAME=ADDRESS
-    bool ignore_settings = false, char_counting = false, trust_position = false, home = false;
-    double reply_timeout_s = 5, connect_wait_s = 1.5;
+    RigLinkOptions link;
+    bool home = false, yes = false;
     std::string view, light;
+    // jog / watch / console
+    std::string axis, controller;
+    double delta = 0, feed = 0, interval = 0.25;
+    int count = 0;
     // simulate
     std::string board, pty_link, tcp, axes, fault, flavor = "grblhal";
     double time_scale = 1;
@@ -30,36 +42,15 @@ struct RigOptions {
 };
 
 RigDriver make_driver(const RigOptions& o, bool ignore_settings) {
-    RigDriverOptions d;
-    for (const auto& c : o.controllers) d.addresses.insert(parse_name_address("--controller", c));
-    d.mode = o.char_counting ? StreamMode::CharacterCounting : StreamMode::SendAndWait;
-    d.ignore_settings_mismatch = ignore_settings || o.ignore_settings;
-    d.trust_position = o.trust_position;
-    if (!(o.reply_timeout_s > 0)) throw InputError("--reply-timeout", "must be > 0");
-    d.timing.reply_timeout = std::chrono::milliseconds(static_cast<long>(o.reply_timeout_s * 1000));
-    if (!(o.connect_wait_s >= 0)) throw InputError("--connect-wait", "must be >= 0");
-    d.timing.banner_wait = std::chrono::milliseconds(static_cast<long>(o.connect_wait_s * 1000));
+    RigDriverOptions d = rig_driver_options(o.link);
+    d.ignore_settings_mismatch |= ignore_settings;
     return RigDriver(load_rig(o.rig), d);
 }
 
 void add_common(CLI::App* cmd, RigOptions& o) {
     cmd->add_option("--rig", o.rig, "Rig: a built-in name (arm4) or a YAML rig file")
         ->capture_default_str();
-    cmd->add_option("--controller", o.controllers,
-                    "Override a controller's address: NAME=ADDRESS (/dev/ttyUSB0, a pty, "
-                    "tcp:HOST:PORT); repeatable")
-        ->default_str("");
-    cmd->add_flag("--ignore-settings", o.ignore_settings,
-                  "Run although the controller's $$ settings differ from the rig file");
-    cmd->add_flag("--char-counting", o.char_counting,
-                  "Stream by character counting against the receive buffer (default: "
-                  "send-and-wait)");
-    cmd->add_option("--reply-timeout", o.reply_timeout_s, "Seconds to wait for each reply")
-        ->capture_default_str();
-    cmd->add_option("--connect-wait", o.connect_wait_s,
-                    "Seconds to wait for the banner of a board that resets when the port opens "
-                    "(Arduino) before waking it with a blank line")
-        ->capture_default_str();
+    add_rig_link_options(cmd, o.link);
 }
 
 void run_ports() {
@@ -74,6 +65,82 @@ void run_goto(const RigOptions& o) {
     driver.connect();
     if (o.home) driver.home();
     fmt::print("{}", rig_goto(driver, target).describe());
+}
+
+/// Asks on the terminal; false without one (then --yes is needed).
+bool confirmed(const std::string& question) {
+    if (!::isatty(0)) return false;
+    fmt::print("{} [y/N] ", question);
+    std::fflush(stdout);
+    std::string answer;
+    if (!std::getline(std::cin, answer)) return false;
+    return answer == "y" || answer == "Y" || answer == "yes";
+}
+
+void run_configure(const RigOptions& o) {
+    RigDriver driver = make_driver(o, true);
+    std::vector<ConfigurePlan> plans = plan_configure(driver);
+    size_t lines = 0;
+    for (const auto& p : plans) {
+        fmt::print("{}", p.describe());
+        lines += p.lines.size();
+    }
+    if (lines == 0) return;
+    if (!o.yes && !confirmed(fmt::format("write these {} setting(s)?", lines))) {
+        if (!::isatty(0))
+            throw InputError("configure", "not a terminal to ask on: pass --yes to write them");
+        fmt::print("nothing written\n");
+        return;
+    }
+    fmt::print("{}", apply_configure(driver, plans));
+}
+
+void run_jog(const RigOptions& o) {
+    auto axis = axis_from_name(o.axis);
+    if (!axis)
+        throw InputError("AXIS", fmt::format("'{}' is not an axis (turntable, camera_tilt, "
+                                             "light_azimuth, light_tilt)",
+                                             o.axis));
+    check_range("--feed", o.feed, {0}, {1e6});
+    RigDriver driver = make_driver(o, false);
+    driver.connect();
+    if (o.home) driver.home();
+    fmt::print("{}", rig_jog(driver, *axis, o.delta, o.feed));
+}
+
+void run_watch(const RigOptions& o) {
+    check_range("--interval", o.interval, {0.02}, {3600});
+    RigDriver driver = make_driver(o, true);
+    driver.connect();
+    bool tty = ::isatty(1);
+    for (int n = 0; o.count == 0 || n < o.count; ++n) {
+        std::string line = watch_line(driver);
+        if (tty)
+            fmt::print("\r{}\x1b[K", line);
+        else
+            fmt::print("{}\n", line);
+        std::fflush(stdout);
+        if (o.count == 0 || n + 1 < o.count)
+            std::this_thread::sleep_for(std::chrono::duration<double>(o.interval));
+    }
+    if (tty) fmt::print("\n");
+}
+
+void run_console_command(const RigOptions& o) {
+    RigDriver driver = make_driver(o, true);
+    RigModel rig = load_rig(o.rig);
+    std::string name = o.controller.empty() ? rig.controllers.at(0).name : o.controller;
+    rig.require_controller(name);
+    GrblController* c = nullptr;
+    for (GrblController* k : driver.controllers())
+        if (k->config().name == name) c = k;
+    if (!c) throw InputError("--board", fmt::format("controller '{}' drives no axis", name));
+    c->connect();
+    ConsoleOptions co;
+    co.prompt = ::isatty(0);
+    if (const char* home = std::getenv("HOME"); home && co.prompt)
+        co.history_file = std::string(home) + "/.btf_rig_history";
+    run_console(*c, 0, stdout, co);
 }
 
 void run_simulate(const RigOptions& o, const GlobalOptions& g) {
@@ -163,10 +230,46 @@ void setup_rig(CLI::App& app, const GlobalOptions& g) {
     add_common(go, *o);
     go->add_option("--view", o->view, "Camera direction THETA,PHI (degrees)")->required();
     go->add_option("--light", o->light, "Light direction THETA,PHI (degrees)")->required();
-    go->add_flag("--home", o->home, "Home first (positions are not trusted after connecting)");
-    go->add_flag("--trust-position", o->trust_position,
-                 "Trust the controller's position without homing (homed earlier)");
+    go->add_flag("--home", o->home, "Home first (when positions are not trusted)");
     go->callback([o] { run_goto(*o); });
+
+    CLI::App* configure = rig->add_subcommand(
+        "configure", "Write the rig file's $ settings to each controller (shows the changes first)");
+    add_common(configure, *o);
+    configure->add_flag("--yes", o->yes, "Write without asking");
+    configure->callback([o] { run_configure(*o); });
+
+    CLI::App* unlock = rig->add_subcommand(
+        "unlock", "Clear an Alarm ($X), saying why it happened and whether that is safe");
+    add_common(unlock, *o);
+    unlock->callback([o] {
+        RigDriver d = make_driver(*o, true);
+        d.connect();
+        fmt::print("{}", rig_unlock(d));
+    });
+
+    CLI::App* jog = rig->add_subcommand(
+        "jog", "Jog one axis by DELTA degrees ($J=), within its limits and the minimum separation");
+    add_common(jog, *o);
+    jog->add_option("AXIS", o->axis, "turntable, camera_tilt, light_azimuth or light_tilt")
+        ->required();
+    jog->add_option("DELTA", o->delta, "Degrees to move (negative: the other way)")->required();
+    jog->add_option("--feed", o->feed, "Jog rate in deg/min (default: a quarter of max rate)");
+    jog->add_flag("--home", o->home, "Home first (when positions are not trusted)");
+    jog->callback([o] { run_jog(*o); });
+
+    CLI::App* watch = rig->add_subcommand(
+        "watch", "A live status line of every controller (Ctrl-C stops)");
+    add_common(watch, *o);
+    watch->add_option("--interval", o->interval, "Seconds between updates")->capture_default_str();
+    watch->add_option("--count", o->count, "Stop after this many updates (0: never)");
+    watch->callback([o] { run_watch(*o); });
+
+    CLI::App* console = rig->add_subcommand(
+        "console", "An interactive line console to one controller (? ! ~ ^X, errors in words)");
+    add_common(console, *o);
+    console->add_option("--board", o->controller, "Which controller (default: the first)");
+    console->callback([o] { run_console_command(*o); });
 
     CLI::App* sim = rig->add_subcommand(
         "simulate", "Run a virtual grblHAL-compatible controller on a pty and/or loopback TCP");

@@ -8,6 +8,7 @@ add_library(btf_rig
   transport.cpp
   grbl_codes.cpp
   grbl_protocol.cpp
+  controller_settings.cpp
   grbl_streamer.cpp
   grbl_fault.cpp
   grbl_sim_gcode.cpp
@@ -17,7 +18,8 @@ add_library(btf_rig
   grbl_simulator.cpp
   grbl_controller.cpp
   rig_driver.cpp
-  rig_operations.cpp)
+  rig_operations.cpp
+  rig_console.cpp)
 target_link_libraries(btf_rig PUBLIC btf_core PkgConfig::btfkit_serialport)
 
 btf_add_tests(rig_tests
@@ -30,6 +32,7 @@ btf_add_tests(rig_tests
   transport_test.cpp
   grbl_codes_test.cpp
   grbl_protocol_test.cpp
+  controller_settings_test.cpp
   grbl_controller_test.cpp
   rig_driver_test.cpp
   grbl_simulator_test.cpp

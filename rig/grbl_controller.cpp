@@ -4,6 +4,8 @@
 
 #include <cmath>
 
+#include "rig/motion.h"
+
 namespace btf {
 
 namespace {
@@ -49,14 +51,6 @@ std::string_view controller_state_name(ControllerState s) {
             return "Hold";
     }
     return "?";
-}
-
-std::string SettingMismatch::describe() const {
-    if (!controller)
-        return fmt::format("${} ({} of axis '{}' {}) not reported by the controller", setting, what,
-                           axis, letter);
-    return fmt::format("${}={:g} but the rig has {} {:g} for axis '{}' ({})", setting, *controller,
-                       what, rig, axis, letter);
 }
 
 GrblController::GrblController(GrblControllerConfig config) : config_(std::move(config)) {
@@ -116,21 +110,43 @@ void GrblController::connect() {
         update_from_status(query_status());
     });
     refuse_mismatched_settings();
-    trusted_ = config_.trust_position;
+    // GRBL with homing enabled boots locked in Alarm until $H: Idle after a connect means
+    // the board was homed since it powered up (or an operator unlocked it with $X).
+    trusted_ = config_.trust_position ||
+               (homing_.enabled && state_ != ControllerState::Alarm && homing_covers_axes());
+}
+
+bool GrblController::homing_covers_axes() const {
+    if (!homing_.cycles_mask) return true;
+    for (const auto& a : config_.axes)
+        if (!(*homing_.cycles_mask & (1u << grbl_axis_index(a.letter)))) return false;
+    return true;
 }
 
 void GrblController::open_link() {
     try {
         transport_ = open_transport(config_.address, config_.baud);
-    } catch (...) {
+    } catch (const Error& e) {
         state_ = ControllerState::Disconnected;
-        throw;
+        // The first time, a port that cannot be opened is the rig file's or the option's
+        // address; later (a USB adapter re-enumerating after a drop) it may come back.
+        if (ever_opened_ || e.kind() == ErrorKind::Input) throw;
+        throw InputError(fmt::format("controller '{}'", config_.name),
+                         fmt::format("{} (btf rig ports lists the serial ports; --controller "
+                                     "{}=ADDRESS picks another)",
+                                     e.what(), config_.name));
     }
+    ever_opened_ = true;
     GrblStreamer::Options so;
     so.name = config_.name;
     so.mode = config_.mode;
     so.reply_timeout = config_.timing.reply_timeout;
     streamer_ = std::make_unique<GrblStreamer>(*transport_, so);
+    last_alarm_ = 0;
+    streamer_->set_listener([this](const GrblLine& l) {
+        if (l.kind == GrblLineKind::Alarm) last_alarm_ = l.code;
+        if (sink_) sink_(l);
+    });
 }
 
 bool GrblController::pump_banner(std::chrono::milliseconds wait) {
@@ -208,6 +224,7 @@ void GrblController::read_settings() {
     settings_.clear();
     for (const auto& line : all.body)
         if (auto s = parse_setting(line)) settings_[s->number] = s->value;
+    update_mappings();
 }
 
 void GrblController::refuse_mismatched_settings() {
@@ -232,30 +249,18 @@ void GrblController::disconnect() {
 }
 
 std::vector<SettingMismatch> GrblController::check_settings() const {
-    std::vector<SettingMismatch> out;
-    for (const auto& a : config_.axes) {
-        int index = static_cast<int>(kAxisOrder.find(a.letter));
-        struct Check {
-            int base;
-            const char* what;
-            double rig;
-        };
-        for (const Check& c : {Check{100, "steps per degree", a.steps_per_deg},
-                               Check{110, "max rate (deg/min)", a.max_rate_deg_per_min},
-                               Check{120, "acceleration (deg/s^2)", a.accel_deg_per_s2},
-                               Check{130, "max travel (deg)", a.max_deg - a.min_deg}}) {
-            SettingMismatch m{a.name, a.letter, c.base + index, c.what, c.rig, std::nullopt};
-            auto it = settings_.find(m.setting);
-            if (it != settings_.end()) {
-                auto v = GrblSetting{m.setting, it->second}.number_value();
-                if (v && std::abs(*v - c.rig) <= config_.settings_tolerance * std::abs(c.rig))
-                    continue;
-                m.controller = v ? *v : std::nan("");
-            }
-            out.push_back(m);
-        }
-    }
-    return out;
+    return compare_settings(config_.expected_settings, settings_, config_.settings_tolerance);
+}
+
+const MachineMapping& GrblController::mapping(const ControllerAxis& a) const {
+    return mappings_.at(a.letter);
+}
+
+void GrblController::update_mappings() {
+    HomingSetup h = homing_setup(settings_, config_.expected_settings);
+    homing_ = h;
+    mappings_.clear();
+    for (const auto& a : config_.axes) mappings_[a.letter] = machine_mapping(a.spec(), h);
 }
 
 std::vector<double> GrblController::machine_position(const GrblStatus& s) const {
@@ -304,7 +309,7 @@ std::map<char, double> GrblController::position() {
         if (i >= machine_.size())
             throw Error(fmt::format("{}: the status report has {} axes, no {} (axis '{}')",
                                     config_.name, machine_.size(), a.letter, a.name));
-        out[a.letter] = machine_[i] + a.home_deg;
+        out[a.letter] = mapping(a).to_rig(machine_[i]);
     }
     return out;
 }
@@ -328,6 +333,17 @@ void GrblController::home() {
             config_.timing.reply_timeout);  // throws on error:N (SettingDisabled: no homing)
     });
     query_status();
+    if (!homing_covers_axes()) {
+        std::string missing;
+        for (const auto& a : config_.axes)
+            if (!(*homing_.cycles_mask & (1u << grbl_axis_index(a.letter))))
+                missing += fmt::format("{}'{}' ({})", missing.empty() ? "" : ", ", a.name,
+                                       a.letter);
+        trusted_ = false;
+        throw Error(fmt::format("{}: $H did not home axis {}: it is in no homing cycle "
+                                "($44..$49); run btf rig configure",
+                                config_.name, missing));
+    }
     trusted_ = true;
 }
 
@@ -337,7 +353,7 @@ void GrblController::unlock() {
     query_status();
 }
 
-void GrblController::start_move(const std::map<char, double>& targets_deg) {
+void GrblController::require_motion_allowed() const {
     require_link();
     if (state_ == ControllerState::Alarm)
         throw Error(fmt::format("{}: in Alarm state: home (or unlock) first", config_.name));
@@ -346,7 +362,107 @@ void GrblController::start_move(const std::map<char, double>& targets_deg) {
             fmt::format("{}: positions are not trusted after a connect, reset or alarm: "
                         "home first (btf rig home), or pass --trust-position",
                         config_.name));
+}
+
+const std::string& GrblController::last_message() const {
+    static const std::string none;
+    return streamer_ ? streamer_->last_message() : none;
+}
+
+void GrblController::jog(char letter, double target_deg, double feed_deg_per_min) {
+    require_motion_allowed();
+    const ControllerAxis& a = axis(letter);
+    if (!(target_deg >= a.min_deg - 1e-9 && target_deg <= a.max_deg + 1e-9))
+        throw InputError(fmt::format("axis '{}'", a.name),
+                         fmt::format("jog target {:.3f} deg is outside the rig's range [{:g}, {:g}]",
+                                     target_deg, a.min_deg, a.max_deg));
+    if (!(feed_deg_per_min > 0))
+        throw InputError("jog feed", fmt::format("{} deg/min is not > 0", feed_deg_per_min));
+    double machine = std::round(mapping(a).to_machine(target_deg) * 1000) / 1000;
+    if (machine == 0) machine = 0;
+    double feed = std::min(feed_deg_per_min, a.max_rate_deg_per_min);
+    std::string line = fmt::format("$J=G90 G53 {}{:.3f} F{:.0f}", letter, machine, feed);
+    double from = machine_.size() > size_t(grbl_axis_index(letter))
+                      ? machine_[size_t(grbl_axis_index(letter))]
+                      : machine;
+    double expected = std::abs(machine - from) / (feed / 60.0) +
+                      feed / 60.0 / std::max(a.accel_deg_per_s2, 1e-9);
+    guarded([&] {
+        streamer_->command(line);
+        state_ = ControllerState::Run;
+        double limit = expected * config_.timing.motion_timeout_factor +
+                       config_.timing.motion_timeout_extra_s;
+        // A jog is done when a status asked for after its ok says Idle again.
+        long asked = streamer_->status_count();
+        auto idle = [&] {
+            auto st = streamer_->last_status();
+            return streamer_->status_count() > asked && st && st->state == GrblState::Idle;
+        };
+        if (!streamer_->pump_watched(Clock::now() + seconds_d(limit), idle, config_.timing.poll,
+                                     config_.timing.watchdog)) {
+            streamer_->realtime(char(0x85));  // jog cancel: decelerates, empties the jog queue
+            throw GrblLinkError(fmt::format("{}: the jog did not end within {:.1f} s; jog "
+                                            "cancel sent",
+                                            config_.name, limit),
+                                GrblLinkError::Kind::Timeout);
+        }
+    });
+    query_status();
+}
+
+GrblReply GrblController::send_line(const std::string& line) {
+    require_link();
+    return guarded([&] { return streamer_->command(line); });
+}
+
+void GrblController::send_realtime(char c) {
+    require_link();
+    guarded([&] {
+        if (c == 0x18) streamer_->begin_reset();
+        streamer_->realtime(c);
+    });
+    if (c == 0x18) {
+        trusted_ = false;
+        targets_.clear();
+        expected_s_ = 0;
+    }
+}
+
+void GrblController::listen(std::chrono::milliseconds wait,
+                            const std::function<void(const GrblLine&)>& sink) {
+    require_link();
+    sink_ = sink;
+    try {
+        guarded([&] {
+            try {
+                streamer_->pump(Clock::now() + wait, [] { return false; });
+            } catch (const GrblAlarmError&) {
+                // Shown to the sink already; the console goes on.
+            }
+            if (streamer_->banner_seen()) {
+                streamer_->expect_banner(false);
+                streamer_->forget_banner();
+            }
+        });
+    } catch (...) {
+        sink_ = nullptr;
+        throw;
+    }
+    sink_ = nullptr;
+}
+
+void GrblController::write_settings(const std::vector<std::string>& lines) {
+    require_link();
+    guarded([&] {
+        for (const std::string& l : lines) streamer_->command(l);
+    });
+    guarded([&] { read_settings(); });
+}
+
+void GrblController::start_move(const std::map<char, double>& targets_deg) {
+    require_motion_allowed();
     std::string line = "G90 G53 G0";
+    std::map<char, double> machine_targets;
     for (auto [letter, deg] : targets_deg) {
         const ControllerAxis& a = axis(letter);
         if (!(deg >= a.min_deg - 1e-9 && deg <= a.max_deg + 1e-9))
@@ -354,30 +470,70 @@ void GrblController::start_move(const std::map<char, double>& targets_deg) {
                 fmt::format("axis '{}'", a.name),
                 fmt::format("target {:.3f} deg is outside the rig's range [{:g}, {:g}]", deg,
                             a.min_deg, a.max_deg));
-        double machine = deg - a.home_deg;
-        if (std::abs(machine) < 5e-4) machine = 0;  // no "-0.000"
+        double machine = std::round(mapping(a).to_machine(deg) * 1000) / 1000;
+        if (machine == 0) machine = 0;  // no "-0.000"
         line += fmt::format(" {}{:.3f}", letter, machine);
-        targets_[letter] = std::round(machine * 1000) / 1000;
+        machine_targets[letter] = machine;
     }
+    double t = own_move_time(machine_targets);
     guarded([&] { streamer_->enqueue(line); });
+    for (auto [letter, m] : machine_targets) targets_[letter] = m;
+    expected_s_ += t;
     state_ = ControllerState::Run;
+}
+
+double GrblController::own_move_time(const std::map<char, double>& machine_targets) const {
+    std::vector<double> delta;
+    std::vector<AxisDynamics> dyn;
+    for (auto [letter, m] : machine_targets) {
+        const ControllerAxis& a = axis(letter);
+        int i = grbl_axis_index(letter);
+        auto from = targets_.count(letter) ? targets_.at(letter)
+                    : size_t(i) < machine_.size() ? machine_[size_t(i)]
+                                                  : m;
+        auto setting = [&](int n, double fallback) {
+            auto it = settings_.find(n + i);
+            auto v = it == settings_.end() ? std::nullopt
+                                           : GrblSetting{n + i, it->second}.number_value();
+            return v && *v > 0 ? *v : fallback;
+        };
+        delta.push_back(m - from);
+        dyn.push_back({setting(110, a.max_rate_deg_per_min) / 60.0,
+                       setting(120, a.accel_deg_per_s2)});
+    }
+    return coordinated_move_time(delta, dyn);
 }
 
 void GrblController::wait_motion(double expected_s) {
     require_link();
     guarded([&] {
         streamer_->send_async("G4 P0");  // its ok comes only when all motion has finished
-        double limit = expected_s * config_.timing.motion_timeout_factor +
+        double limit = std::max(expected_s, expected_s_) * config_.timing.motion_timeout_factor +
                        config_.timing.motion_timeout_extra_s;
-        bool done = streamer_->pump_watched(
-            Clock::now() + seconds_d(limit), [&] { return streamer_->in_flight() == 0; },
-            config_.timing.poll, config_.timing.watchdog);
-        if (!done) {
+        auto deadline = Clock::now() + seconds_d(limit);
+        auto finished = [&] { return streamer_->in_flight() == 0; };
+        for (;;) {
+            auto slice = std::min(deadline, Clock::now() + 4 * config_.timing.poll);
+            if (streamer_->pump_watched(slice, finished, config_.timing.poll,
+                                        config_.timing.watchdog))
+                break;
+            if (operator_.abort && operator_.abort()) stop_for_operator();
             auto st = streamer_->last_status();
+            if (st && (st->state == GrblState::Hold || st->state == GrblState::Door) &&
+                !hold_requested_) {
+                auto held_since = Clock::now();
+                wait_out_hold(*st);
+                deadline += Clock::now() - held_since;  // a pause is not a stuck axis
+                continue;
+            }
+            if (Clock::now() < deadline) continue;
+            std::string state = st ? std::string(grbl_state_name(st->state)) : "unknown";
+            std::string stopped = halt();
             throw GrblLinkError(
-                fmt::format("{}: motion did not finish within {:.1f} s (controller state {})",
-                            config_.name, limit,
-                            st ? std::string(grbl_state_name(st->state)) : "unknown"),
+                fmt::format("{}: motion did not finish within {:.1f} s (expected {:.1f} s on "
+                            "the board's own rates; controller state {}): {}",
+                            config_.name, limit, std::max(expected_s, expected_s_), state,
+                            stopped),
                 GrblLinkError::Kind::Timeout);
         }
         streamer_->wait_all(config_.timing.reply_timeout);
@@ -402,14 +558,17 @@ void GrblController::wait_motion(double expected_s) {
                 "{}: axis '{}' ({}) stopped at {:.3f} deg, commanded {:.3f} "
                 "deg: steps lost or the axis stalled; re-home before "
                 "continuing",
-                config_.name, a.name, letter, machine_[i] + a.home_deg, target + a.home_deg));
+                config_.name, a.name, letter, mapping(a).to_rig(machine_[i]),
+                mapping(a).to_rig(target)));
         }
     }
     targets_.clear();
+    expected_s_ = 0;
 }
 
 void GrblController::feed_hold() {
     require_link();
+    hold_requested_ = true;
     guarded([&] { streamer_->realtime('!'); });
     query_status();
 }
@@ -417,7 +576,91 @@ void GrblController::feed_hold() {
 void GrblController::resume() {
     require_link();
     guarded([&] { streamer_->realtime('~'); });
+    hold_requested_ = false;
     query_status();
+}
+
+void GrblController::wait_out_hold(const GrblStatus& held) {
+    auto say = [&](const std::string& m) {
+        if (operator_.say) operator_.say(m);
+    };
+    say(fmt::format("{}: the machine is in {} (a feed hold or door from the machine, not from "
+                    "btf): press cycle start on the machine{} to continue, Ctrl-C twice to stop",
+                    config_.name, held.state == GrblState::Door ? "Door" : "Hold",
+                    operator_.resume ? ", or Enter here," : ""));
+    auto held_now = [&] {
+        auto st = streamer_->last_status();
+        return st && (st->state == GrblState::Hold || st->state == GrblState::Door);
+    };
+    bool cycle_start_sent = false;
+    while (held_now()) {
+        if (operator_.abort && operator_.abort()) stop_for_operator();
+        if (!cycle_start_sent && operator_.resume && operator_.resume()) {
+            streamer_->realtime('~');
+            cycle_start_sent = true;
+            say(fmt::format("{}: cycle start sent", config_.name));
+        }
+        // The G4 P0 stays in flight throughout: wait on the status alone. The watchdog still
+        // applies: a held machine answers status requests.
+        streamer_->pump_watched(
+            Clock::now() + 4 * config_.timing.poll, [&] { return !held_now(); },
+            config_.timing.poll, config_.timing.watchdog);
+        if (cycle_start_sent && held_now()) cycle_start_sent = false;  // e.g. the door is open
+    }
+    say(fmt::format("{}: running again; the capture continues", config_.name));
+}
+
+void GrblController::stop_for_operator() {
+    std::string stopped = halt();
+    throw Error(fmt::format("{}: stopped by the operator: {}", config_.name, stopped));
+}
+
+std::string GrblController::halt() noexcept {
+    try {
+        if (!streamer_ || state_ == ControllerState::Disconnected)
+            return "not connected: nothing sent (check the machine)";
+        streamer_->realtime('!');
+        // Wait for the deceleration to end (Hold:0) so the reset costs no steps.
+        auto deadline = Clock::now() + config_.timing.reply_timeout;
+        bool at_rest = false;
+        while (!at_rest && Clock::now() < deadline) {
+            long before = streamer_->status_count();
+            streamer_->realtime('?');
+            try {
+                streamer_->pump(Clock::now() + config_.timing.poll,
+                                [&] { return streamer_->status_count() > before; });
+            } catch (const GrblAlarmError&) {
+                break;  // it stopped by itself, in Alarm
+            }
+            auto st = streamer_->last_status();
+            at_rest = st && ((st->state == GrblState::Hold && st->substate == 0) ||
+                             st->state == GrblState::Idle || st->state == GrblState::Alarm);
+        }
+        streamer_->begin_reset();
+        streamer_->realtime(0x18);
+        bool banner = pump_banner(config_.timing.reply_timeout);
+        streamer_->expect_banner(false);
+        hold_requested_ = false;
+        trusted_ = false;
+        targets_.clear();
+        expected_s_ = 0;
+        std::string where;
+        try {
+            auto p = position();
+            for (const auto& a : config_.axes)
+                where += fmt::format("{}{} {:.3f}", where.empty() ? "" : ", ", a.name,
+                                     p[a.letter]);
+        } catch (const std::exception&) {
+            where = "position unknown";
+        }
+        return fmt::format("feed hold{} and soft reset{} sent; stopped at {} (home before "
+                           "moving again)",
+                           at_rest ? "" : " (no confirmed stop)",
+                           banner ? "" : " (no banner after it)", where);
+    } catch (const std::exception& e) {
+        return fmt::format("stopping failed ({}): check that the machine has stopped",
+                           e.what());
+    }
 }
 
 void GrblController::soft_reset() {
@@ -434,6 +677,7 @@ void GrblController::soft_reset() {
     });
     trusted_ = false;
     targets_.clear();
+    expected_s_ = 0;
     query_status();
 }
 

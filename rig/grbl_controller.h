@@ -7,12 +7,14 @@
 #pragma once
 
 #include <chrono>
+#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "rig/controller_settings.h"
 #include "rig/grbl_protocol.h"
 #include "rig/grbl_streamer.h"
 #include "rig/rig_model.h"
@@ -29,7 +31,15 @@ struct ControllerAxis {
     char letter = 'X';
     double steps_per_deg = 0, max_rate_deg_per_min = 0, accel_deg_per_s2 = 0;
     double min_deg = 0, max_deg = 0;  ///< rig limits; travel ($13x) is max - min
-    double home_deg = 0;              ///< the rig angle at machine zero (set by homing)
+    double home_deg = 0;              ///< where the home switch is (min, max or between)
+    /// The rig's axis, for machine_mapping().
+    AxisSpec spec() const {
+        AxisSpec s;
+        s.min_deg = min_deg, s.max_deg = max_deg, s.home_deg = home_deg, s.letter = letter;
+        s.max_rate_deg_per_min = max_rate_deg_per_min, s.accel_deg_per_s2 = accel_deg_per_s2;
+        s.steps_per_deg = steps_per_deg;
+        return s;
+    }
 };
 
 /// How long a controller is waited for, and how often it is asked for its status.
@@ -39,8 +49,18 @@ struct ControllerTiming {
     std::chrono::milliseconds poll{100};       ///< status polling while waiting for motion
     std::chrono::milliseconds watchdog{3000};  ///< silence that counts as a dead controller
     double homing_timeout_s = 180;
-    /// A move may take its expected time × factor + extra before it counts as stuck.
+    /// A move may take its expected time (from the board's own $110/$120) × factor + extra
+    /// before it counts as stuck.
     double motion_timeout_factor = 1.5, motion_timeout_extra_s = 10;
+};
+
+/// The operator's side of a motion: whether to stop now (Ctrl-C twice), what to say when the
+/// machine holds by itself (a pendant's feed hold or a safety door), and whether to send cycle
+/// start. Every hook is optional.
+struct OperatorHooks {
+    std::function<bool()> abort;              ///< true: stop the motion now (hold + reset)
+    std::function<void(const std::string&)> say;  ///< messages while held
+    std::function<bool()> resume;             ///< polled while held: true sends cycle start
 };
 
 struct GrblControllerConfig {
@@ -48,6 +68,8 @@ struct GrblControllerConfig {
     std::string address;
     int baud = 115200;
     std::vector<ControllerAxis> axes;
+    /// The $ settings the rig implies (controller_settings()): checked on connect.
+    std::vector<ExpectedSetting> expected_settings;
     TriggerKind trigger = TriggerKind::None;
     int trigger_pin = 0;
     double trigger_pulse_s = 0.05;
@@ -58,17 +80,6 @@ struct GrblControllerConfig {
     bool trust_position = false;
     ControllerTiming timing;
     double position_tolerance_deg = 0.005;
-};
-
-/// A $ setting that disagrees with the rig file.
-struct SettingMismatch {
-    std::string axis;
-    char letter = 'X';
-    int setting = 0;
-    std::string what;
-    double rig = 0;
-    std::optional<double> controller;  ///< nullopt: the controller does not report it
-    std::string describe() const;
 };
 
 class GrblController {
@@ -83,6 +94,8 @@ class GrblController {
 
     ControllerState state() const { return state_; }
     bool positions_trusted() const { return trusted_; }
+    /// How the board homes, from its settings (valid after connect).
+    const HomingSetup& homing() const { return homing_; }
     const GrblControllerConfig& config() const { return config_; }
     const std::optional<GrblBanner>& banner() const { return banner_; }
     const std::string& version_info() const { return version_; }
@@ -96,15 +109,39 @@ class GrblController {
     void unlock();
     /// Queues a rapid coordinated move of the given axes (letter → rig degrees).
     void start_move(const std::map<char, double>& targets_deg);
-    /// Waits until the queued motion is done (G4 P0, then an Idle status), at most
-    /// `expected_s` × factor + extra, with the watchdog; then checks the reached position.
-    void wait_motion(double expected_s);
+    /// Waits until the queued motion is done (G4 P0, then an Idle status), at most the
+    /// expected time (the longer of `expected_s` and the board's own estimate from its
+    /// $110/$120) × factor + extra, with the watchdog; then checks the reached position.
+    void wait_motion(double expected_s = 0);
     /// Fresh status report (also refreshes the position).
     GrblStatus query_status();
     /// Actual rig angles of this controller's axes (letter → degrees), from a fresh status.
     std::map<char, double> position();
     void feed_hold();
     void resume();
+    /// Stops all motion now, the safe way: feed hold (decelerates without losing steps),
+    /// a wait for it to come to rest, then a soft reset (empties the planner). Positions are
+    /// untrusted afterwards. Never throws; says what it did ("feed hold and soft reset
+    /// sent; stopped at ...").
+    std::string halt() noexcept;
+    void set_operator(OperatorHooks hooks) { operator_ = std::move(hooks); }
+
+    // --- operator commands (btf rig unlock|jog|console|configure) ---------------------------
+    /// The last ALARM:N heard since connect (0: none) and the last [MSG:...] text.
+    int last_alarm() const { return last_alarm_; }
+    const std::string& last_message() const;
+    /// Jogs one axis to `target_deg` (rig degrees) at `feed_deg_per_min` with $J= in machine
+    /// coordinates, and waits until the jog ends. Refuses targets outside the rig's range and
+    /// untrusted positions, like a move.
+    void jog(char letter, double target_deg, double feed_deg_per_min);
+    /// Sends one line as typed and waits for its reply (GrblCommandError on error:N).
+    GrblReply send_line(const std::string& line);
+    /// Sends a real-time byte (? ! ~ 0x18 0x85).
+    void send_realtime(char c);
+    /// Reads what the controller says for up to `wait` (alarms included), line by line.
+    void listen(std::chrono::milliseconds wait, const std::function<void(const GrblLine&)>& sink);
+    /// Writes "$N=value" lines one by one, then reads the settings back.
+    void write_settings(const std::vector<std::string>& lines);
     /// 0x18: stops at once; waits for the banner; positions are no longer trusted.
     void soft_reset();
     /// Fires the camera trigger once (and waits for the pulse to end).
@@ -114,6 +151,7 @@ class GrblController {
     template <class F>
     auto guarded(F&& f) -> decltype(f());
     void require_link() const;
+    void require_motion_allowed() const;
     // The steps of connect().
     void open_link();
     void wake_up();
@@ -126,6 +164,16 @@ class GrblController {
     void update_from_status(const GrblStatus& s);
     std::vector<double> machine_position(const GrblStatus& s) const;
     const ControllerAxis& axis(char letter) const;
+    const MachineMapping& mapping(const ControllerAxis& a) const;
+    void update_mappings();
+    /// Whether $H homes every axis of this board (grblHAL: its cycles $44..$49 cover them).
+    bool homing_covers_axes() const;
+    /// The move's time on this board's own $110/$120, from the last known position.
+    double own_move_time(const std::map<char, double>& machine_targets) const;
+    /// The machine is in a hold nobody here asked for: waits until it runs again (cycle start
+    /// on the machine, or from the operator hook), stops on the abort hook.
+    void wait_out_hold(const GrblStatus& held);
+    [[noreturn]] void stop_for_operator();
 
     GrblControllerConfig config_;
     std::unique_ptr<Transport> transport_;
@@ -138,6 +186,14 @@ class GrblController {
     std::map<int, std::string> settings_;
     std::vector<double> wco_, machine_;
     std::map<char, double> targets_;  ///< machine coordinates of the last move
+    double expected_s_ = 0;           ///< own estimate of the queued motion
+    HomingSetup homing_;
+    OperatorHooks operator_;
+    bool hold_requested_ = false;
+    bool ever_opened_ = false;
+    int last_alarm_ = 0;
+    std::function<void(const GrblLine&)> sink_;  ///< listen()'s, while it runs  ///< the link opened once: a later open failure may be passing  ///< feed_hold() was called: a Hold is ours
+    std::map<char, MachineMapping> mappings_;
 };
 
 }  // namespace btf

@@ -150,6 +150,14 @@ void SimMachine::init_settings(const GrblSimulatorOptions& o) {
         settings_[130 + k] = a->travel_deg;
         phys_off_[i] = a->start_offset_deg;
     }
+    for (auto [n, v] : o.settings) settings_[n] = v;
+    // The switch is at physical 0; at power-up the axis sits start_offset inside its travel.
+    for (size_t i = 0; i < axis_count(); ++i)
+        if (!homes_toward_min(i)) phys_off_[i] = -phys_off_[i];
+}
+
+bool SimMachine::homes_toward_min(size_t i) const {
+    return (static_cast<unsigned>(setting(23)) >> i) & 1u;
 }
 
 std::vector<std::string> SimMachine::settings_report() const {
@@ -215,8 +223,8 @@ std::optional<SimClock::time_point> SimMachine::next_event() const {
     return next;
 }
 
-// The homing cycle seeks every axis to its switch (at the physical zero) and pulls off; a
-// switch that is not within reach of the search is GRBL's alarm 9.
+// The homing cycle seeks every axis to its switch (at the physical zero) and pulls off back
+// into the travel; a switch that is not within reach of the search is GRBL's alarm 9.
 void SimMachine::plan_homing(SimBlock& b, std::vector<double>& delta,
                              std::vector<AxisDynamics>& dyn) {
     double pulloff = setting(27), seek = setting(25) / 60.0;
@@ -224,7 +232,7 @@ void SimMachine::plan_homing(SimBlock& b, std::vector<double>& delta,
     for (size_t i = 0; i < axis_count(); ++i) {
         double phys = pos_[i] + phys_off_[i];
         found &= std::abs(phys) <= 1.5 * setting(130 + static_cast<int>(i));
-        delta[i] = pulloff - phys;
+        delta[i] = (homes_toward_min(i) ? pulloff : -pulloff) - phys;
         dyn[i].max_rate = seek;
     }
     if (!found) b.alarm_code = wire_code(GrblAlarm::HomingFailApproach);
@@ -263,9 +271,14 @@ void SimMachine::finish_segment(SimClock::time_point now) {
     if (!done.decel)
         for (auto [axis, d] : done.block.lose) pos_[axis] += d;
     if (done.block.homing) {
+        // GRBL's machine space is [-travel, 0]: the switch is at 0 when homing toward max,
+        // at -travel when homing toward min; the axis stops a pull-off inside.
+        double pulloff = setting(27);
         for (size_t i = 0; i < axis_count(); ++i) {
-            phys_off_[i] = setting(27);
-            pos_[i] = 0;
+            double travel = setting(130 + static_cast<int>(i));
+            bool to_min = homes_toward_min(i);
+            pos_[i] = to_min ? -travel + pulloff : -pulloff;
+            phys_off_[i] = to_min ? travel : 0.0;
         }
         planned_ = pos_;
         state_ = GrblState::Idle;

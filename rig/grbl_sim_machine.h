@@ -104,7 +104,9 @@ class SimMachine {
     void set_setting(int number, double value) { settings_[number] = value; }
     /// The `$$` report, one "$N=value" line per setting.
     std::vector<std::string> settings_report() const;
-    bool homing_enabled() const { return setting(22) != 0; }
+    bool homing_enabled() const { return static_cast<int>(setting(22)) & 1; }
+    /// $23: axis i homes toward its minimum (its switch at machine -travel).
+    bool homes_toward_min(size_t i) const;
     bool reports_wpos() const { return setting(10) == 0; }
     const std::vector<double>& work_offset() const { return wco_; }
 

@@ -1,5 +1,7 @@
 #include "rig/grbl_simulator.h"
 
+#include "rig/controller_settings.h"
+
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -40,6 +42,12 @@ GrblSimulatorOptions simulator_for_rig(const RigModel& rig, const std::string& c
     if (o.axes.empty())
         throw InputError("controller", fmt::format("controller '{}' drives no axis of rig '{}'",
                                                    controller, rig.name));
+    const ControllerSpec& spec = rig.require_controller(controller);
+    o.homing_enabled = spec.homing;
+    o.homing_seek_deg_per_min = spec.homing_seek_deg_per_min;
+    o.homing_pulloff_deg = spec.homing_pulloff_deg;
+    for (const ExpectedSetting& e : controller_settings(rig, controller))
+        if (e.number < 100) o.settings[e.number] = e.value;
     return o;
 }
 

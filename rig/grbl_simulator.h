@@ -8,6 +8,7 @@
 // (grbl_sim_interpreter.h, with grbl_sim_gcode.h) and the fault schedule (grbl_fault.h).
 #pragma once
 
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -49,6 +50,9 @@ struct GrblSimulatorOptions {
     bool tcp = false;      ///< serve TCP on 127.0.0.1
     int tcp_port = 0;      ///< 0: any free port
     std::vector<GrblFault> faults;
+    /// $ settings that replace the defaults after the fields above are applied (e.g. the
+    /// rig's $20-$27 from controller_settings(): $23 sets each axis' homing direction).
+    std::map<int, double> settings;
 };
 
 /// The board `controller` of a rig: its axes with the rig's steps, rates, accelerations and

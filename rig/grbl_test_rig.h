@@ -9,6 +9,7 @@
 
 #include "rig/grbl_controller.h"
 #include "rig/grbl_simulator.h"
+#include "rig/rig_driver.h"
 
 namespace btf::test {
 
@@ -17,26 +18,23 @@ constexpr double kTimeScale = 10;
 /// of the modelled motion time.
 constexpr double kLinkSlack_s = 0.05;
 
+/// The built-in arm4 rig's board "main" (homing toward every axis' minimum, soft limits on),
+/// sped up, with power-up offsets the homing cycle has to travel.
 inline GrblSimulatorOptions arm4_board(bool pty = true, bool tcp = false) {
-    GrblSimulatorOptions o;
-    o.axes = {{'X', 80, 3600, 90, 720, 5},
-              {'Y', 80, 1200, 40, 80, 3},
-              {'Z', 80, 2400, 60, 360, 4},
-              {'A', 80, 1200, 40, 85, 2}};
+    GrblSimulatorOptions o = simulator_for_rig(load_rig("arm4"), "main");
+    const double start[] = {5, 3, 4, 2};
+    for (size_t i = 0; i < o.axes.size() && i < 4; ++i) o.axes[i].start_offset_deg = start[i];
     o.time_scale = kTimeScale;
     o.pty = pty;
     o.tcp = tcp;
     return o;
 }
 
+/// The driver's configuration for arm4's board "main" at `address`, with short timeouts.
 inline GrblControllerConfig arm4_controller(const std::string& address) {
-    GrblControllerConfig c;
-    c.name = "main";
-    c.address = address;
-    c.axes = {{"turntable", 'X', 80, 3600, 90, -360, 360, 0},
-              {"camera_tilt", 'Y', 80, 1200, 40, 0, 80, 0},
-              {"light_azimuth", 'Z', 80, 2400, 60, 0, 360, 0},
-              {"light_tilt", 'A', 80, 1200, 40, 0, 85, 0}};
+    RigDriverOptions ro;
+    ro.addresses["main"] = address;
+    GrblControllerConfig c = controller_configs(load_rig("arm4"), ro).at(0);
     c.timing.banner_wait = std::chrono::milliseconds(300);
     c.timing.reply_timeout = std::chrono::milliseconds(2000);
     c.timing.watchdog = std::chrono::milliseconds(1000);

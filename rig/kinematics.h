@@ -4,6 +4,7 @@
 #pragma once
 
 #include <array>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -53,6 +54,11 @@ std::vector<AxisPositions> inverse_kinematics(const RigModel& rig, const ViewLig
 
 /// True when a direction is at the pole (theta ~ 0), where its azimuth is free.
 bool at_pole(const Direction& d);
+
+/// Why camera and light are too close for the rig ("camera and light 3.00 deg apart, below
+/// the rig's minimum separation of 6 deg"), or nullopt when they are far enough apart: the
+/// one rule the planner excludes pairs by and `btf rig goto`/`jog` refuse targets by.
+std::optional<std::string> separation_problem(const RigModel& rig, const ViewLight& pair);
 
 /// "turntable=... camera_tilt=... light_azimuth=... light_tilt=..." for messages.
 std::string to_string(const AxisPositions& p);

@@ -43,13 +43,8 @@ PlanProblem make_plan_problem(const RigModel& rig, const Sampling& sampling, con
     for (const SampleDirection& v : sampling.views) {
         for (const SampleDirection& l : sampling.lights) {
             ViewLight vl{v.direction, l.direction};
-            double sep = vl.view.angle_to(vl.light).degrees().value;
-            if (sep < rig.min_separation_deg - 1e-9) {
-                p.excluded.push_back(
-                    {v.id, l.id,
-                     fmt::format("camera and light {:.2f} deg apart, below the rig's minimum "
-                                 "separation of {} deg",
-                                 sep, rig.min_separation_deg)});
+            if (auto why = separation_problem(rig, vl)) {
+                p.excluded.push_back({v.id, l.id, *why});
                 continue;
             }
             std::vector<AxisPositions> branches = inverse_kinematics(rig, vl, ik);

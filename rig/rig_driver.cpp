@@ -20,6 +20,7 @@ std::vector<GrblControllerConfig> controller_configs(const RigModel& rig,
         c.trigger = spec.trigger;
         c.trigger_pin = spec.trigger_pin;
         c.trigger_pulse_s = spec.trigger_pulse_s;
+        c.expected_settings = controller_settings(rig, spec.name);
         c.mode = options.mode;
         c.ignore_settings_mismatch = options.ignore_settings_mismatch;
         c.trust_position = options.trust_position;
@@ -127,13 +128,43 @@ void RigDriver::move_to(const AxisPositions& target) {
         bool moves = false;
         for (double d : delta) moves |= std::abs(d) > 1e-9;
         if (!moves) continue;
-        controllers_[b]->start_move(targets);
         expected[b] = coordinated_move_time(delta, dyn);
+        try {
+            controllers_[b]->start_move(targets);
+        } catch (...) {
+            halt_others(b);
+            throw;
+        }
     }
     known_.reset();  // unknown until every board confirms
-    for (size_t b = 0; b < controllers_.size(); ++b)
-        if (expected[b] >= 0) controllers_[b]->wait_motion(expected[b]);
+    for (size_t b = 0; b < controllers_.size(); ++b) {
+        if (expected[b] < 0) continue;
+        try {
+            controllers_[b]->wait_motion(expected[b]);
+        } catch (...) {
+            halt_others(b);
+            throw;
+        }
+    }
     known_ = target;
+}
+
+void RigDriver::halt_others(size_t failed) noexcept {
+    for (size_t b = 0; b < controllers_.size(); ++b)
+        if (b != failed && controllers_[b]->state() == ControllerState::Run)
+            controllers_[b]->halt();
+}
+
+std::string RigDriver::halt() noexcept {
+    std::string out;
+    for (auto& c : controllers_)
+        out += (out.empty() ? "" : "; ") + c->config().name + ": " + c->halt();
+    known_.reset();
+    return out;
+}
+
+void RigDriver::set_operator(const OperatorHooks& hooks) {
+    for (auto& c : controllers_) c->set_operator(hooks);
 }
 
 void RigDriver::trigger() {

@@ -47,7 +47,8 @@ class RigDriver {
     void home();
     /// "main: grblHAL 1.1f at /dev/pts/3 (Idle); arm: ..." for logs.
     std::string description() const;
-    /// Moves every axis to `target` (boards in parallel) and waits for all of them.
+    /// Moves every axis to `target` (boards in parallel) and waits for all of them. When one
+    /// board fails, the others are halted before the error propagates: nothing keeps moving.
     void move_to(const AxisPositions& target);
     /// Actual axis positions, read from the controllers.
     AxisPositions position();
@@ -56,6 +57,11 @@ class RigDriver {
     void feed_hold();
     void resume();
     void soft_reset();
+    /// Stops every board now (feed hold, then soft reset; see GrblController::halt) and says
+    /// what each did. Never throws.
+    std::string halt() noexcept;
+    /// The operator hooks for every board's motions (abort, hold messages, cycle start).
+    void set_operator(const OperatorHooks& hooks);
     bool positions_trusted() const;
 
     const RigModel& rig() const { return rig_; }
@@ -64,6 +70,7 @@ class RigDriver {
     GrblController& controller_of(Axis axis);
 
   private:
+    void halt_others(size_t failed) noexcept;
     RigModel rig_;
     std::vector<std::unique_ptr<GrblController>> controllers_;
     std::array<size_t, kAxisCount> board_of_{};

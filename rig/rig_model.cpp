@@ -26,12 +26,12 @@ min_separation_deg: 6
 settle_s: 0.25
 exposure_s: 0.1
 axes:
-  turntable:     {min: -360, max: 360, max_rate_deg_per_min: 3600, accel_deg_per_s2: 90, home: 0, controller: main, letter: X, steps_per_deg: 80}
-  camera_tilt:   {min: 0, max: 80, max_rate_deg_per_min: 1200, accel_deg_per_s2: 40, home: 0, controller: main, letter: Y, steps_per_deg: 80}
-  light_azimuth: {min: 0, max: 360, max_rate_deg_per_min: 2400, accel_deg_per_s2: 60, home: 0, controller: main, letter: Z, steps_per_deg: 80}
-  light_tilt:    {min: 0, max: 85, max_rate_deg_per_min: 1200, accel_deg_per_s2: 40, home: 0, controller: main, letter: A, steps_per_deg: 80}
+  turntable:     {min: -360, max: 360, max_rate_deg_per_min: 3600, accel_deg_per_s2: 90, home: min, controller: main, letter: X, steps_per_deg: 80}
+  camera_tilt:   {min: 0, max: 80, max_rate_deg_per_min: 1200, accel_deg_per_s2: 40, home: min, controller: main, letter: Y, steps_per_deg: 80}
+  light_azimuth: {min: 0, max: 360, max_rate_deg_per_min: 2400, accel_deg_per_s2: 60, home: min, controller: main, letter: Z, steps_per_deg: 80}
+  light_tilt:    {min: 0, max: 85, max_rate_deg_per_min: 1200, accel_deg_per_s2: 40, home: min, controller: main, letter: A, steps_per_deg: 80}
 controllers:
-  main: {address: /dev/ttyUSB0, baud: 115200, trigger: coolant, trigger_pulse_s: 0.05}
+  main: {address: /dev/ttyUSB0, baud: 115200, trigger: coolant, trigger_pulse_s: 0.05, homing: true, soft_limits: true, hard_limits: false, homing_pulloff_deg: 1, homing_seek_deg_per_min: 600, homing_feed_deg_per_min: 60}
 )";
 
 constexpr std::array<std::pair<TriggerKind, std::string_view>, 3> kTriggerNames = {
@@ -57,9 +57,19 @@ AxisSpec parse_axis(YamlMap& m) {
         m.fail("max", fmt::format("max ({}) must be greater than min ({})", a.max_deg, a.min_deg));
     a.max_rate_deg_per_min = positive(m, "max_rate_deg_per_min");
     a.accel_deg_per_s2 = positive(m, "accel_deg_per_s2");
-    a.home_deg = m.required<double>("home");
-    if (!a.contains(a.home_deg, 0))
-        m.fail("home", fmt::format("{} is outside [{}, {}]", a.home_deg, a.min_deg, a.max_deg));
+    // "min" / "max": the home switch at that end (what GRBL's homing and soft limits expect);
+    // a number inside the range: a switch part-way (soft limits then cannot be used).
+    std::string home = m.required<std::string>("home");
+    if (home == "min") {
+        a.home_deg = a.min_deg;
+    } else if (home == "max") {
+        a.home_deg = a.max_deg;
+    } else {
+        a.home_deg = m.required<double>("home");
+        if (!a.contains(a.home_deg, 0))
+            m.fail("home", fmt::format("{} is outside [{}, {}] (or give min or max)", a.home_deg,
+                                       a.min_deg, a.max_deg));
+    }
     a.controller = m.required<std::string>("controller");
     std::string letter = m.required<std::string>("letter");
     if (letter.size() != 1 || std::string_view("XYZABC").find(letter[0]) == std::string_view::npos)
@@ -87,6 +97,19 @@ ControllerSpec parse_controller(YamlMap& m, std::string name) {
     c.trigger_pulse_s = m.optional<double>("trigger_pulse_s", c.trigger_pulse_s);
     if (!(c.trigger_pulse_s > 0))
         m.fail("trigger_pulse_s", fmt::format("{} must be positive", c.trigger_pulse_s));
+    c.homing = m.optional<bool>("homing", c.homing);
+    c.soft_limits = m.optional<bool>("soft_limits", c.soft_limits);
+    c.hard_limits = m.optional<bool>("hard_limits", c.hard_limits);
+    if (c.soft_limits && !c.homing)
+        m.fail("soft_limits", "soft limits need homing (GRBL refuses $20=1 with $22=0: error:10)");
+    c.homing_pulloff_deg = m.optional<double>("homing_pulloff_deg", c.homing_pulloff_deg);
+    if (!(c.homing_pulloff_deg >= 0))
+        m.fail("homing_pulloff_deg", fmt::format("{} must not be negative", c.homing_pulloff_deg));
+    for (auto [key, field] : {std::pair{"homing_seek_deg_per_min", &c.homing_seek_deg_per_min},
+                              std::pair{"homing_feed_deg_per_min", &c.homing_feed_deg_per_min}}) {
+        *field = m.optional<double>(key, *field);
+        if (!(*field > 0)) m.fail(key, fmt::format("{} must be positive", *field));
+    }
     m.finish();
     return c;
 }
@@ -177,6 +200,16 @@ RigModel rig_from_yaml(const YAML::Node& node, const std::string& source, const 
         if (!letters.insert({spec.controller, spec.letter}).second)
             m.fail("letter", fmt::format("letter {} is used twice on controller '{}'", spec.letter,
                                          spec.controller));
+        const ControllerSpec& board = *rig.controller(spec.controller);
+        if (board.soft_limits && !spec.homes_to_min() && !spec.homes_to_max())
+            m.fail("home", fmt::format("{:g} is inside the range, but controller '{}' has soft "
+                                       "limits, which need the home switch at min or max",
+                                       spec.home_deg, board.name));
+        if (board.homing && spec.max_deg - spec.min_deg <= board.homing_pulloff_deg)
+            m.fail("max", fmt::format("the range ({:g} deg) must be longer than controller '{}'s "
+                                      "homing pull-off ({:g} deg)",
+                                      spec.max_deg - spec.min_deg, board.name,
+                                      board.homing_pulloff_deg));
     }
     axes.finish();
     doc.finish();
@@ -199,6 +232,17 @@ RigModel load_rig(const std::string& name_or_file) {
     return rig_from_yaml(load_yaml_file(name_or_file), name_or_file, "");
 }
 
+namespace {
+
+/// "min", "max" or the angle: how the rig file spells an axis' home.
+std::string home_text(const AxisSpec& s) {
+    if (s.homes_to_min()) return "min";
+    if (s.homes_to_max()) return "max";
+    return yaml_number(s.home_deg);
+}
+
+}  // namespace
+
 std::string rig_to_yaml(const RigModel& rig, const std::string& indent) {
     auto n = yaml_number;
     std::string out;
@@ -216,16 +260,20 @@ std::string rig_to_yaml(const RigModel& rig, const std::string& indent) {
             fmt::format("  {}: {{min: {}, max: {}, max_rate_deg_per_min: {}, accel_deg_per_s2: {}, "
                         "home: {}, controller: {}, letter: {}, steps_per_deg: {}}}",
                         axis_name(a), n(s.min_deg), n(s.max_deg), n(s.max_rate_deg_per_min),
-                        n(s.accel_deg_per_s2), n(s.home_deg), yaml_quoted(s.controller), s.letter,
-                        n(s.steps_per_deg)));
+                        n(s.accel_deg_per_s2), home_text(s), yaml_quoted(s.controller),
+                        s.letter, n(s.steps_per_deg)));
     }
     line("controllers:");
     for (const ControllerSpec& c : rig.controllers)
         line(
             fmt::format("  {}: {{address: {}, baud: {}, trigger: {}, trigger_pin: {}, "
-                        "trigger_pulse_s: {}}}",
+                        "trigger_pulse_s: {}, homing: {}, soft_limits: {}, hard_limits: {}, "
+                        "homing_pulloff_deg: {}, homing_seek_deg_per_min: {}, "
+                        "homing_feed_deg_per_min: {}}}",
                         yaml_quoted(c.name), yaml_quoted(c.address), c.baud,
-                        trigger_kind_name(c.trigger), c.trigger_pin, n(c.trigger_pulse_s)));
+                        trigger_kind_name(c.trigger), c.trigger_pin, n(c.trigger_pulse_s),
+                        c.homing, c.soft_limits, c.hard_limits, n(c.homing_pulloff_deg),
+                        n(c.homing_seek_deg_per_min), n(c.homing_feed_deg_per_min)));
     return out;
 }
 
@@ -280,7 +328,8 @@ void write_rig_axis(CommentedYaml& y, Axis a, const AxisSpec& s) {
           "top speed (deg/min; GRBL $110..$115)");
     y.key(in, "accel_deg_per_s2", yaml_number(s.accel_deg_per_s2),
           "acceleration (deg/s^2; GRBL $120..$125)");
-    y.key(in, "home", yaml_number(s.home_deg), "the rig angle at machine zero after homing (deg)");
+    y.key(in, "home", home_text(s),
+          "where the home switch is: min, max (GRBL's way) or an angle (no soft limits)");
     y.key(in, "controller", yaml_quoted(s.controller),
           "the board it is wired to (see controllers)");
     y.key(in, "letter", std::string(1, s.letter), "its GRBL axis letter: X Y Z A B or C");
@@ -297,6 +346,17 @@ void write_rig_controller(CommentedYaml& y, const ControllerSpec& c) {
           "camera trigger: none, coolant (M8/M9, any GRBL) or aux (grblHAL M64/M65)");
     y.key(in, "trigger_pin", std::to_string(c.trigger_pin), "the aux output number (aux only)");
     y.key(in, "trigger_pulse_s", yaml_number(c.trigger_pulse_s), "trigger pulse length (s)");
+    auto flag = [](bool b) { return std::string(b ? "true" : "false"); };
+    y.key(in, "homing", flag(c.homing), "homing cycle enabled ($22)");
+    y.key(in, "soft_limits", flag(c.soft_limits),
+          "refuse targets outside the axes' ranges ($20; needs homing)");
+    y.key(in, "hard_limits", flag(c.hard_limits), "limit switches stop the machine ($21)");
+    y.key(in, "homing_pulloff_deg", yaml_number(c.homing_pulloff_deg),
+          "distance backed off the switch after homing ($27, deg)");
+    y.key(in, "homing_seek_deg_per_min", yaml_number(c.homing_seek_deg_per_min),
+          "fast search for the switch ($25, deg/min)");
+    y.key(in, "homing_feed_deg_per_min", yaml_number(c.homing_feed_deg_per_min),
+          "slow locate on the switch ($24, deg/min)");
 }
 
 }  // namespace

@@ -33,6 +33,9 @@ struct AxisSpec {
     double steps_per_deg = 0;  ///< compared with the controller's $100.. settings
     /// deg/s and deg/s² for rig/motion.h.
     AxisDynamics dynamics() const { return {max_rate_deg_per_min / 60.0, accel_deg_per_s2}; }
+    /// The home switch sits at an end of the range: homing runs toward min or toward max.
+    bool homes_to_min() const { return home_deg == min_deg; }
+    bool homes_to_max() const { return home_deg == max_deg; }
     bool contains(double deg, double tolerance = 1e-9) const {
         return deg >= min_deg - tolerance && deg <= max_deg + tolerance;
     }
@@ -47,7 +50,9 @@ std::string_view trigger_kind_name(TriggerKind);
 /// The kind with that name, if any.
 std::optional<TriggerKind> trigger_kind_from_name(std::string_view name);
 
-/// One motion controller (a GRBL board) and how it fires the camera trigger.
+/// One motion controller (a GRBL board), how it homes and limits its axes, and how it fires
+/// the camera trigger. The homing and limit fields are the board's $20-$27 settings, checked
+/// on connect and written by `btf rig configure`.
 struct ControllerSpec {
     std::string name;
     std::string address;  ///< "/dev/ttyUSB0", a pty path, or "tcp:HOST:PORT"
@@ -55,6 +60,12 @@ struct ControllerSpec {
     TriggerKind trigger = TriggerKind::None;
     int trigger_pin = 0;
     double trigger_pulse_s = 0.05;
+    bool homing = true;                     ///< $22: homing cycle enabled
+    bool soft_limits = true;                ///< $20: refuse targets outside [-travel, 0]
+    bool hard_limits = false;               ///< $21: limit switches stop the machine
+    double homing_pulloff_deg = 1;          ///< $27
+    double homing_seek_deg_per_min = 600;   ///< $25
+    double homing_feed_deg_per_min = 60;    ///< $24
     friend bool operator==(const ControllerSpec&, const ControllerSpec&) = default;
 };
 
