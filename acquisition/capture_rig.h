@@ -16,8 +16,7 @@ namespace btf {
 class RigFault : public Error {
   public:
     /// `kind` Input: the fault is the rig file's or an option's (a port that does not exist).
-    RigFault(const std::string& message, bool reconnect_safe,
-             ErrorKind kind = ErrorKind::Runtime)
+    RigFault(const std::string& message, bool reconnect_safe, ErrorKind kind = ErrorKind::Runtime)
         : Error(message, kind), reconnect_safe_(reconnect_safe) {}
     bool reconnect_safe() const { return reconnect_safe_; }
 

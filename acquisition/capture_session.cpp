@@ -130,9 +130,9 @@ std::vector<CaptureStep> runner_steps(const Schedule& schedule) {
 /// before its first one): a new run may start there.
 bool never_started(const fs::path& dir) {
     std::error_code ec;
-    if (!fs::exists(dir / "journal.log", ec)) return !fs::exists(dir / "dataset.yaml", ec) ||
-                                                     !fs::exists(dir / "images", ec) ||
-                                                     fs::is_empty(dir / "images", ec);
+    if (!fs::exists(dir / "journal.log", ec))
+        return !fs::exists(dir / "dataset.yaml", ec) || !fs::exists(dir / "images", ec) ||
+               fs::is_empty(dir / "images", ec);
     try {
         return read_journal(dir).empty();
     } catch (const Error&) {
@@ -175,8 +175,7 @@ CaptureJob resumed_job(const fs::path& dir, const ResumeChanges& changes,
     return job;
 }
 
-CaptureReport run_job(const fs::path& dir, bool resume, const SessionOptions& so,
-                      CaptureJob job) {
+CaptureReport run_job(const fs::path& dir, bool resume, const SessionOptions& so, CaptureJob job) {
     std::optional<Schedule> schedule;
     Sampling sampling;
     if (job.render_only) {
@@ -276,8 +275,9 @@ CaptureReport start_capture(CaptureJob job, const std::string& source, const fs:
         if (!never_started(dir)) throw;
         remove_unstarted(dir, created);
         std::string message = e.what(), hint = resume_hint(dir);
-        std::string instead = "nothing was captured, so the folder was removed: fix that and "
-                              "run the same command again";
+        std::string instead =
+            "nothing was captured, so the folder was removed: fix that and "
+            "run the same command again";
         auto at = message.find(hint);
         if (at != std::string::npos)
             message.replace(at, hint.size(), instead);

@@ -234,7 +234,8 @@ void setup_rig(CLI::App& app, const GlobalOptions& g) {
     go->callback([o] { run_goto(*o); });
 
     CLI::App* configure = rig->add_subcommand(
-        "configure", "Write the rig file's $ settings to each controller (shows the changes first)");
+        "configure",
+        "Write the rig file's $ settings to each controller (shows the changes first)");
     add_common(configure, *o);
     configure->add_flag("--yes", o->yes, "Write without asking");
     configure->callback([o] { run_configure(*o); });
@@ -258,8 +259,8 @@ void setup_rig(CLI::App& app, const GlobalOptions& g) {
     jog->add_flag("--home", o->home, "Home first (when positions are not trusted)");
     jog->callback([o] { run_jog(*o); });
 
-    CLI::App* watch = rig->add_subcommand(
-        "watch", "A live status line of every controller (Ctrl-C stops)");
+    CLI::App* watch =
+        rig->add_subcommand("watch", "A live status line of every controller (Ctrl-C stops)");
     add_common(watch, *o);
     watch->add_option("--interval", o->interval, "Seconds between updates")->capture_default_str();
     watch->add_option("--count", o->count, "Stop after this many updates (0: never)");

@@ -36,4 +36,5 @@ btf_add_tests(rig_tests
   grbl_controller_test.cpp
   rig_driver_test.cpp
   grbl_simulator_test.cpp
+  rig_operations_test.cpp
   LIBS btf_rig)

@@ -128,9 +128,9 @@ std::vector<SettingMismatch> compare_settings(const std::vector<ExpectedSetting>
                 if (!(*h.cycles_mask & (1u << i))) {
                     // Propose adding it to cycle $46 (grblHAL's default leaves it empty).
                     unsigned cycle = bits(number(reported, 46).value_or(0));
-                    out.push_back({{46, double(cycle | (1u << i)), 0, "homing cycle", e.axis,
-                                    e.letter},
-                                   double(cycle)});
+                    out.push_back(
+                        {{46, double(cycle | (1u << i)), 0, "homing cycle", e.axis, e.letter},
+                         double(cycle)});
                 }
             }
     return out;

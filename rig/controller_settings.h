@@ -54,10 +54,10 @@ std::string setting_line(const SettingMismatch& m);
 
 /// How the board homes, read from its settings (the rig's expectation where it reports none).
 struct HomingSetup {
-    bool enabled = false;         ///< $22 bit 0
-    unsigned toward_min_mask = 0; ///< $23: axes (bit per GRBL letter index) homing toward min
-    bool origin_at_switch = false;///< grblHAL $22 bit 3: machine 0 is set where homing ends
-    double pulloff_deg = 0;       ///< $27
+    bool enabled = false;           ///< $22 bit 0
+    unsigned toward_min_mask = 0;   ///< $23: axes (bit per GRBL letter index) homing toward min
+    bool origin_at_switch = false;  ///< grblHAL $22 bit 3: machine 0 is set where homing ends
+    double pulloff_deg = 0;         ///< $27
     std::optional<unsigned> cycles_mask;  ///< grblHAL: union of $44..$49; nullopt on GRBL
 };
 HomingSetup homing_setup(const std::map<int, std::string>& reported,
@@ -68,7 +68,7 @@ int grbl_axis_index(char letter);
 
 /// Rig angle ↔ machine coordinate of one axis: machine = angle - zero_deg.
 struct MachineMapping {
-    double zero_deg = 0;                 ///< the rig angle at machine 0
+    double zero_deg = 0;                      ///< the rig angle at machine 0
     double machine_min = 0, machine_max = 0;  ///< the rig's range in machine coordinates
     double to_machine(double deg) const { return deg - zero_deg; }
     double to_rig(double machine) const { return machine + zero_deg; }

@@ -26,12 +26,12 @@ const ExpectedSetting& find(const std::vector<ExpectedSetting>& e, int n) {
 TEST_CASE("controller_settings: arm4's board homes every axis toward its minimum") {
     RigModel rig = load_rig("arm4");
     auto e = controller_settings(rig, "main");
-    CHECK(find(e, 20).value == 1);              // soft limits
-    CHECK(find(e, 22).value == 1);              // homing
-    CHECK(find(e, 22).mask == 1);               // grblHAL's $22 is a mask: only bit 0 is ours
-    CHECK(find(e, 23).value == 0b1111);         // X Y Z A toward min
-    CHECK(find(e, 27).value == 1);              // pull-off
-    CHECK(find(e, 130).value == 720);           // turntable travel
+    CHECK(find(e, 20).value == 1);       // soft limits
+    CHECK(find(e, 22).value == 1);       // homing
+    CHECK(find(e, 22).mask == 1);        // grblHAL's $22 is a mask: only bit 0 is ours
+    CHECK(find(e, 23).value == 0b1111);  // X Y Z A toward min
+    CHECK(find(e, 27).value == 1);       // pull-off
+    CHECK(find(e, 130).value == 720);    // turntable travel
     CHECK(find(e, 103).axis == "light_tilt");
     CHECK(compare_settings(e, reported(e)).empty());
     CHECK_THROWS_AS(controller_settings(rig, "nope"), InputError);
@@ -65,7 +65,8 @@ TEST_CASE("compare_settings: masks, missing settings and grblHAL homing cycles")
     r[44] = "4", r[45] = "3", r[46] = "0", r[47] = "0", r[48] = "0", r[49] = "0";
     m = compare_settings(e, r);
     REQUIRE(m.size() == 1);
-    CHECK_THAT(m[0].describe(), Catch::Contains("light_tilt") && Catch::Contains("no homing cycle"));
+    CHECK_THAT(m[0].describe(),
+               Catch::Contains("light_tilt") && Catch::Contains("no homing cycle"));
     CHECK(setting_line(m[0]) == "$46=8");
     r[46] = "8";
     CHECK(compare_settings(e, r).empty());

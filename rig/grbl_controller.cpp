@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <cstdlib>
 
 #include "rig/motion.h"
 
@@ -111,9 +112,29 @@ void GrblController::connect() {
     });
     refuse_mismatched_settings();
     // GRBL with homing enabled boots locked in Alarm until $H: Idle after a connect means
-    // the board was homed since it powered up (or an operator unlocked it with $X).
-    trusted_ = config_.trust_position ||
-               (homing_.enabled && state_ != ControllerState::Alarm && homing_covers_axes());
+    // the board was homed since it powered up (or an operator unlocked it with $X). grblHAL
+    // boots Idle unless told otherwise, but says which axes are homed ($#'s [HOME:..:mask]).
+    bool homed = homing_.enabled && state_ != ControllerState::Alarm && homing_covers_axes();
+    if (homed && homing_.cycles_mask) homed = all_axes_homed();
+    trusted_ = config_.trust_position || homed;
+}
+
+bool GrblController::all_axes_homed() {
+    std::optional<unsigned> mask;
+    guarded([&] {
+        GrblReply r = streamer_->command("$#");
+        for (const auto& line : r.body) {
+            auto f = parse_feedback(line);
+            if (!f || f->tag != "HOME") continue;
+            auto colon = f->body.rfind(':');
+            if (colon == std::string::npos) continue;
+            mask = static_cast<unsigned>(std::strtoul(f->body.c_str() + colon + 1, nullptr, 10));
+        }
+    });
+    if (!mask) return homing_covers_axes();  // a grblHAL without the homed mask
+    for (const auto& a : config_.axes)
+        if (!(*mask & (1u << grbl_axis_index(a.letter)))) return false;
+    return true;
 }
 
 bool GrblController::homing_covers_axes() const {
@@ -333,16 +354,22 @@ void GrblController::home() {
             config_.timing.reply_timeout);  // throws on error:N (SettingDisabled: no homing)
     });
     query_status();
-    if (!homing_covers_axes()) {
+    if (!homing_covers_axes() || (homing_.cycles_mask && !all_axes_homed())) {
         std::string missing;
         for (const auto& a : config_.axes)
             if (!(*homing_.cycles_mask & (1u << grbl_axis_index(a.letter))))
-                missing += fmt::format("{}'{}' ({})", missing.empty() ? "" : ", ", a.name,
-                                       a.letter);
+                missing +=
+                    fmt::format("{}'{}' ({})", missing.empty() ? "" : ", ", a.name, a.letter);
         trusted_ = false;
-        throw Error(fmt::format("{}: $H did not home axis {}: it is in no homing cycle "
-                                "($44..$49); run btf rig configure",
-                                config_.name, missing));
+        if (missing.empty())
+            throw Error(
+                fmt::format("{}: after $H the controller reports its axes not homed "
+                            "($#'s HOME mask); home again (btf rig home)",
+                            config_.name));
+        throw Error(
+            fmt::format("{}: $H did not home axis {}: it is in no homing cycle "
+                        "($44..$49); run btf rig configure",
+                        config_.name, missing));
     }
     trusted_ = true;
 }
@@ -373,9 +400,10 @@ void GrblController::jog(char letter, double target_deg, double feed_deg_per_min
     require_motion_allowed();
     const ControllerAxis& a = axis(letter);
     if (!(target_deg >= a.min_deg - 1e-9 && target_deg <= a.max_deg + 1e-9))
-        throw InputError(fmt::format("axis '{}'", a.name),
-                         fmt::format("jog target {:.3f} deg is outside the rig's range [{:g}, {:g}]",
-                                     target_deg, a.min_deg, a.max_deg));
+        throw InputError(
+            fmt::format("axis '{}'", a.name),
+            fmt::format("jog target {:.3f} deg is outside the rig's range [{:g}, {:g}]", target_deg,
+                        a.min_deg, a.max_deg));
     if (!(feed_deg_per_min > 0))
         throw InputError("jog feed", fmt::format("{} deg/min is not > 0", feed_deg_per_min));
     double machine = std::round(mapping(a).to_machine(target_deg) * 1000) / 1000;
@@ -385,13 +413,13 @@ void GrblController::jog(char letter, double target_deg, double feed_deg_per_min
     double from = machine_.size() > size_t(grbl_axis_index(letter))
                       ? machine_[size_t(grbl_axis_index(letter))]
                       : machine;
-    double expected = std::abs(machine - from) / (feed / 60.0) +
-                      feed / 60.0 / std::max(a.accel_deg_per_s2, 1e-9);
+    double expected =
+        std::abs(machine - from) / (feed / 60.0) + feed / 60.0 / std::max(a.accel_deg_per_s2, 1e-9);
     guarded([&] {
         streamer_->command(line);
         state_ = ControllerState::Run;
-        double limit = expected * config_.timing.motion_timeout_factor +
-                       config_.timing.motion_timeout_extra_s;
+        double limit =
+            expected * config_.timing.motion_timeout_factor + config_.timing.motion_timeout_extra_s;
         // A jog is done when a status asked for after its ok says Idle again.
         long asked = streamer_->status_count();
         auto idle = [&] {
@@ -488,7 +516,7 @@ double GrblController::own_move_time(const std::map<char, double>& machine_targe
     for (auto [letter, m] : machine_targets) {
         const ControllerAxis& a = axis(letter);
         int i = grbl_axis_index(letter);
-        auto from = targets_.count(letter) ? targets_.at(letter)
+        auto from = targets_.count(letter)        ? targets_.at(letter)
                     : size_t(i) < machine_.size() ? machine_[size_t(i)]
                                                   : m;
         auto setting = [&](int n, double fallback) {
@@ -498,8 +526,8 @@ double GrblController::own_move_time(const std::map<char, double>& machine_targe
             return v && *v > 0 ? *v : fallback;
         };
         delta.push_back(m - from);
-        dyn.push_back({setting(110, a.max_rate_deg_per_min) / 60.0,
-                       setting(120, a.accel_deg_per_s2)});
+        dyn.push_back(
+            {setting(110, a.max_rate_deg_per_min) / 60.0, setting(120, a.accel_deg_per_s2)});
     }
     return coordinated_move_time(delta, dyn);
 }
@@ -512,28 +540,33 @@ void GrblController::wait_motion(double expected_s) {
                        config_.timing.motion_timeout_extra_s;
         auto deadline = Clock::now() + seconds_d(limit);
         auto finished = [&] { return streamer_->in_flight() == 0; };
-        for (;;) {
-            auto slice = std::min(deadline, Clock::now() + 4 * config_.timing.poll);
-            if (streamer_->pump_watched(slice, finished, config_.timing.poll,
-                                        config_.timing.watchdog))
-                break;
-            if (operator_.abort && operator_.abort()) stop_for_operator();
+        auto held = [&] {
             auto st = streamer_->last_status();
-            if (st && (st->state == GrblState::Hold || st->state == GrblState::Door) &&
-                !hold_requested_) {
+            return st && (st->state == GrblState::Hold || st->state == GrblState::Door) &&
+                   !hold_requested_;
+        };
+        auto aborted = [&] { return operator_.abort && operator_.abort(); };
+        for (;;) {
+            // One watched wait (its watchdog spans it all) that also ends for the operator.
+            if (streamer_->pump_watched(
+                    deadline, [&] { return finished() || held() || aborted(); },
+                    config_.timing.poll, config_.timing.watchdog) &&
+                finished())
+                break;
+            if (aborted()) stop_for_operator();
+            auto st = streamer_->last_status();
+            if (held()) {
                 auto held_since = Clock::now();
                 wait_out_hold(*st);
                 deadline += Clock::now() - held_since;  // a pause is not a stuck axis
                 continue;
             }
-            if (Clock::now() < deadline) continue;
             std::string state = st ? std::string(grbl_state_name(st->state)) : "unknown";
             std::string stopped = halt();
             throw GrblLinkError(
                 fmt::format("{}: motion did not finish within {:.1f} s (expected {:.1f} s on "
                             "the board's own rates; controller state {}): {}",
-                            config_.name, limit, std::max(expected_s, expected_s_), state,
-                            stopped),
+                            config_.name, limit, std::max(expected_s, expected_s_), state, stopped),
                 GrblLinkError::Kind::Timeout);
         }
         streamer_->wait_all(config_.timing.reply_timeout);
@@ -554,12 +587,12 @@ void GrblController::wait_motion(double expected_s) {
                      1e-3;
         if (std::abs(machine_[i] - target) > tol) {
             trusted_ = false;
-            throw Error(fmt::format(
-                "{}: axis '{}' ({}) stopped at {:.3f} deg, commanded {:.3f} "
-                "deg: steps lost or the axis stalled; re-home before "
-                "continuing",
-                config_.name, a.name, letter, mapping(a).to_rig(machine_[i]),
-                mapping(a).to_rig(target)));
+            throw Error(
+                fmt::format("{}: axis '{}' ({}) stopped at {:.3f} deg, commanded {:.3f} "
+                            "deg: steps lost or the axis stalled; re-home before "
+                            "continuing",
+                            config_.name, a.name, letter, mapping(a).to_rig(machine_[i]),
+                            mapping(a).to_rig(target)));
         }
     }
     targets_.clear();
@@ -584,7 +617,8 @@ void GrblController::wait_out_hold(const GrblStatus& held) {
     auto say = [&](const std::string& m) {
         if (operator_.say) operator_.say(m);
     };
-    say(fmt::format("{}: the machine is in {} (a feed hold or door from the machine, not from "
+    say(
+        fmt::format("{}: the machine is in {} (a feed hold or door from the machine, not from "
                     "btf): press cycle start on the machine{} to continue, Ctrl-C twice to stop",
                     config_.name, held.state == GrblState::Door ? "Door" : "Hold",
                     operator_.resume ? ", or Enter here," : ""));
@@ -648,18 +682,16 @@ std::string GrblController::halt() noexcept {
         try {
             auto p = position();
             for (const auto& a : config_.axes)
-                where += fmt::format("{}{} {:.3f}", where.empty() ? "" : ", ", a.name,
-                                     p[a.letter]);
+                where += fmt::format("{}{} {:.3f}", where.empty() ? "" : ", ", a.name, p[a.letter]);
         } catch (const std::exception&) {
             where = "position unknown";
         }
-        return fmt::format("feed hold{} and soft reset{} sent; stopped at {} (home before "
-                           "moving again)",
-                           at_rest ? "" : " (no confirmed stop)",
-                           banner ? "" : " (no banner after it)", where);
+        return fmt::format(
+            "feed hold{} and soft reset{} sent; stopped at {} (home before "
+            "moving again)",
+            at_rest ? "" : " (no confirmed stop)", banner ? "" : " (no banner after it)", where);
     } catch (const std::exception& e) {
-        return fmt::format("stopping failed ({}): check that the machine has stopped",
-                           e.what());
+        return fmt::format("stopping failed ({}): check that the machine has stopped", e.what());
     }
 }
 

@@ -58,9 +58,9 @@ struct ControllerTiming {
 /// machine holds by itself (a pendant's feed hold or a safety door), and whether to send cycle
 /// start. Every hook is optional.
 struct OperatorHooks {
-    std::function<bool()> abort;              ///< true: stop the motion now (hold + reset)
+    std::function<bool()> abort;                  ///< true: stop the motion now (hold + reset)
     std::function<void(const std::string&)> say;  ///< messages while held
-    std::function<bool()> resume;             ///< polled while held: true sends cycle start
+    std::function<bool()> resume;                 ///< polled while held: true sends cycle start
 };
 
 struct GrblControllerConfig {
@@ -168,6 +168,8 @@ class GrblController {
     void update_mappings();
     /// Whether $H homes every axis of this board (grblHAL: its cycles $44..$49 cover them).
     bool homing_covers_axes() const;
+    /// grblHAL: whether $# reports every axis of this board homed ([HOME:...:mask]).
+    bool all_axes_homed();
     /// The move's time on this board's own $110/$120, from the last known position.
     double own_move_time(const std::map<char, double>& machine_targets) const;
     /// The machine is in a hold nobody here asked for: waits until it runs again (cycle start
@@ -192,7 +194,9 @@ class GrblController {
     bool hold_requested_ = false;
     bool ever_opened_ = false;
     int last_alarm_ = 0;
-    std::function<void(const GrblLine&)> sink_;  ///< listen()'s, while it runs  ///< the link opened once: a later open failure may be passing  ///< feed_hold() was called: a Hold is ours
+    std::function<void(const GrblLine&)>
+        sink_;  ///< listen()'s, while it runs  ///< the link opened once: a later open failure may
+                ///< be passing  ///< feed_hold() was called: a Hold is ours
     std::map<char, MachineMapping> mappings_;
 };
 

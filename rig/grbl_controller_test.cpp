@@ -78,9 +78,12 @@ TEST_CASE("controller over a real pty: connect, homing, timed moves match the mo
     ctl.home();
     CHECK(ctl.state() == ControllerState::Idle);
     CHECK(ctl.positions_trusted());
+    // GRBL's machine space: homed toward min, each axis stops a pull-off (1 deg) inside.
     auto p = ctl.position();
-    CHECK(p['X'] == Approx(0).margin(1e-3));
-    CHECK(p['A'] == Approx(0).margin(1e-3));
+    CHECK(p['X'] == Approx(-359).margin(1e-3));
+    CHECK(p['A'] == Approx(1).margin(1e-3));
+    CHECK(sim.machine_position()[0] == Approx(-720 + 1).margin(1e-3));
+    CHECK(sim.machine_position()[3] == Approx(-85 + 1).margin(1e-3));
 
     auto [measured, model] = timed_moves(ctl, kSequence);
     INFO("measured " << measured << " s, model " << model << " s");
@@ -91,7 +94,9 @@ TEST_CASE("controller over a real pty: connect, homing, timed moves match the mo
     CHECK(p['Y'] == Approx(15).margin(1e-3));
     CHECK(p['Z'] == Approx(20).margin(1e-3));
     CHECK(p['A'] == Approx(30).margin(1e-3));
-    CHECK(sim.machine_position()[0] == Approx(-30).margin(1e-3));
+    // Rig -30 deg of [-360, 360] is machine -30 - 360: every target inside [-travel, 0].
+    CHECK(sim.machine_position()[0] == Approx(-390).margin(1e-3));
+    CHECK(sim.machine_position()[1] == Approx(15 - 80).margin(1e-3));
 
     // Out-of-range targets never reach the wire.
     CHECK_THROWS_WITH(ctl.start_move({{'Y', 81}}), Catch::Contains("outside the rig's range"));
@@ -159,7 +164,7 @@ TEST_CASE("controller refuses a board whose settings differ from the rig, unless
     GrblSimulator sim3(three);
     GrblController ctl3(arm4_controller(sim3.address()));
     CHECK_THROWS_WITH(ctl3.connect(),
-                      Catch::Contains("$103 (steps per degree of axis 'light_tilt' A) "
+                      Catch::Contains("$103 (steps per degree for axis 'light_tilt' (A)) "
                                       "not reported"));
 }
 
@@ -177,8 +182,8 @@ TEST_CASE("injected error:N stops with the line and its meaning, then the latch 
         FAIL("no error");
     } catch (const GrblCommandError& e) {
         CHECK(e.code() == 20);
-        CHECK(e.line() == "G90 G53 G0 X20.000");
-        CHECK_THAT(e.what(), Catch::Contains("'G90 G53 G0 X20.000' rejected: error:20 "
+        CHECK(e.line() == "G90 G53 G0 X-340.000");  // rig 20 deg: machine 20 - 360
+        CHECK_THAT(e.what(), Catch::Contains("'G90 G53 G0 X-340.000' rejected: error:20 "
                                              "(Unsupported command"));
     }
     // grblHAL would repeat error:20 for every line until the blank line the driver sent.
@@ -199,9 +204,9 @@ TEST_CASE("ALARM mid-move: explained stop, positions distrusted, recovery by res
                                               Catch::Contains("while running 'G4 P0'"));
     CHECK(ctl.state() == ControllerState::Alarm);
     CHECK_FALSE(ctl.positions_trusted());
-    double x = sim.machine_position()[0];
-    CHECK(x > 10);
-    CHECK(x < 290);
+    double x = sim.machine_position()[0] + 360;  // in rig degrees, halfway from -359 to 300
+    CHECK(x > -300);
+    CHECK(x < 250);
     // Hard limits need a reset ("Reset to continue"), then homing.
     ctl.soft_reset();
     CHECK(ctl.state() == ControllerState::Alarm);
@@ -225,9 +230,10 @@ TEST_CASE("dropped connection: hang-up reported, reconnect through the pty link,
     CHECK(ctl.state() == ControllerState::Disconnected);
     CHECK(sim.connections_dropped() == 1);
     ctl.connect();  // the link now points at the new pty
-    CHECK_FALSE(ctl.positions_trusted());
-    CHECK_THROWS_WITH(ctl.start_move({{'Y', 30}}), Catch::Contains("not trusted"));
-    ctl.home();
+    // With homing enabled GRBL stays locked in Alarm from power-up until homed: a board
+    // found Idle has been homed and still knows where it is (a reset would have locked it).
+    CHECK(ctl.state() == ControllerState::Idle);
+    CHECK(ctl.positions_trusted());
     ctl.start_move({{'Y', 30}});
     ctl.wait_motion(2);
     CHECK(ctl.position()['Y'] == Approx(30).margin(1e-3));
@@ -256,7 +262,7 @@ TEST_CASE("garbage bytes on the line are skipped — stalled replies hit the tim
         ctl.home();
         auto start = Clock::now();
         CHECK_THROWS_WITH(ctl.start_move({{'Z', 90}}),
-                          Catch::Contains("no reply to 'G90 G53 G0 Z90.000' within 0.4 s"));
+                          Catch::Contains("no reply to 'G90 G53 G0 Z-270.000' within 0.4 s"));
         CHECK(since(start) < 1.5);
         CHECK(ctl.state() == ControllerState::Disconnected);
     }
@@ -301,7 +307,7 @@ TEST_CASE("feed hold stops the motion, resume finishes it — soft reset mid-mov
     CHECK(ctl.state() == ControllerState::Hold);
     std::this_thread::sleep_for(60ms);
     CHECK(ctl.position()['X'] == Approx(x1).margin(1e-6));
-    CHECK(x1 > 10);
+    CHECK(x1 > -350);
     CHECK(x1 < 350);
     ctl.resume();
     ctl.wait_motion(8);
@@ -333,9 +339,14 @@ TEST_CASE("no controller, homing disabled: clear errors, no hang") {
         GrblSimulatorOptions o = arm4_board();
         o.homing_enabled = false;
         GrblSimulator sim(o);
-        GrblController ctl(arm4_controller(sim.address()));
+        GrblControllerConfig cfg = arm4_controller(sim.address());
+        CHECK_THROWS_WITH(GrblController(cfg).connect(),
+                          Catch::Contains("$22=0 but the rig has homing enabled"));
+        cfg.ignore_settings_mismatch = true;
+        GrblController ctl(cfg);
         ctl.connect();
         CHECK(ctl.state() == ControllerState::Idle);
+        CHECK_FALSE(ctl.positions_trusted());
         CHECK_THROWS_WITH(ctl.home(), Catch::Contains("'$H' rejected: error:5 (Setting disabled"));
     }
 }

@@ -151,6 +151,7 @@ void SimMachine::init_settings(const GrblSimulatorOptions& o) {
         phys_off_[i] = a->start_offset_deg;
     }
     for (auto [n, v] : o.settings) settings_[n] = v;
+    if (!o.homing_enabled) settings_[20] = 0;  // GRBL refuses soft limits without homing
     // The switch is at physical 0; at power-up the axis sits start_offset inside its travel.
     for (size_t i = 0; i < axis_count(); ++i)
         if (!homes_toward_min(i)) phys_off_[i] = -phys_off_[i];

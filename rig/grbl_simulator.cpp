@@ -46,8 +46,10 @@ GrblSimulatorOptions simulator_for_rig(const RigModel& rig, const std::string& c
     o.homing_enabled = spec.homing;
     o.homing_seek_deg_per_min = spec.homing_seek_deg_per_min;
     o.homing_pulloff_deg = spec.homing_pulloff_deg;
+    // $22, $25 and $27 are the fields above; the rest of the board settings as the rig wants.
     for (const ExpectedSetting& e : controller_settings(rig, controller))
-        if (e.number < 100) o.settings[e.number] = e.value;
+        if (e.number == 20 || e.number == 21 || e.number == 23 || e.number == 24)
+            o.settings[e.number] = e.value;
     return o;
 }
 

@@ -131,9 +131,10 @@ std::string to_string(const AxisPositions& p) {
 std::optional<std::string> separation_problem(const RigModel& rig, const ViewLight& pair) {
     double sep = pair.view.angle_to(pair.light).degrees().value;
     if (sep >= rig.min_separation_deg - kTolDeg) return std::nullopt;
-    return fmt::format("camera and light {:.2f} deg apart, below the rig's minimum separation of "
-                       "{:g} deg",
-                       sep, rig.min_separation_deg);
+    return fmt::format(
+        "camera and light {:.2f} deg apart, below the rig's minimum separation of "
+        "{:g} deg",
+        sep, rig.min_separation_deg);
 }
 
 }  // namespace btf

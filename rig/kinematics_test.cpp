@@ -168,5 +168,5 @@ TEST_CASE("move_time is the coordinated move between axis positions") {
     CHECK(move_time(rig, at(0, 0, 0, 0), at(0, 40, 0, 0)) == Approx(2.5));
     CHECK(move_time(rig, at(0, 40, 0, 0), at(0, 0, 0, 0)) == Approx(2.5));
     CHECK(move_time(rig, at(5, 5, 5, 5), at(5, 5, 5, 5)) == 0);
-    CHECK(home_positions(rig) == at(0, 0, 0, 0));
+    CHECK(home_positions(rig) == at(-360, 0, 0, 0));  // every home switch at the minimum
 }

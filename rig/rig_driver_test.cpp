@@ -90,24 +90,29 @@ TEST_CASE("a rig spread over two boards (pty and TCP): a move goes to both and w
     driver.connect();
     driver.home();
 
+    // Homed toward every minimum: each axis a pull-off (1 deg) above it.
+    AxisPositions from = driver.position();
+    CHECK(from[Axis::Turntable] == Approx(-359).margin(1e-3));
+    CHECK(from[Axis::LightTilt] == Approx(1).margin(1e-3));
     AxisPositions target;
-    target[Axis::Turntable] = 90;  // main: 90 deg at 60 deg/s
+    target[Axis::Turntable] = 90;  // main: 449 deg at 60 deg/s
     target[Axis::CameraTilt] = 10;
-    target[Axis::LightAzimuth] = 300;  // arm: 300 deg at 40 deg/s, the longer move
+    target[Axis::LightAzimuth] = 300;  // arm: 299 deg at 40 deg/s
     target[Axis::LightTilt] = 70;
     auto start = Clock::now();
     driver.move_to(target);
     double measured = std::chrono::duration<double>(Clock::now() - start).count();
     auto d = rig.dynamics();
-    std::vector<double> main_delta{90, 10}, arm_delta{300, 70};
+    std::vector<double> main_delta{90 + 359, 10 - 1}, arm_delta{300 - 1, 70 - 1};
     std::vector<AxisDynamics> main_dyn{d[0], d[1]}, arm_dyn{d[2], d[3]};
     double slowest = std::max(coordinated_move_time(main_delta, main_dyn),
                               coordinated_move_time(arm_delta, arm_dyn)) /
                      kTimeScale;
     CHECK(measured >= slowest * 0.99);
     CHECK(measured <= slowest * 1.03 + kLinkSlack_s);
-    CHECK(sim_b.machine_position()[0] == Approx(300).margin(1e-3));
-    CHECK(sim_a.machine_position()[0] == Approx(90).margin(1e-3));
+    // GRBL machine coordinates: rig angle - max, inside [-travel, 0].
+    CHECK(sim_b.machine_position()[0] == Approx(300 - 360).margin(1e-3));
+    CHECK(sim_a.machine_position()[0] == Approx(90 - 360).margin(1e-3));
     auto p = driver.position();
     CHECK(p[Axis::LightTilt] == Approx(70).margin(1e-3));
     driver.trigger();  // only main has a trigger
@@ -138,7 +143,8 @@ TEST_CASE("rig recovery as the capture runner does it: reconnect and home after 
     b[Axis::LightTilt] = 40;
     CHECK_THROWS_AS(driver.move_to(b), GrblLinkError);  // the board dropped the link
     driver.reconnect();
-    CHECK_FALSE(driver.positions_trusted());
+    // Idle with homing enabled after the reconnect: homed since power-up (GRBL's lock).
+    CHECK(driver.positions_trusted());
     driver.home();
     driver.move_to(b);
     CHECK(driver.position()[Axis::LightTilt] == Approx(40).margin(1e-3));

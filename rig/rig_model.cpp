@@ -206,10 +206,10 @@ RigModel rig_from_yaml(const YAML::Node& node, const std::string& source, const 
                                        "limits, which need the home switch at min or max",
                                        spec.home_deg, board.name));
         if (board.homing && spec.max_deg - spec.min_deg <= board.homing_pulloff_deg)
-            m.fail("max", fmt::format("the range ({:g} deg) must be longer than controller '{}'s "
-                                      "homing pull-off ({:g} deg)",
-                                      spec.max_deg - spec.min_deg, board.name,
-                                      board.homing_pulloff_deg));
+            m.fail("max",
+                   fmt::format("the range ({:g} deg) must be longer than controller '{}'s "
+                               "homing pull-off ({:g} deg)",
+                               spec.max_deg - spec.min_deg, board.name, board.homing_pulloff_deg));
     }
     axes.finish();
     doc.finish();
@@ -260,20 +260,19 @@ std::string rig_to_yaml(const RigModel& rig, const std::string& indent) {
             fmt::format("  {}: {{min: {}, max: {}, max_rate_deg_per_min: {}, accel_deg_per_s2: {}, "
                         "home: {}, controller: {}, letter: {}, steps_per_deg: {}}}",
                         axis_name(a), n(s.min_deg), n(s.max_deg), n(s.max_rate_deg_per_min),
-                        n(s.accel_deg_per_s2), home_text(s), yaml_quoted(s.controller),
-                        s.letter, n(s.steps_per_deg)));
+                        n(s.accel_deg_per_s2), home_text(s), yaml_quoted(s.controller), s.letter,
+                        n(s.steps_per_deg)));
     }
     line("controllers:");
     for (const ControllerSpec& c : rig.controllers)
-        line(
-            fmt::format("  {}: {{address: {}, baud: {}, trigger: {}, trigger_pin: {}, "
-                        "trigger_pulse_s: {}, homing: {}, soft_limits: {}, hard_limits: {}, "
-                        "homing_pulloff_deg: {}, homing_seek_deg_per_min: {}, "
-                        "homing_feed_deg_per_min: {}}}",
-                        yaml_quoted(c.name), yaml_quoted(c.address), c.baud,
-                        trigger_kind_name(c.trigger), c.trigger_pin, n(c.trigger_pulse_s),
-                        c.homing, c.soft_limits, c.hard_limits, n(c.homing_pulloff_deg),
-                        n(c.homing_seek_deg_per_min), n(c.homing_feed_deg_per_min)));
+        line(fmt::format(
+            "  {}: {{address: {}, baud: {}, trigger: {}, trigger_pin: {}, "
+            "trigger_pulse_s: {}, homing: {}, soft_limits: {}, hard_limits: {}, "
+            "homing_pulloff_deg: {}, homing_seek_deg_per_min: {}, "
+            "homing_feed_deg_per_min: {}}}",
+            yaml_quoted(c.name), yaml_quoted(c.address), c.baud, trigger_kind_name(c.trigger),
+            c.trigger_pin, n(c.trigger_pulse_s), c.homing, c.soft_limits, c.hard_limits,
+            n(c.homing_pulloff_deg), n(c.homing_seek_deg_per_min), n(c.homing_feed_deg_per_min)));
     return out;
 }
 

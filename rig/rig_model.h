@@ -60,12 +60,12 @@ struct ControllerSpec {
     TriggerKind trigger = TriggerKind::None;
     int trigger_pin = 0;
     double trigger_pulse_s = 0.05;
-    bool homing = true;                     ///< $22: homing cycle enabled
-    bool soft_limits = true;                ///< $20: refuse targets outside [-travel, 0]
-    bool hard_limits = false;               ///< $21: limit switches stop the machine
-    double homing_pulloff_deg = 1;          ///< $27
-    double homing_seek_deg_per_min = 600;   ///< $25
-    double homing_feed_deg_per_min = 60;    ///< $24
+    bool homing = true;                    ///< $22: homing cycle enabled
+    bool soft_limits = true;               ///< $20: refuse targets outside [-travel, 0]
+    bool hard_limits = false;              ///< $21: limit switches stop the machine
+    double homing_pulloff_deg = 1;         ///< $27
+    double homing_seek_deg_per_min = 600;  ///< $25
+    double homing_feed_deg_per_min = 60;   ///< $24
     friend bool operator==(const ControllerSpec&, const ControllerSpec&) = default;
 };
 

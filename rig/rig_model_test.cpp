@@ -98,8 +98,8 @@ TEST_CASE("rig file errors: one line with file:line and the key") {
     };
     // unknown key
     CHECK(fails(kGood + "colour: red\n") == "r.yaml:15: unknown key 'colour'");
-    CHECK(fails(edit(kGood, "home: 0, controller: main, letter: Y",
-                     "home: 0, hom: 1, controller: main, letter: Y")) ==
+    CHECK(fails(edit(kGood, "home: min, controller: main, letter: Y",
+                     "home: min, hom: 1, controller: main, letter: Y")) ==
           "r.yaml:9: unknown key 'axes.camera_tilt.hom'");
     CHECK(fails(edit(kGood, "  light_tilt: ", "  tilt: {}\n  light_tilt: ")) ==
           "r.yaml:11: unknown key 'axes.tilt'");
@@ -128,9 +128,9 @@ TEST_CASE("rig file errors: one line with file:line and the key") {
     CHECK(fails(edit(kGood, "accel_deg_per_s2: 90", "accel_deg_per_s2: -5")) ==
           "r.yaml:8: key 'axes.turntable.accel_deg_per_s2': -5 must be positive");
     // home outside the limits
-    CHECK(fails(edit(kGood, "max: 85, max_rate_deg_per_min: 1200, accel_deg_per_s2: 40, home: 0",
+    CHECK(fails(edit(kGood, "max: 85, max_rate_deg_per_min: 1200, accel_deg_per_s2: 40, home: min",
                      "max: 85, max_rate_deg_per_min: 1200, accel_deg_per_s2: 40, home: 90")) ==
-          "r.yaml:11: key 'axes.light_tilt.home': 90 is outside [0, 85]");
+          "r.yaml:11: key 'axes.light_tilt.home': 90 is outside [0, 85] (or give min or max)");
     // unknown controller
     CHECK(fails(edit(kGood, "controller: lights, letter: Y", "controller: light, letter: Y")) ==
           "r.yaml:11: key 'axes.light_tilt.controller': 'light' is not a controller (known: main, "

@@ -72,9 +72,9 @@ std::string GotoReport::describe() const {
 GotoReport rig_goto(RigDriver& driver, const ViewLight& target) {
     // Safety first: never drive camera and lamp onto each other, whatever the limits allow.
     if (auto why = separation_problem(driver.rig(), target))
-        throw InputError("goto", fmt::format("refusing view {} with light {}: {}",
-                                             target.view.to_string(), target.light.to_string(),
-                                             *why));
+        throw InputError("goto",
+                         fmt::format("refusing view {} with light {}: {}", target.view.to_string(),
+                                     target.light.to_string(), *why));
     GotoReport r;
     r.from = driver.position();
     auto branch = cheapest_branch(driver.rig(), r.from, target);
@@ -107,17 +107,20 @@ std::string alarm_explanation(const GrblController& c) {
     std::string what = fmt::format("Alarm after ALARM:{} ({})", code, grbl_alarm_text(code));
     switch (code) {
         case 1:
-            return what + ": an axis is on a limit switch: btf rig unlock, jog it off the "
-                          "switch (btf rig jog), then btf rig home";
+            return what +
+                   ": an axis is on a limit switch: btf rig unlock, jog it off the "
+                   "switch (btf rig jog), then btf rig home";
         case 2:
-            return what + ": a target lay outside the travel; the position is kept: btf rig "
-                          "unlock is safe (check the rig file's ranges)";
+            return what +
+                   ": a target lay outside the travel; the position is kept: btf rig "
+                   "unlock is safe (check the rig file's ranges)";
         case 6:
         case 7:
         case 8:
         case 9:
-            return what + ": check the home switches, their wiring and $23-$27, then btf rig "
-                          "home";
+            return what +
+                   ": check the home switches, their wiring and $23-$27, then btf rig "
+                   "home";
         default:
             return what + ": the position is lost: btf rig home";
     }
@@ -145,10 +148,10 @@ std::string rig_unlock(RigDriver& driver) {
         for (const auto& l : r.body)
             if (auto f = parse_feedback(l); f && f->tag == "MSG") said = f->body;
         c->query_status();
-        out += fmt::format("{}: unlocked ($X{}); state {}; positions {}\n", name,
-                           said.empty() ? "" : ": " + said, controller_state_name(c->state()),
-                           c->positions_trusted() ? "trusted"
-                                                  : "not trusted: home before capturing");
+        out +=
+            fmt::format("{}: unlocked ($X{}); state {}; positions {}\n", name,
+                        said.empty() ? "" : ": " + said, controller_state_name(c->state()),
+                        c->positions_trusted() ? "trusted" : "not trusted: home before capturing");
     }
     return out;
 }
@@ -173,16 +176,17 @@ std::string rig_jog(RigDriver& driver, Axis axis, double delta_deg, double feed_
     driver.controller_of(axis).jog(spec.letter, to[axis], feed);
     AxisPositions reached = driver.position();
     ViewLight vl = forward_kinematics(rig, reached);
-    return fmt::format("jogged {} {:+.3f} deg at {:.0f} deg/min: {:.3f} -> {:.3f} deg\nview  "
-                       "{}\nlight {}\n",
-                       axis_name(axis), delta_deg, feed, from[axis], reached[axis],
-                       vl.view.to_string(), vl.light.to_string());
+    return fmt::format(
+        "jogged {} {:+.3f} deg at {:.0f} deg/min: {:.3f} -> {:.3f} deg\nview  "
+        "{}\nlight {}\n",
+        axis_name(axis), delta_deg, feed, from[axis], reached[axis], vl.view.to_string(),
+        vl.light.to_string());
 }
 
 std::string ConfigurePlan::describe() const {
     if (mismatches.empty()) return fmt::format("{}: settings match the rig file\n", controller);
-    std::string out = fmt::format("{}: {} setting(s) differ from the rig file:\n", controller,
-                                  mismatches.size());
+    std::string out =
+        fmt::format("{}: {} setting(s) differ from the rig file:\n", controller, mismatches.size());
     for (const auto& m : mismatches) out += "  " + m.describe() + "\n";
     if (!lines.empty()) out += "  would write: " + fmt::format("{}", fmt::join(lines, " ")) + "\n";
     for (const auto& u : unfixable) out += "  cannot fix: " + u + "\n";
@@ -202,8 +206,9 @@ std::vector<ConfigurePlan> plan_configure(RigDriver& driver) {
             if (m.expected.number == 20) soft_on = m.expected.value != 0;
         for (const auto& m : p.mismatches) {
             if (!m.reported) {
-                p.unfixable.push_back(m.describe() + " (the board has no such setting: fewer "
-                                                     "axes or another firmware?)");
+                p.unfixable.push_back(m.describe() +
+                                      " (the board has no such setting: fewer "
+                                      "axes or another firmware?)");
                 continue;
             }
             std::string line = setting_line(m);
@@ -235,8 +240,8 @@ std::string apply_configure(RigDriver& driver, const std::vector<ConfigurePlan>&
         }
     }
     if (!still.empty())
-        throw Error(fmt::format("settings still differ after writing them: {}",
-                                fmt::join(still, "; ")));
+        throw Error(
+            fmt::format("settings still differ after writing them: {}", fmt::join(still, "; ")));
     out += "every controller's settings match the rig file";
     bool homing_changed = false;
     for (const ConfigurePlan& p : plans)

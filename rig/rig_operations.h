@@ -43,7 +43,7 @@ std::string rig_jog(RigDriver& driver, Axis axis, double delta_deg, double feed_
 struct ConfigurePlan {
     std::string controller;
     std::vector<SettingMismatch> mismatches;
-    std::vector<std::string> lines;  ///< "$N=value"
+    std::vector<std::string> lines;      ///< "$N=value"
     std::vector<std::string> unfixable;  ///< settings the board does not have
     std::string describe() const;
 };

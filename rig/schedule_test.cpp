@@ -114,7 +114,7 @@ TEST_CASE("schedule.yaml round-trips through write_schedule and read_schedule") 
     for (const char* key : {"format: btfkit.schedule/1", "sampling:\n  name:",
                             "  views:\n    - {id: 0, theta_deg:", "rig:\n  name:",
                             "  axes:\n    turntable: {min: -360, max: 360, max_rate_deg_per_min: "
-                            "3600, accel_deg_per_s2: 90, home: 0",
+                            "3600, accel_deg_per_s2: 90, home: min",
                             "steps:\n  - {view: ", "axes: {turntable: ",
                             "excluded:\n  - {view: 0, light: 0, reason: ", "estimate: {moves_s: "})
         CHECK_THAT(text.str(), Catch::Contains(key));
