@@ -16,6 +16,7 @@
 #include "core/atomic_file.h"
 #include "dataset/dataset_inspect.h"
 #include "dataset/test_support.h"
+#include "rig/grbl_simulator.h"
 #include "rig/schedule.h"
 
 using namespace btf;
@@ -265,4 +266,57 @@ TEST_CASE("e2e: capture input errors exit 2 with one line naming the option or f
     CHECK_THAT(said, Catch::Contains("btf: error: ") && Catch::Contains("radius"));
     CHECK_THAT(said, Catch::Contains("no capture.yaml"));
     CHECK_FALSE(fs::exists(root / "a"));  // nothing written for a bad start
+}
+
+TEST_CASE(
+    "e2e: resume on a renumbered port with --controller; a start that never began leaves "
+    "nothing") {
+    fs::path root = test::fresh_dir("e2e_readdress");
+    // arm4 with short settle and exposure: the boards below run 50x faster, the waits do not.
+    RigModel rig = load_rig("arm4");
+    rig.settle_s = 0.01;
+    rig.exposure_s = 0.01;
+    Sampling s = make_ring_sampling("e2e-readdress", {{Degrees(30), 3, Degrees(0)}},
+                                    {{Degrees(50), 4, Degrees(45)}});
+    fs::path schedule = root / "schedule.yaml";
+    write_schedule(schedule, plan_schedule(rig, s));
+    fs::path dir = root / "ds", log = root / "log.txt";
+    auto board = [&](const std::string& link) {
+        GrblSimulatorOptions o = simulator_for_rig(rig, "main");
+        o.time_scale = 50;
+        o.pty_link = (root / link).string();
+        return o;
+    };
+    auto args = [&](std::vector<std::string> a, const std::string& link) {
+        a.insert(a.end(),
+                 {"--controller", "main=" + (root / link).string(), "--connect-wait", "0.2"});
+        return a;
+    };
+    {
+        GrblSimulator usb0(board("ttyUSB0"));
+        pid_t pid = spawn(args({"-q", "capture", schedule.string(), "--out", dir.string(), "--size",
+                                "16", "--spp", "1"},
+                               "ttyUSB0"),
+                          log);
+        while (journal_lines(dir) < 3) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+        ::kill(pid, SIGINT);
+        CHECK(wait_for(pid) == 130);
+    }
+    // After a power cut the adapter comes back as another port.
+    GrblSimulator usb1(board("ttyUSB1"));
+    REQUIRE(run_btf(args({"-q", "capture", "--resume", dir.string()}, "ttyUSB1"), log) == 0);
+    Dataset d = read_dataset(dir);
+    CHECK(d.count(SampleStatus::Captured) == 12);
+    CHECK_THAT(test::read_bytes(dir / "capture.yaml"), Catch::Contains("ttyUSB1"));
+    CHECK_THAT(test::read_bytes(log), Catch::Contains("controller 'main': now at"));
+
+    // A port that is not there: exit 2 naming the controller, and no folder left behind.
+    fs::path never = root / "never";
+    CHECK(run_btf({"capture", schedule.string(), "--out", never.string(), "--controller",
+                   "main=/dev/ttyUSB-nope", "--connect-wait", "0.2"},
+                  log) == 2);
+    std::string said = test::read_bytes(log);
+    CHECK_THAT(said, Catch::Contains("controller 'main'") && Catch::Contains("btf rig ports"));
+    CHECK_THAT(said, Catch::Contains("nothing was captured, so the folder was removed"));
+    CHECK_FALSE(fs::exists(never));
 }

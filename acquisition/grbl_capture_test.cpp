@@ -4,6 +4,8 @@
 
 #include <catch2/catch.hpp>
 
+#include <thread>
+
 #include "acquisition/capture_runner.h"
 #include "acquisition/simulated_camera.h"
 #include "dataset/test_support.h"
@@ -68,7 +70,7 @@ struct Run {
 };
 
 Run capture(const fs::path& dir, GrblSimulator& sim, const RigModel& rig, bool resume,
-            std::vector<std::string>* log_lines) {
+            std::vector<std::string>* log_lines, RunControl* control = nullptr) {
     Sampling s = sampling();
     SimulatedCamera camera("coins:seed=3", [] {
         RenderOptions r;
@@ -91,6 +93,7 @@ Run capture(const fs::path& dir, GrblSimulator& sim, const RigModel& rig, bool r
     o.settle_wait_s = rig.settle_s / kTimeScale;
     o.exposure_wait_s = rig.exposure_s / kTimeScale;
     o.log = log;
+    o.control = control;
     CaptureReport r = run_capture(d, steps(rig, s), camera, &conn, o);
     return {d, r};
 }
@@ -161,4 +164,47 @@ TEST_CASE("grbl capture: a hard-limit alarm stops the run with words and a resum
     Run r = capture(dir, fixed, rig, true, &log);
     CHECK(r.report.already == 2);
     CHECK(r.report.captured == 10);
+}
+
+TEST_CASE("grbl capture: a fault during the first homing is recovered like one during a move") {
+    RigModel rig = load_rig("arm4");
+    GrblFault drop;
+    drop.kind = GrblFault::Kind::Drop;
+    drop.match = "$H";
+    GrblSimulator sim(board(rig, "homing-drop", {drop}));
+    fs::path dir = test::fresh_dir("grbl_homing_drop");
+    std::vector<std::string> log;
+    Run r = capture(dir, sim, rig, false, &log);
+    CHECK(r.report.captured == 12);
+    CHECK(sim.connections_dropped() == 1);
+    std::string all;
+    for (const auto& l : log) all += l + "\n";
+    CHECK_THAT(all, Catch::Contains("homing before the first sample"));
+    CHECK_THAT(all, Catch::Contains("rig: reconnected and homed; continuing"));
+}
+
+TEST_CASE("grbl capture: Ctrl-C twice during a move halts the rig and stops the run") {
+    RigModel rig = load_rig("arm4");
+    GrblSimulatorOptions o = board(rig, "abandon");
+    o.time_scale = 2;  // slow enough to be caught moving
+    GrblSimulator sim(o);
+    fs::path dir = test::fresh_dir("grbl_abandon");
+    RunControl control;
+    std::vector<std::string> log;
+    std::thread t([&] {
+        // Homing, then the first move; abandon while the board runs.
+        while (sim.state() != GrblState::Run || sim.lines_received() < 12)
+            std::this_thread::sleep_for(std::chrono::milliseconds(5));
+        control.stop = true;
+        control.abandon = true;
+    });
+    Run r = capture(dir, sim, rig, false, &log, &control);
+    t.join();
+    CHECK(r.report.stopped);
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    CHECK(sim.state() != GrblState::Run);
+    std::string all;
+    for (const auto& l : log) all += l + "\n";
+    CHECK_THAT(all, Catch::Contains("stopped by the operator") &&
+                        Catch::Contains("feed hold and soft reset sent"));
 }
