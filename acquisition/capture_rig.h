@@ -31,6 +31,13 @@ class CaptureRig {
     virtual std::string description() const = 0;
     /// Connects if needed, clears alarms and homes; positions are trusted only afterwards.
     virtual void home() = 0;
+    /// Before the first sample: connects, and homes unless the positions are trusted already
+    /// (the boards report themselves homed since power-up, or --trust-position). True when
+    /// it homed.
+    virtual bool home_unless_trusted() {
+        home();
+        return true;
+    }
     /// Moves every axis to its target, waits until motion has finished, and returns the
     /// positions the controller reports. Throws RigFault.
     virtual AxisPositions move_to(const AxisPositions& targets) = 0;

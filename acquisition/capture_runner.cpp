@@ -202,7 +202,9 @@ bool home_with_recovery(CaptureRig& driver, const CaptureOptions& o, const Datas
                         const CaptureLog& log) {
     Recovery recovery{0, o.rig_backoff_s};
     try {
-        driver.home();
+        if (!driver.home_unless_trusted())
+            log("rig: positions trusted (homed since power-up, or --trust-position): not "
+                "homing again");
         return true;
     } catch (const RigFault& f) {
         log(fmt::format("rig: {} (homing before the first sample)", f.what()));

@@ -46,6 +46,16 @@ void GrblCaptureRig::home() {
     guarded("homing", [&] { driver_.home(); });  // connects and resets boards as needed
 }
 
+bool GrblCaptureRig::home_unless_trusted() {
+    return guarded("homing", [&] {
+        for (GrblController* c : driver_.controllers())
+            if (c->state() == ControllerState::Disconnected) c->connect();
+        if (driver_.positions_trusted()) return false;
+        driver_.home();
+        return true;
+    });
+}
+
 AxisPositions GrblCaptureRig::move_to(const AxisPositions& targets) {
     return guarded("moving", [&] {
         driver_.move_to(targets);

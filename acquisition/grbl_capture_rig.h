@@ -17,6 +17,7 @@ class GrblCaptureRig : public CaptureRig {
     std::string description() const override;
     /// Connects (first time or after a reconnect) and homes every board.
     void home() override;
+    bool home_unless_trusted() override;
     AxisPositions move_to(const AxisPositions& targets) override;
     void trigger() override;
     void reconnect() override;

@@ -208,3 +208,24 @@ TEST_CASE("grbl capture: Ctrl-C twice during a move halts the rig and stops the 
     CHECK_THAT(all, Catch::Contains("stopped by the operator") &&
                         Catch::Contains("feed hold and soft reset sent"));
 }
+
+TEST_CASE("grbl capture: a link lost at the camera trigger is recovered, the sample retaken") {
+    RigModel rig = load_rig("arm4");
+    GrblFault drop;
+    drop.kind = GrblFault::Kind::Drop;
+    drop.match = "M8";
+    drop.nth = 2;
+    GrblSimulator sim(board(rig, "trigger-drop", {drop}));
+    fs::path dir = test::fresh_dir("grbl_trigger_drop");
+    std::vector<std::string> log;
+    Run r = capture(dir, sim, rig, false, &log);
+    CHECK(r.report.captured == 12);
+    CHECK(sim.connections_dropped() == 1);
+    std::string all;
+    for (const auto& l : log) all += l + "\n";
+    CHECK_THAT(all, Catch::Contains("triggering the camera"));
+    CHECK_THAT(all, Catch::Contains("rig: reconnected and homed; continuing"));
+    // every sample got its own trigger pulse after the recovery: 12 on + 12 off, plus the
+    // pulse that was cut off by the drop (its M8 never arrived)
+    CHECK(sim.output_events().size() >= 24);
+}

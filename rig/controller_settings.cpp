@@ -87,8 +87,8 @@ std::string SettingMismatch::describe() const {
     if (!reported)
         return fmt::format("${} ({}{}) not reported by the controller", e.number, e.what, whose);
     if (e.mask)
-        return fmt::format("${}={:g} but the rig has {} {} in the bits {}{}", e.number, *reported,
-                           e.what, bits(e.value), e.mask, whose);
+        return fmt::format("${}={:g} but the rig has {} {} (compared in the bit mask {}){}",
+                           e.number, *reported, e.what, bits(e.value), e.mask, whose);
     return fmt::format("${}={:g} but the rig has {} {:g}{}", e.number, *reported, e.what, e.value,
                        whose);
 }
@@ -120,8 +120,12 @@ std::vector<SettingMismatch> compare_settings(const std::vector<ExpectedSetting>
     }
     // grblHAL homes the axes of the cycles $44..$49, in that order; an axis in none of them
     // is never homed. GRBL 1.1 (no $44) homes all of its axes.
+    // Checked when the rig wants homing, whatever the board has now: configure enables
+    // homing and puts the axes in cycles in one go.
     HomingSetup h = homing_setup(reported, expected);
-    if (h.enabled && h.cycles_mask)
+    bool rig_homes = false;
+    for (const ExpectedSetting& e : expected) rig_homes |= e.number == 22 && e.value != 0;
+    if (rig_homes && h.cycles_mask)
         for (const ExpectedSetting& e : expected)
             if (e.number >= 100 && e.number < 106) {
                 int i = e.number - 100;

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include <chrono>
 #include <cmath>
 #include <limits>
 
@@ -63,10 +64,11 @@ std::string rig_home(RigDriver& driver) {
 
 std::string GotoReport::describe() const {
     return fmt::format(
-        "moved {} -> {} (estimated {:.2f} s)\nview  {} (off by {:.3f} deg)\nlight {} (off by "
-        "{:.3f} deg)\n",
-        to_string(from), to_string(reached), estimated_s, achieved.view.to_string(), view_error_deg,
-        achieved.light.to_string(), light_error_deg);
+        "moved {} -> {} (estimated {:.2f} s, took {:.2f} s)\nview  {} (off by {:.3f} deg)\nlight "
+        "{} "
+        "(off by {:.3f} deg)\n",
+        to_string(from), to_string(reached), estimated_s, took_s, achieved.view.to_string(),
+        view_error_deg, achieved.light.to_string(), light_error_deg);
 }
 
 GotoReport rig_goto(RigDriver& driver, const ViewLight& target) {
@@ -86,7 +88,9 @@ GotoReport rig_goto(RigDriver& driver, const ViewLight& target) {
                                      target.light.to_string(), driver.rig().min_separation_deg));
     r.to = *branch;
     r.estimated_s = move_time(driver.rig(), r.from, r.to);
+    auto t0 = std::chrono::steady_clock::now();
     driver.move_to(r.to);
+    r.took_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     r.reached = driver.position();
     r.achieved = forward_kinematics(driver.rig(), r.reached);
     r.view_error_deg = r.achieved.view.angle_to(target.view).degrees().value;
@@ -169,7 +173,14 @@ std::string rig_jog(RigDriver& driver, Axis axis, double delta_deg, double feed_
                          fmt::format("refusing: {} would go to {:.3f} deg, outside its range "
                                      "[{:g}, {:g}]",
                                      axis_name(axis), to[axis], spec.min_deg, spec.max_deg));
-    if (auto why = separation_problem(rig, forward_kinematics(rig, to)))
+    // Closer than the minimum is refused unless the jog moves them apart (at home, with both
+    // arms near the pole, they may start closer than that).
+    auto separation = [&](const AxisPositions& p) {
+        ViewLight vl = forward_kinematics(rig, p);
+        return vl.view.angle_to(vl.light).degrees().value;
+    };
+    if (auto why = separation_problem(rig, forward_kinematics(rig, to));
+        why && separation(to) < separation(from) - 1e-6)
         throw InputError("jog", fmt::format("refusing: {} to {:.3f} deg would put {}",
                                             axis_name(axis), to[axis], *why));
     double feed = feed_deg_per_min > 0 ? feed_deg_per_min : spec.max_rate_deg_per_min / 4;

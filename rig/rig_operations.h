@@ -35,7 +35,7 @@ std::string rig_unlock(RigDriver& driver);
 
 /// Jogs one axis by `delta_deg` from where it is ($J=), at `feed_deg_per_min` (0: a quarter
 /// of its max rate). Refuses (InputError) a target outside the axis' range, and one that
-/// brings camera and light closer than the rig's minimum separation.
+/// brings camera and light closer together while below the rig's minimum separation.
 std::string rig_jog(RigDriver& driver, Axis axis, double delta_deg, double feed_deg_per_min = 0);
 
 /// One controller's settings that differ from the rig file, and the lines that fix them in
@@ -59,6 +59,7 @@ struct GotoReport {
     AxisPositions from, to, reached;
     ViewLight achieved;      ///< forward kinematics of the reached axes
     double estimated_s = 0;  ///< coordinated-move estimate
+    double took_s = 0;       ///< the move as measured (wall clock, links included)
     double view_error_deg = 0, light_error_deg = 0;
     std::string describe() const;
 };

@@ -5,6 +5,7 @@
 
 #include <unistd.h>
 
+#include <atomic>
 #include <catch2/catch.hpp>
 #include <chrono>
 #include <cstdio>
@@ -218,4 +219,50 @@ TEST_CASE("rig: watch lines and the console, over a real pty") {
     CHECK_THAT(text, Catch::Contains("[VER:"));                  // $I
     CHECK_THAT(text, Catch::Contains("error:20 (Unsupported"));  // G5: in words
     CHECK_THAT(text, Catch::Contains("   3  G4 P0.01"));         // history
+}
+
+TEST_CASE("rig: a feed hold from the machine pauses the move until cycle start, no re-homing") {
+    RigModel rig = load_rig("arm4");
+    GrblSimulator sim(board(rig));
+    RigDriverOptions o = fast(sim.address());
+    o.timing.motion_timeout_factor = 1.2;  // the pause must not count against the move
+    o.timing.motion_timeout_extra_s = 0.3;
+    RigDriver driver(rig, o);
+    driver.connect();
+    driver.home();
+    std::vector<std::string> said;
+    std::atomic<bool> go{false};
+    driver.set_operator(
+        {nullptr, [&](const std::string& m) { said.push_back(m); }, [&] { return go.load(); }});
+    AxisPositions far = driver.position();
+    far[Axis::Turntable] = 300;  // 1.1 s at the time scale
+    std::thread pendant([&] {
+        std::this_thread::sleep_for(300ms);
+        sim.press_feed_hold();
+        std::this_thread::sleep_for(1500ms);  // longer than the whole move's time limit
+        go = true;                            // the operator presses Enter: btf sends cycle start
+    });
+    auto start = std::chrono::steady_clock::now();
+    driver.move_to(far);  // completes: no timeout, no fault
+    pendant.join();
+    CHECK(std::chrono::steady_clock::now() - start > 1500ms);
+    CHECK(driver.positions_trusted());
+    CHECK(driver.position()[Axis::Turntable] == Approx(300).margin(1e-3));
+    REQUIRE(said.size() >= 3);
+    CHECK_THAT(said[0], Catch::Contains("feed hold or door from the machine"));
+    CHECK_THAT(said[1], Catch::Contains("cycle start sent"));
+    CHECK_THAT(said.back(), Catch::Contains("running again"));
+
+    // Cycle start pressed on the machine itself works the same, without the operator hook.
+    driver.set_operator({nullptr, nullptr, nullptr});
+    far[Axis::Turntable] = -300;
+    std::thread button([&] {
+        std::this_thread::sleep_for(300ms);
+        sim.press_feed_hold();
+        std::this_thread::sleep_for(400ms);
+        sim.press_cycle_start();
+    });
+    driver.move_to(far);
+    button.join();
+    CHECK(driver.position()[Axis::Turntable] == Approx(-300).margin(1e-3));
 }
