@@ -246,6 +246,23 @@ std::string apply_configure(RigDriver& driver, const std::vector<ConfigurePlan>&
             if (c->config().name != p.controller) continue;
             c->write_settings(p.lines);
             out += fmt::format("{}: wrote {}\n", p.controller, fmt::join(p.lines, " "));
+            // A board whose homing or limits changed is reset, as after a power-up: GRBL
+            // then locks itself until homed instead of trusting a position nobody homed.
+            bool homing_changed = false;
+            for (const auto& m : p.mismatches)
+                homing_changed |= m.expected.number >= 20 && m.expected.number <= 49;
+            if (homing_changed) {
+                c->soft_reset();
+                out += fmt::format("{}: soft reset (homing or limits changed): {}\n",
+                                   p.controller, controller_state_name(c->state()));
+                // GRBL 1.1 reports no homed state and locks itself only at power-up: until
+                // it is homed, a later connect could take its position for a homed one.
+                if (!c->homing().cycles_mask && c->state() != ControllerState::Alarm)
+                    out += fmt::format(
+                        "{}: WARNING: GRBL 1.1 locks itself until homed only at power-up: "
+                        "home it now (btf rig home) or power-cycle it before anything moves\n",
+                        p.controller);
+            }
             for (const auto& m : c->check_settings())
                 still.push_back(fmt::format("{}: {}", p.controller, m.describe()));
         }
