@@ -11,7 +11,9 @@
 #include <cstdlib>
 #include <iostream>
 #include <memory>
+#include <string>
 #include <thread>
+#include <vector>
 
 #include "cli/commands.h"
 #include "cli/option_values.h"
@@ -37,6 +39,7 @@ struct RigOptions {
     int count = 0;
     // simulate
     std::string board, pty_link, tcp, axes, fault, flavor = "grblhal";
+    std::vector<std::string> set;
     double time_scale = 1;
     bool no_homing = false, wpos = false;
 };
@@ -151,11 +154,15 @@ void run_simulate(const RigOptions& o, const GlobalOptions& g) {
     so.time_scale = o.time_scale;
     so.homing_enabled = !o.no_homing;
     so.report_wpos = o.wpos;
-    if (o.flavor == "grbl") {
-        so.banner = "Grbl 1.1h ['$' for help]";
-        so.error_latch = false;
-    } else if (o.flavor != "grblhal") {
-        throw InputError("--flavor", "expected grblhal or grbl, got '" + o.flavor + "'");
+    so.flavor = parse_grbl_flavor(o.flavor);
+    for (const std::string& kv : o.set) {
+        auto eq = kv.find('=');
+        char* end = nullptr;
+        long n = eq == std::string::npos ? -1 : std::strtol(kv.c_str(), &end, 10);
+        double v = n < 0 || end != kv.c_str() + eq ? 0 : std::strtod(kv.c_str() + eq + 1, &end);
+        if (n < 0 || eq + 1 == kv.size() || *end != '\0')
+            throw InputError("--set", fmt::format("'{}' is not N=VALUE (e.g. 20=1)", kv));
+        so.settings[static_cast<int>(n)] = v;
     }
     if (!o.fault.empty())
         so.faults = for_option("--fault", [&] { return parse_fault_spec(o.fault); });
@@ -187,8 +194,8 @@ void run_simulate(const RigOptions& o, const GlobalOptions& g) {
     if (so.tcp) fmt::print("tcp {}\n", sim.tcp_address());
     std::fflush(stdout);
     if (!g.quiet)
-        fmt::print(stderr, "simulating controller '{}' of rig '{}' ({}x time); Ctrl-C stops\n",
-                   board, rig.name, o.time_scale);
+        fmt::print(stderr, "simulating {} controller '{}' of rig '{}' ({}x time); Ctrl-C stops\n",
+                   o.flavor, board, rig.name, o.time_scale);
     int sig = 0;
     sigwait(&stop, &sig);
 }
@@ -234,7 +241,8 @@ void setup_rig(CLI::App& app, const GlobalOptions& g) {
     go->callback([o] { run_goto(*o); });
 
     CLI::App* configure = rig->add_subcommand(
-        "configure", "Write the rig file's $ settings to each controller (shows the changes first)");
+        "configure",
+        "Write the rig file's $ settings to each controller (shows the changes first)");
     add_common(configure, *o);
     configure->add_flag("--yes", o->yes, "Write without asking");
     configure->callback([o] { run_configure(*o); });
@@ -258,8 +266,8 @@ void setup_rig(CLI::App& app, const GlobalOptions& g) {
     jog->add_flag("--home", o->home, "Home first (when positions are not trusted)");
     jog->callback([o] { run_jog(*o); });
 
-    CLI::App* watch = rig->add_subcommand(
-        "watch", "A live status line of every controller (Ctrl-C stops)");
+    CLI::App* watch =
+        rig->add_subcommand("watch", "A live status line of every controller (Ctrl-C stops)");
     add_common(watch, *o);
     watch->add_option("--interval", o->interval, "Seconds between updates")->capture_default_str();
     watch->add_option("--count", o->count, "Stop after this many updates (0: never)");
@@ -272,7 +280,7 @@ void setup_rig(CLI::App& app, const GlobalOptions& g) {
     console->callback([o] { run_console_command(*o); });
 
     CLI::App* sim = rig->add_subcommand(
-        "simulate", "Run a virtual grblHAL-compatible controller on a pty and/or loopback TCP");
+        "simulate", "Run a virtual grblHAL or GRBL 1.1 controller on a pty and/or loopback TCP");
     sim->add_option("--rig", o->rig, "Rig whose settings the board reports")->capture_default_str();
     sim->add_option("--board", o->board,
                     "Which controller of the rig to simulate (default: the "
@@ -285,8 +293,12 @@ void setup_rig(CLI::App& app, const GlobalOptions& g) {
     sim->add_option("--fault", o->fault,
                     "Inject faults: 'KIND:key=value,...; ...' with KIND drop|error|alarm|garbage|"
                     "stall|lose-steps and keys line|match|nth|code|seconds|axis|deg");
-    sim->add_option("--flavor", o->flavor, "grblhal (error latch) or grbl (1.1h)")
+    sim->add_option("--flavor", o->flavor,
+                    "grblhal (silent on connect, error latch, $44.. homing cycles) or grbl "
+                    "(1.1h on an Arduino: resets when the port opens)")
         ->capture_default_str();
+    sim->add_option("--set", o->set,
+                    "A $ setting to start with, N=VALUE (repeatable), e.g. --set 20=0");
     sim->add_flag("--no-homing", o->no_homing, "Homing disabled ($22=0): starts Idle");
     sim->add_flag("--wpos", o->wpos, "Report WPos + WCO ($10=0) instead of MPos");
     sim->callback([o, &g] { run_simulate(*o, g); });

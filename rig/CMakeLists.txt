@@ -12,6 +12,7 @@ add_library(btf_rig
   grbl_streamer.cpp
   grbl_fault.cpp
   grbl_sim_gcode.cpp
+  grbl_sim_settings.cpp
   grbl_sim_machine.cpp
   grbl_sim_endpoints.cpp
   grbl_sim_interpreter.cpp
@@ -36,4 +37,5 @@ btf_add_tests(rig_tests
   grbl_controller_test.cpp
   rig_driver_test.cpp
   grbl_simulator_test.cpp
+  grbl_sim_flavor_test.cpp
   LIBS btf_rig)

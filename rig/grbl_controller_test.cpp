@@ -342,8 +342,7 @@ TEST_CASE("no controller, homing disabled: clear errors, no hang") {
 
 TEST_CASE("plain GRBL 1.1 flavour over TCP: banner on connect, no error latch") {
     GrblSimulatorOptions o = arm4_board(false, true);
-    o.banner = "Grbl 1.1h ['$' for help]";
-    o.error_latch = false;
+    o.flavor = GrblFlavor::Grbl11;
     o.faults = parse_fault_spec("error:match=G53,code=33");
     GrblSimulator sim(o);
     GrblController ctl(arm4_controller(sim.address()));

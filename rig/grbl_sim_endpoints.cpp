@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 #include <netinet/in.h>
 #include <poll.h>
+#include <sys/inotify.h>
 #include <sys/socket.h>
 #include <termios.h>
 
@@ -55,8 +56,16 @@ void SimEndpoints::open_pty() {
     ::tcgetattr(slave.get(), &t);
     ::cfmakeraw(&t);
     ::tcsetattr(slave.get(), TCSANOW, &t);
+    // Opens of the slave by clients (ours above came first) are seen through inotify: even
+    // a close and an immediate reopen, which the master's hang-up state would not show.
+    UniqueFd watch(::inotify_init1(IN_NONBLOCK | IN_CLOEXEC));
+    if (!watch.valid() ||
+        ::inotify_add_watch(watch.get(), name, IN_OPEN | IN_CLOSE_WRITE | IN_CLOSE_NOWRITE) < 0)
+        throw Error(fmt::format("simulator: cannot watch {}: {}", name, std::strerror(errno)));
     master_ = std::move(master);
     held_slave_ = std::move(slave);
+    pty_watch_ = std::move(watch);
+    pty_clients_ = 0;
     slave_path_ = name;
 }
 
@@ -95,7 +104,7 @@ void SimEndpoints::open_tcp() {
 }
 
 void SimEndpoints::write(std::string_view bytes) {
-    if (master_.valid()) {
+    if (master_.valid() && pty_clients_ > 0) {
         ssize_t r = ::write(master_.get(), bytes.data(), bytes.size());
         (void)r;  // a full pty nobody reads: drop, as a UART would
     }
@@ -125,6 +134,7 @@ SimEndpoints::Ready SimEndpoints::wait(Clock::time_point until) {
     };
     watch(wake_read_, ready.wake);
     watch(master_, ready.pty);
+    watch(pty_watch_, ready.pty_events);
     watch(listener_, ready.listener);
     watch(client_, ready.client);
     auto left = std::max(until - Clock::now(), Clock::duration::zero());
@@ -151,6 +161,25 @@ bool SimEndpoints::read_all(int fd, bool socket,
     }
 }
 
+bool SimEndpoints::read_pty_events() {
+    bool opened = false;
+    alignas(inotify_event) char buf[4096];
+    for (;;) {
+        ssize_t r = ::read(pty_watch_.get(), buf, sizeof buf);
+        if (r <= 0) return opened;
+        for (ssize_t off = 0; off < r;) {
+            const auto* e = reinterpret_cast<const inotify_event*>(buf + off);
+            if (e->mask & IN_OPEN) {
+                ++pty_clients_;
+                opened = true;
+            }
+            if (e->mask & (IN_CLOSE_WRITE | IN_CLOSE_NOWRITE))
+                pty_clients_ = std::max(0, pty_clients_ - 1);
+            off += static_cast<ssize_t>(sizeof(inotify_event) + e->len);
+        }
+    }
+}
+
 void SimEndpoints::serve(const Ready& ready, const std::function<void(std::string_view)>& on_bytes,
                          const std::function<void()>& on_connect) {
     if (ready.wake) {
@@ -158,6 +187,7 @@ void SimEndpoints::serve(const Ready& ready, const std::function<void(std::strin
         while (::read(wake_read_.get(), &c, 1) > 0) {
         }
     }
+    if (ready.pty_events && read_pty_events()) on_connect();
     if (ready.pty && master_.valid()) read_all(master_.get(), false, on_bytes);
     if (ready.listener) {
         UniqueFd c(::accept4(listener_.get(), nullptr, nullptr, SOCK_NONBLOCK | SOCK_CLOEXEC));

@@ -1,6 +1,7 @@
 // Where a simulated GRBL controller is reached: a pseudo-terminal (optionally behind a
 // symlink) and/or a loopback TCP listener serving one client at a time, with the wake-up pipe
-// that lets another thread interrupt the controller thread's wait.
+// that lets another thread interrupt the controller thread's wait. A client opening the pty
+// is noticed (as an Arduino notices DTR), as well as a TCP client connecting.
 #pragma once
 
 #include <chrono>
@@ -33,8 +34,8 @@ class SimEndpoints {
     std::string pty_path() const;
     int tcp_port() const { return port_; }
 
-    /// Sends bytes to the pty and the TCP client; a full pty nobody reads drops them, as a
-    /// UART would.
+    /// Sends bytes to the pty client and the TCP client; with nobody holding the pty open,
+    /// or a full pty nobody reads, they are dropped as a UART would drop them.
     void write(std::string_view bytes);
     /// Hangs up on the client: closes the TCP connection, and replaces the pty by a new one
     /// (like a USB adapter re-enumerating: a new device node).
@@ -43,12 +44,14 @@ class SimEndpoints {
     /// What wait() found ready.
     struct Ready {
         bool wake = false, pty = false, listener = false, client = false;
+        bool pty_events = false;  ///< the pty's slave was opened or closed
+        bool any() const { return wake || pty || listener || client || pty_events; }
     };
     /// Waits until a peer sends something, a client connects, wake() is called, or `until`.
     /// Call it from one thread only: the one that also calls serve() and drop_connection().
     Ready wait(Clock::time_point until);
-    /// Handles what wait() found: bytes read go to `on_bytes`, a new TCP client (replacing
-    /// the previous one) is announced to `on_connect`.
+    /// Handles what wait() found: a client that opened the pty or a new TCP client (replacing
+    /// the previous one) is announced to `on_connect`, then bytes read go to `on_bytes`.
     void serve(const Ready& ready, const std::function<void(std::string_view)>& on_bytes,
                const std::function<void()>& on_connect);
     /// Interrupts a wait() in progress (from any thread).
@@ -60,10 +63,14 @@ class SimEndpoints {
     void link_pty();
     /// Reads everything available; false when a socket peer has gone away.
     bool read_all(int fd, bool socket, const std::function<void(std::string_view)>& on_bytes);
+    /// Reads the pty's open/close notifications; true when a client opened it.
+    bool read_pty_events();
 
     Config config_;
     UniqueFd wake_read_, wake_write_;
     UniqueFd master_, held_slave_;
+    UniqueFd pty_watch_;  ///< inotify on the slave's node: IN_OPEN / IN_CLOSE
+    int pty_clients_ = 0;
     std::string slave_path_;
     UniqueFd listener_, client_;
     int port_ = 0;

@@ -16,6 +16,16 @@
 
 namespace btf {
 
+std::string_view grbl_flavor_name(GrblFlavor flavor) {
+    return flavor == GrblFlavor::Grbl11 ? "grbl" : "grblhal";
+}
+
+GrblFlavor parse_grbl_flavor(std::string_view text) {
+    if (text == "grbl") return GrblFlavor::Grbl11;
+    if (text == "grblhal") return GrblFlavor::GrblHal;
+    throw InputError("--flavor", fmt::format("expected grbl or grblhal, got '{}'", text));
+}
+
 GrblSimulatorOptions simulator_for_rig(const RigModel& rig, const std::string& controller,
                                        const std::string& letters) {
     rig.require_controller(controller);
@@ -46,8 +56,14 @@ GrblSimulatorOptions simulator_for_rig(const RigModel& rig, const std::string& c
     o.homing_enabled = spec.homing;
     o.homing_seek_deg_per_min = spec.homing_seek_deg_per_min;
     o.homing_pulloff_deg = spec.homing_pulloff_deg;
+    // $22 is homing_enabled's to say (grblHAL keeps its other bits); the rest as the rig has it.
     for (const ExpectedSetting& e : controller_settings(rig, controller))
-        if (e.number < 100) o.settings[e.number] = e.value;
+        if (e.number < 100 && e.number != 22) o.settings[e.number] = e.value;
+    // grblHAL's default cycles ($44=Z, $45=XY) plus every other axis in $46, as `btf rig
+    // configure` proposes, so that $H homes the whole board.
+    unsigned used = 0;
+    for (const auto& a : o.axes) used |= 1u << grbl_axis_index(a.letter);
+    o.homing_cycles = {4u, 3u, used & ~7u};
     return o;
 }
 
@@ -86,6 +102,18 @@ struct GrblSimulator::Impl {
     bool stop = false;
     int drops = 0;
 
+    /// Real-time input from this side of the link (the pendant), then a wake-up for the thread.
+    template <class F>
+    void act(F&& f) {
+        {
+            std::lock_guard lock(m);
+            auto now = SimClock::now();
+            machine.update(now);
+            f(now);
+        }
+        endpoints.wake();
+    }
+
     /// Runs what is due; returns when the thread next has something to do.
     SimClock::time_point step(SimClock::time_point now) {
         machine.update(now);
@@ -105,13 +133,13 @@ struct GrblSimulator::Impl {
                 next = step(SimClock::now());
             }
             SimEndpoints::Ready ready = endpoints.wait(next);
-            if (!ready.wake && !ready.pty && !ready.listener && !ready.client) continue;
+            if (!ready.any()) continue;
             std::lock_guard lock(m);
             auto now = SimClock::now();
             machine.update(now);
             endpoints.serve(
                 ready, [&](std::string_view bytes) { interpreter.on_bytes(bytes, now); },
-                [&] { interpreter.on_connect(); });
+                [&] { interpreter.on_connect(now); });
         }
     }
 };
@@ -119,7 +147,7 @@ struct GrblSimulator::Impl {
 GrblSimulator::GrblSimulator(GrblSimulatorOptions options)
     : impl_(std::make_unique<Impl>(std::move(options))) {
     Impl& s = *impl_;
-    if (s.opt.pty) s.interpreter.banner();
+    s.interpreter.boot();
     s.thread = std::thread([&s] { s.loop(); });
 }
 
@@ -148,6 +176,27 @@ std::string GrblSimulator::tcp_address() const {
 
 std::string GrblSimulator::address() const {
     return impl_->opt.pty ? pty_path() : tcp_address();
+}
+
+void GrblSimulator::press_feed_hold() {
+    impl_->act([&](SimClock::time_point now) { impl_->interpreter.on_bytes("!", now); });
+}
+
+void GrblSimulator::press_cycle_start() {
+    impl_->act([&](SimClock::time_point now) { impl_->interpreter.on_bytes("~", now); });
+}
+
+void GrblSimulator::set_safety_door(bool open) {
+    impl_->act([&](SimClock::time_point now) { impl_->interpreter.door(open, now); });
+}
+
+void GrblSimulator::power_cycle() {
+    impl_->act([&](SimClock::time_point now) { impl_->interpreter.power_up(now); });
+}
+
+std::map<int, double> GrblSimulator::settings() const {
+    std::lock_guard lock(impl_->m);
+    return impl_->machine.settings().values();
 }
 
 std::vector<SimulatedOutputEvent> GrblSimulator::output_events() const {

@@ -24,10 +24,16 @@ struct Session {
     std::unique_ptr<Transport> link;
     GrblStreamer streamer;
     explicit Session(GrblSimulatorOptions o, StreamMode mode = StreamMode::SendAndWait)
-        : sim(std::move(o)),
+        : sim(o),
           link(open_transport(sim.address(), 115200)),
           streamer(*link, {"sim", mode, 128, 2000ms}) {
-        link->discard_input();
+        if (o.flavor == GrblFlavor::Grbl11) {
+            // An Arduino resets as the port opens: its banner comes first.
+            for (int i = 0; i < 20; ++i)
+                if (link->read_line(200ms).line.starts_with("Grbl 1.1h")) break;
+        } else {
+            link->discard_input();
+        }
         streamer.command("");  // in step: the blank line's ok
     }
     GrblStatus status() {
@@ -81,7 +87,7 @@ TEST_CASE("simulator speaks GRBL: settings, build info, error codes, alarm lock,
     std::map<int, std::string> settings;
     for (const auto& l : all.body)
         if (auto st = parse_setting(l)) settings[st->number] = st->value;
-    CHECK(settings.at(22) == "1");
+    CHECK(settings.at(22) == "69");  // grblHAL: enable, locked at power-up, $X unlocks
     CHECK(settings.at(100) == "80.000");
     CHECK(settings.at(111) == "1200.000");
     CHECK(settings.at(123) == "40.000");
@@ -89,7 +95,7 @@ TEST_CASE("simulator speaks GRBL: settings, build info, error codes, alarm lock,
     CHECK(settings.count(104) == 0);  // a 4-axis board
     GrblReply info = s.streamer.command("$I");
     REQUIRE(info.body.size() >= 2);
-    CHECK(info.body[1] == "[OPT:V,16,128]");
+    CHECK(info.body[1] == "[OPT:VNM+,100,1024,4,0]");  // grblHAL: 100 blocks, 1024 bytes
 
     // Power-up with homing enabled: G-code is locked out (error:9) until $H or $X.
     CHECK(s.status().state == GrblState::Alarm);
@@ -151,7 +157,8 @@ TEST_CASE("simulator homing: finds the switches, or fails with ALARM:9 when they
     s.streamer.command("$H", 5000ms);
     auto st = s.status();
     CHECK(st.state == GrblState::Idle);
-    CHECK(st.mpos == std::vector<double>{0, 0, 0, 0});
+    // arm4 homes every axis toward its minimum: machine -travel + pull-off (1), not 0.
+    CHECK(st.mpos == std::vector<double>{-719, -79, -359, -84});
 
     GrblSimulatorOptions far = arm4_board();
     far.axes[1].start_offset_deg = 500;  // 1.5 x travel (80) is the search distance
@@ -211,8 +218,7 @@ TEST_CASE("streamer: an error stops the stream — grblHAL's latch rejects what 
     SECTION("GRBL 1.1 runs the lines after the bad one") {
         GrblSimulatorOptions o = arm4_board();
         o.homing_enabled = false;
-        o.error_latch = false;
-        o.banner = "Grbl 1.1h ['$' for help]";
+        o.flavor = GrblFlavor::Grbl11;
         Session s(o, StreamMode::CharacterCounting);
         CHECK_THROWS_WITH(
             s.streamer.stream(lines),
@@ -223,7 +229,7 @@ TEST_CASE("streamer: an error stops the stream — grblHAL's latch rejects what 
     SECTION("send-and-wait sends nothing after the bad line") {
         GrblSimulatorOptions o = arm4_board();
         o.homing_enabled = false;
-        o.error_latch = false;
+        o.flavor = GrblFlavor::Grbl11;
         Session s(o);
         CHECK_THROWS_WITH(s.streamer.stream(lines), Catch::EndsWith("in block)"));
         CHECK(s.sim.lines_received() == 2);
@@ -232,7 +238,7 @@ TEST_CASE("streamer: an error stops the stream — grblHAL's latch rejects what 
 
 TEST_CASE("streamer: a reset nobody asked for is an explained link error") {
     GrblSimulatorOptions o = arm4_board();
-    o.banner = "Grbl 1.1h ['$' for help]";
+    o.flavor = GrblFlavor::Grbl11;
     Session s(o);
     s.link->write("\x18");  // as if the board rebooted
     try {
