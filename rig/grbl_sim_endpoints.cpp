@@ -123,8 +123,8 @@ void SimEndpoints::drop_connection() {
 }
 
 SimEndpoints::Ready SimEndpoints::wait(Clock::time_point until) {
-    pollfd fds[4];
-    bool* flags[4];
+    pollfd fds[5];  // wake, pty, pty events, listener, client
+    bool* flags[5];
     Ready ready;
     int n = 0;
     auto watch = [&](const UniqueFd& fd, bool& flag) {

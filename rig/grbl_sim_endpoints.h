@@ -35,7 +35,8 @@ class SimEndpoints {
     int tcp_port() const { return port_; }
 
     /// Sends bytes to the pty client and the TCP client; with nobody holding the pty open,
-    /// or a full pty nobody reads, they are dropped as a UART would drop them.
+    /// or a full pty nobody reads, they are dropped as a UART would drop them (so the boot
+    /// banner of a board nobody listens to is lost, as on a real board).
     void write(std::string_view bytes);
     /// Hangs up on the client: closes the TCP connection, and replaces the pty by a new one
     /// (like a USB adapter re-enumerating: a new device node).

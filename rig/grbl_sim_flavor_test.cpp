@@ -34,6 +34,19 @@ bool is_banner(const std::string& l) {
     return l.starts_with("Grbl 1.1h") || l.starts_with("GrblHAL 1.1f");
 }
 
+/// The last of `v`, or "" (not undefined) when nothing came.
+std::string last(const std::vector<std::string>& v) {
+    return v.empty() ? std::string() : v.back();
+}
+
+/// Reads until the board has been quiet for a moment.
+std::vector<std::string> drain(RawClient& c) {
+    std::vector<std::string> got;
+    while (!c.silent(150ms, &got)) {
+    }
+    return got;
+}
+
 /// A client that has seen the board come up: GRBL's reset-on-open banner read, grblHAL woken
 /// with a blank line.
 RawClient client(const GrblSimulator& sim, GrblFlavor flavor) {
@@ -42,15 +55,11 @@ RawClient client(const GrblSimulator& sim, GrblFlavor flavor) {
         c.until(is_banner);
         if (sim.state() == GrblState::Alarm) c.next();  // the unlock hint
     } else {
-        c.link().discard_input();
-        REQUIRE(c.answer("") == "ok");
+        drain(c);
+        c.line("");
+        REQUIRE(last(c.until([](const std::string& l) { return l == "ok"; })) == "ok");
     }
     return c;
-}
-
-/// The last of `v`, or "" (not undefined) when nothing came.
-std::string last(const std::vector<std::string>& v) {
-    return v.empty() ? std::string() : v.back();
 }
 
 std::vector<std::string> lines_of(std::vector<std::string> v, const std::string& prefix) {
@@ -89,7 +98,7 @@ TEST_CASE("flavours on connect: GRBL resets as its port opens, grblHAL's TCP sta
         GrblSimulator sim(board(kHal, true));
         {
             RawClient c(sim.tcp_address());
-            CHECK(c.silent(300ms));
+            CHECK(c.silent(300ms));  // it booted before anyone listened
             CHECK(c.answer("") == "ok");
             c.send("\x18");
             CHECK(c.next() == "");
@@ -135,16 +144,19 @@ TEST_CASE("$I, $# and $G as each firmware prints them") {
     SECTION("grblHAL") {
         GrblSimulator sim(board(kHal, true));
         RawClient c = client(sim, kHal);
-        CHECK(c.reply("$I") == std::vector<std::string>{"[VER:1.1f.20260817:]",
-                                                        "[OPT:VNM+,100,1024,4,0]", "[AXS:4:XYZA]",
-                                                        "[NEWOPT:ENUMS,RT+,HOME,SED]",
-                                                        "[FIRMWARE:grblHAL]", "[SIGNALS:D]",
-                                                        "[DRIVER:btfkit simulator]", "ok"});
+        CHECK(c.reply("$I") ==
+              std::vector<std::string>{"[VER:1.1f.20260817:]", "[OPT:VNM+,100,1024,4,0]",
+                                       "[AXS:4:XYZA]", "[NEWOPT:ENUMS,RT+,HOME,TC,SED]",
+                                       "[FIRMWARE:grblHAL]", "[SIGNALS:D]", "[NVS STORAGE:*EEPROM]",
+                                       "[DRIVER:btfkit simulator]", "ok"});
         auto ngc = c.reply("$#");
-        REQUIRE(ngc.size() == 15);
+        REQUIRE(ngc.size() == 16);
         CHECK(ngc[6] == "[G59.1:0.000,0.000,0.000,0.000]");
-        CHECK(ngc[12] == "[TLO:0.000,0.000,0.000,0.000]");
-        CHECK(ngc[13] == "[PRB:0.000,0.000,0.000,0.000:0]");
+        CHECK(ngc[12] == "[HOME:0.000,0.000,0.000,0.000:0]");
+        CHECK(ngc[13] == "[TLO:0.000,0.000,0.000,0.000]");
+        CHECK(ngc[14] == "[PRB:0.000,0.000,0.000,0.000:0]");
+        REQUIRE(c.answer("$H", 5000ms) == "ok");
+        CHECK(c.reply("$#")[12] == "[HOME:-719.000,-79.000,-359.000,-84.000:15]");
         CHECK(c.reply("$G").front() ==
               "[GC:G0 G54 G17 G21 G90 G94 G40 G49 G98 G50 M5 M9 T0 F0 S0.]");
     }
@@ -187,12 +199,13 @@ TEST_CASE("status reports: GRBL's $10 fields and refresh counters, grblHAL's Bf,
     }
     SECTION("grblHAL") {
         GrblSimulator sim(board(kHal, true));
-        RawClient c(sim.tcp_address());
+        RawClient c = client(sim, kHal);
         c.send("\x18");
         c.until([](const std::string& l) { return l.starts_with("[MSG:"); });
         std::string z = "0.000,0.000,0.000,0.000";
-        // $10=511: Bf, FS; the overrides first, WCO in the next report.
-        CHECK(c.status() == fmt::format("<Alarm|MPos:{}|Bf:100,1023|FS:0,0|Ov:100,100,100>", z));
+        // $10=511: Bf, FS; the overrides first (after a reset with A: and TLR:), WCO next.
+        CHECK(c.status() ==
+              fmt::format("<Alarm|MPos:{}|Bf:100,1023|FS:0,0|Ov:100,100,100|A:|TLR:0>", z));
         CHECK(c.status() == fmt::format("<Alarm|MPos:{}|Bf:100,1023|FS:0,0|WCO:{}>", z, z));
         CHECK(c.status() == fmt::format("<Alarm|MPos:{}|Bf:100,1023|FS:0,0>", z));
         CHECK(c.answer("$H", 5000ms) == "ok");
@@ -203,7 +216,15 @@ TEST_CASE("status reports: GRBL's $10 fields and refresh counters, grblHAL's Bf,
         c.reply("$G");
         CHECK(has_field(c.status(), "H"));  // and after $G
         CHECK(c.answer("M8") == "ok");
-        CHECK(c.status().ends_with("|A:F>"));
+        CHECK(c.status().ends_with("|FS:0,0|A:F>"));  // the accessories alone
+        CHECK(c.answer("M9") == "ok");
+        CHECK(c.status().ends_with("|FS:0,0|A:>"));  // once, empty
+        CHECK_FALSE(has_field(c.status(), "A"));
+        c.send("\x87");  // everything
+        CHECK(last(c.until([](const std::string& l) { return l.starts_with("<"); })) ==
+              fmt::format("<Idle|{}|Bf:100,1023|FS:0,0|WCO:{}|WCS:G54|Ov:100,100,100|A:|Sc:|"
+                          "MPG:0|H:1|T:0|P:0|TLR:0|FW:grblHAL>",
+                          kHomed, z));
     }
 }
 
@@ -418,12 +439,14 @@ TEST_CASE("homing: GRBL silent to ?, grblHAL's cycles $44.. honoured, errors and
         GrblSimulator sim(o);
         RawClient c = client(sim, kHal);
         auto all = c.reply("$$");
-        CHECK(lines_of(all, "$4") == std::vector<std::string>{"$4=0", "$40=0", "$43=1", "$44=4",
-                                                              "$45=3", "$46=0", "$47=0"});
+        CHECK(lines_of(all, "$4") == std::vector<std::string>{"$4=15", "$40=0", "$41=0", "$42=2",
+                                                              "$43=1", "$44=4", "$45=3", "$46=0",
+                                                              "$47=0"});
         auto r = c.reply("$H", 5000ms);
-        REQUIRE(r.size() == 2);
+        REQUIRE(r.size() == 3);
         CHECK(r[0].starts_with("<Home|MPos:0.000,0.000,0.000,0.000|"));  // pushed at the start
-        CHECK(r[1] == "ok");
+        CHECK(r[1] == "[MSG:]");
+        CHECK(r[2] == "ok");
         std::string st = c.status();
         CHECK(st.starts_with("<Idle|MPos:-719.000,-79.000,-359.000,0.000|"));
         CHECK(st.ends_with("|H:1>"));  // every axis of a cycle is homed
@@ -483,9 +506,10 @@ TEST_CASE("homing: GRBL silent to ?, grblHAL's cycles $44.. honoured, errors and
         o.settings[22] = 5;
         GrblSimulator sim(o);
         RawClient c(sim.tcp_address());
-        c.send("\x18");
+        CHECK(c.status().starts_with("<Alarm|"));  // ALARM:11 came at boot, to nobody
+        c.send("\x18");                            // still locked; the alarm is not announced again
         CHECK(c.until([](const std::string& l) { return l.starts_with("[MSG:"); }) ==
-              std::vector<std::string>{"", "GrblHAL 1.1f ['$' or '$HELP' for help]", "ALARM:11",
+              std::vector<std::string>{"", "GrblHAL 1.1f ['$' or '$HELP' for help]",
                                        "[MSG:Homing cycle required]"});
         CHECK(c.answer("$X") == "error:46");
         CHECK(c.answer("$H", 5000ms) == "ok");
@@ -593,4 +617,100 @@ TEST_CASE("injected faults still fire: a hard limit alarm locks grblHAL until re
     auto r = c.until([](const std::string& l) { return l.starts_with("[MSG:"); });
     CHECK(r == std::vector<std::string>{"ALARM:1", "[MSG:Reset to continue]"});
     CHECK(c.answer("G0 X0") == "error:9");
+}
+
+TEST_CASE("a line sent during a hold is answered once ~ resumes; grblHAL says [MSG:]") {
+    for (GrblFlavor f : {kGrbl, kHal}) {
+        GrblSimulatorOptions o = board(f, f == kHal, kTimeScale);
+        o.homing_enabled = false;
+        GrblSimulator sim(o);
+        RawClient c = client(sim, f);
+        CHECK(c.answer("G1 X-20 F1200") == "ok");
+        std::this_thread::sleep_for(50ms);
+        c.send("!");
+        REQUIRE(c.wait_state("Hold:0").starts_with("<Hold:0|"));
+        c.line("G0 Y-1");
+        CHECK(c.silent(300ms));
+        c.send("~");
+        auto r = c.until([](const std::string& l) { return l == "ok"; });
+        CHECK(r == (f == kHal ? std::vector<std::string>{"[MSG:]", "ok"}
+                              : std::vector<std::string>{"ok"}));
+        CHECK(c.wait_state("Idle").find("MPos:-20.000,-1.000,") != std::string::npos);
+    }
+}
+
+TEST_CASE("line ends: GRBL answers CR LF twice, grblHAL once unless the line failed") {
+    for (GrblFlavor f : {kGrbl, kHal}) {
+        GrblSimulatorOptions o = board(f, f == kHal);
+        o.homing_enabled = false;
+        GrblSimulator sim(o);
+        RawClient c = client(sim, f);
+        c.send("G4 P0\r\n");
+        std::vector<std::string> got = {c.next()};
+        CHECK_FALSE(c.silent(200ms, &got) == (f == kGrbl));
+        CHECK(got ==
+              (f == kGrbl ? std::vector<std::string>{"ok", "ok"} : std::vector<std::string>{"ok"}));
+        c.send("FOO\r\n");
+        CHECK(c.next() == "error:2");
+        CHECK(c.next() == "ok");  // grblHAL: the LF after a failed line is a blank line
+        CHECK(c.silent(200ms));
+    }
+}
+
+TEST_CASE(
+    "grblHAL extras: $HX with $22 bit 1, homed state lost by a reset in motion, "
+    "a $23 the switches disagree with, $RST=$") {
+    SECTION("$HX") {
+        GrblSimulator grbl(board(kGrbl));
+        RawClient g = client(grbl, kGrbl);
+        CHECK(g.answer("$HX") == "error:3");
+        GrblSimulator sim(board(kHal, true));
+        RawClient c = client(sim, kHal);
+        CHECK(c.answer("$HX") == "error:5");
+        CHECK(c.answer("$22=71") == "ok");  // + single axis commands
+        CHECK(c.answer("$HX", 5000ms) == "ok");
+        std::string st = c.status();
+        CHECK(st.starts_with("<Idle|MPos:-719.000,0.000,0.000,0.000|"));
+        CHECK(st.ends_with("|H:0,1>"));
+    }
+    SECTION("a reset while moving forgets the homing") {
+        GrblSimulator sim(board(kHal, true, kTimeScale));
+        RawClient c = client(sim, kHal);
+        REQUIRE(c.answer("$H", 10000ms) == "ok");
+        CHECK(c.answer("G53 G0 X-100") == "ok");
+        std::this_thread::sleep_for(100ms);
+        c.send("\x18");
+        CHECK(c.next() == "ALARM:3");
+        c.until([](const std::string& l) { return l.starts_with("[MSG:"); });
+        CHECK(c.reply("$X").front() == "[MSG:Caution: Unlocked]");
+        CHECK(c.reply("$#")[12].ends_with(":0]"));  // [HOME:...:0]
+        CHECK(c.answer("G53 G0 X10") == "ok");      // no soft limits on unhomed axes
+    }
+    SECTION("$23 flipped after the switches were fitted: the seek finds nothing") {
+        GrblSimulator sim(board(kGrbl));
+        RawClient c = client(sim, kGrbl);
+        CHECK(c.answer("$23=14") == "ok");  // X now homes toward max, its switch is at min
+        CHECK(c.answer("$H", 10000ms) == "ALARM:9");
+    }
+    SECTION("$RST=$ restores the firmware's defaults") {
+        GrblSimulator sim(board(kGrbl));
+        RawClient c = client(sim, kGrbl);
+        CHECK(c.reply("$RST=$") == std::vector<std::string>{"[MSG:Restoring defaults]", "ok"});
+        CHECK(last(c.until(is_banner)) == "Grbl 1.1h ['$' for help]");
+        CHECK(sim.settings().at(110) == 500);
+        CHECK(sim.settings().at(22) == 0);
+    }
+}
+
+TEST_CASE("one board on a pty and TCP at once answers both") {
+    GrblSimulatorOptions o = board(kHal, true);
+    o.pty = true;
+    o.homing_enabled = false;
+    GrblSimulator sim(o);
+    RawClient tcp(sim.tcp_address());
+    RawClient pty(sim.pty_path());
+    CHECK(tcp.answer("G53 G0 X-5") == "ok");
+    CHECK(pty.wait_state("Idle").find("MPos:-5.000,") != std::string::npos);
+    drain(tcp);  // what the board sent, it sent to both
+    CHECK(tcp.status().starts_with("<Idle|MPos:-5.000,"));
 }

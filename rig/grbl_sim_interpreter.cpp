@@ -79,6 +79,7 @@ void SimInterpreter::error(int code) {
 void SimInterpreter::on_alarm(int code) {
     held_.reset();
     dwelling_ = limit_pending_ = false;
+    alarm_ = code;
     if (homing_) {
         // A failed homing cycle resets the board: GRBL answers the $H line, then the banner.
         homing_ = report_pending_ = false;
@@ -99,11 +100,13 @@ void SimInterpreter::on_alarm(int code) {
 void SimInterpreter::on_homing_done() {
     homing_ = false;
     report_homed_ = true;
+    alarm_ = 0;
     if (report_pending_) {
         // The '?' that came during the cycle is answered now, still in the Home state.
         report_pending_ = false;
         emit(status_report(SimClock::now(), true));
     }
+    if (!grbl()) emit("[MSG:]");  // grblHAL's empty message ends the cycle
     emit("ok");
 }
 
@@ -115,8 +118,11 @@ void SimInterpreter::startup_messages(bool cold) {
         // too, unless "override locks" ($22 bit 6) lets $X lift it.
         bool override_locks = machine_.bits(22) & 64u;
         if (machine_.homing_init_lock() && (cold || !override_locks)) {
+            // The ALARM line comes when the alarm is raised, not again after a reset.
+            if (cold || alarm_ != kHalAlarmHomingRequired)
+                emit(fmt::format("ALARM:{}", kHalAlarmHomingRequired));
             machine_.lock_in_alarm();
-            emit(fmt::format("ALARM:{}", kHalAlarmHomingRequired));
+            alarm_ = kHalAlarmHomingRequired;
             emit("[MSG:Homing cycle required]");
             return;
         }
@@ -125,7 +131,8 @@ void SimInterpreter::startup_messages(bool cold) {
 }
 
 void SimInterpreter::boot() {
-    startup_messages(true);
+    // An Arduino's boot is what the first open sees: it resets the board then.
+    if (!reset_on_connect_) startup_messages(true);
 }
 
 void SimInterpreter::clear_line_state() {
@@ -141,12 +148,15 @@ void SimInterpreter::clear_line_state() {
     feed_ = rpm_ = 0;
     wco_counter_ = ovr_counter_ = 0;
     wco_delayed_ = show_accessories_ = false;
+    first_report_ = true;
+    last_eol_ = 0;
 }
 
 void SimInterpreter::power_up(SimClock::time_point now) {
     machine_.power_up(now);
     clear_line_state();
     report_homed_ = false;
+    alarm_ = 0;
     startup_messages(true);
 }
 
@@ -159,10 +169,12 @@ void SimInterpreter::on_connect(SimClock::time_point now) {
 
 std::string SimInterpreter::status_report(SimClock::time_point now, bool homing) {
     GrblState state = homing ? GrblState::Home : machine_.state();
+    unsigned mask = machine_.bits(10);
     std::string s = fmt::format("<{}", grbl_state_name(state));
     if (state == GrblState::Hold || state == GrblState::Door)
         s += fmt::format(":{}", machine_.substate());
-    unsigned mask = machine_.bits(10);
+    if (state == GrblState::Alarm && !grbl() && (mask & 1024u) && alarm_)
+        s += fmt::format(":{}", alarm_);  // grblHAL's "alarm substatus" bit
     auto p = machine_.position(now);
     bool wpos = machine_.reports_wpos();
     if (wpos)
@@ -179,7 +191,9 @@ std::string SimInterpreter::status_report(SimClock::time_point now, bool homing)
     bool busy = state == GrblState::Home || state == GrblState::Run || state == GrblState::Hold ||
                 state == GrblState::Jog || state == GrblState::Door;
     if (machine_.outputs().take_changed()) {
-        ovr_counter_ = 0;  // GRBL shows the overrides (and accessories) right after a change
+        // GRBL shows the overrides and the accessories right after a change; grblHAL only
+        // the accessories (an empty "A:" once all are off).
+        if (grbl()) ovr_counter_ = 0;
         show_accessories_ = true;
     }
     std::string acc = machine_.outputs().accessories();
@@ -220,15 +234,45 @@ std::string SimInterpreter::status_report(SimClock::time_point now, bool homing)
     }
     if (wco) s += fmt::format("|WCO:{}", coords(machine_.work_offset()));
     if (ov) s += "|Ov:100,100,100";
-    if ((ov && !acc.empty()) || show_accessories_) s += fmt::format("|A:{}", acc);
+    if ((ov && (!acc.empty() || first_report_)) || show_accessories_)
+        s += fmt::format("|A:{}", acc);
     show_accessories_ = false;
-    if (report_homed_ && (machine_.homing_mask() || (machine_.bits(22) & 2u))) {
-        unsigned need =
-            machine_.homing_mask() ? machine_.homing_mask() : (1u << machine_.axis_count()) - 1;
-        s += fmt::format("|H:{}", (machine_.homed_mask() & need) == need ? 1 : 0);
-        if (machine_.bits(22) & 2u) s += fmt::format(",{}", machine_.homed_mask());
-    }
+    if (report_homed_) s += homed_field();
     report_homed_ = false;
+    if (ov && first_report_) s += "|TLR:0";
+    first_report_ = false;
+    return s + ">";
+}
+
+// grblHAL's H: whether every axis of a homing cycle is homed (and with $22 bit 1, which).
+std::string SimInterpreter::homed_field() const {
+    if (!machine_.homing_mask() && !(machine_.bits(22) & 2u)) return "";
+    unsigned need =
+        machine_.homing_mask() ? machine_.homing_mask() : (1u << machine_.axis_count()) - 1;
+    std::string h = fmt::format("|H:{}", (machine_.homed_mask() & need) == need ? 1 : 0);
+    if (machine_.bits(22) & 2u) h += fmt::format(",{}", machine_.homed_mask());
+    return h;
+}
+
+std::string SimInterpreter::full_report(SimClock::time_point now) {
+    GrblState state = machine_.state();
+    std::string s = fmt::format("<{}", grbl_state_name(state));
+    if (state == GrblState::Hold || state == GrblState::Door)
+        s += fmt::format(":{}", machine_.substate());
+    if (state == GrblState::Alarm && alarm_) s += fmt::format(":{}", alarm_);
+    auto p = machine_.position(now);
+    bool wpos = machine_.reports_wpos();
+    if (wpos)
+        for (size_t i = 0; i < p.size(); ++i) p[i] -= machine_.work_offset()[i];
+    s += fmt::format("|{}:{}|Bf:{},{}|FS:{:.0f},{:.0f}", wpos ? "WPos" : "MPos", coords(p),
+                     std::max(machine_.free_blocks(), 0),
+                     rx_reported_ - static_cast<int>(rx_.size()) - 1, machine_.speed(now),
+                     machine_.outputs().spindle_rpm());
+    if (machine_.door_ajar()) s += "|Pn:D";
+    s += fmt::format("|WCO:{}|WCS:G54|Ov:100,100,100|A:{}|Sc:|MPG:0{}|T:0|P:0|TLR:0|FW:grblHAL",
+                     coords(machine_.work_offset()), machine_.outputs().accessories(),
+                     homed_field());
+    if (critical_) s += "|$C:1";
     return s + ">";
 }
 
@@ -247,12 +291,14 @@ void SimInterpreter::answer_status(SimClock::time_point now) {
 void SimInterpreter::realtime(unsigned char c, SimClock::time_point now) {
     bool hal = !grbl();
     if (critical_ && grbl() && c != 0x18) return;
-    if (c == '?' || (hal && (c == kHalStatus || c == kHalStatusAll))) {
+    if (hal && c == kHalStatusAll) {
+        if (!stalled_) link_.write(full_report(now) + "\r\n");
+    } else if (c == '?' || (hal && c == kHalStatus)) {
         answer_status(now);
     } else if (c == '!' || (hal && c == kHalFeedHold)) {
         machine_.feed_hold(now);
     } else if (c == '~' || (hal && c == kHalCycleStart)) {
-        machine_.cycle_start(now);
+        if (machine_.cycle_start(now) && hal) emit("[MSG:]");
     } else if (c == 0x18) {
         soft_reset(now);
     } else if (c == kJogCancel) {
@@ -319,10 +365,21 @@ void SimInterpreter::service(SimClock::time_point now) {
         auto eol = rx_.find_first_of("\r\n");
         if (eol == std::string::npos) break;
         std::string line = rx_.substr(0, eol);
-        // "\r\n" ends one line, not two (a blank line would answer a second ok).
-        size_t skip = eol + 1 < rx_.size() && rx_[eol] == '\r' && rx_[eol + 1] == '\n' ? 2 : 1;
-        rx_.erase(0, eol + skip);
+        char end = rx_[eol];
+        rx_.erase(0, eol + 1);
+        // GRBL ends a line at CR and at LF: "G4 P0\r\n" is answered twice. grblHAL takes a
+        // CR LF pair as one end, except after a G-code line that failed.
+        if (!grbl()) {
+            bool blank = line.find_first_not_of(" \t") == std::string::npos;
+            if (blank && last_eol_ && last_eol_ != end) {
+                last_eol_ = 0;
+                continue;
+            }
+            last_eol_ = end;
+        }
+        gcode_failed_ = false;
         on_line(line, now);
+        if (gcode_failed_) last_eol_ = 0;
         machine_.update(now);
     }
 }
@@ -463,8 +520,12 @@ void SimInterpreter::queue_move(std::vector<double> target, bool rapid, const Fa
 
 SimInterpreter::Outcome SimInterpreter::run_gcode(const std::string& s, const Faults& faults,
                                                   SimClock::time_point now) {
+    // Both firmwares answer a line that comes during a hold only once it is resumed.
+    GrblState st = machine_.state();
+    if (st == GrblState::Hold || st == GrblState::Door) return Outcome::Wait;
     SimGcodeBlock b = parse_sim_gcode(s, machine_.letters(), flavor_);
     if (b.error) {
+        gcode_failed_ = true;
         error(*b.error);
         return Outcome::Done;
     }
@@ -477,6 +538,7 @@ SimInterpreter::Outcome SimInterpreter::run_gcode(const std::string& s, const Fa
     int mode = b.motion >= 0 ? b.motion : motion_mode_;
     double unit = (b.units >= 0 ? b.units == 20 : inches_) ? kMmPerInch : 1.0;
     if (moves && mode == 1 && !b.f && feed_ <= 0) {
+        gcode_failed_ = true;
         error(GrblError::GcodeUndefinedFeedRate);
         return Outcome::Done;
     }
@@ -565,9 +627,10 @@ void SimInterpreter::report_build_info() {
     emit(fmt::format("[OPT:{},{},{},{},0]", opt, machine_.planner_blocks(), rx_reported_,
                      machine_.axis_count()));
     emit(fmt::format("[AXS:{}:{}]", machine_.axis_count(), letters));
-    emit(fmt::format("[NEWOPT:ENUMS,RT+,{}SED]", (homing & 1u) ? "HOME," : ""));
+    emit(fmt::format("[NEWOPT:ENUMS,RT+,{}TC,SED]", (homing & 1u) ? "HOME," : ""));
     emit("[FIRMWARE:grblHAL]");
     emit("[SIGNALS:D]");
+    emit("[NVS STORAGE:*EEPROM]");
     emit("[DRIVER:btfkit simulator]");
 }
 
@@ -581,6 +644,9 @@ void SimInterpreter::report_ngc_parameters() {
         for (const char* g : {"G59.1", "G59.2", "G59.3"})
             emit(fmt::format("[{}:{}]", g, coords(zero)));
     for (const char* g : {"G28", "G30", "G92"}) emit(fmt::format("[{}:{}]", g, coords(zero)));
+    // grblHAL: where homing left each axis, and which axes are homed.
+    if (!grbl())
+        emit(fmt::format("[HOME:{}:{}]", coords(machine_.home_position()), machine_.homed_mask()));
     // GRBL's tool length offset is one number (Z); grblHAL's has one per axis.
     emit(grbl() ? "[TLO:0.000]" : fmt::format("[TLO:{}]", coords(zero)));
     emit(fmt::format("[PRB:{}:0]", coords(zero)));
@@ -604,7 +670,7 @@ void SimInterpreter::report_gcode_modes() {
 }
 
 // $H: answered with ok when the cycle completes (or with the alarm it raises).
-void SimInterpreter::home(const Faults& faults, SimClock::time_point now) {
+void SimInterpreter::home(const Faults& faults, SimClock::time_point now, unsigned axes) {
     if (!machine_.idle_or_alarm() || machine_.busy()) return error(GrblError::IdleError);
     if (!machine_.homing_enabled() || (!grbl() && !machine_.homing_mask()))
         return error(GrblError::SettingDisabled);
@@ -616,7 +682,7 @@ void SimInterpreter::home(const Faults& faults, SimClock::time_point now) {
     report_pending_ = false;
     // grblHAL without "report when homing" ($10 bit 12) pushes one report as it starts.
     if (!grbl() && !(machine_.bits(10) & 4096u)) link_.write(status_report(now, true) + "\r\n");
-    machine_.queue_homing(alarm_code, now);
+    machine_.queue_homing(alarm_code, now, axes);
     machine_.update(now);
 }
 
@@ -626,6 +692,7 @@ void SimInterpreter::unlock() {
     if (!grbl() && machine_.homing_init_lock() && !(machine_.bits(22) & 64u))
         return error(kHalErrorHomingRequired);
     machine_.unlock();
+    alarm_ = 0;
     emit("[MSG:Caution: Unlocked]");
     emit("ok");
 }
@@ -665,6 +732,23 @@ void SimInterpreter::run_system(const std::string& s, const Faults& faults,
             for (int i = 0; i < 2; ++i) emit(fmt::format("$N{}=", i));
     } else if (s == "$H") {
         return home(faults, now);
+    } else if (s.starts_with("$H")) {
+        // "$HX": grblHAL homes single axes with $22 bit 1; GRBL 1.1h (default build) has none.
+        if (grbl()) return error(GrblError::InvalidStatement);
+        if (!(machine_.bits(22) & 2u)) return error(GrblError::SettingDisabled);
+        unsigned axes = 0;
+        for (char c : s.substr(2)) {
+            auto i = machine_.letters().find(c);
+            if (i == std::string::npos) return error(GrblError::InvalidStatement);
+            axes |= 1u << i;
+        }
+        return home(faults, now, axes);
+    } else if (s == "$RST=$" || s == "$RST=#" || s == "$RST=*") {
+        if (!idle_or_alarm) return error(GrblError::IdleError);
+        if (s != "$RST=#") machine_.settings().restore_defaults();
+        emit("[MSG:Restoring defaults]");
+        emit("ok");
+        return soft_reset(now);
     } else if (s == "$X") {
         return unlock();
     } else if (s.starts_with("$J")) {

@@ -77,7 +77,8 @@ class SimInterpreter {
     void report_build_info();
     void report_ngc_parameters();
     void report_gcode_modes();
-    void home(const Faults& faults, SimClock::time_point now);
+    /// $H (every cycle), or grblHAL's $HX.. (those `axes` only).
+    void home(const Faults& faults, SimClock::time_point now, unsigned axes = 0);
     void unlock();
     void store_setting(const std::string& s);
     bool blocked() const;
@@ -88,6 +89,9 @@ class SimInterpreter {
     /// The banner and what the state adds to it (unlock hint, grblHAL's homing lock).
     void startup_messages(bool cold);
     std::string status_report(SimClock::time_point now, bool homing = false);
+    /// grblHAL's 0x87: every field, the alarm code, the critical lock.
+    std::string full_report(SimClock::time_point now);
+    std::string homed_field() const;
     void answer_status(SimClock::time_point now);
 
     const GrblSimulatorOptions& opt_;
@@ -117,6 +121,11 @@ class SimInterpreter {
     // Status report refresh counters (report.c), and grblHAL's extra fields.
     int wco_counter_ = 0, ovr_counter_ = 0;
     bool wco_delayed_ = false, show_accessories_ = false, report_homed_ = false;
+    bool first_report_ = true;  ///< grblHAL's first report after a reset adds A: and TLR:
+    int alarm_ = 0;             ///< the alarm the board is in (grblHAL reports it)
+    // Line ends: grblHAL takes "\r\n" as one, unless the G-code line before it failed.
+    char last_eol_ = 0;
+    bool gcode_failed_ = false;
     // G-code modal state.
     bool absolute_ = true, inches_ = false;
     int motion_mode_ = 0;

@@ -163,8 +163,11 @@ void SimMachine::init_settings(const GrblSimulatorOptions& o) {
     // The firmware never holds soft limits without homing ($22=0 turns $20 off).
     if (!homing_enabled()) settings_.configure(20, 0);
     // The switch is at physical 0; at power-up the axis sits start_offset inside its travel.
-    for (size_t i = 0; i < axis_count(); ++i)
+    switch_at_min_.assign(axis_count(), false);
+    for (size_t i = 0; i < axis_count(); ++i) {
+        switch_at_min_[i] = homes_toward_min(i);
         if (!homes_toward_min(i)) phys_off_[i] = -phys_off_[i];
+    }
 }
 
 unsigned SimMachine::bits(int number) const {
@@ -193,6 +196,16 @@ std::vector<unsigned> SimMachine::homing_cycles() const {
     }
     std::erase(cycles, 0u);
     return cycles;
+}
+
+std::vector<double> SimMachine::home_position() const {
+    std::vector<double> h(axis_count(), 0.0);
+    bool origin_at_switch = flavor_ == GrblFlavor::GrblHal && (bits(22) & 8u);
+    for (size_t i = 0; i < axis_count(); ++i)
+        if ((homed_ & (1u << i)) && !origin_at_switch)
+            h[i] = homes_toward_min(i) ? -setting(130 + static_cast<int>(i)) + setting(27)
+                                       : -setting(27);
+    return h;
 }
 
 unsigned SimMachine::homing_mask() const {
@@ -282,9 +295,9 @@ void SimMachine::queue_move(SimBlock block) {
     queue_.push_back(std::move(block));
 }
 
-void SimMachine::queue_homing(int alarm_code, SimClock::time_point now) {
-    std::vector<unsigned> cycles = homing_cycles();
-    homed_ &= ~homing_mask();
+void SimMachine::queue_homing(int alarm_code, SimClock::time_point now, unsigned axes) {
+    std::vector<unsigned> cycles = axes ? std::vector<unsigned>{axes} : homing_cycles();
+    homed_ &= axes ? ~axes : ~homing_mask();
     state_ = GrblState::Home;
     sub_ = 0;
     for (size_t c = 0; c < cycles.size(); ++c) {
@@ -333,9 +346,10 @@ void SimMachine::plan_homing(SimBlock& b, std::vector<double>& delta,
         if (!(b.homing_axes & (1u << i))) continue;
         double phys = pos_[i] + phys_off_[i], reach = kSearchScale * setting(130 + int(i));
         double end = homes_toward_min(i) ? pulloff : -pulloff;
-        if (std::abs(phys) > reach) {
+        if (std::abs(phys) > reach || homes_toward_min(i) != switch_at_min_[i]) {
+            // No switch within reach ahead: the seek gives up after its search distance.
             found = false;
-            end = phys + (phys > 0 ? -reach : reach);
+            end = phys + (homes_toward_min(i) ? -reach : reach);
         }
         delta[i] = end - phys;
     }
@@ -497,13 +511,14 @@ void SimMachine::feed_hold(SimClock::time_point now) {
     }
 }
 
-void SimMachine::cycle_start(SimClock::time_point now) {
+bool SimMachine::cycle_start(SimClock::time_point now) {
     bool ready = (state_ == GrblState::Hold || state_ == GrblState::Door) && sub_ == 0 && !seg_;
-    if (!ready) return;
+    if (!ready) return false;
     state_ = GrblState::Idle;
     prev_end_ = now;
     for (auto& b : queue_) b.queued = std::max(b.queued, now);
     update(now);
+    return true;
 }
 
 void SimMachine::jog_cancel(SimClock::time_point now) {
@@ -564,6 +579,8 @@ int SimMachine::reset(SimClock::time_point now) {
     outputs_.all_off();
     sub_ = 0;
     if (alarm) state_ = GrblState::Alarm;
+    // grblHAL forgets what was homed when a reset loses the position ($676 bit 0).
+    if (alarm && flavor_ == GrblFlavor::GrblHal) homed_ = 0;
     if (state_ != GrblState::Alarm) state_ = GrblState::Idle;
     if (state_ == GrblState::Idle && door_ajar_) {
         state_ = GrblState::Door;

@@ -140,6 +140,8 @@ class SimMachine {
     /// Every axis some cycle homes.
     unsigned homing_mask() const;
     unsigned homed_mask() const { return homed_; }
+    /// Where homing left each axis (0 for an axis not homed).
+    std::vector<double> home_position() const;
 
     // --- motion ---------------------------------------------------------------------------
     bool busy() const { return seg_.has_value() || !queue_.empty(); }
@@ -154,8 +156,9 @@ class SimMachine {
     /// `target` moved inside the soft limits (grblHAL's $40: jogs stop at the travel).
     std::vector<double> clamp_to_travel(std::vector<double> target) const;
     void queue_move(SimBlock block);
-    /// Queues $H's cycles; an injected `alarm_code` fires when the last one ends.
-    void queue_homing(int alarm_code, SimClock::time_point now);
+    /// Queues $H's cycles (or one cycle of just `axes`); an injected `alarm_code` fires when
+    /// the last one ends.
+    void queue_homing(int alarm_code, SimClock::time_point now, unsigned axes = 0);
     /// Advances the motion to `now`: starts queued blocks, finishes segments, raises alarms.
     void update(SimClock::time_point now);
     std::vector<double> position(SimClock::time_point now) const;
@@ -168,8 +171,8 @@ class SimMachine {
     /// '!': ramps a running motion down into Hold (Hold:0 at once when idle); a jog is
     /// cancelled instead; ignored while homing or in Alarm.
     void feed_hold(SimClock::time_point now);
-    /// '~': continues from Hold:0 or a closed Door:0.
-    void cycle_start(SimClock::time_point now);
+    /// '~': continues from Hold:0 or a closed Door:0; true when it did.
+    bool cycle_start(SimClock::time_point now);
     /// 0x85: ramps a jog down and drops every jog motion queued behind it.
     void jog_cancel(SimClock::time_point now);
     /// The safety door opened or closed.
@@ -207,6 +210,9 @@ class SimMachine {
     int sub_ = 0;
     bool door_ajar_ = false;
     unsigned homed_ = 0;
+    /// Which end each axis' switch is at: the end $23 said when the board was built. A $23
+    /// changed later makes $H seek the other way, where no switch is (ALARM:9).
+    std::vector<bool> switch_at_min_;
     /// pos_ + phys_off_ is where an axis really is, measured from its switch.
     std::vector<double> pos_, phys_off_, wco_, planned_;
     std::deque<SimBlock> queue_;

@@ -100,6 +100,33 @@ SimSettings::SimSettings(GrblFlavor flavor, size_t axis_count)
         for (int n : {11, 12, 27, 30, 31}) define(n, dec(), 0);
         define(24, dec(1), 25);
         define(25, dec(1), 500);
+        // The rest of grblHAL's $$ (its defaults as the simulator build reports them): the
+        // board has them, the rig does not care.
+        define(4, mask, 15);
+        define(9, bits(4), 1);
+        for (int n : {14, 17}) define(n, bits(4), 0);
+        define(15, bits(2), 0);
+        define(18, mask, 0);
+        define(19, bits(1), 0);
+        define(28, dec(), 0.1);
+        define(29, dec(1), 0);
+        define(33, dec(1), 5000);
+        for (int n : {34, 35}) define(n, dec(1), 0);
+        define(36, dec(1), 100);
+        define(37, mask, 0);
+        define(39, boolean, 1);
+        define(41, bits(3), 0);
+        define(42, Spec{Kind::Radio, 0, 3}, 2);
+        define(56, dec(1), 5);
+        define(57, dec(1), 100);
+        Spec target = dec(1);
+        target.min = -100000;
+        target.has_min = true;
+        define(58, target, -5);
+        define(59, dec(1), 500);
+        for (int n : {60, 62, 64}) define(n, boolean, 0);
+        for (int n : {61, 65}) define(n, bits(2), 0);
+        define(63, bits(3), 3);
         // $44..$46 always, one more per axis beyond three (N_AXIS > 3: $47, ...).
         cycles_ = static_cast<int>(std::max<size_t>(3, axis_count));
         for (int c = 0; c < cycles_; ++c) define(44 + c, mask, c == 0 ? 4 : c == 1 ? 3 : 0);
@@ -112,7 +139,7 @@ SimSettings::SimSettings(GrblFlavor flavor, size_t axis_count)
     values_[30] = 1000;
     for (size_t i = 0; i < axis_count; ++i) {
         int k = static_cast<int>(i);
-        define(100 + k, dec(), 250);
+        define(100 + k, dec(flavor == GrblFlavor::Grbl11 ? 3 : 5), 250);  // grblHAL: 250.00000
         define(110 + k, dec(), 500);
         define(120 + k, dec(), 10);
         define(130 + k, dec(), 200);

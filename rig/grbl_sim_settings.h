@@ -28,6 +28,8 @@ class SimSettings {
     /// `$N=text` as the firmware stores it: 0 when stored, else the error:N code it answers.
     /// (Whether the board is idle enough to accept it is the caller's check.)
     int store(int number, std::string_view text);
+    /// $RST=$: every setting back to the firmware's defaults.
+    void restore_defaults() { *this = SimSettings(flavor_, axis_count_); }
     /// The `$$` report: one "$N=value" line per setting, formatted as the firmware does.
     std::vector<std::string> report() const;
     const std::map<int, double>& values() const { return values_; }

@@ -32,7 +32,9 @@ struct Session {
             for (int i = 0; i < 20; ++i)
                 if (link->read_line(200ms).line.starts_with("Grbl 1.1h")) break;
         } else {
-            link->discard_input();
+            // grblHAL's boot output waits for its first client: read it out.
+            while (link->read_line(150ms).status == ReadStatus::Line) {
+            }
         }
         streamer.command("");  // in step: the blank line's ok
     }
@@ -87,8 +89,8 @@ TEST_CASE("simulator speaks GRBL: settings, build info, error codes, alarm lock,
     std::map<int, std::string> settings;
     for (const auto& l : all.body)
         if (auto st = parse_setting(l)) settings[st->number] = st->value;
-    CHECK(settings.at(22) == "69");  // grblHAL: enable, locked at power-up, $X unlocks
-    CHECK(settings.at(100) == "80.000");
+    CHECK(settings.at(22) == "69");         // grblHAL: enable, locked at power-up, $X unlocks
+    CHECK(settings.at(100) == "80.00000");  // grblHAL prints steps with five decimals
     CHECK(settings.at(111) == "1200.000");
     CHECK(settings.at(123) == "40.000");
     CHECK(settings.at(130) == "720.000");
