@@ -286,7 +286,7 @@ TEST_CASE("soft limits: ALARM:2 before any motion, position kept, locked until r
     }
 }
 
-TEST_CASE("$20=1 needs homing (error:10); jogs beyond the travel are error:15, no alarm") {
+TEST_CASE("$20=1 needs homing (error:10), jogs beyond the travel are error:15, no alarm") {
     for (GrblFlavor f : {kGrbl, kHal}) {
         GrblSimulatorOptions o = board(f, f == kHal);
         o.homing_enabled = false;
@@ -536,7 +536,7 @@ TEST_CASE("M-codes: M64 and M7 are error:20 on GRBL 1.1, outputs on grblHAL") {
     }
 }
 
-TEST_CASE("grblHAL's error latch survives a TCP reconnect; GRBL has none") {
+TEST_CASE("grblHAL's error latch survives a TCP reconnect, GRBL has none") {
     GrblSimulatorOptions o = board(kHal, true);
     o.homing_enabled = false;
     GrblSimulator sim(o);
@@ -619,7 +619,7 @@ TEST_CASE("injected faults still fire: a hard limit alarm locks grblHAL until re
     CHECK(c.answer("G0 X0") == "error:9");
 }
 
-TEST_CASE("a line sent during a hold is answered once ~ resumes; grblHAL says [MSG:]") {
+TEST_CASE("a line sent during a hold is answered once ~ resumes, grblHAL says [MSG:]") {
     for (GrblFlavor f : {kGrbl, kHal}) {
         GrblSimulatorOptions o = board(f, f == kHal, kTimeScale);
         o.homing_enabled = false;

@@ -328,7 +328,10 @@ void SimInterpreter::on_bytes(std::string_view bytes, SimClock::time_point now) 
 void SimInterpreter::soft_reset(SimClock::time_point now) {
     bool owes = limit_line_ || held_.has_value() || dwelling_ || homing_ || limit_pending_;
     int alarm = machine_.reset(now);
-    if (alarm) emit(fmt::format("ALARM:{}", alarm));
+    if (alarm) {
+        alarm_ = alarm;
+        emit(fmt::format("ALARM:{}", alarm));
+    }
     // GRBL returns from the line it was executing and answers it; grblHAL does not.
     if (owes && grbl()) emit("ok");
     clear_line_state();
@@ -467,9 +470,11 @@ SimInterpreter::Outcome SimInterpreter::run_line(const std::string& s, const Fau
 // --- G-code -------------------------------------------------------------------------------
 
 void SimInterpreter::set_outputs(const SimGcodeBlock& b) {
-    if (b.spindle >= 0) machine_.outputs().spindle(b.spindle, rpm_);
-    if (b.coolant >= 0) machine_.outputs().coolant(b.coolant);
-    if (b.aux >= 0) machine_.outputs().aux(static_cast<int>(*b.p), b.aux == 62 || b.aux == 64);
+    SimOutputs& out = machine_.outputs();
+    // An S word alone changes the speed of a running spindle.
+    if (b.spindle >= 0 || b.s) out.spindle(b.spindle >= 0 ? b.spindle : out.spindle_mode(), rpm_);
+    if (b.coolant >= 0) out.coolant(b.coolant);
+    if (b.aux >= 0) out.aux(static_cast<int>(*b.p), b.aux == 62 || b.aux == 64);
 }
 
 std::vector<double> SimInterpreter::target_of(const SimGcodeBlock& b, bool absolute,
