@@ -12,6 +12,7 @@ add_library(btf_rig
   grbl_streamer.cpp
   grbl_fault.cpp
   grbl_sim_gcode.cpp
+  grbl_sim_settings.cpp
   grbl_sim_machine.cpp
   grbl_sim_endpoints.cpp
   grbl_sim_interpreter.cpp
@@ -37,4 +38,5 @@ btf_add_tests(rig_tests
   rig_driver_test.cpp
   grbl_simulator_test.cpp
   rig_operations_test.cpp
+  grbl_sim_flavor_test.cpp
   LIBS btf_rig)
