@@ -64,7 +64,7 @@ TEST_CASE("controller over a real pty: connect, homing, timed moves match the mo
     CHECK(ctl.banner()->grblhal());
     CHECK(ctl.settings().at(110) == "3600.000");
     CHECK(ctl.check_settings().empty());
-    CHECK(ctl.rx_buffer_bytes() == 128);
+    CHECK(ctl.rx_buffer_bytes() == 1024);  // grblHAL's [OPT:VNML+,100,1024,...]
     // Power-up with homing enabled is an Alarm lock; nothing moves before homing.
     CHECK(ctl.state() == ControllerState::Alarm);
     CHECK_FALSE(ctl.positions_trusted());
