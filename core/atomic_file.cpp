@@ -22,14 +22,16 @@ std::atomic<unsigned> temp_counter{0};
 void fsync_path(const fs::path& p, const fs::path& reported) {
     int fd = ::open(p.c_str(), O_RDONLY);
     if (fd < 0)
-        throw Error(
-            fmt::format("{}: cannot reopen to flush: {}", reported.string(), std::strerror(errno)));
+        throw FileError(reported.string(),
+                        fmt::format("cannot reopen to flush: {}", std::strerror(errno)),
+                        FileProblem::Failed);
     int rc = ::fsync(fd);
     int err = errno;
     ::close(fd);
     if (rc != 0)
-        throw Error(
-            fmt::format("{}: cannot flush to disk: {}", reported.string(), std::strerror(err)));
+        throw FileError(reported.string(),
+                        fmt::format("cannot flush to disk: {}", std::strerror(err)),
+                        FileProblem::Failed);
 }
 
 }  // namespace
@@ -39,11 +41,11 @@ AtomicFile::AtomicFile(fs::path path) : path_(std::move(path)) {
     if (dir.empty()) dir = ".";
     std::error_code ec;
     if (!fs::is_directory(dir, ec))
-        throw Error(fmt::format("{}: folder {} does not exist", path_.string(), dir.string()),
-                    ErrorKind::Input);
+        throw FileError(path_.string(), fmt::format("folder {} does not exist", dir.string()),
+                        FileProblem::Missing);
     if (::access(dir.c_str(), W_OK) != 0)
-        throw Error(fmt::format("{}: folder {} is not writable", path_.string(), dir.string()),
-                    ErrorKind::Input);
+        throw FileError(path_.string(), fmt::format("folder {} is not writable", dir.string()),
+                        FileProblem::Unusable);
     temp_ = dir / fmt::format(".{}.tmp-{}-{}{}", path_.stem().string(), ::getpid(),
                               temp_counter.fetch_add(1), path_.extension().string());
 }
@@ -60,7 +62,8 @@ void AtomicFile::commit() {
     std::error_code ec;
     fs::rename(temp_, path_, ec);
     if (ec)
-        throw Error(fmt::format("{}: cannot rename into place: {}", path_.string(), ec.message()));
+        throw FileError(path_.string(), "cannot rename into place: " + ec.message(),
+                        FileProblem::Failed);
     committed_ = true;
 }
 
@@ -70,7 +73,7 @@ void write_file_atomically(const fs::path& path, const std::string& contents) {
         std::ofstream out(file.temp_path(), std::ios::binary);
         out.write(contents.data(), std::streamsize(contents.size()));
         out.flush();
-        if (!out) throw Error(fmt::format("{}: write failed (disk full?)", path.string()));
+        if (!out) throw FileError(path.string(), "write failed (disk full?)", FileProblem::Failed);
     }
     file.commit();
 }

@@ -10,8 +10,8 @@ namespace btf {
 class AtomicFile {
   public:
     /// Picks a temporary name beside `path` that keeps its extension (writers that choose
-    /// the format by extension, like OpenImageIO, still work). Throws if the folder is
-    /// missing or not writable.
+    /// the format by extension, like OpenImageIO, still work). Throws btf::FileError if the folder
+    /// is missing or not writable.
     explicit AtomicFile(std::filesystem::path path);
     ~AtomicFile();  // removes the temporary file unless committed
     AtomicFile(const AtomicFile&) = delete;

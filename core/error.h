@@ -1,5 +1,6 @@
-// The error type every btfkit layer throws: a one-line message that says where
-// (a file, a line, a field or a value) and whether it was the user's input.
+// The error types every btfkit layer throws: a one-line message that says where
+// (a file, a line, a field or a value) and whether it was the user's input; file errors
+// also say whether the file was missing (the Python module raises OSError for them).
 #pragma once
 
 #include <stdexcept>
@@ -28,6 +29,25 @@ class InputError : public Error {
   public:
     InputError(const std::string& where, const std::string& what)
         : Error(where.empty() ? what : where + ": " + what, ErrorKind::Input) {}
+};
+
+/// What is wrong with a file or folder: it does not exist, it exists but cannot be opened,
+/// read or written (permissions, a folder where a file was expected), or an operation on it
+/// failed midway (a full disk, a failed rename or flush).
+enum class FileProblem { Missing, Unusable, Failed };
+
+/// A file or folder that cannot be used: `where` names it. Missing and unusable files are
+/// bad input (exit 2); a failure midway is a runtime error (exit 1).
+class FileError : public Error {
+  public:
+    FileError(const std::string& where, const std::string& what, FileProblem problem)
+        : Error(where + ": " + what,
+                problem == FileProblem::Failed ? ErrorKind::Runtime : ErrorKind::Input),
+          problem_(problem) {}
+    FileProblem problem() const { return problem_; }
+
+  private:
+    FileProblem problem_;
 };
 
 }  // namespace btf

@@ -27,7 +27,8 @@ Image read_image(const std::filesystem::path& path, ImageAttributes* attributes)
     auto in = OIIO::ImageInput::open(path.string());
     if (!in) {
         std::string why = OIIO::geterror();
-        if (!std::filesystem::exists(path)) why = "no such file";
+        if (!std::filesystem::exists(path))
+            throw FileError(path.string(), "cannot read image: no such file", FileProblem::Missing);
         throw InputError(path.string(), "cannot read image: " + why);
     }
     const OIIO::ImageSpec& spec = in->spec();
@@ -63,14 +64,14 @@ void write_with_oiio(const std::filesystem::path& tmp, const OIIO::ImageSpec& sp
         throw Error(fmt::format("{}: cannot create image writer: {}", final_path.string(),
                                 OIIO::geterror()));
     if (!out->open(tmp.string(), spec))
-        throw Error(
-            fmt::format("{}: cannot open for writing: {}", final_path.string(), out->geterror()));
+        throw FileError(final_path.string(), "cannot open for writing: " + out->geterror(),
+                        FileProblem::Unusable);
     if (!out->write_image(in_type, pixels))
-        throw Error(
-            fmt::format("{}: cannot write pixels: {}", final_path.string(), out->geterror()));
+        throw FileError(final_path.string(), "cannot write pixels: " + out->geterror(),
+                        FileProblem::Failed);
     if (!out->close())
-        throw Error(
-            fmt::format("{}: cannot finish writing: {}", final_path.string(), out->geterror()));
+        throw FileError(final_path.string(), "cannot finish writing: " + out->geterror(),
+                        FileProblem::Failed);
 }
 
 }  // namespace

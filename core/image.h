@@ -54,11 +54,13 @@ struct ImageWriteOptions {
 };
 
 /// Reads any format OpenImageIO knows, converting to linear float as stored
-/// (no colour conversion). Throws btf::InputError naming the file on failure.
+/// (no colour conversion). Throws btf::FileError for a missing file, btf::InputError naming
+/// the file for one it cannot decode.
 Image read_image(const std::filesystem::path& path, ImageAttributes* attributes = nullptr);
 
 /// Writes an image atomically (temporary name in the same folder, then rename), so a crash
-/// never leaves a half-written file under `path`. Throws btf::Error naming the file.
+/// never leaves a half-written file under `path`. Throws btf::Error naming the file
+/// (btf::FileError when the file cannot be written).
 void write_image(const std::filesystem::path& path, const Image& image,
                  const ImageAttributes& attributes = {}, const ImageWriteOptions& options = {});
 

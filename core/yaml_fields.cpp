@@ -19,7 +19,10 @@ YAML::Node load_yaml_string(const std::string& text, const std::string& source) 
 
 YAML::Node load_yaml_file(const std::filesystem::path& path) {
     std::ifstream in(path);
-    if (!in) throw InputError(path.string(), "cannot open file");
+    if (!in)
+        throw FileError(
+            path.string(), "cannot open file",
+            std::filesystem::exists(path) ? FileProblem::Unusable : FileProblem::Missing);
     std::stringstream ss;
     ss << in.rdbuf();
     return load_yaml_string(ss.str(), path.string());

@@ -13,7 +13,8 @@
 
 namespace btf {
 
-/// Parses a YAML file; a missing file or a syntax error becomes an InputError with file:line.
+/// Parses a YAML file; a missing or unreadable file is a FileError, a syntax error an
+/// InputError with file:line.
 YAML::Node load_yaml_file(const std::filesystem::path& path);
 /// Parses YAML text; `source` names it in messages.
 YAML::Node load_yaml_string(const std::string& text, const std::string& source);

@@ -310,9 +310,11 @@ std::vector<DatasetEntry> read_entries(YamlMap& top, const Dataset& d) {
 Dataset read_dataset(const fs::path& dir) {
     fs::path file = dir / "dataset.yaml";
     std::error_code ec;
-    if (!fs::is_directory(dir, ec)) throw InputError(dir.string(), "no such dataset folder");
+    if (!fs::is_directory(dir, ec))
+        throw FileError(dir.string(), "no such dataset folder", FileProblem::Missing);
     if (!fs::exists(file, ec))
-        throw InputError(dir.string(), "not a dataset folder (no dataset.yaml)");
+        throw FileError(dir.string(), "not a dataset folder (no dataset.yaml)",
+                        FileProblem::Missing);
     YamlMap top(load_yaml_file(file), file.string(), "");
 
     Dataset d;

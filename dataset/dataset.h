@@ -56,7 +56,8 @@ struct Dataset {
 /// The manifest format tag written to and required in dataset.yaml.
 inline constexpr std::string_view kDatasetFormat = "btfkit.dataset/1";
 
-/// Reads DIR/dataset.yaml strictly: every problem is an InputError "dataset.yaml:line: ...".
+/// Reads DIR/dataset.yaml strictly: every problem is an InputError "dataset.yaml:line: ...",
+/// a missing folder or manifest a FileError.
 Dataset read_dataset(const std::filesystem::path& dir);
 
 /// Reads the EXR of a captured entry; InputError if it is not captured, missing, or its size

@@ -45,7 +45,8 @@ std::string rewrite(const fs::path& dir, const std::string& from, const std::str
 std::string read_error(const fs::path& dir) {
     try {
         read_dataset(dir);
-    } catch (const InputError& e) {
+    } catch (const Error& e) {
+        CHECK(e.kind() == ErrorKind::Input);
         return e.what();
     }
     return "no error";
@@ -143,6 +144,7 @@ TEST_CASE("dataset: strict reading names the file, line and key") {
     }
     CHECK_THAT(read_error(test::fresh_dir("strict") / "nope"),
                Catch::Contains("no such dataset folder"));
+    CHECK_THROWS_AS(read_dataset(test::fresh_dir("strict") / "nope"), FileError);
 }
 
 TEST_CASE("dataset: an image of the wrong size is an input error") {

@@ -19,18 +19,44 @@ std::vector<PixelRange> pixel_blocks(size_t pixels, size_t block) {
     return ranges;
 }
 
-DataTensor::DataTensor(int views, int lights, int width, int height, int channels,
-                       size_t block_pixels)
-    : views_(views), lights_(lights), width_(width), height_(height), channels_(channels) {
+namespace {
+
+size_t checked_pixels(int views, int lights, int width, int height, int channels) {
     if (views <= 0 || lights <= 0 || width <= 0 || height <= 0 || channels <= 0)
         throw Error(fmt::format("invalid data tensor size: {} views, {} lights, {}x{}x{}", views,
                                 lights, width, height, channels),
                     ErrorKind::Input);
-    pixels_ = size_t(width) * size_t(height) * size_t(channels);
-    block_ =
-        std::min((std::max<size_t>(block_pixels, 16) + 15) / 16 * 16, (pixels_ + 15) / 16 * 16);
+    return size_t(width) * size_t(height) * size_t(channels);
+}
+
+size_t round_up_16(size_t n) {
+    return (n + 15) / 16 * 16;
+}
+
+}  // namespace
+
+DataTensor::DataTensor(int views, int lights, int width, int height, int channels,
+                       size_t block_pixels)
+    : DataTensor(views, lights, width, height, channels,
+                 std::min(round_up_16(std::max<size_t>(block_pixels, 16)),
+                          round_up_16(checked_pixels(views, lights, width, height, channels))),
+                 ExactBlock{}) {}
+
+DataTensor DataTensor::with_row_blocks(int views, int lights, int width, int height, int channels) {
+    checked_pixels(views, lights, width, height, channels);
+    return DataTensor(views, lights, width, height, channels, size_t(width) * size_t(channels),
+                      ExactBlock{});
+}
+
+DataTensor::DataTensor(int views, int lights, int width, int height, int channels,
+                       size_t block_pixels, ExactBlock)
+    : views_(views), lights_(lights), width_(width), height_(height), channels_(channels) {
+    pixels_ = checked_pixels(views, lights, width, height, channels);
+    block_ = block_pixels;
     blocks_ = (pixels_ + block_ - 1) / block_;
-    stride_ = block_ + 16;  // one cache line more than the block: no 4 KiB aliasing of rows
+    // Runs start on cache lines, one line more apart than the block: no 4 KiB aliasing of
+    // rows. The floats past a block's end stay zero.
+    stride_ = round_up_16(block_) + 16;
     data_ = FloatBuffer(blocks_ * size_t(lights) * size_t(views) * stride_);
     present_.assign(size_t(views) * size_t(lights), 1);
 }

@@ -34,6 +34,11 @@ class DataTensor {
     /// All samples start present and zero. `block_pixels` is rounded up to a multiple of 16.
     DataTensor(int views, int lights, int width, int height, int channels,
                size_t block_pixels = kDefaultBlock);
+    /// All samples present and zero, with one image row (width × channels values) per block:
+    /// the layout a strided (views, lights, height, width, channels) array can view, as the
+    /// Python module's Dataset.data does. Fits as fast as the default blocks while a row
+    /// holds about kDefaultBlock values; much wider rows make the passes' working sets larger.
+    static DataTensor with_row_blocks(int views, int lights, int width, int height, int channels);
 
     int views() const { return views_; }
     int lights() const { return lights_; }
@@ -44,6 +49,9 @@ class DataTensor {
     size_t pixels() const { return pixels_; }
 
     size_t block_pixels() const { return block_; }
+    /// True when each block is one image row: block b is row b, and value (x, c) of a row
+    /// sits at x × channels + c of the block's runs.
+    bool row_blocks() const { return block_ == size_t(width_) * size_t(channels_); }
     size_t block_count() const { return blocks_; }
     PixelRange block_range(size_t b) const;
     /// Floats between consecutive runs of a block; run i of block b is sample_run(v, l).
@@ -87,6 +95,9 @@ class DataTensor {
     size_t stored_floats() const { return data_.size(); }
 
   private:
+    struct ExactBlock {};
+    DataTensor(int views, int lights, int width, int height, int channels, size_t block_pixels,
+               ExactBlock);
     size_t index(int view, int light) const { return size_t(view) * lights_ + size_t(light); }
     size_t run_offset(size_t b, int view, int light) const {
         return (b * size_t(lights_) * size_t(views_) + index(view, light)) * stride_;

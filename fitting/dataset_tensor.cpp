@@ -9,12 +9,22 @@
 namespace btf {
 
 DatasetTensor load_dataset_tensor(const Dataset& dataset, bool quiet) {
+    DatasetTensorOptions options;
+    options.quiet = quiet;
+    return load_dataset_tensor(dataset, options);
+}
+
+DatasetTensor load_dataset_tensor(const Dataset& dataset, const DatasetTensorOptions& options) {
     const std::string where = (dataset.dir / "dataset.yaml").string();
     const int V = int(dataset.sampling.views.size()), L = int(dataset.sampling.lights.size());
     if (V == 0 || L == 0) throw InputError(where, "the sampling has no views or no lights");
     if (dataset.count(SampleStatus::Captured) == 0)
         throw InputError(where, "no captured samples to fit");
-    DatasetTensor out{DataTensor(V, L, dataset.width, dataset.height, dataset.channels), {}, {}};
+    const int W = dataset.width, H = dataset.height, C = dataset.channels;
+    DatasetTensor out{
+        options.row_blocks ? DataTensor::with_row_blocks(V, L, W, H, C) : DataTensor(V, L, W, H, C),
+        {},
+        {}};
     for (const SampleDirection& s : dataset.sampling.views) out.views.push_back(s.direction);
     for (const SampleDirection& s : dataset.sampling.lights) out.lights.push_back(s.direction);
     for (int v = 0; v < V; ++v)
@@ -28,8 +38,9 @@ DatasetTensor load_dataset_tensor(const Dataset& dataset, bool quiet) {
                                                 e.view, e.light, V, L));
         if (e.status == SampleStatus::Captured) captured.push_back(&e);
     }
-    ProgressBar progress("loading images", captured.size(), quiet);
+    ProgressBar progress("loading images", captured.size(), options.quiet);
     tbb::parallel_for(size_t(0), captured.size(), [&](size_t i) {
+        check_cancel(options.cancel, "loading images");
         const DatasetEntry& e = *captured[i];
         const Image image = load_sample_image(dataset, e);
         if (image.width() != dataset.width || image.height() != dataset.height ||

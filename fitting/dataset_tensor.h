@@ -4,6 +4,7 @@
 
 #include <vector>
 
+#include "core/cancel.h"
 #include "core/direction.h"
 #include "dataset/dataset.h"
 #include "fitting/data_tensor.h"
@@ -16,8 +17,19 @@ struct DatasetTensor {
     std::vector<Direction> views, lights;
 };
 
-/// Reads all captured images of `dataset`. Throws InputError naming the file for an
-/// unreadable image or one whose size differs, and when nothing was captured.
+/// How the tensor is laid out and the load is watched.
+struct DatasetTensorOptions {
+    bool quiet = false;
+    /// One image row per block (DataTensor::with_row_blocks) instead of the default blocks.
+    bool row_blocks = false;
+    /// Asked after each image (from the loading threads); stops the load with Cancelled.
+    CancelCheck cancel;
+};
+
+/// Reads all captured images of `dataset`; samples not captured are zero and absent. Throws
+/// InputError naming the file for an unreadable image or one whose size differs, and when
+/// nothing was captured.
+DatasetTensor load_dataset_tensor(const Dataset& dataset, const DatasetTensorOptions& options);
 DatasetTensor load_dataset_tensor(const Dataset& dataset, bool quiet = false);
 
 }  // namespace btf

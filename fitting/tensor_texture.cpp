@@ -30,14 +30,21 @@ std::string default_channel_layout(int channels) {
     }
 }
 
-TensorTexture fit_tensor_texture(DataTensor& D, std::vector<Direction> views,
-                                 std::vector<Direction> lights, const TuckerOptions& options) {
+namespace {
+
+void check_directions(const DataTensor& D, const std::vector<Direction>& views,
+                      const std::vector<Direction>& lights) {
     if (int(views.size()) != D.views() || int(lights.size()) != D.lights())
         throw Error(fmt::format("fit: {} view and {} light directions for a {} x {} tensor",
                                 views.size(), lights.size(), D.views(), D.lights()));
-    FitReport report;
+}
+
+// The model around a fitted decomposition of D (as fitted: filled samples included).
+TensorTexture make_texture(const DataTensor& D, TuckerModel tucker, const FitReport& report,
+                           std::vector<Direction> views, std::vector<Direction> lights,
+                           const TuckerOptions& options) {
     TensorTexture model;
-    model.tucker = fit_with_completion(D, options, &report);
+    model.tucker = std::move(tucker);
     model.width = D.width();
     model.height = D.height();
     model.channels = D.channels();
@@ -58,6 +65,29 @@ TensorTexture fit_tensor_texture(DataTensor& D, std::vector<Direction> views,
     s.rmse = std::sqrt(s.residual_energy / values);
     s.psnr_db = psnr_db(s.peak, s.rmse);
     return model;
+}
+
+}  // namespace
+
+TensorTexture fit_tensor_texture(DataTensor& D, std::vector<Direction> views,
+                                 std::vector<Direction> lights, const TuckerOptions& options) {
+    check_directions(D, views, lights);
+    FitReport report;
+    TuckerModel tucker = fit_with_completion(D, options, &report);
+    return make_texture(D, std::move(tucker), report, std::move(views), std::move(lights), options);
+}
+
+TensorTexture fit_tensor_texture(const DataTensor& D, std::vector<Direction> views,
+                                 std::vector<Direction> lights, const TuckerOptions& options) {
+    check_directions(D, views, lights);
+    if (D.missing_count() > 0)
+        throw Error(
+            fmt::format("fit: the tensor lacks {} samples; filling them needs a "
+                        "writable tensor",
+                        D.missing_count()));
+    FitReport report;
+    TuckerModel tucker = fit_tucker(D, options, &report);
+    return make_texture(D, std::move(tucker), report, std::move(views), std::move(lights), options);
 }
 
 }  // namespace btf

@@ -47,5 +47,9 @@ std::string default_channel_layout(int channels);
 /// `views`/`lights` are the sample directions of D's view and light indices.
 TensorTexture fit_tensor_texture(DataTensor& D, std::vector<Direction> views,
                                  std::vector<Direction> lights, const TuckerOptions& options);
+/// The same for a tensor without missing samples, which it only reads (a tensor that lacks
+/// samples is an Error: completion writes them).
+TensorTexture fit_tensor_texture(const DataTensor& D, std::vector<Direction> views,
+                                 std::vector<Direction> lights, const TuckerOptions& options);
 
 }  // namespace btf

@@ -176,7 +176,8 @@ void write_ttex(const std::filesystem::path& path, const TensorTexture& m) {
         std::ofstream out(file.temp_path(), std::ios::binary | std::ios::trunc);
         out.write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
         out.flush();
-        if (!out) throw Error(path.string() + ": cannot write the model file");
+        if (!out)
+            throw FileError(path.string(), "cannot write the model file", FileProblem::Failed);
     }
     file.commit();
 }
@@ -186,15 +187,20 @@ namespace {
 /// The whole file, its magic, version and room for the checksum checked.
 std::vector<unsigned char> ttex_bytes(const std::filesystem::path& path) {
     const std::string name = path.string();
+    std::error_code ec;
+    if (std::filesystem::is_directory(path, ec))
+        throw FileError(name, "is a folder, not a model file", FileProblem::Unusable);
     std::ifstream in(path, std::ios::binary | std::ios::ate);
-    if (!in)
-        throw InputError(name, std::filesystem::exists(path) ? "cannot open the model file"
-                                                             : "no such model file");
+    if (!in) {
+        if (!std::filesystem::exists(path))
+            throw FileError(name, "no such model file", FileProblem::Missing);
+        throw FileError(name, "cannot open the model file", FileProblem::Unusable);
+    }
     const std::streamoff size = in.tellg();
     std::vector<unsigned char> bytes(size_t(std::max<std::streamoff>(size, 0)));
     in.seekg(0);
     if (!in.read(reinterpret_cast<char*>(bytes.data()), std::streamsize(bytes.size())))
-        throw InputError(name, "cannot read the model file");
+        throw FileError(name, "cannot read the model file", FileProblem::Unusable);
     if (bytes.size() < sizeof kMagic + 4 || std::memcmp(bytes.data(), kMagic, sizeof kMagic) != 0)
         throw InputError(name, "not a btfkit TensorTexture model (.ttex magic missing)");
     uint32_t version;

@@ -28,8 +28,9 @@ inline constexpr uint32_t kTtexVersion = 1;
 /// Writes the model atomically (a temporary file beside `path`, then renamed).
 void write_ttex(const std::filesystem::path& path, const TensorTexture& model);
 
-/// Reads a model; a missing, truncated, corrupt or foreign file is a btf::InputError whose
-/// one-line message names the file and what is wrong.
+/// Reads a model; a missing or unreadable file is a btf::FileError, a truncated, corrupt or
+/// foreign one a btf::InputError, each with a one-line message naming the file and what is
+/// wrong.
 TensorTexture read_ttex(const std::filesystem::path& path);
 
 /// The checksum used by the format: FNV-1a over 8-byte little-endian words (the tail

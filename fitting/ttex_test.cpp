@@ -120,4 +120,7 @@ TEST_CASE("ttex loader rejects truncated, corrupt and foreign files with one-lin
     longer.insert(longer.end() - 8, 4, 0);
     CHECK_THAT(message(longer), Catch::Contains("unexpected bytes"));
     CHECK_THROWS_WITH(read_ttex(temp_file("absent.ttex")), Catch::Contains("no such model file"));
+    CHECK_THROWS_AS(read_ttex(temp_file("absent.ttex")), FileError);
+    CHECK_THROWS_WITH(read_ttex(temp_file("absent.ttex").parent_path()),
+                      Catch::Contains("is a folder, not a model file"));
 }

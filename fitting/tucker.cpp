@@ -255,6 +255,7 @@ TuckerModel fit_tucker(const DataTensor& D, const TuckerOptions& options, FitRep
                        : light_gram_after_views(D, UT, other->rank);
     };
     const auto solve = [&](Mode& m, const Mode* other) {
+        check_cancel(options.cancel, "fit");
         m.e = symmetric_eigen(gram(m, other));
         m.rank = choose_rank(m.given, m.e.values, options.energy);
     };
@@ -290,6 +291,7 @@ TuckerModel fit_tucker(const DataTensor& D, const TuckerOptions& options, FitRep
     // one more read (recomputing a projection block by block beats storing one), lights
     // first as that order costs fewer multiplications (Rl·L·V + Rv·V·Rl per pixel).
     const int M = rv * rl;
+    check_cancel(options.cancel, "fit");
     model.basis = recycled.size() == size_t(M) * P
                       ? std::move(recycled)
                       : FloatBuffer(size_t(M) * P, FloatBuffer::uninitialized);
@@ -311,6 +313,7 @@ TuckerModel fit_tucker(const DataTensor& D, const TuckerOptions& options, FitRep
 
     int rp = given.pixel;
     if (rp > 0 && rp < M) {
+        check_cancel(options.cancel, "fit");
         // Pixel-mode truncation: eigen-decompose the M × M Gram of the basis images,
         // K = W Λ Wᵀ; U_pixel = Λ^-½ Wᵀ T (orthonormal), Z = Λ^½ Wᵀ, so T ≈ Zᵀ U_pixel.
         const std::vector<PixelRange> ranges = pixel_blocks(P, DataTensor::kDefaultBlock);
@@ -409,6 +412,7 @@ TuckerModel fit_with_completion(DataTensor& D, const TuckerOptions& options, Fit
         if (change < options.completion_tolerance ||
             iterations >= options.completion_max_iterations)
             break;
+        check_cancel(options.cancel, "fit");
         model = fit_tucker(D, options, &fit, std::move(model.basis));
         ++iterations;
     }

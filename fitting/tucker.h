@@ -12,6 +12,7 @@
 #include <optional>
 #include <vector>
 
+#include "core/cancel.h"
 #include "fitting/data_tensor.h"
 #include "fitting/float_buffer.h"
 
@@ -54,6 +55,9 @@ struct TuckerOptions {
     int completion_max_iterations = 100;
     /// Called after each completion fit with the fit count and the filled samples' change.
     std::function<void(int, double)> on_completion_step;
+    /// Asked on the calling thread before each pass over the tensor and each completion fit;
+    /// when it says stop, the fit throws btf::Cancelled.
+    CancelCheck cancel;
 };
 
 /// A fitted decomposition (float factors for the kernels, double spectra for reporting).

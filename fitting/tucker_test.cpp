@@ -221,3 +221,49 @@ TEST_CASE("Bad ranks and energies are input errors") {
     o.energy = 1.5;
     CHECK_THROWS_WITH(fit_tucker(D, o), "energy 1.5 is not in (0, 1]");
 }
+
+TEST_CASE("Row blocks: one image row per block, the same fit as the default blocks") {
+    // 7 × 3 RGB: rows of 21 values, not a multiple of the 16-float vectors.
+    const DataTensor D = random_tensor(6, 5, 7, 3, 3, 21);
+    DataTensor R = DataTensor::with_row_blocks(6, 5, 7, 3, 3);
+    REQUIRE(R.row_blocks());
+    REQUIRE(!D.row_blocks());
+    CHECK(R.block_count() == 3);
+    CHECK(R.block_pixels() == 21);
+    std::vector<float> image(D.pixels());
+    for (int v = 0; v < 6; ++v)
+        for (int l = 0; l < 5; ++l) {
+            D.get_image(v, l, image.data());
+            R.set_image(v, l, image.data());
+        }
+    // Row y of sample (v, l) is block y's run; value (x, c) at x · channels + c.
+    CHECK(R.run(2, 4, 3)[5 * 3 + 1] == D.at(4, 3, (2 * 7 + 5) * 3 + 1));
+    CHECK(R.energy() == Approx(D.energy()).epsilon(1e-6));  // float partial sums
+    TuckerOptions o;
+    o.ranks = TuckerRanks{4, 3, 0};
+    const TuckerModel a = fit_tucker(D, o), b = fit_tucker(R, o);
+    CHECK((a.U_view - b.U_view).cwiseAbs().maxCoeff() < 1e-5f);
+    CHECK((a.U_light - b.U_light).cwiseAbs().maxCoeff() < 1e-5f);
+    float worst = 0;
+    for (size_t i = 0; i < a.basis.size(); ++i)
+        worst = std::max(worst, std::abs(a.basis[i] - b.basis[i]));
+    CHECK(worst < 1e-4f);
+}
+
+TEST_CASE("A fit asks its cancel check between passes and stops with Cancelled") {
+    DataTensor D = random_tensor(5, 4, 6, 4, 3, 31);
+    D.set_present(1, 2, false);
+    TuckerOptions o;
+    o.ranks = TuckerRanks{3, 2, 0};
+    o.completion_tolerance = 0;  // never settles: only the iteration cap or a cancel stops
+    o.completion_max_iterations = 1000;
+    int asked = 0;
+    o.cancel = [&] { return ++asked > 20; };
+    CHECK_THROWS_AS(fit_with_completion(D, o), Cancelled);
+    CHECK(asked == 21);
+    o.cancel = [] { return false; };
+    o.completion_max_iterations = 3;
+    FitReport report;
+    fit_with_completion(D, o, &report);
+    CHECK(report.completion_iterations == 3);
+}

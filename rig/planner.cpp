@@ -428,7 +428,7 @@ namespace {
 // a kicked path when it is no worse. Deterministic for a given seed.
 template <class Cost>
 std::vector<int> iterated_search(Cost& cost, const NodeCosts& proximity, std::vector<int> start,
-                                 uint64_t seed, int perturbations) {
+                                 uint64_t seed, int perturbations, const CancelCheck& cancel) {
     PathSearch<Cost> search(cost, proximity, 10);
     search.set_path(std::move(start));
     search.improve_all();
@@ -439,6 +439,7 @@ std::vector<int> iterated_search(Cost& cost, const NodeCosts& proximity, std::ve
     // Small problems need far fewer kicks.
     perturbations = std::min(perturbations, 10 * cost.size());
     for (int k = 0; k < perturbations; ++k) {
+        check_cancel(cancel, "plan");
         std::vector<int> ends = search.kick(rng, 50);
         search.improve(ends);
         double c = search.cost();
@@ -472,7 +473,7 @@ std::vector<int> optimize_order(const NodeCosts& costs, const OrderSearchOptions
     if (costs.size() <= 1) return {};
     NodeObjective objective{costs};
     return to_order(iterated_search(objective, costs, nearest_neighbour_path(costs), options.seed,
-                                    options.perturbations));
+                                    options.perturbations, options.cancel));
 }
 
 std::vector<int> optimize_order(const PlanProblem& problem, const NodeCosts& costs,
@@ -485,7 +486,7 @@ std::vector<int> optimize_order(const PlanProblem& problem, const NodeCosts& cos
     for (size_t k = 0; k < order.size(); ++k) by_node[order[k] + 1] = start.branch[k];
     BranchObjective objective(problem, by_node);
     return to_order(iterated_search(objective, costs, to_path(order), options.seed + 1,
-                                    options.branch_perturbations));
+                                    options.branch_perturbations, options.cancel));
 }
 
 BranchChoice best_branches(const PlanProblem& problem, std::span<const int> order) {

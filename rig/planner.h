@@ -9,6 +9,7 @@
 #include <span>
 #include <vector>
 
+#include "core/cancel.h"
 #include "rig/kinematics.h"
 #include "rig/schedule.h"
 
@@ -74,6 +75,8 @@ struct OrderSearchOptions {
     uint64_t seed = 1;
     int perturbations = 1000;         ///< kicks of the node-level iterated local search
     int branch_perturbations = 1000;  ///< kicks of the branch-aware search that follows
+    /// Asked before each kick; when it says stop, the search throws btf::Cancelled.
+    CancelCheck cancel;
 };
 
 /// An order of all nodes (indices into PlanProblem::nodes) with low path_cost from home.

@@ -95,6 +95,7 @@ Schedule plan_schedule(const RigModel& rig, const Sampling& sampling, PlanOption
     NodeCosts costs(one_turn);
     OrderSearchOptions search;
     search.seed = options.seed;
+    search.cancel = options.cancel;
     std::vector<int> order = optimize_order(one_turn, costs, search);
     return make_schedule(problem, sampling, order, best_branches(problem, order),
                          PlanOrder::Optimized);

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "core/cancel.h"
 #include "core/sampling.h"
 #include "rig/kinematics.h"
 #include "rig/rig_model.h"
@@ -47,6 +48,8 @@ struct PlanOptions {
     PlanOrder order = PlanOrder::Optimized;
     uint64_t seed = 1;  ///< the optimizer's random perturbations (deterministic)
     IkOptions ik;       ///< candidates for free axes
+    /// Asked during the order search; when it says stop, planning throws btf::Cancelled.
+    CancelCheck cancel;
 };
 
 /// "optimized" / "naive"; parse_plan_order throws InputError(where, ...) for anything else.

@@ -202,5 +202,5 @@ TEST_CASE("read_schedule is strict") {
     std::string dup = good;
     dup.insert(dup.find("excluded:"), first_step);
     CHECK_THROWS_WITH(parse_schedule_yaml(dup, "s.yaml"), Catch::Contains("appears twice"));
-    CHECK_THROWS_AS(read_schedule("/nonexistent/schedule.yaml"), InputError);
+    CHECK_THROWS_AS(read_schedule("/nonexistent/schedule.yaml"), FileError);
 }
