@@ -14,6 +14,7 @@ option(BTF_NATIVE "Optimise for this machine's CPU (-march=native); for benchmar
 option(BTF_BUILD_TESTS "Build the unit and end-to-end tests" ON)
 option(BTF_BUILD_BENCH "Build the benchmarks" ON)
 option(BTF_WERROR "Treat compiler warnings as errors (CI sets it)" OFF)
+option(BTF_BUILD_PYTHON "Build the btfkit Python module (python/, pybind11)" ON)
 
 # Static libraries, position-independent so that a shared module (Python) can link them.
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
@@ -73,6 +74,9 @@ add_subdirectory(acquisition)
 add_subdirectory(fitting)
 add_subdirectory(pipeline)
 add_subdirectory(cli)
+if(BTF_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
 if(BTF_BUILD_BENCH)
   add_subdirectory(bench)
 endif()

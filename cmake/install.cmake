@@ -47,3 +47,9 @@ install(FILES ${PROJECT_BINARY_DIR}/btfkitConfig.cmake
 file(RELATIVE_PATH BTF_PC_PREFIX /p/${CMAKE_INSTALL_LIBDIR}/pkgconfig /p)
 configure_file(cmake/btfkit.pc.in ${PROJECT_BINARY_DIR}/btfkit.pc @ONLY)
 install(FILES ${PROJECT_BINARY_DIR}/btfkit.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
+
+# The Python module (python/) and its type stub, into the prefix's site-packages.
+if(TARGET btfkit_python)
+  install(TARGETS btfkit_python LIBRARY DESTINATION ${BTF_PYTHON_INSTALL_DIR})
+  install(FILES python/btfkit.pyi DESTINATION ${BTF_PYTHON_INSTALL_DIR})
+endif()

@@ -13,6 +13,7 @@ packages=(
   libcli11-dev libfmt-dev libspdlog-dev
   catch2 clang-format
   python3 python3-numpy
+  python3-dev pybind11-dev python3-pybind11 python3-pytest
 )
 
 missing=()
