@@ -12,3 +12,15 @@ add_executable(bench_capture capture_bench.cpp)
 target_link_libraries(bench_capture PRIVATE btf_capture)
 add_executable(bench_animate animate_bench.cpp)
 target_link_libraries(bench_animate PRIVATE btf_pipeline btf_simulator btf_rig)
+# The Python module's fit and synthesize against the C++ calls, both in one process (the
+# interpreter embedded, importing the module from build/python).
+if(TARGET btfkit_python)
+  find_package(Python3 REQUIRED COMPONENTS Interpreter Development.Embed)
+  find_package(pybind11 2.6 CONFIG REQUIRED)
+  add_executable(bench_python python_bench.cpp)
+  target_link_libraries(bench_python PRIVATE btf_fitting pybind11::embed)
+  target_compile_definitions(bench_python PRIVATE
+    BTF_PYTHON_MODULE_DIR="$<TARGET_FILE_DIR:btfkit_python>" BTF_EXE="$<TARGET_FILE:btf>"
+    BTF_BENCH_DIR="${CMAKE_CURRENT_BINARY_DIR}")
+  add_dependencies(bench_python btfkit_python btf)
+endif()

@@ -2,8 +2,8 @@
 # it in build/python/, and its pytest tests, one ctest per test file.
 if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
   # Debian's python3 has the python3-numpy and python3-pybind11 packages; a python3 earlier
-  # on PATH (pyenv, a venv) usually has neither.
-  set(Python3_EXECUTABLE /usr/bin/python3)
+  # on PATH (pyenv, a venv) usually has neither. Cached: bench/ finds the same one.
+  set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "The python3 btfkit's module is for")
 endif()
 find_package(Python3 REQUIRED COMPONENTS Interpreter Development.Module)
 find_package(pybind11 2.6 CONFIG REQUIRED)

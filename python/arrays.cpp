@@ -46,6 +46,33 @@ Direction direction_from(py::handle value, const std::string& where) {
     return checked_direction(a.at(0), a.at(1), where);
 }
 
+std::optional<Direction> direction_pair(py::handle value, const std::string& where) {
+    double x[2];
+    PyObject* p = value.ptr();
+    if (PyTuple_Check(p) || PyList_Check(p)) {
+        if (PySequence_Fast_GET_SIZE(p) != 2) return std::nullopt;
+        for (int i = 0; i < 2; ++i) {
+            PyObject* item = PySequence_Fast_GET_ITEM(p, i);
+            if (!PyFloat_Check(item) && (!PyLong_Check(item) || PyBool_Check(item)))
+                return std::nullopt;
+            x[i] = PyFloat_AsDouble(item);
+            if (x[i] == -1.0 && PyErr_Occurred()) {
+                PyErr_Clear();
+                return std::nullopt;
+            }
+        }
+    } else if (py::isinstance<py::array_t<double>>(value)) {
+        const auto a = py::reinterpret_borrow<py::array_t<double>>(value);
+        if (a.ndim() != 1 || a.shape(0) != 2) return std::nullopt;
+        const char* base = reinterpret_cast<const char*>(a.data());
+        for (int i = 0; i < 2; ++i)
+            x[i] = *reinterpret_cast<const double*>(base + i * a.strides(0));
+    } else {
+        return std::nullopt;
+    }
+    return checked_direction(x[0], x[1], where);
+}
+
 std::vector<Direction> directions_from(py::handle value, const std::string& where) {
     const DegreeArray a = as_degrees(value, where);
     if (a.ndim() != 2 || a.shape(1) != 2 || a.shape(0) < 1)

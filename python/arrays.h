@@ -6,6 +6,7 @@
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -20,6 +21,12 @@ namespace py = pybind11;
 /// One direction from anything numpy reads as (theta, phi) in degrees; `where` names the
 /// argument in errors ("view: theta 95 is outside [0, 90] degrees").
 Direction direction_from(py::handle value, const std::string& where);
+
+/// The same when `value` is a plain (theta, phi) pair — a tuple or list of two numbers, or a
+/// (2,) float64 array — read without numpy's machinery; nullopt for anything else. A single
+/// synthesis takes this path: after a pass over a large basis, every Python object a call
+/// touches is a cache miss, and numpy's conversions touch hundreds.
+std::optional<Direction> direction_pair(py::handle value, const std::string& where);
 
 /// Directions from an (N, 2) array-like of (theta, phi) in degrees (N >= 1).
 std::vector<Direction> directions_from(py::handle value, const std::string& where);

@@ -6,6 +6,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <cstring>
 #include <memory>
 #include <optional>
 
@@ -115,6 +116,18 @@ TensorTexture fit_dataset(PyDataset& ds, py::handle mask, const TuckerOptions& o
     });
 }
 
+// True when no value is NaN or infinite: an all-ones exponent, tested on the bits (an OR
+// over integers, which the compiler vectorises; a float sum would run serially).
+bool all_finite(const float* x, size_t n) {
+    uint32_t special = 0;
+    for (size_t i = 0; i < n; ++i) {
+        uint32_t bits;
+        std::memcpy(&bits, x + i, sizeof bits);
+        special |= uint32_t((bits & 0x7f800000u) == 0x7f800000u);
+    }
+    return special == 0;
+}
+
 // A numpy (V, L, H, W, C) tensor: copied once into the fit's layout, present samples
 // checked to be finite.
 TensorTexture fit_numpy(py::handle data, py::handle views, py::handle lights, py::handle mask,
@@ -173,9 +186,7 @@ TensorTexture fit_numpy(py::handle data, py::handle views, py::handle lights, py
                                 *reinterpret_cast<const float*>(image + y * sh + x * sw + c * sc);
                 src = gathered.data();
             }
-            float finite = 0;
-            for (size_t p = 0; p < P; ++p) finite += src[p] * 0.0f;  // NaN if any is not finite
-            bad[size_t(i)] = finite != 0.0f || finite != finite;
+            bad[size_t(i)] = !all_finite(src, P);
             D.set_image(v, l, src);
         });
         for (int i = 0; i < V * L; ++i)
@@ -231,8 +242,35 @@ PyModel fit(py::handle data, py::handle ranks, py::handle energy, int hooi, py::
     return PyModel(fit_numpy(data, views, lights, mask, options));
 }
 
+// An image (H, W, C): the `out` array if it is one of the right kind, else a new array.
+py::array_t<float> image_out(const TensorTexture& t, py::handle out,
+                             const std::vector<py::ssize_t>& shape) {
+    if (out.is_none()) return py::array_t<float>(shape);
+    if (!py::isinstance<py::array_t<float>>(out))
+        throw InputError("out", "expected a float32 numpy array");
+    auto result = py::reinterpret_borrow<py::array_t<float>>(out);
+    const bool fits = result.ndim() == py::ssize_t(shape.size()) &&
+                      std::equal(shape.begin(), shape.end(), result.shape()) &&
+                      (result.flags() & py::array::c_style) && result.writeable();
+    if (!fits)
+        throw InputError("out", fmt::format("expected a writeable C-contiguous float32 array of "
+                                            "shape {}, got {}",
+                                            std::string(py::str(py::tuple(py::cast(shape)))),
+                                            shape_text(result)));
+    return result;
+}
+
 py::object synthesize(const PyModel& m, py::handle view, py::handle light, py::handle out) {
     const TensorTexture& t = *m.model;
+    // One (theta, phi) pair each: the image `btf synth` makes, with as little Python as can be.
+    if (const auto vd = direction_pair(view, "view")) {
+        if (const auto ld = direction_pair(light, "light")) {
+            py::array_t<float> result = image_out(t, out, {t.height, t.width, t.channels});
+            float* dst = result.mutable_data();
+            run_interruptible([&](const CancelCheck&) { m.synth->render(*vd, *ld, dst); });
+            return result;
+        }
+    }
     const py::module_ np = numpy();
     const auto degrees = [&](py::handle value, const char* name) -> py::array {
         try {
@@ -260,23 +298,7 @@ py::object synthesize(const PyModel& m, py::handle view, py::handle light, py::h
     for (py::handle d : batch) shape.push_back(d.cast<py::ssize_t>());
     for (int d : {t.height, t.width, t.channels}) shape.push_back(d);
 
-    py::array_t<float> result;
-    if (out.is_none()) {
-        result = py::array_t<float>(shape);
-    } else {
-        if (!py::isinstance<py::array_t<float>>(out))
-            throw InputError("out", "expected a float32 numpy array");
-        result = py::reinterpret_borrow<py::array_t<float>>(out);
-        const bool fits = result.ndim() == py::ssize_t(shape.size()) &&
-                          std::equal(shape.begin(), shape.end(), result.shape()) &&
-                          (result.flags() & py::array::c_style) && result.writeable();
-        if (!fits)
-            throw InputError(
-                "out",
-                fmt::format("expected a writeable C-contiguous float32 array of "
-                            "shape {}, got {}",
-                            std::string(py::str(py::tuple(py::cast(shape)))), shape_text(result)));
-    }
+    py::array_t<float> result = image_out(t, out, shape);
     float* dst = result.mutable_data();
     if (batch.empty()) {
         const Direction vd = direction_from(v, "view"), ld = direction_from(l, "light");
