@@ -2,6 +2,7 @@
 # Directions are (theta, phi) in degrees; images are linear float32 (H, W, C) arrays;
 # tensors are (V, L, H, W, C) over views and lights.
 import os
+import pathlib
 from typing import Iterator, Optional, Sequence, Tuple, Union, overload
 
 import numpy as np
@@ -130,7 +131,7 @@ class Dataset:
     @property
     def loaded(self) -> bool: ...
     @property
-    def path(self) -> os.PathLike[str]: ...
+    def path(self) -> pathlib.Path: ...
     @property
     def name(self) -> str: ...
     @property

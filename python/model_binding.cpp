@@ -210,6 +210,9 @@ PyModel fit(py::handle data, py::handle ranks, py::handle energy, int hooi, py::
     options.ranks = ranks_from(ranks);
     if (!energy.is_none()) {
         if (options.ranks) throw InputError("energy", "give ranks or energy, not both");
+        if (!py::isinstance<py::float_>(energy) && !py::isinstance<py::int_>(energy))
+            throw InputError("energy", fmt::format("{} is not a number in (0, 1]",
+                                                   std::string(py::repr(energy))));
         const double e = energy.cast<double>();
         if (!(e > 0 && e <= 1))
             throw InputError("energy", fmt::format("{:g} is outside (0, 1]", e));

@@ -54,6 +54,8 @@ def test_fit_arguments(ds, dataset_dir, workdir):
         btfkit.fit(ds, ranks=(5, 3), energy=0.9)
     with pytest.raises(ValueError, match=r"^energy: 1.5 is outside \(0, 1\]"):
         btfkit.fit(ds, energy=1.5)
+    with pytest.raises(ValueError, match="^energy: 'most' is not a number"):
+        btfkit.fit(ds, energy="most")
     with pytest.raises(ValueError, match="^hooi: -1 sweeps"):
         btfkit.fit(ds, hooi=-1)
     with pytest.raises(ValueError, match="^completion_iterations: 0 must be >= 1"):
