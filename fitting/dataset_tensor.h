@@ -22,13 +22,13 @@ struct DatasetTensorOptions {
     bool quiet = false;
     /// One image row per block (DataTensor::with_row_blocks) instead of the default blocks.
     bool row_blocks = false;
-    /// Asked after each image (from the loading threads); stops the load with Cancelled.
+    /// Asked before each image (from the loading threads); stops the load with Cancelled.
     CancelCheck cancel;
 };
 
 /// Reads all captured images of `dataset`; samples not captured are zero and absent. Throws
-/// InputError naming the file for an unreadable image or one whose size differs, and when
-/// nothing was captured.
+/// InputError naming the file for an unreadable image or one whose size differs (FileError
+/// for a missing one), and when nothing was captured.
 DatasetTensor load_dataset_tensor(const Dataset& dataset, const DatasetTensorOptions& options);
 DatasetTensor load_dataset_tensor(const Dataset& dataset, bool quiet = false);
 
