@@ -266,9 +266,9 @@ CaptureReport start_capture(CaptureJob job, const std::string& source, const fs:
     }
     write_file_atomically(dir / "capture.yaml", format_capture_job(job));
     try {
-        CaptureJob stored = read_capture_job(dir);  // a start runs exactly what a resume would
-        stored.rig.link = job.rig.link;
-        return run_job(dir, false, options, stored);
+        CaptureJob recorded = read_capture_job(dir);  // a start runs exactly what a resume would
+        recorded.rig.link = job.rig.link;
+        return run_job(dir, false, options, recorded);
     } catch (const Error& e) {
         // A run that failed before its first sample (a missing port, a controller that
         // refuses) leaves nothing behind that would block the retry.

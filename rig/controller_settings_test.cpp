@@ -41,34 +41,35 @@ TEST_CASE("compare_settings: masks, missing settings and grblHAL homing cycles")
     RigModel rig = load_rig("arm4");
     auto e = controller_settings(rig, "main");
     auto r = reported(e);
-    r[22] = "13";  // grblHAL: enabled plus option bits the rig does not own
-    r[23] = "31";  // a fifth axis' bit set too
+    r.insert_or_assign(
+        22, std::string("13"));  // grblHAL: enabled plus option bits the rig does not own
+    r.insert_or_assign(23, std::string("31"));  // a fifth axis' bit set too
     CHECK(compare_settings(e, r).empty());
 
-    r[23] = "0";  // homes toward max: every switch at the wrong end
+    r.insert_or_assign(23, std::string("0"));  // homes toward max: every switch at the wrong end
     auto m = compare_settings(e, r);
     REQUIRE(m.size() == 1);
     CHECK(m[0].expected.number == 23);
     CHECK(setting_line(m[0]) == "$23=15");
-    r[23] = "16";  // keeps the bit of the axis the rig does not use
+    r.insert_or_assign(23, std::string("16"));  // keeps the bit of the axis the rig does not use
     CHECK(setting_line(compare_settings(e, r).at(0)) == "$23=31");
-    r[23] = "15";
+    r.insert_or_assign(23, std::string("15"));
 
     r.erase(103);
     m = compare_settings(e, r);
     REQUIRE(m.size() == 1);
     CHECK(!m[0].reported);
     CHECK_THAT(m[0].describe(), Catch::Contains("not reported"));
-    r[103] = "80";
+    r.insert_or_assign(103, std::string("80"));
 
     // grblHAL's default cycles ($44=4 Z, $45=3 X Y, $46=0) never home A.
-    r[44] = "4", r[45] = "3", r[46] = "0", r[47] = "0", r[48] = "0", r[49] = "0";
+    r.insert({{44, "4"}, {45, "3"}, {46, "0"}, {47, "0"}, {48, "0"}, {49, "0"}});
     m = compare_settings(e, r);
     REQUIRE(m.size() == 1);
     CHECK_THAT(m[0].describe(),
                Catch::Contains("light_tilt") && Catch::Contains("no homing cycle"));
     CHECK(setting_line(m[0]) == "$46=8");
-    r[46] = "8";
+    r.insert_or_assign(46, std::string("8"));
     CHECK(compare_settings(e, r).empty());
 }
 
@@ -113,7 +114,7 @@ TEST_CASE("homing_setup reads $22, $23, $27 and grblHAL's cycles") {
     CHECK(h.pulloff_deg == 2.5);
     CHECK(!h.origin_at_switch);  // bit 3 means it only on grblHAL (which has $44)
     CHECK(!h.cycles_mask);
-    r[44] = "4", r[45] = "3";
+    r.insert({{44, "4"}, {45, "3"}});
     h = homing_setup(r, {});
     CHECK(h.origin_at_switch);
     CHECK(*h.cycles_mask == 7);
