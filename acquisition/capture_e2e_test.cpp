@@ -269,7 +269,7 @@ TEST_CASE("e2e: capture input errors exit 2 with one line naming the option or f
 }
 
 TEST_CASE(
-    "e2e: resume on a renumbered port with --controller; a start that never began leaves "
+    "e2e: resume on a renumbered port with --controller, and a start that never began leaves "
     "nothing") {
     fs::path root = test::fresh_dir("e2e_readdress");
     // arm4 with short settle and exposure: the boards below run 50x faster, the waits do not.

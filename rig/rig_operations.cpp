@@ -253,8 +253,8 @@ std::string apply_configure(RigDriver& driver, const std::vector<ConfigurePlan>&
                 homing_changed |= m.expected.number >= 20 && m.expected.number <= 49;
             if (homing_changed) {
                 c->soft_reset();
-                out += fmt::format("{}: soft reset (homing or limits changed): {}\n",
-                                   p.controller, controller_state_name(c->state()));
+                out += fmt::format("{}: soft reset (homing or limits changed): {}\n", p.controller,
+                                   controller_state_name(c->state()));
                 // GRBL 1.1 reports no homed state and locks itself only at power-up: until
                 // it is homed, a later connect could take its position for a homed one.
                 if (!c->homing().cycles_mask && c->state() != ControllerState::Alarm)
