@@ -18,6 +18,13 @@
 
 namespace btf {
 
+namespace {
+
+/// What waits for a slow reader before output is dropped (a client that never reads).
+constexpr size_t kOutputQueue = 1 << 20;
+
+}  // namespace
+
 SimEndpoints::SimEndpoints(Config config) : config_(std::move(config)) {
     int wake[2];
     if (::pipe2(wake, O_NONBLOCK | O_CLOEXEC) != 0) throw Error("simulator: pipe failed");
@@ -103,17 +110,35 @@ void SimEndpoints::open_tcp() {
     port_ = ntohs(addr.sin_port);
 }
 
+// The firmware's serial write waits while its transmit buffer is full: nothing it sends is
+// lost while someone reads. Here the rest waits in a queue, sent as the peer reads; only a
+// peer that stops reading altogether loses what goes beyond kOutputQueue.
 void SimEndpoints::write(std::string_view bytes) {
-    if (master_.valid() && pty_clients_ > 0) {
-        ssize_t r = ::write(master_.get(), bytes.data(), bytes.size());
-        (void)r;  // a full pty nobody reads: drop, as a UART would
-    }
-    if (client_.valid())
-        ::send(client_.get(), bytes.data(), bytes.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
+    auto queue = [&](std::string& q) {
+        if (q.size() + bytes.size() <= kOutputQueue) q.append(bytes);
+    };
+    if (master_.valid() && pty_clients_ > 0) queue(pty_out_);
+    if (client_.valid()) queue(tcp_out_);
+    flush();
+}
+
+void SimEndpoints::flush() {
+    auto send = [](int fd, std::string& q, bool socket) {
+        while (!q.empty()) {
+            ssize_t r = socket ? ::send(fd, q.data(), q.size(), MSG_NOSIGNAL | MSG_DONTWAIT)
+                               : ::write(fd, q.data(), q.size());
+            if (r <= 0) return;
+            q.erase(0, static_cast<size_t>(r));
+        }
+    };
+    if (master_.valid()) send(master_.get(), pty_out_, false);
+    if (client_.valid()) send(client_.get(), tcp_out_, true);
 }
 
 void SimEndpoints::drop_connection() {
     client_.reset();
+    tcp_out_.clear();
+    pty_out_.clear();
     if (!master_.valid()) return;
     // The link moves to the new pty before the old one closes, so a client reconnecting at
     // once finds it.
@@ -127,16 +152,16 @@ SimEndpoints::Ready SimEndpoints::wait(Clock::time_point until) {
     bool* flags[5];
     Ready ready;
     int n = 0;
-    auto watch = [&](const UniqueFd& fd, bool& flag) {
+    auto watch = [&](const UniqueFd& fd, bool& flag, bool out = false) {
         if (!fd.valid()) return;
-        fds[n] = {fd.get(), POLLIN, 0};
+        fds[n] = {fd.get(), static_cast<short>(POLLIN | (out ? POLLOUT : 0)), 0};
         flags[n++] = &flag;
     };
     watch(wake_read_, ready.wake);
-    watch(master_, ready.pty);
+    watch(master_, ready.pty, !pty_out_.empty());
     watch(pty_watch_, ready.pty_events);
     watch(listener_, ready.listener);
-    watch(client_, ready.client);
+    watch(client_, ready.client, !tcp_out_.empty());
     auto left = std::max(until - Clock::now(), Clock::duration::zero());
     auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(left).count();
     timespec ts{};
@@ -175,6 +200,7 @@ bool SimEndpoints::read_pty_events() {
             }
             if (e->mask & (IN_CLOSE_WRITE | IN_CLOSE_NOWRITE))
                 pty_clients_ = std::max(0, pty_clients_ - 1);
+            if (pty_clients_ == 0) pty_out_.clear();  // nobody left to read it
             off += static_cast<ssize_t>(sizeof(inotify_event) + e->len);
         }
     }
@@ -193,11 +219,15 @@ void SimEndpoints::serve(const Ready& ready, const std::function<void(std::strin
         UniqueFd c(::accept4(listener_.get(), nullptr, nullptr, SOCK_NONBLOCK | SOCK_CLOEXEC));
         if (c.valid()) {
             client_ = std::move(c);  // one client at a time
+            tcp_out_.clear();
             on_connect();
         }
     }
-    if (ready.client && client_.valid() && !read_all(client_.get(), true, on_bytes))
+    if (ready.client && client_.valid() && !read_all(client_.get(), true, on_bytes)) {
         client_.reset();
+        tcp_out_.clear();
+    }
+    flush();
 }
 
 void SimEndpoints::wake() {

@@ -34,9 +34,9 @@ class SimEndpoints {
     std::string pty_path() const;
     int tcp_port() const { return port_; }
 
-    /// Sends bytes to the pty client and the TCP client; with nobody holding the pty open,
-    /// or a full pty nobody reads, they are dropped as a UART would drop them (so the boot
-    /// banner of a board nobody listens to is lost, as on a real board).
+    /// Sends bytes to the pty client and the TCP client. What a slow reader has not taken yet
+    /// waits (the firmware's serial write waits too); with nobody holding the pty open they
+    /// are dropped, so the boot banner of a board nobody listens to is lost, as on a real one.
     void write(std::string_view bytes);
     /// Hangs up on the client: closes the TCP connection, and replaces the pty by a new one
     /// (like a USB adapter re-enumerating: a new device node).
@@ -64,6 +64,8 @@ class SimEndpoints {
     void link_pty();
     /// Reads everything available; false when a socket peer has gone away.
     bool read_all(int fd, bool socket, const std::function<void(std::string_view)>& on_bytes);
+    /// Sends what the output queues hold, as far as the peers take it.
+    void flush();
     /// Reads the pty's open/close notifications; true when a client opened it.
     bool read_pty_events();
 
@@ -74,6 +76,7 @@ class SimEndpoints {
     int pty_clients_ = 0;
     std::string slave_path_;
     UniqueFd listener_, client_;
+    std::string pty_out_, tcp_out_;  ///< output a peer has not taken yet
     int port_ = 0;
 };
 

@@ -714,3 +714,16 @@ TEST_CASE("one board on a pty and TCP at once answers both") {
     drain(tcp);  // what the board sent, it sent to both
     CHECK(tcp.status().starts_with("<Idle|MPos:-5.000,"));
 }
+
+TEST_CASE("a burst of ? gets one report, as the firmware's status flag does") {
+    for (GrblFlavor f : {kGrbl, kHal}) {
+        GrblSimulatorOptions o = board(f, f == kHal);
+        o.homing_enabled = false;
+        GrblSimulator sim(o);
+        RawClient c = client(sim, f);
+        c.send(std::string(200, '?'));
+        CHECK(c.next().starts_with("<Idle|"));
+        CHECK(drain(c).size() < 10);  // at most a few more (one per read), never one per '?'
+        CHECK(c.answer("G4 P0") == "ok");
+    }
+}

@@ -315,14 +315,19 @@ void SimInterpreter::door(bool open, SimClock::time_point now) {
 }
 
 void SimInterpreter::on_bytes(std::string_view bytes, SimClock::time_point now) {
+    // '?' sets a flag the firmware serves once: a burst of them gets one report.
+    bool report = false;
     for (char byte : bytes) {
         unsigned char c = static_cast<unsigned char>(byte);
-        if (c == '?' || c == '!' || c == '~' || c == 0x18 || c >= 0x80) {
+        if (c == '?' || (!grbl() && c == kHalStatus)) {
+            report = true;
+        } else if (c == '!' || c == '~' || c == 0x18 || c >= 0x80) {
             realtime(c, now);
         } else if (rx_.size() < rx_capacity_) {
             rx_.push_back(byte);
         }  // else: receive buffer overflow, the byte is lost as on a real UART
     }
+    if (report) realtime('?', now);
 }
 
 void SimInterpreter::soft_reset(SimClock::time_point now) {
