@@ -98,6 +98,13 @@ Run capture(const fs::path& dir, GrblSimulator& sim, const RigModel& rig, bool r
     return {d, r};
 }
 
+/// The log lines as one text, for Contains checks.
+std::string joined(const std::vector<std::string>& lines) {
+    std::string all;
+    for (const auto& l : lines) all += l + "\n";
+    return all;
+}
+
 }  // namespace
 
 TEST_CASE("grbl capture: arm4 on a simulated board over a pty, triggers and reached angles") {
@@ -135,8 +142,7 @@ TEST_CASE("grbl capture: a dropped link is reconnected and re-homed — the data
     Run r = capture(dir, sim, rig, false, &log);
     CHECK(r.report.captured == 12);
     CHECK(sim.connections_dropped() == 1);
-    std::string all;
-    for (const auto& l : log) all += l + "\n";
+    std::string all = joined(log);
     CHECK_THAT(all, Catch::Contains("rig: moving: "));
     CHECK_THAT(all, Catch::Contains("then homing again before any move"));
     CHECK_THAT(all, Catch::Contains("rig: reconnected and homed; continuing"));
@@ -177,8 +183,7 @@ TEST_CASE("grbl capture: a fault during the first homing is recovered like one d
     Run r = capture(dir, sim, rig, false, &log);
     CHECK(r.report.captured == 12);
     CHECK(sim.connections_dropped() == 1);
-    std::string all;
-    for (const auto& l : log) all += l + "\n";
+    std::string all = joined(log);
     CHECK_THAT(all, Catch::Contains("homing before the first sample"));
     CHECK_THAT(all, Catch::Contains("rig: reconnected and homed; continuing"));
 }
@@ -203,8 +208,7 @@ TEST_CASE("grbl capture: Ctrl-C twice during a move halts the rig and stops the 
     CHECK(r.report.stopped);
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
     CHECK(sim.state() != GrblState::Run);
-    std::string all;
-    for (const auto& l : log) all += l + "\n";
+    std::string all = joined(log);
     CHECK_THAT(all, Catch::Contains("stopped by the operator") &&
                         Catch::Contains("feed hold and soft reset sent"));
 }
@@ -221,8 +225,7 @@ TEST_CASE("grbl capture: a link lost at the camera trigger is recovered, the sam
     Run r = capture(dir, sim, rig, false, &log);
     CHECK(r.report.captured == 12);
     CHECK(sim.connections_dropped() == 1);
-    std::string all;
-    for (const auto& l : log) all += l + "\n";
+    std::string all = joined(log);
     CHECK_THAT(all, Catch::Contains("triggering the camera"));
     CHECK_THAT(all, Catch::Contains("rig: reconnected and homed; continuing"));
     // every sample got its own trigger pulse after the recovery: 12 on + 12 off, plus the

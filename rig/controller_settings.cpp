@@ -13,17 +13,17 @@ namespace {
 
 constexpr std::string_view kLetters = "XYZABC";
 
-std::optional<double> number(const std::map<int, std::string>& reported, int n) {
-    auto it = reported.find(n);
-    if (it == reported.end()) return std::nullopt;
-    return GrblSetting{n, it->second}.number_value();
-}
-
 unsigned bits(double v) {
     return v >= 0 && v < 65536 ? static_cast<unsigned>(std::lround(v)) : 0u;
 }
 
 }  // namespace
+
+std::optional<double> reported_number(const std::map<int, std::string>& reported, int n) {
+    auto it = reported.find(n);
+    if (it == reported.end()) return std::nullopt;
+    return GrblSetting{n, it->second}.number_value();
+}
 
 int grbl_axis_index(char letter) {
     auto i = kLetters.find(letter);
@@ -108,7 +108,7 @@ std::vector<SettingMismatch> compare_settings(const std::vector<ExpectedSetting>
                                               double tolerance) {
     std::vector<SettingMismatch> out;
     for (const ExpectedSetting& e : expected) {
-        std::optional<double> v = number(reported, e.number);
+        std::optional<double> v = reported_number(reported, e.number);
         if (!reported.count(e.number)) {
             out.push_back({e, std::nullopt});
             continue;
@@ -131,7 +131,7 @@ std::vector<SettingMismatch> compare_settings(const std::vector<ExpectedSetting>
                 int i = e.number - 100;
                 if (!(*h.cycles_mask & (1u << i))) {
                     // Propose adding it to cycle $46 (grblHAL's default leaves it empty).
-                    unsigned cycle = bits(number(reported, 46).value_or(0));
+                    unsigned cycle = bits(reported_number(reported, 46).value_or(0));
                     out.push_back(
                         {{46, double(cycle | (1u << i)), 0, "homing cycle", e.axis, e.letter},
                          double(cycle)});
@@ -143,7 +143,7 @@ std::vector<SettingMismatch> compare_settings(const std::vector<ExpectedSetting>
 HomingSetup homing_setup(const std::map<int, std::string>& reported,
                          const std::vector<ExpectedSetting>& expected) {
     auto value = [&](int n) -> std::optional<double> {
-        if (auto v = number(reported, n)) return v;
+        if (auto v = reported_number(reported, n)) return v;
         for (const ExpectedSetting& e : expected)
             if (e.number == n) return e.value;
         return std::nullopt;
@@ -158,7 +158,7 @@ HomingSetup homing_setup(const std::map<int, std::string>& reported,
     h.pulloff_deg = value(27).value_or(0);
     if (grblhal) {
         unsigned cycles = 0;
-        for (int n = 44; n <= 49; ++n) cycles |= bits(number(reported, n).value_or(0));
+        for (int n = 44; n <= 49; ++n) cycles |= bits(reported_number(reported, n).value_or(0));
         h.cycles_mask = cycles;
     }
     return h;

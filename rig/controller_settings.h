@@ -63,6 +63,9 @@ struct HomingSetup {
 HomingSetup homing_setup(const std::map<int, std::string>& reported,
                          const std::vector<ExpectedSetting>& expected);
 
+/// Setting `n` of a `$$` report as a number, if reported and numeric.
+std::optional<double> reported_number(const std::map<int, std::string>& reported, int n);
+
 /// GRBL's index of an axis letter: X 0, Y 1, Z 2, A 3, B 4, C 5 (or -1).
 int grbl_axis_index(char letter);
 

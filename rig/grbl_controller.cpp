@@ -449,11 +449,7 @@ void GrblController::send_realtime(char c) {
         if (c == 0x18) streamer_->begin_reset();
         streamer_->realtime(c);
     });
-    if (c == 0x18) {
-        trusted_ = false;
-        targets_.clear();
-        expected_s_ = 0;
-    }
+    if (c == 0x18) forget_motion();
 }
 
 void GrblController::listen(std::chrono::milliseconds wait,
@@ -520,9 +516,7 @@ double GrblController::own_move_time(const std::map<char, double>& machine_targe
                     : size_t(i) < machine_.size() ? machine_[size_t(i)]
                                                   : m;
         auto setting = [&](int n, double fallback) {
-            auto it = settings_.find(n + i);
-            auto v = it == settings_.end() ? std::nullopt
-                                           : GrblSetting{n + i, it->second}.number_value();
+            auto v = reported_number(settings_, n + i);
             return v && *v > 0 ? *v : fallback;
         };
         delta.push_back(m - from);
@@ -670,14 +664,10 @@ std::string GrblController::halt() noexcept {
             at_rest = st && ((st->state == GrblState::Hold && st->substate == 0) ||
                              st->state == GrblState::Idle || st->state == GrblState::Alarm);
         }
-        streamer_->begin_reset();
-        streamer_->realtime(0x18);
-        bool banner = pump_banner(config_.timing.reply_timeout);
+        bool banner = reset_and_await_banner();
         streamer_->expect_banner(false);
         hold_requested_ = false;
-        trusted_ = false;
-        targets_.clear();
-        expected_s_ = 0;
+        forget_motion();
         std::string where;
         try {
             auto p = position();
@@ -698,19 +688,28 @@ std::string GrblController::halt() noexcept {
 void GrblController::soft_reset() {
     require_link();
     guarded([&] {
-        streamer_->begin_reset();
-        streamer_->realtime(0x18);
-        if (!pump_banner(config_.timing.reply_timeout))
+        if (!reset_and_await_banner())
             throw GrblLinkError(
                 fmt::format("{}: no banner within {:.1f} s after a soft reset", config_.name,
                             config_.timing.reply_timeout.count() / 1000.0),
                 GrblLinkError::Kind::Timeout);
-        streamer_->expect_banner(false);
     });
+    forget_motion();
+    query_status();
+}
+
+bool GrblController::reset_and_await_banner() {
+    streamer_->begin_reset();
+    streamer_->realtime(0x18);
+    if (!pump_banner(config_.timing.reply_timeout)) return false;
+    streamer_->expect_banner(false);
+    return true;
+}
+
+void GrblController::forget_motion() {
     trusted_ = false;
     targets_.clear();
     expected_s_ = 0;
-    query_status();
 }
 
 void GrblController::trigger() {

@@ -176,6 +176,10 @@ class GrblController {
     /// on the machine, or from the operator hook), stops on the abort hook.
     void wait_out_hold(const GrblStatus& held);
     [[noreturn]] void stop_for_operator();
+    /// 0x18, then the banner (false: none within the reply timeout).
+    bool reset_and_await_banner();
+    /// After a reset: positions untrusted, no motion queued.
+    void forget_motion();
 
     GrblControllerConfig config_;
     std::unique_ptr<Transport> transport_;

@@ -128,8 +128,12 @@ std::string to_string(const AxisPositions& p) {
                        p[Axis::LightTilt]);
 }
 
+double separation_deg(const ViewLight& pair) {
+    return pair.view.angle_to(pair.light).degrees().value;
+}
+
 std::optional<std::string> separation_problem(const RigModel& rig, const ViewLight& pair) {
-    double sep = pair.view.angle_to(pair.light).degrees().value;
+    double sep = separation_deg(pair);
     if (sep >= rig.min_separation_deg - kTolDeg) return std::nullopt;
     return fmt::format(
         "camera and light {:.2f} deg apart, below the rig's minimum separation of "

@@ -55,6 +55,9 @@ std::vector<AxisPositions> inverse_kinematics(const RigModel& rig, const ViewLig
 /// True when a direction is at the pole (theta ~ 0), where its azimuth is free.
 bool at_pole(const Direction& d);
 
+/// The angle between camera and light directions (degrees).
+double separation_deg(const ViewLight& pair);
+
 /// Why camera and light are too close for the rig ("camera and light 3.00 deg apart, below
 /// the rig's minimum separation of 6 deg"), or nullopt when they are far enough apart: the
 /// one rule the planner excludes pairs by and `btf rig goto`/`jog` refuse targets by.

@@ -175,12 +175,9 @@ std::string rig_jog(RigDriver& driver, Axis axis, double delta_deg, double feed_
                                      axis_name(axis), to[axis], spec.min_deg, spec.max_deg));
     // Closer than the minimum is refused unless the jog moves them apart (at home, with both
     // arms near the pole, they may start closer than that).
-    auto separation = [&](const AxisPositions& p) {
-        ViewLight vl = forward_kinematics(rig, p);
-        return vl.view.angle_to(vl.light).degrees().value;
-    };
-    if (auto why = separation_problem(rig, forward_kinematics(rig, to));
-        why && separation(to) < separation(from) - 1e-6)
+    ViewLight pair_to = forward_kinematics(rig, to);
+    if (auto why = separation_problem(rig, pair_to);
+        why && separation_deg(pair_to) < separation_deg(forward_kinematics(rig, from)) - 1e-6)
         throw InputError("jog", fmt::format("refusing: {} to {:.3f} deg would put {}",
                                             axis_name(axis), to[axis], *why));
     double feed = feed_deg_per_min > 0 ? feed_deg_per_min : spec.max_rate_deg_per_min / 4;
