@@ -1,5 +1,5 @@
 # The btf program: option parsing and calls into the libraries, one file per subcommand.
-add_library(btf_cli_options STATIC option_values.cpp unknown_command.cpp)
+add_library(btf_cli_options STATIC byte_size.cpp option_values.cpp unknown_command.cpp)
 target_link_libraries(btf_cli_options PUBLIC btf_fitting CLI11::CLI11)
 
 add_executable(btf

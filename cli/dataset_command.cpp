@@ -1,14 +1,17 @@
-// btf dataset info|verify|import|export: inspect, check, import and export dataset folders.
+// btf dataset info|verify|import|export|pack: inspect, check, import, export and pack dataset
+// folders.
 #include <fmt/format.h>
 
 #include <memory>
 
 #include "acquisition/bonn_import.h"
 #include "acquisition/capture_job.h"
+#include "cli/byte_size.h"
 #include "cli/commands.h"
 #include "core/error.h"
 #include "dataset/dataset_inspect.h"
 #include "dataset/npy_export.h"
+#include "fitting/packed_tensor.h"
 
 namespace btf::cli {
 
@@ -18,7 +21,27 @@ struct DatasetOptions {
     std::string dir, source, npy;
     bool deep = false, srgb = false, float_pixels = false;
     std::string name, pixel_format = "half";
+    std::string pack_dtype = "half", pack_memory = "1G";
 };
+
+void run_pack(const DatasetOptions& o, const GlobalOptions& g) {
+    const Dataset d = read_dataset(o.dir);
+    PackOptions po;
+    po.dtype = o.pack_dtype == "float" ? PackDtype::Float : PackDtype::Half;
+    po.memory = parse_byte_size("--memory", o.pack_memory);
+    po.quiet = g.quiet;
+    const PackReport r = pack_dataset(d, po);
+    if (!r.exact)
+        fmt::print(stderr,
+                   "note: the images hold float values that half float rounds (relative "
+                   "error <= 2^-11); --dtype float keeps them exactly\n");
+    fmt::print("packed {} images into {} ({}, {} as {}) in {:.2f} s{}\n", r.images, r.file.string(),
+               byte_size_text(double(r.bytes)), fmt::format("{} batches", r.batches), o.pack_dtype,
+               r.seconds,
+               r.batches_resumed
+                   ? fmt::format("; resumed after {} finished batches", r.batches_resumed)
+                   : std::string());
+}
 
 void run_verify(const DatasetOptions& o, const GlobalOptions& g) {
     Dataset d = read_dataset(o.dir);
@@ -33,6 +56,13 @@ void run_verify(const DatasetOptions& o, const GlobalOptions& g) {
     if (!r.intact())
         throw Error(fmt::format("{}: {} damaged sample files (resume the capture to redo them)",
                                 o.dir, r.problems.size()));
+    const PackVerdict pack = verify_pack(d);
+    if (pack.exists) fmt::print("packed tensor: {}\n", pack.line);
+    if (!pack.ok)
+        throw Error(
+            fmt::format("{}: the packed tensor is stale or damaged (run btf dataset pack "
+                        "again)",
+                        o.dir));
     fmt::print("{}\n", r.complete() ? "intact and complete"
                                     : "intact; incomplete (resume the capture to fill it)");
 }
@@ -49,7 +79,9 @@ void setup_dataset(CLI::App& app, const GlobalOptions& g) {
     info->callback([opt] { fmt::print("{}", describe_dataset(read_dataset(opt->dir))); });
 
     CLI::App* verify = ds->add_subcommand(
-        "verify", "Check every captured file against its checksum; exit 1 if any is damaged");
+        "verify",
+        "Check every captured file against its checksum, and the packed tensor (if any) "
+        "block by block; exit 1 if any is damaged");
     verify->add_option("DIR,--dataset", opt->dir, "Dataset folder")->required();
     verify->add_flag("--deep", opt->deep, "Also decode every image and check its size");
     verify->callback([opt, &g] { run_verify(*opt, g); });
@@ -77,6 +109,21 @@ void setup_dataset(CLI::App& app, const GlobalOptions& g) {
                    d.sampling.lights.size(), d.count(SampleStatus::Missing));
     });
 
+    CLI::App* pk = ds->add_subcommand(
+        "pack",
+        "Write the dataset's tensor once as DIR/tensor.pack in the order the fit reads it "
+        "(pixel blocks x views x lights), so that btf fit reads one file instead of decoding "
+        "every image and can stream tensors larger than memory; resumes an interrupted pack");
+    pk->add_option("DIR,--dataset", opt->dir, "Dataset folder")->required();
+    pk->add_option("--dtype", opt->pack_dtype,
+                   "half (16-bit float: exact for half-float EXR images) or float")
+        ->capture_default_str()
+        ->check(CLI::IsMember({"half", "float"}));
+    pk->add_option("--memory", opt->pack_memory,
+                   "Decoded images held at once (the transpose's batch), e.g. 1G")
+        ->capture_default_str();
+    pk->callback([opt, &g] { run_pack(*opt, g); });
+
     CLI::App* exp = ds->add_subcommand("export", "Export a dataset as NumPy .npy files");
     exp->add_option("DIR,--dataset", opt->dir, "Dataset folder")->required();
     exp->add_option("-o,--out,--npy", opt->npy,
@@ -85,8 +132,19 @@ void setup_dataset(CLI::App& app, const GlobalOptions& g) {
     exp->callback([opt, &g] {
         NpyExportOptions no;
         no.quiet = g.quiet;
-        for (const auto& f : export_npy(read_dataset(opt->dir), opt->npy, no))
-            fmt::print("wrote {}\n", f.string());
+        const Dataset d = read_dataset(opt->dir);
+        // A current packed tensor is read instead of decoding every image.
+        std::unique_ptr<PackedTensor> pack;
+        try {
+            pack = open_current_pack(d);
+        } catch (const InputError& e) {
+            if (!g.quiet) fmt::print(stderr, "note: {}; reading the images instead\n", e.what());
+        }
+        if (pack && pack->exact())
+            no.write_data = [&pack](const std::filesystem::path& file) {
+                export_pack_npy(*pack, file);
+            };
+        for (const auto& f : export_npy(d, opt->npy, no)) fmt::print("wrote {}\n", f.string());
     });
 }
 

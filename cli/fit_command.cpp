@@ -5,11 +5,13 @@
 #include <filesystem>
 #include <memory>
 
+#include "cli/byte_size.h"
 #include "cli/commands.h"
 #include "cli/option_values.h"
 #include "core/error.h"
 #include "dataset/dataset.h"
 #include "fitting/dataset_tensor.h"
+#include "fitting/packed_fit.h"
 #include "fitting/ttex.h"
 
 namespace btf::cli {
@@ -21,17 +23,65 @@ struct FitOptions {
     double energy = 0.999;
     int hooi = 0, max_iterations = 100;
     double tolerance = 1e-4;
+    std::string storage = "half";
+    std::string memory;
 };
+
+// The dataset's tensor fitted: from DIR/tensor.pack when there is a current one (streamed
+// when it exceeds the budget), else from the images, in memory.
+TensorTexture fit_dataset(const Dataset& dataset, const TuckerOptions& options, size_t budget,
+                          bool quiet) {
+    std::vector<Direction> views, lights;
+    for (const SampleDirection& s : dataset.sampling.views) views.push_back(s.direction);
+    for (const SampleDirection& s : dataset.sampling.lights) lights.push_back(s.direction);
+    const size_t need = in_memory_tensor_bytes(
+        int(views.size()), int(lights.size()),
+        size_t(dataset.width) * size_t(dataset.height) * size_t(dataset.channels),
+        DataTensor::kDefaultBlock);
+    std::unique_ptr<PackedTensor> pack;
+    try {
+        pack = open_current_pack(dataset);
+    } catch (const InputError& e) {
+        if (need > budget) throw;
+        if (!quiet) fmt::print(stderr, "note: {}; reading the images instead\n", e.what());
+    }
+    if (pack) {
+        PackedFitOptions fo;
+        fo.memory = budget;
+        fo.quiet = quiet;
+        PackedFitReport report;
+        TensorTexture model = fit_packed(*pack, views, lights, options, fo, &report);
+        if (!quiet && report.streamed)
+            fmt::print(stderr,
+                       "streamed {} in {} passes of {} slabs ({} blocks each) within --memory "
+                       "{}; {:.2f} s waiting for reads\n",
+                       pack->file().string(), report.passes, report.slabs, report.slab_blocks,
+                       byte_size_text(double(budget)), report.read_wait_seconds);
+        return model;
+    }
+    if (need > budget)
+        throw InputError("--memory",
+                         fmt::format("the tensor needs {} in memory, more than the budget of {}: "
+                                     "pack the dataset first (btf dataset pack {}) and the fit "
+                                     "streams it",
+                                     byte_size_text(double(need)), byte_size_text(double(budget)),
+                                     dataset.dir.string()));
+    DatasetTensor data = load_dataset_tensor(dataset, quiet);
+    return fit_tensor_texture(data.tensor, std::move(data.views), std::move(data.lights), options);
+}
 
 void run_fit(const FitOptions& o, const GlobalOptions& g) {
     TuckerOptions options;
     if (!o.ranks.empty()) options.ranks = parse_ranks("--ranks", o.ranks);
     options.energy = check_range("--energy", o.energy, {0, true}, {1});
+    const size_t budget =
+        o.memory.empty() ? default_memory_budget() : parse_byte_size("--memory", o.memory);
     const Dataset dataset = read_dataset(o.dataset);
-    DatasetTensor data = load_dataset_tensor(dataset, g.quiet);
     if (options.ranks)
-        for_option("--ranks",
-                   [&] { check_ranks(*options.ranks, data.tensor.views(), data.tensor.lights()); });
+        for_option("--ranks", [&] {
+            check_ranks(*options.ranks, int(dataset.sampling.views.size()),
+                        int(dataset.sampling.lights.size()));
+        });
     options.hooi_sweeps = o.hooi;
     options.completion_tolerance = o.tolerance;
     options.completion_max_iterations = o.max_iterations;
@@ -41,11 +91,11 @@ void run_fit(const FitOptions& o, const GlobalOptions& g) {
                        change);
         };
     const auto t0 = std::chrono::steady_clock::now();
-    const TensorTexture model =
-        fit_tensor_texture(data.tensor, std::move(data.views), std::move(data.lights), options);
+    const TensorTexture model = fit_dataset(dataset, options, budget, g.quiet);
     const double seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    write_ttex(o.output, model);
+    const TtexStorage storage =
+        write_ttex(o.output, model, o.storage == "float" ? TtexStorage::Float : TtexStorage::Half);
     const FitStatistics& s = model.stats;
     const TuckerModel& t = model.tucker;
     fmt::print("fitted {} views x {} lights of {}x{}x{} in {:.2f} s: ranks ({}, {}{})\n",
@@ -58,8 +108,10 @@ void run_fit(const FitOptions& o, const GlobalOptions& g) {
     fmt::print("relative error {:.3e}, RMSE {:.4g}, PSNR {:.2f} dB (peak {:.4g})\n",
                s.data_energy > 0 ? std::sqrt(s.residual_energy / s.data_energy) : 0.0, s.rmse,
                s.psnr_db, s.peak);
-    fmt::print("wrote {} ({:.1f} MB, {:.1f}x smaller than the images)\n", o.output,
-               double(std::filesystem::file_size(o.output)) / 1e6,
+    if (o.storage == "half" && storage == TtexStorage::Float)
+        fmt::print(stderr, "note: basis values beyond half float's range: stored as float\n");
+    fmt::print("wrote {} ({:.1f} MB, {} basis, {:.1f}x fewer values than the images)\n", o.output,
+               double(std::filesystem::file_size(o.output)) / 1e6, ttex_storage_name(storage),
                double(model.views.size() * model.lights.size() * model.pixels()) /
                    double(t.stored_values()));
 }
@@ -88,6 +140,15 @@ void setup_fit(CLI::App& app, const GlobalOptions& g) {
                     "At most this many fits when filling missing samples")
         ->capture_default_str()
         ->check(CLI::PositiveNumber);
+    cmd->add_option("--memory", o->memory,
+                    "Memory budget for the data tensor, e.g. 4G or 512M (default: half the "
+                    "machine's memory). A tensor larger than it is streamed from the dataset's "
+                    "packed store (btf dataset pack) pass by pass");
+    cmd->add_option("--storage", o->storage,
+                    "How the model file stores the basis images: half (16-bit float, half the "
+                    "size, relative error <= 2^-11) or float")
+        ->capture_default_str()
+        ->check(CLI::IsMember({"half", "float"}));
     cmd->callback([o, &g] { run_fit(*o, g); });
 }
 

@@ -103,7 +103,10 @@ std::vector<fs::path> export_npy(const Dataset& d, const fs::path& out_dir,
         a[3] = e.light_achieved.phi_deg().value;
     }
 
-    {
+    if (options.write_data) {
+        options.write_data(out_dir / "data.npy");
+        written.push_back(out_dir / "data.npy");
+    } else {
         fs::path path = out_dir / "data.npy";
         size_t pixels = size_t(d.width) * size_t(d.height) * size_t(d.channels);
         NpyWriter w(path, "<f4", {nv, nl, size_t(d.height), size_t(d.width), size_t(d.channels)});

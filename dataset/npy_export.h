@@ -8,6 +8,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -25,6 +26,9 @@ void write_npy(const std::filesystem::path& path, const std::string& descr,
 
 struct NpyExportOptions {
     bool quiet = false;
+    /// When set, writes data.npy itself (e.g. from a packed tensor store) instead of the
+    /// images being decoded for it.
+    std::function<void(const std::filesystem::path&)> write_data;
 };
 
 /// Writes the files listed above into `out_dir` (created if needed); returns their paths.

@@ -6,6 +6,9 @@ add_library(btf_fitting
   evaluation.cpp
   float_buffer.cpp
   interpolation.cpp
+  packed_fit.cpp
+  packed_source.cpp
+  packed_tensor.cpp
   synthesis.cpp
   tensor_texture.cpp
   texel_shader.cpp
@@ -13,6 +16,6 @@ add_library(btf_fitting
   tucker.cpp)
 target_link_libraries(btf_fitting PUBLIC btf_dataset Eigen3::Eigen TBB::tbb)
 
-btf_add_tests(fitting_tests block_kernels_test.cpp evaluation_test.cpp interpolation_test.cpp synthesis_test.cpp
+btf_add_tests(fitting_tests block_kernels_test.cpp evaluation_test.cpp interpolation_test.cpp packed_tensor_test.cpp synthesis_test.cpp
   texel_shader_test.cpp
   ttex_test.cpp tucker_test.cpp LIBS btf_fitting)

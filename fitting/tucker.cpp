@@ -220,8 +220,14 @@ ModeOrder cheapest_mode_order(int views, int lights, const std::optional<TuckerR
 
 TuckerModel fit_tucker(const DataTensor& D, const TuckerOptions& options, FitReport* report,
                        FloatBuffer recycled) {
-    const int V = D.views(), L = D.lights();
-    const size_t P = D.pixels(), S = D.run_stride();
+    MemorySource source(D);
+    return fit_tucker(source, options, report, std::move(recycled));
+}
+
+TuckerModel fit_tucker(TensorSource& source, const TuckerOptions& options, FitReport* report,
+                       FloatBuffer recycled) {
+    const int V = source.views(), L = source.lights();
+    const size_t P = source.pixels();
     const TuckerRanks given = options.ranks.value_or(TuckerRanks{});
     if (options.ranks) check_ranks(*options.ranks, V, L);
     const ModeOrder order = options.mode_order.value_or(cheapest_mode_order(V, L, options.ranks));
@@ -249,10 +255,19 @@ TuckerModel fit_tucker(const DataTensor& D, const TuckerOptions& options, FitRep
     Mode& second = light_first ? view : light;
     const auto gram = [&](const Mode& m, const Mode* other) -> Eigen::MatrixXd {
         const bool is_view = &m == &view;
-        if (!other) return is_view ? view_gram(D) : light_gram(D);
-        const std::vector<float> UT = leading_transposed(other->e, other->rank);
-        return is_view ? view_gram_after_lights(D, UT, other->rank)
-                       : light_gram_after_views(D, UT, other->rank);
+        const std::vector<float> UT =
+            other ? leading_transposed(other->e, other->rank) : std::vector<float>();
+        const auto slab_gram = [&](const DataTensor& D) {
+            if (!other) return is_view ? view_gram(D) : light_gram(D);
+            return is_view ? view_gram_after_lights(D, UT, other->rank)
+                           : light_gram_after_views(D, UT, other->rank);
+        };
+        // One read of the tensor, slab by slab (one slab when it is in memory).
+        Eigen::MatrixXd G = Eigen::MatrixXd::Zero(is_view ? V : L, is_view ? V : L);
+        source.for_each_slab(is_view ? "view Gram" : "light Gram",
+                             [&](const DataTensor& D, size_t) { G += slab_gram(D); });
+        source.sum(G);
+        return G;
     };
     const auto solve = [&](Mode& m, const Mode* other) {
         check_cancel(options.cancel, "fit");
@@ -298,15 +313,19 @@ TuckerModel fit_tucker(const DataTensor& D, const TuckerOptions& options, FitRep
     {
         const std::vector<float> UvT = leading_transposed(ev, rv), UlT = leading_transposed(el, rl);
         tbb::enumerable_thread_specific<Work> works;
-        parallel_in_order(D.block_count(), [&](size_t b) {
-            Work& w = works.local();
-            project_lights(D, b, UlT, rl, w);
-            const PixelRange pr = D.block_range(b);
-            for (int s = 0; s < rl; ++s)
-                project_rows(UvT.data(), rv, V, w.block.data() + size_t(s) * V * S, S,
-                             model.basis.data() + size_t(s) * P + pr.begin, size_t(rl) * P,
-                             pr.size(), w.scratch);
+        source.for_each_slab("basis", [&](const DataTensor& D, size_t p0) {
+            const size_t S = D.run_stride();
+            parallel_in_order(D.block_count(), [&](size_t b) {
+                Work& w = works.local();
+                project_lights(D, b, UlT, rl, w);
+                const PixelRange pr = D.block_range(b);
+                for (int s = 0; s < rl; ++s)
+                    project_rows(UvT.data(), rv, V, w.block.data() + size_t(s) * V * S, S,
+                                 model.basis.data() + size_t(s) * P + p0 + pr.begin, size_t(rl) * P,
+                                 pr.size(), w.scratch);
+            });
         });
+        source.gather(model.basis, size_t(M));
     }
 
     times[2] = lap();

@@ -15,6 +15,7 @@
 #include "core/cancel.h"
 #include "fitting/data_tensor.h"
 #include "fitting/float_buffer.h"
+#include "fitting/tensor_source.h"
 
 namespace btf {
 
@@ -137,6 +138,11 @@ Eigen::MatrixXd light_gram(const DataTensor& D);
 /// `recycled`: a previous model's basis buffer, reused when its size fits, sparing the
 /// first-touch cost of fresh memory (repeated fits during completion).
 TuckerModel fit_tucker(const DataTensor& D, const TuckerOptions& options,
+                       FitReport* report = nullptr, FloatBuffer recycled = {});
+/// The same, reading the tensor through `source` (streamed from a packed store, or shared
+/// by MPI ranks): one read per pass, as above; the tensor must have no missing samples or
+/// hold them filled.
+TuckerModel fit_tucker(TensorSource& source, const TuckerOptions& options,
                        FitReport* report = nullptr, FloatBuffer recycled = {});
 
 /// Fits D, first filling its missing samples by iterating fit → reconstruct → refill until

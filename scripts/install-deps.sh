@@ -14,6 +14,7 @@ packages=(
   catch2 clang-format
   python3 python3-numpy
   python3-dev pybind11-dev python3-pybind11 python3-pytest
+  libopenblas0-pthread libopenmpi-dev openmpi-bin
 )
 
 missing=()

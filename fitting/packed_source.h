@@ -1,0 +1,69 @@
+// PackedSource: a TensorSource that streams a packed tensor store (fitting/packed_tensor.h)
+// pass by pass in slabs of consecutive blocks sized to a memory budget, reading the next
+// slab on a background thread (pread) while the fit computes on the current one. Samples
+// the store lacks are supplied as filled images (tensor completion out of core).
+#pragma once
+
+#include <chrono>
+#include <map>
+#include <utility>
+#include <vector>
+
+#include "core/cancel.h"
+#include "fitting/packed_tensor.h"
+#include "fitting/tensor_source.h"
+
+namespace btf {
+
+struct StreamOptions {
+    /// Bytes the streamed slabs may hold (the slab being computed on and the one being read).
+    size_t memory = size_t(1) << 30;
+    /// This process's blocks [block_begin, block_end) (MPI ranks); all by default.
+    size_t block_begin = 0, block_end = size_t(-1);
+    /// Passes the caller expects (for the ETA); 0 leaves the ETA out.
+    int expected_passes = 0;
+    bool quiet = false;
+    CancelCheck cancel;
+};
+
+/// Blocks per slab that keep a slab and a read-ahead buffer within `memory` (at least 1).
+size_t slab_blocks_for(const PackedTensor& pack, size_t memory);
+
+class PackedSource final : public TensorSource {
+  public:
+    PackedSource(const PackedTensor& pack, const StreamOptions& options);
+
+    int views() const override { return pack_.views(); }
+    int lights() const override { return pack_.lights(); }
+    size_t pixels() const override { return pack_.pixels(); }
+    void for_each_slab(const char* pass,
+                       const std::function<void(const DataTensor&, size_t)>& visit) override;
+
+    /// The values of a sample the store lacks (pixels() values), used in every later pass.
+    void set_fill(int view, int light, std::vector<float> image);
+    const std::vector<float>* fill(int view, int light) const;
+    /// Starts tracking the largest |value| of the store's present samples in the next pass.
+    void track_peak() { peak_pending_ = true, peak_ = 0; }
+    double peak() const { return peak_; }
+
+    size_t slab_blocks() const { return slab_blocks_; }
+    size_t slabs() const { return (end_ - begin_ + slab_blocks_ - 1) / slab_blocks_; }
+    int passes() const { return passes_; }
+    /// Seconds spent waiting for reads, and bytes read, over all passes.
+    double read_wait_seconds() const { return read_wait_; }
+    uint64_t bytes_read() const { return bytes_read_; }
+    void set_expected_passes(int n) { options_.expected_passes = n; }
+
+  private:
+    const PackedTensor& pack_;
+    StreamOptions options_;
+    size_t begin_, end_, slab_blocks_;
+    std::map<std::pair<int, int>, std::vector<float>> fills_;
+    bool peak_pending_ = false;
+    double peak_ = 0, read_wait_ = 0;
+    uint64_t bytes_read_ = 0;
+    int passes_ = 0;
+    std::chrono::steady_clock::time_point start_;
+};
+
+}  // namespace btf
