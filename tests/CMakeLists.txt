@@ -17,3 +17,7 @@ add_test(NAME consumer_package
                  -DGENERATOR=${CMAKE_GENERATOR} -DCXX=${CMAKE_CXX_COMPILER}
                  -P ${PROJECT_SOURCE_DIR}/cmake/consumer_test.cmake)
 set_tests_properties(consumer_package PROPERTIES TIMEOUT 300)
+btf_add_tests(scale_tests scale_test.cpp LIBS btf_fitting btf_simulator btf_rig)
+if(TARGET scale_tests)
+  add_dependencies(scale_tests btf)
+endif()
