@@ -1,7 +1,12 @@
 // fit_bench: TensorTexture fitting and synthesis on the default 777 = 37 × 21 ensemble at
 // 256² RGB (611 MB). Prints the time to read the tensor once (a parallel sum), the fit at
 // ranks (12, 8) and its ratio to that read, synthesis ms/frame, and the same ST-HOSVD in
-// numpy (Debian's python3-numpy) on the same data, with the ratio. Medians throughout.
+// numpy (Debian's python3-numpy, on the BLAS it reports: OpenBLAS once libopenblas0-pthread
+// is installed) on the same data, with the ratio. Then whole processes, file in → model out:
+// the tensor written as a dataset of half-float EXR images, `btf fit` from its packed store
+// and from its images against numpy's HOSVD of its .npy export (wall time and peak RSS of
+// each process, alternating), and packing against decoding the images once. Medians
+// throughout. `bench_fit REPEATS BLOCK --no-process` skips the process part.
 #include <fmt/format.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -10,6 +15,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstring>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
@@ -18,8 +24,11 @@
 #include <vector>
 
 #include "core/sampling.h"
+#include "dataset/checksum.h"
+#include "dataset/dataset.h"
 #include "fitting/block_kernels.h"
 #include "fitting/data_tensor.h"
+#include "fitting/dataset_tensor.h"
 #include "fitting/synthesis.h"
 #include "fitting/tucker.h"
 
@@ -86,6 +95,110 @@ DataTensor make_tensor(int V, int L, int size, size_t block) {
         D.set_image(v, l, img);
     });
     return D;
+}
+
+// Runs a shell command under /usr/bin/time: wall seconds and peak RSS (MB); its output lines
+// starting with `keep` are echoed.
+struct ProcessRun {
+    double seconds = 0, peak_mb = 0;
+    bool ok = false;
+};
+ProcessRun run_process(const std::string& command, const char* keep = nullptr) {
+    const std::string cmd = "/usr/bin/time -f 'TIME %e %M' " + command + " 2>&1";
+    ProcessRun r;
+    if (FILE* p = ::popen(cmd.c_str(), "r")) {
+        char line[4096];
+        while (std::fgets(line, sizeof line, p)) {
+            double s, kb;
+            if (std::sscanf(line, "TIME %lf %lf", &s, &kb) == 2) {
+                r.seconds = s;
+                r.peak_mb = kb / 1024.0;
+            } else if (keep && std::strncmp(line, keep, std::strlen(keep)) == 0) {
+                std::printf("    %s", line);
+            }
+        }
+        r.ok = ::pclose(p) == 0;
+    }
+    return r;
+}
+
+// The whole-process comparison on D written as a dataset folder.
+void process_comparison(const DataTensor& D, int repeats) {
+    namespace fs = std::filesystem;
+    const fs::path root =
+        fs::temp_directory_path() / fmt::format("btf_fit_bench_process_{}", ::getpid());
+    fs::remove_all(root);
+    const fs::path dir = root / "ds";
+    fs::create_directories(dir / "images");
+    const Sampling sampling = load_sampling("tensortextures-777");
+    Dataset d = make_dataset(dir, sampling, "bench", "synthetic", 1, D.width(), D.height(), 3);
+    auto t0 = Clock::now();
+    tbb::parallel_for(size_t(0), d.entries.size(), [&](size_t i) {
+        DatasetEntry& e = d.entries[i];
+        Image image(D.width(), D.height(), 3);
+        D.get_image(e.view, e.light, image.data());
+        e.file = sample_file_name(e.view, e.light);
+        write_image(dir / e.file, image, sample_attributes(d, e), {PixelFormat::Half, "zip"});
+        e.checksum = file_checksum(dir / e.file);
+        e.status = SampleStatus::Captured;
+    });
+    write_dataset_manifest(d);
+    std::printf("\nwhole processes: %zu half-float EXR images written in %.1f s\n",
+                d.entries.size(), seconds_since(t0));
+    const std::string btf = BTF_EXE;
+    std::vector<double> decode;
+    for (int i = 0; i < 2; ++i) {
+        t0 = Clock::now();
+        const DatasetTensor loaded = load_dataset_tensor(read_dataset(dir), true);
+        decode.push_back(seconds_since(t0));
+    }
+    const ProcessRun exported = run_process(
+        fmt::format("{} -q dataset export {} -o {}", btf, dir.string(), (root / "npy").string()));
+    std::vector<double> pack_s;
+    for (int i = 0; i < 2; ++i) {
+        fs::remove(dir / "tensor.pack");
+        pack_s.push_back(
+            run_process(fmt::format("{} -q dataset pack {}", btf, dir.string())).seconds);
+    }
+    const double pack_mb = double(fs::file_size(dir / "tensor.pack")) / 1e6;
+    std::printf(
+        "decode the images once (in process, parallel): median %.2f s; btf dataset pack "
+        "(process): median %.2f s = %.2f x one decode, %.0f MB packed (%.0f MB/s); "
+        "npy export %.2f s\n",
+        median(decode), median(pack_s), median(pack_s) / median(decode), pack_mb,
+        pack_mb / median(pack_s), exported.seconds);
+
+    const std::string script = std::string(BTF_SOURCE_DIR) + "/bench/fit_hosvd_numpy.py";
+    std::vector<double> packed, images, numpy, packed_rss, images_rss, numpy_rss;
+    for (int i = 0; i < repeats; ++i) {
+        ProcessRun r = run_process(fmt::format("{} -q fit {} --ranks 12,8 -o {}", btf, dir.string(),
+                                               (root / "packed.ttex").string()));
+        packed.push_back(r.seconds);
+        packed_rss.push_back(r.peak_mb);
+        r = run_process(
+            fmt::format("/usr/bin/python3 {} --process {} 12 8 {}", script,
+                        (root / "npy" / "data.npy").string(), (root / "numpy_model").string()),
+            i == 0 ? "numpy_" : "numpy_process");
+        numpy.push_back(r.seconds);
+        numpy_rss.push_back(r.peak_mb);
+        fs::rename(dir / "tensor.pack", root / "tensor.pack");
+        r = run_process(fmt::format("{} -q fit {} --ranks 12,8 -o {}", btf, dir.string(),
+                                    (root / "images.ttex").string()));
+        fs::rename(root / "tensor.pack", dir / "tensor.pack");
+        images.push_back(r.seconds);
+        images_rss.push_back(r.peak_mb);
+    }
+    std::printf("btf fit from the packed store: median %.2f s, peak RSS %.0f MB\n", median(packed),
+                median(packed_rss));
+    std::printf("btf fit from the EXR images:   median %.2f s, peak RSS %.0f MB\n", median(images),
+                median(images_rss));
+    std::printf("numpy HOSVD from data.npy:     median %.2f s, peak RSS %.0f MB\n", median(numpy),
+                median(numpy_rss));
+    std::printf(
+        "whole process: btf fit from the pack is %.2f x faster than numpy from .npy "
+        "(from the images: %.2f x)\n",
+        median(numpy) / median(packed), median(numpy) / median(images));
+    fs::remove_all(root);
 }
 
 }  // namespace
@@ -247,6 +360,8 @@ int main(int argc, char** argv) {
         char line[256];
         while (std::fgets(line, sizeof line, p)) {
             double s, rel;
+            if (std::strncmp(line, "numpy_blas ", 11) == 0)
+                std::printf("  numpy BLAS: %s", line + 11);
             if (std::sscanf(line, "numpy_fit_s %lf residual_rel %lf", &s, &rel) == 2) {
                 numpy.push_back(s);
                 std::printf("  numpy run: %.3f s, residual %.4e\n", s, rel);
@@ -261,5 +376,7 @@ int main(int argc, char** argv) {
         std::printf("numpy ST-HOSVD same ranks: median %.1f ms; btfkit is %.1f x faster\n",
                     median(numpy) * 1e3, median(numpy) / fit_s);
     }
+    if (!(argc > 3 && std::string(argv[3]) == "--no-process"))
+        process_comparison(D, std::min(repeats, 3));
     return sink == 0 ? 1 : 0;
 }

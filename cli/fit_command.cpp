@@ -4,6 +4,7 @@
 #include <chrono>
 #include <filesystem>
 #include <memory>
+#include <optional>
 
 #include "cli/byte_size.h"
 #include "cli/commands.h"
@@ -12,6 +13,9 @@
 #include "dataset/dataset.h"
 #include "fitting/dataset_tensor.h"
 #include "fitting/packed_fit.h"
+#ifdef BTF_HAVE_MPI
+#include "fitting/mpi_fit.h"
+#endif
 #include "fitting/ttex.h"
 
 namespace btf::cli {
@@ -91,7 +95,47 @@ void run_fit(const FitOptions& o, const GlobalOptions& g) {
                        change);
         };
     const auto t0 = std::chrono::steady_clock::now();
+#ifdef BTF_HAVE_MPI
+    // Under mpirun: the ranks share the packed store; rank 0 writes the model and reports.
+    std::optional<MpiSession> mpi;
+    if (launched_by_mpi()) mpi.emplace();
+    const bool lead = !mpi || mpi->rank() == 0;
+    const TensorTexture model = [&] {
+        if (!mpi) return fit_dataset(dataset, options, budget, g.quiet);
+        const std::unique_ptr<PackedTensor> pack = open_current_pack(dataset);
+        if (!pack)
+            throw InputError(o.dataset, fmt::format("a distributed fit reads the packed store: "
+                                                    "run `btf dataset pack {}` first",
+                                                    o.dataset));
+        std::vector<Direction> views, lights;
+        for (const SampleDirection& s : dataset.sampling.views) views.push_back(s.direction);
+        for (const SampleDirection& s : dataset.sampling.lights) lights.push_back(s.direction);
+        PackedFitOptions fo;
+        fo.memory = budget;
+        fo.quiet = g.quiet;
+        MpiFitReport report;
+        TuckerOptions shared = options;
+        if (!lead) shared.on_completion_step = nullptr;
+        try {
+            TensorTexture m = fit_packed_mpi(*mpi, *pack, views, lights, shared, fo, &report);
+            if (!g.quiet)
+                fmt::print(stderr,
+                           "rank {} of {}: blocks [{}, {}), {} passes, allreduce {:.3f} s, "
+                           "gather {:.3f} s, waiting for reads {:.2f} s\n",
+                           mpi->rank(), mpi->size(), report.blocks_begin, report.blocks_end,
+                           report.passes, report.allreduce_seconds, report.gather_seconds,
+                           report.read_wait_seconds);
+            return m;
+        } catch (const Error& e) {
+            // The other ranks would wait in a collective for this one: end them all.
+            fmt::print(stderr, "btf: error: rank {}: {}\n", mpi->rank(), e.what());
+            mpi->abort(e.exit_code());
+        }
+    }();
+    if (!lead) return;
+#else
     const TensorTexture model = fit_dataset(dataset, options, budget, g.quiet);
+#endif
     const double seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const TtexStorage storage =

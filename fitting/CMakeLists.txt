@@ -5,6 +5,7 @@ add_library(btf_fitting
   dataset_tensor.cpp
   evaluation.cpp
   float_buffer.cpp
+  half_float.cpp
   interpolation.cpp
   packed_fit.cpp
   packed_source.cpp
@@ -19,3 +20,14 @@ target_link_libraries(btf_fitting PUBLIC btf_dataset Eigen3::Eigen TBB::tbb)
 btf_add_tests(fitting_tests block_kernels_test.cpp evaluation_test.cpp interpolation_test.cpp packed_tensor_test.cpp synthesis_test.cpp
   texel_shader_test.cpp
   ttex_test.cpp tucker_test.cpp LIBS btf_fitting)
+
+# The distributed fit (fitting/mpi_fit.h), when MPI is installed (OpenMPI from Debian).
+find_package(MPI COMPONENTS CXX QUIET)
+if(MPI_CXX_FOUND)
+  add_library(btf_mpi_fit STATIC mpi_fit.cpp)
+  target_link_libraries(btf_mpi_fit PUBLIC btf_fitting MPI::MPI_CXX)
+  target_compile_definitions(btf_mpi_fit PUBLIC BTF_HAVE_MPI=1)
+  message(STATUS "btfkit: MPI found (${MPI_CXX_LIBRARIES}): the distributed fit is built")
+else()
+  message(STATUS "btfkit: MPI not found: the distributed fit is not built")
+endif()

@@ -54,8 +54,10 @@ void start_fills(PackedSource& src, const std::vector<std::pair<int, int>>& miss
             for (size_t k = 0; k < r.size(); ++k) out[k] = float(sum[k] / count);
         });
     });
-    for (size_t i = 0; i < missing.size(); ++i)
+    for (size_t i = 0; i < missing.size(); ++i) {
+        src.gather(fills[i].data(), 1);  // other processes' pixel ranges
         src.set_fill(missing[i].first, missing[i].second, std::move(fills[i]));
+    }
 }
 
 }  // namespace
@@ -79,7 +81,7 @@ TensorTexture fit_streamed(PackedSource& src, int width, int height, int channel
     src.track_peak();
     FitReport fit;
     TuckerModel model = fit_tucker(src, options, &fit);
-    const double present_peak = src.peak();
+    const double present_peak = src.max(src.peak());
     int iterations = 1;
     double change = 0;
     std::vector<float> image(P);

@@ -22,6 +22,10 @@ struct StreamOptions {
     size_t block_begin = 0, block_end = size_t(-1);
     /// Passes the caller expects (for the ETA); 0 leaves the ETA out.
     int expected_passes = 0;
+    /// How processes sharing the store combine their parts (MPI); see TensorSource.
+    std::function<void(Eigen::MatrixXd&)> sum;
+    std::function<void(float*, size_t)> gather;
+    std::function<double(double)> max;
     bool quiet = false;
     CancelCheck cancel;
 };
@@ -38,6 +42,13 @@ class PackedSource final : public TensorSource {
     size_t pixels() const override { return pack_.pixels(); }
     void for_each_slab(const char* pass,
                        const std::function<void(const DataTensor&, size_t)>& visit) override;
+    void sum(Eigen::MatrixXd& gram) override {
+        if (options_.sum) options_.sum(gram);
+    }
+    void gather(float* images, size_t count) override {
+        if (options_.gather) options_.gather(images, count);
+    }
+    double max(double value) override { return options_.max ? options_.max(value) : value; }
 
     /// The values of a sample the store lacks (pixels() values), used in every later pass.
     void set_fill(int view, int light, std::vector<float> image);

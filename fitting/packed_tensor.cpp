@@ -22,6 +22,7 @@
 #include "core/progress.h"
 #include "dataset/checksum.h"
 #include "dataset/npy_export.h"
+#include "fitting/half_float.h"
 #include "fitting/ttex.h"
 
 namespace btf {
@@ -94,14 +95,7 @@ bool encode(const float* in, size_t n, PackDtype dtype, unsigned char* out) {
         std::memcpy(out, in, n * sizeof(float));
         return true;
     }
-    bool exact = true;
-    for (size_t i = 0; i < n; ++i) {
-        const Eigen::half h(in[i]);
-        exact &= float(h) == in[i];
-        const uint16_t bits = Eigen::numext::bit_cast<uint16_t>(h);
-        std::memcpy(out + 2 * i, &bits, 2);
-    }
-    return exact;
+    return floats_to_halves(in, reinterpret_cast<uint16_t*>(out), n);
 }
 
 void decode(const unsigned char* in, size_t n, PackDtype dtype, float* out) {
@@ -109,11 +103,7 @@ void decode(const unsigned char* in, size_t n, PackDtype dtype, float* out) {
         std::memcpy(out, in, n * sizeof(float));
         return;
     }
-    for (size_t i = 0; i < n; ++i) {
-        uint16_t h;
-        std::memcpy(&h, in + 2 * i, 2);
-        out[i] = float(Eigen::numext::bit_cast<Eigen::half>(h));
-    }
+    halves_to_floats(reinterpret_cast<const uint16_t*>(in), out, n);
 }
 
 struct Layout {

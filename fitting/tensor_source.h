@@ -10,7 +10,6 @@
 #include <functional>
 
 #include "fitting/data_tensor.h"
-#include "fitting/float_buffer.h"
 
 namespace btf {
 
@@ -27,12 +26,14 @@ class TensorSource {
                                const std::function<void(const DataTensor&, size_t)>& visit) = 0;
     /// Sums a Gram matrix over the processes sharing the tensor (nothing alone).
     virtual void sum(Eigen::MatrixXd& gram) { (void)gram; }
-    /// Completes `images` basis images of pixels() values each, of which this process wrote
-    /// the pixel ranges of its own slabs (nothing alone).
-    virtual void gather(FloatBuffer& basis, size_t images) {
-        (void)basis;
+    /// Completes `images` consecutive images of pixels() values each, of which this process
+    /// wrote the pixel ranges of its own slabs (nothing alone).
+    virtual void gather(float* images, size_t count) {
         (void)images;
+        (void)count;
     }
+    /// The largest of `value` over the processes (itself alone).
+    virtual double max(double value) { return value; }
 };
 
 /// A tensor in memory: one slab.

@@ -13,6 +13,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "fitting/half_float.h"
 
 namespace btf {
 
@@ -71,13 +72,6 @@ class Fnv64Words {
     size_t carried_ = 0, total_ = 0;
 };
 
-uint16_t to_half(float f) {
-    return Eigen::numext::bit_cast<uint16_t>(Eigen::half(f));
-}
-float from_half(uint16_t h) {
-    return float(Eigen::numext::bit_cast<Eigen::half>(h));
-}
-
 /// Streams the file's bytes into the temporary file, hashing them on the way.
 class Writer {
   public:
@@ -99,7 +93,7 @@ class Writer {
         std::vector<uint16_t> h(std::min(n, kChunk));
         for (size_t i = 0; i < n; i += kChunk) {
             const size_t m = std::min(kChunk, n - i);
-            for (size_t k = 0; k < m; ++k) h[k] = to_half(p[i + k]);
+            floats_to_halves(p + i, h.data(), m);
             raw(h.data(), m * sizeof(uint16_t));
         }
     }
@@ -165,7 +159,7 @@ class Reader {
         for (size_t i = 0; i < n; i += kChunk) {
             const size_t m = std::min(kChunk, n - i);
             raw(h.data(), m * sizeof(uint16_t), what);
-            for (size_t k = 0; k < m; ++k) out[i + k] = from_half(h[k]);
+            halves_to_floats(h.data(), out + i, m);
         }
     }
     std::string string(std::string_view what) {

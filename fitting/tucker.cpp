@@ -325,7 +325,7 @@ TuckerModel fit_tucker(TensorSource& source, const TuckerOptions& options, FitRe
                                  pr.size(), w.scratch);
             });
         });
-        source.gather(model.basis, size_t(M));
+        source.gather(model.basis.data(), size_t(M));
     }
 
     times[2] = lap();

@@ -174,3 +174,46 @@ TEST_CASE("btf: a .ttex header claiming 2^20 views and rank 2^20 is one line, ex
     CHECK(std::count(r.output.begin(), r.output.end(), '\n') == 1);
     CHECK(r.output.find("internal error") == std::string::npos);
 }
+
+TEST_CASE("btf fit under mpirun -np 2 gives the single-process model") {
+#ifndef BTF_MPIEXEC
+    WARN(
+        "skipped: btf was built without MPI or mpirun is missing (scripts/install-deps.sh "
+        "installs libopenmpi-dev and openmpi-bin)");
+#else
+    const fs::path root = test::scratch_dir("scale_mpi");
+    const fs::path ds = render_dataset(root / "ds");
+    auto r = run(fmt::format("-q dataset pack {}", ds.string()));
+    REQUIRE(r.status == 0);
+    r =
+        run(fmt::format("-q fit {} --ranks 5,4 --hooi 1 --completion-iterations 8 --storage float "
+                        "-o {}",
+                        ds.string(), (root / "one.ttex").string()));
+    REQUIRE(r.status == 0);
+    // As root, OpenMPI needs both variables; --oversubscribe: 2 ranks on fewer cores.
+    const std::string command = fmt::format(
+        "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 {} --oversubscribe -np 2 "
+        "{}/bin/btf fit {} --ranks 5,4 --hooi 1 --completion-iterations 8 --storage float -o {} "
+        "2>&1",
+        BTF_MPIEXEC, BTF_BINARY_DIR, ds.string(), (root / "two.ttex").string());
+    std::string output;
+    FILE* p = ::popen(command.c_str(), "r");
+    REQUIRE(p);
+    char buf[4096];
+    size_t n;
+    while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) output.append(buf, n);
+    const int status = ::pclose(p);
+    INFO(output);
+    REQUIRE(status == 0);
+    CHECK(output.find("rank 0 of 2: blocks [0, 3)") != std::string::npos);
+    CHECK(output.find("rank 1 of 2: blocks [3, 6)") != std::string::npos);
+    CHECK(output.find("wrote ") != std::string::npos);
+    const TensorTexture a = read_ttex(root / "one.ttex"), b = read_ttex(root / "two.ttex");
+    CHECK(a.stats.completion_iterations == b.stats.completion_iterations);
+    CHECK(b.tucker.U_view.isApprox(a.tucker.U_view, 1e-4f));
+    CHECK(b.tucker.U_light.isApprox(a.tucker.U_light, 1e-4f));
+    CHECK(max_difference(a.tucker.basis, b.tucker.basis) < 1e-3f * float(a.stats.peak));
+    CHECK(b.stats.psnr_db == Approx(a.stats.psnr_db).epsilon(1e-4));
+    CHECK(b.stats.peak == a.stats.peak);
+#endif
+}

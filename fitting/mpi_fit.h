@@ -1,0 +1,46 @@
+// The distributed fit with MPI: each rank streams its own range of the packed store's pixel
+// blocks, the mode Grams are summed with MPI_Allreduce, the basis images (and completion's
+// filled images) are gathered with MPI_Allgatherv, so every rank ends with the whole model;
+// rank 0 writes it. Built only when CMake finds MPI (BTF_HAVE_MPI).
+#pragma once
+
+#include <vector>
+
+#include "core/direction.h"
+#include "fitting/packed_fit.h"
+
+namespace btf {
+
+/// Whether this process was started by mpirun/srun with more than one rank (from the
+/// launcher's environment: OMPI_COMM_WORLD_SIZE, PMI_SIZE or PMIX_SIZE... as set).
+bool launched_by_mpi();
+
+/// MPI_Init on construction, MPI_Finalize on destruction.
+class MpiSession {
+  public:
+    MpiSession();
+    ~MpiSession();
+    MpiSession(const MpiSession&) = delete;
+    MpiSession& operator=(const MpiSession&) = delete;
+    int rank() const { return rank_; }
+    int size() const { return size_; }
+    /// Ends every rank (a failure on one would leave the others waiting in a collective).
+    [[noreturn]] void abort(int code) const;
+
+  private:
+    int rank_ = 0, size_ = 1;
+};
+
+struct MpiFitReport {
+    size_t blocks_begin = 0, blocks_end = 0;  ///< this rank's blocks
+    int passes = 0;
+    double allreduce_seconds = 0, gather_seconds = 0, read_wait_seconds = 0;
+};
+
+/// The fit of `pack` shared by the session's ranks; every rank returns the whole model.
+TensorTexture fit_packed_mpi(const MpiSession& session, const PackedTensor& pack,
+                             std::vector<Direction> views, std::vector<Direction> lights,
+                             const TuckerOptions& options, const PackedFitOptions& fit,
+                             MpiFitReport* report = nullptr);
+
+}  // namespace btf
