@@ -7,6 +7,7 @@
 #include <charconv>
 #include <cmath>
 #include <map>
+#include <vector>
 
 #include "core/error.h"
 #include "core/progress.h"
@@ -80,6 +81,34 @@ std::vector<SampleDirection> directions(std::map<std::pair<double, double>, int>
     return out;
 }
 
+/// Writes the manifest, then every image (in parallel), then the manifest again.
+void write_images(const std::vector<Found>& found, Dataset& d, const fs::path& dest,
+                  const BonnImportOptions& options) {
+    write_dataset_manifest(d);  // creates dest/images
+    ProgressBar bar("import", found.size(), options.quiet);
+    tbb::parallel_for(size_t(0), found.size(), [&](size_t i) {
+        const Found& f = found[i];
+        Image img = read_image(f.path);
+        if (img.width() != d.width || img.height() != d.height || img.channels() != d.channels)
+            throw InputError(
+                f.path.string(),
+                fmt::format("image is {}x{}x{}, the first ({}) is {}x{}x{}", img.width(),
+                            img.height(), img.channels(), found.front().path.filename().string(),
+                            d.width, d.height, d.channels));
+        if (options.srgb) srgb_decode(img);
+        // Each task owns its entry; entries are not resized, so no lock is needed.
+        DatasetEntry& e = *d.find(f.view, f.light);
+        e.file = sample_file_name(f.view, f.light);
+        e.reason.clear();
+        write_image(dest / e.file, img, sample_attributes(d, e), {options.format, "zip"});
+        e.checksum = file_checksum(dest / e.file);
+        e.status = SampleStatus::Captured;
+        bar.advance();
+    });
+    bar.finish();
+    write_dataset_manifest(d);
+}
+
 }  // namespace
 
 Dataset import_bonn_folder(const fs::path& source, const fs::path& dest,
@@ -109,6 +138,11 @@ Dataset import_bonn_folder(const fs::path& source, const fs::path& dest,
     sampling.name = options.sampling_name.empty()
                         ? "imported:" + fs::absolute(source).lexically_normal().filename().string()
                         : options.sampling_name;
+    if (view_ids.size() > size_t(kMaxSamplingDirections) ||
+        light_ids.size() > size_t(kMaxSamplingDirections))
+        throw InputError(source.string(),
+                         fmt::format("{} view and {} light directions; at most {} each",
+                                     view_ids.size(), light_ids.size(), kMaxSamplingDirections));
     sampling.views = directions(view_ids);
     sampling.lights = directions(light_ids);
     std::map<std::pair<int, int>, const Found*> by_pair;
@@ -121,35 +155,40 @@ Dataset import_bonn_folder(const fs::path& source, const fs::path& dest,
                                                           it->second->path.filename().string()));
     }
 
-    Image first = read_image(found.front().path);
+    // Every image's header is read (and checked against the first) before anything is
+    // written, so that an unreadable or odd one stops the import with nothing left behind.
+    const ImageInfo first = read_image_info(found.front().path);
+    if (first.channels > 4)
+        throw InputError(found.front().path.string(),
+                         fmt::format("{} channels; a dataset holds 1 to 4", first.channels));
+    for (const auto& f : found) {
+        const ImageInfo info = read_image_info(f.path);
+        if (info.width != first.width || info.height != first.height ||
+            info.channels != first.channels)
+            throw InputError(f.path.string(),
+                             fmt::format("image is {}x{}x{}, the first ({}) is "
+                                         "{}x{}x{}",
+                                         info.width, info.height, info.channels,
+                                         found.front().path.filename().string(), first.width,
+                                         first.height, first.channels));
+    }
     Dataset d = make_dataset(dest, sampling, options.rig_name,
                              "imported from " + fs::absolute(source).lexically_normal().string(), 0,
-                             first.width(), first.height(), first.channels());
+                             first.width, first.height, first.channels);
     for (auto& e : d.entries) e.reason = "not in the imported folder";
-    write_dataset_manifest(d);  // creates dest/images
-
-    ProgressBar bar("import", found.size(), options.quiet);
-    tbb::parallel_for(size_t(0), found.size(), [&](size_t i) {
-        const Found& f = found[i];
-        Image img = read_image(f.path);
-        if (img.width() != d.width || img.height() != d.height || img.channels() != d.channels)
-            throw InputError(
-                f.path.string(),
-                fmt::format("image is {}x{}x{}, the first ({}) is {}x{}x{}", img.width(),
-                            img.height(), img.channels(), found.front().path.filename().string(),
-                            d.width, d.height, d.channels));
-        if (options.srgb) srgb_decode(img);
-        // Each task owns its entry; entries are not resized, so no lock is needed.
-        DatasetEntry& e = *d.find(f.view, f.light);
-        e.file = sample_file_name(f.view, f.light);
-        e.reason.clear();
-        write_image(dest / e.file, img, sample_attributes(d, e), {options.format, "zip"});
-        e.checksum = file_checksum(dest / e.file);
-        e.status = SampleStatus::Captured;
-        bar.advance();
-    });
-    bar.finish();
-    write_dataset_manifest(d);
+    // Pixels can still fail to decode (a truncated file): then what this import wrote goes.
+    const bool created = !fs::exists(dest, ec);
+    try {
+        write_images(found, d, dest, options);
+    } catch (...) {
+        if (created)
+            fs::remove_all(dest, ec);
+        else
+            for (const auto& f : std::vector<fs::directory_entry>(fs::directory_iterator(dest, ec),
+                                                                  fs::directory_iterator()))
+                fs::remove_all(f.path(), ec);
+        throw;
+    }
     return d;
 }
 

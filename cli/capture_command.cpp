@@ -9,18 +9,28 @@
 
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <memory>
+#include <set>
+#include <vector>
 
 #include "acquisition/capture_session.h"
 #include "cli/commands.h"
 #include "cli/option_values.h"
 #include "cli/rig_link_options.h"
+#include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/image.h"
+#include "core/sampling.h"
+#include "dataset/journal.h"
 #include "rig/rig_driver.h"
+#include "rig/schedule.h"
 
 namespace btf::cli {
 
 namespace {
+
+namespace fs = std::filesystem;
 
 struct CaptureCliOptions {
     std::string schedule, sampling, out, resume;
@@ -35,7 +45,60 @@ struct CaptureCliOptions {
     uint64_t seed = kDefaultSeed;
     std::string pixel_format = "half";
     bool stop_on_camera_failure = false;
+    bool replace = false;
 };
+
+/// Every numeric option in its sane range, before anything is created (a bad one named,
+/// exit 2, and no folder left behind).
+void check_options(const CaptureCliOptions& o) {
+    check_range("--camera-attempts", o.camera_attempts, {1}, {100});
+    check_range("--camera-timeout", o.camera_timeout, {0, true}, {86400});
+    check_range("--size", o.size, {1}, {kMaxImageSide});
+    check_range("--spp", o.spp, {1}, {65536});
+    check_range("--time-scale", o.time_scale, {0, true}, {1e6});
+}
+
+/// --replace: removes the capture an earlier run left in `dir` (only btfkit's own files;
+/// anything else there stops it), saying what it removes.
+void replace_capture(const fs::path& dir, bool quiet) {
+    std::error_code ec;
+    if (!fs::exists(dir, ec)) return;
+    if (!fs::is_directory(dir, ec))
+        throw InputError("--replace", dir.string() + " is not a folder");
+    const std::set<std::string> ours = {"capture.yaml", "dataset.yaml", "journal.log", "inputs",
+                                        "images"};
+    std::vector<fs::path> remove;
+    for (const auto& f : fs::directory_iterator(dir, ec)) {
+        const std::string name = f.path().filename().string();
+        if (!ours.count(name) && !is_atomic_temporary_name(name))
+            throw InputError("--replace", fmt::format("{} holds '{}', which btf capture did not "
+                                                      "write; will not remove the folder's "
+                                                      "contents",
+                                                      dir.string(), name));
+        remove.push_back(f.path());
+    }
+    if (remove.empty()) return;
+    size_t images = 0;
+    for (const auto& f : fs::directory_iterator(dir / "images", ec)) images += f.is_regular_file();
+    size_t journaled = 0;
+    try {
+        journaled = read_journal(dir).size();
+    } catch (const Error&) {
+        // a damaged journal is removed all the same
+    }
+    if (!quiet)
+        std::fprintf(stderr, "%s\n",
+                     fmt::format("btf: --replace: removing the capture in {} ({} image files, "
+                                 "{} journaled samples, its manifest and inputs)",
+                                 dir.string(), images, journaled)
+                         .c_str());
+    for (const fs::path& p : remove) {
+        fs::remove_all(p, ec);
+        if (ec)
+            throw FileError(p.string(), "cannot remove (--replace): " + ec.message(),
+                            FileProblem::Unusable);
+    }
+}
 
 // Signal handlers can reach only globals; this is the one the capture command installs
 // for the duration of a run (lock-free atomics are async-signal-safe).
@@ -99,6 +162,9 @@ void run(const CaptureCliOptions& o, const GlobalOptions& g) {
     so.quiet = g.quiet;
     so.control = &control;
     std::string dir = o.resume.empty() ? o.out : o.resume;
+    check_options(o);
+    if (o.replace && !o.resume.empty())
+        throw InputError("--replace", "starts a new capture; it cannot be used with --resume");
     CaptureReport r;
     {
         SignalScope signals(control);
@@ -140,6 +206,14 @@ void run(const CaptureCliOptions& o, const GlobalOptions& g) {
             job.camera.srgb = !o.linear;
             job.camera_attempts = o.camera_attempts;
             job.stop_on_camera_failure = o.stop_on_camera_failure;
+            if (o.replace) {
+                // The new inputs must be good before the old capture goes.
+                if (o.no_rig)
+                    load_sampling(o.sampling);
+                else
+                    read_schedule(o.schedule);
+                replace_capture(o.out, g.quiet);
+            }
             r = start_capture(job, o.no_rig ? o.sampling : o.schedule, o.out, so);
         }
     }
@@ -171,6 +245,9 @@ void setup_capture(CLI::App& app, const GlobalOptions& g) {
     cmd->add_option("--rig-fault", o->rig_fault,
                     "Simulated rig: faults to inject (drop|error|alarm|stall|...:match=G0,nth=3)");
     cmd->add_option("-o,--out", o->out, "New dataset folder");
+    cmd->add_flag("--replace", o->replace,
+                  "Remove the capture an earlier run left in --out (says what it removes) and "
+                  "start afresh");
     cmd->add_option("--sampling", o->sampling,
                     "Sampling preset (tensortextures-777, bonn-81) or ring-list YAML file");
     cmd->add_flag("--no-rig", o->no_rig, "Render-only: no motion, all pairs in parallel");

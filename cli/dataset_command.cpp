@@ -1,6 +1,8 @@
 // btf dataset info|verify|import|export: inspect, check, import and export dataset folders.
 #include <fmt/format.h>
 
+#include <algorithm>
+
 #include <memory>
 
 #include "acquisition/bonn_import.h"
@@ -27,7 +29,15 @@ void run_verify(const DatasetOptions& o, const GlobalOptions& g) {
     vo.quiet = g.quiet;
     VerifyReport r = verify_dataset(d, vo);
     for (const auto& p : r.problems) fmt::print("problem: {}\n", p);
-    for (const auto& s : r.stray_files) fmt::print("stray file (not in the manifest): {}\n", s);
+    for (const auto& s : r.stray_files)
+        if (std::find(r.stale_temporaries.begin(), r.stale_temporaries.end(), s) ==
+            r.stale_temporaries.end())
+            fmt::print("stray file (not in the manifest): {}\n", s);
+    for (const auto& s : r.stale_temporaries)
+        fmt::print(
+            "stale temporary (its writer is gone; removed when a capture opens the folder): "
+            "{}\n",
+            s);
     fmt::print("{} captured files checked, {} bad; {} missing, {} excluded of {} pairs\n",
                r.checked, r.problems.size(), r.missing, r.excluded, d.entries.size());
     if (!r.intact())

@@ -29,5 +29,6 @@ btf_add_tests(core_tests
   srgb_test.cpp
   svg_test.cpp
   yaml_fields_test.cpp
+  atomic_file_test.cpp
   yaml_text_test.cpp
   LIBS btf_core)

@@ -1,6 +1,8 @@
 #include "core/clock.h"
 
 #include <catch2/catch.hpp>
+#include <cmath>
+#include <limits>
 
 using namespace btf;
 
@@ -17,4 +19,11 @@ TEST_CASE("seconds_since counts up from its start") {
     CHECK(seconds_since(start) >= 0);
     CHECK(seconds_since(start - std::chrono::seconds(2)) >= 2.0);
     CHECK(seconds_since(start - std::chrono::seconds(2)) < 60.0);
+}
+
+TEST_CASE("format_hms never overflows: huge, infinite and NaN durations") {
+    CHECK(format_hms(3600e6) == "1000000:00:00");
+    CHECK(format_hms(1e300) == "over 1000000:00:00");
+    CHECK(format_hms(std::numeric_limits<double>::infinity()) == "over 1000000:00:00");
+    CHECK(format_hms(std::nan("")) == "over 1000000:00:00");
 }

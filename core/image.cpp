@@ -6,6 +6,7 @@
 #include <OpenImageIO/imageio.h>
 #include <algorithm>
 #include <cmath>
+#include <memory>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
@@ -23,7 +24,22 @@ Image::Image(int width, int height, int channels, float fill)
     data_.assign(size_t(width) * size_t(height) * size_t(channels), fill);
 }
 
-Image read_image(const std::filesystem::path& path, ImageAttributes* attributes) {
+std::string image_size_problem(int64_t width, int64_t height, int64_t channels) {
+    if (width <= 0 || height <= 0 || channels <= 0)
+        return fmt::format("image size {} x {} x {} has no pixels", width, height, channels);
+    if (width > kMaxImageSide || height > kMaxImageSide || width * height > kMaxImagePixels ||
+        channels > kMaxImageChannels)
+        return fmt::format(
+            "image size {} x {} x {} is larger than btfkit reads (at most {} a side, {} "
+            "pixels, {} channels)",
+            width, height, channels, kMaxImageSide, kMaxImagePixels, kMaxImageChannels);
+    return {};
+}
+
+namespace {
+
+/// Opens the file and checks the header's size before anything allocates for its pixels.
+std::unique_ptr<OIIO::ImageInput> open_checked(const std::filesystem::path& path) {
     auto in = OIIO::ImageInput::open(path.string());
     if (!in) {
         std::string why = OIIO::geterror();
@@ -32,8 +48,24 @@ Image read_image(const std::filesystem::path& path, ImageAttributes* attributes)
         throw InputError(path.string(), "cannot read image: " + why);
     }
     const OIIO::ImageSpec& spec = in->spec();
-    if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0)
-        throw InputError(path.string(), "image has no pixels");
+    const std::string problem = image_size_problem(spec.width, spec.height, spec.nchannels);
+    if (!problem.empty()) throw InputError(path.string(), problem);
+    return in;
+}
+
+}  // namespace
+
+ImageInfo read_image_info(const std::filesystem::path& path) {
+    auto in = open_checked(path);
+    const OIIO::ImageSpec& spec = in->spec();
+    ImageInfo info{spec.width, spec.height, spec.nchannels};
+    in->close();
+    return info;
+}
+
+Image read_image(const std::filesystem::path& path, ImageAttributes* attributes) {
+    auto in = open_checked(path);
+    const OIIO::ImageSpec& spec = in->spec();
     Image image(spec.width, spec.height, spec.nchannels);
     if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, image.data()))
         throw InputError(path.string(), "cannot read pixels: " + in->geterror());

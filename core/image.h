@@ -53,9 +53,30 @@ struct ImageWriteOptions {
     std::string compression = "zip";
 };
 
+/// The largest image btfkit reads or keeps: 16384 pixels a side, 2^28 pixels (1 GiB of
+/// floats per channel) and 16 channels. A header beyond them is refused before any pixel is
+/// read (a 60000 x 60000 PNG is a few kilobytes on disk).
+inline constexpr int kMaxImageSide = 16384;
+inline constexpr int64_t kMaxImagePixels = int64_t(1) << 28;
+inline constexpr int kMaxImageChannels = 16;
+
+/// What an image file's header says, without its pixels.
+struct ImageInfo {
+    int width = 0, height = 0, channels = 0;
+};
+
+/// "W x H x C is larger than btfkit reads (...)" when the size is beyond the limits above (or
+/// not positive), otherwise empty.
+std::string image_size_problem(int64_t width, int64_t height, int64_t channels);
+
+/// Opens an image file and reads its header only; the same errors as read_image, including
+/// a size beyond the limits.
+ImageInfo read_image_info(const std::filesystem::path& path);
+
 /// Reads any format OpenImageIO knows, converting to linear float as stored
 /// (no colour conversion). Throws btf::FileError for a missing file, btf::InputError naming
-/// the file for one it cannot decode.
+/// the file for one it cannot decode or whose header claims a size beyond the limits above
+/// (checked before the pixels are read).
 Image read_image(const std::filesystem::path& path, ImageAttributes* attributes = nullptr);
 
 /// Writes an image atomically (temporary name in the same folder, then rename), so a crash

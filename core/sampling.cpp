@@ -16,14 +16,25 @@ namespace {
 
 void check_ring(const Ring& r) {
     if (!(r.theta.value >= 0 && r.theta.value < 90))
-        throw Error(fmt::format("ring theta {} outside [0, 90) degrees", r.theta.value));
-    if (r.count < 1)
-        throw Error(fmt::format("ring at theta {} has count {} < 1", r.theta.value, r.count));
+        throw InputError("sampling",
+                         fmt::format("ring theta {} outside [0, 90) degrees", r.theta.value));
+    if (r.count < 1 || r.count > kMaxRingCount)
+        throw InputError("sampling", fmt::format("ring at theta {} has count {} (1..{})",
+                                                 r.theta.value, r.count, kMaxRingCount));
     if (r.theta.value == 0 && r.count != 1)
-        throw Error(fmt::format("ring at theta 0 must hold 1 direction, not {}", r.count));
+        throw InputError("sampling",
+                         fmt::format("ring at theta 0 must hold 1 direction, not {}", r.count));
+    if (!std::isfinite(r.phi_offset.value))
+        throw InputError("sampling", fmt::format("ring at theta {} has phi offset {}",
+                                                 r.theta.value, r.phi_offset.value));
 }
 
 std::vector<SampleDirection> number_rings(const std::vector<Ring>& rings) {
+    long total = 0;
+    for (const Ring& r : rings) total += r.count;
+    if (total > kMaxSamplingDirections)
+        throw InputError("sampling",
+                         fmt::format("{} directions; at most {}", total, kMaxSamplingDirections));
     std::vector<SampleDirection> out;
     for (const Ring& r : rings)
         for (const Direction& d : ring_directions(r)) out.push_back({int(out.size()), d});
@@ -37,18 +48,26 @@ std::vector<Ring> parse_rings(YamlMap& doc, const std::string& key) {
         throw InputError(yaml_where(doc.source(), list),
                          fmt::format("key '{}': expected a non-empty list of rings", path));
     std::vector<Ring> rings;
+    long total = 0;
     for (size_t i = 0; i < list.size(); ++i) {
         YamlMap m(list[i], doc.source(), fmt::format("{}[{}]", path, i));
         Ring r;
         r.theta = Degrees(m.required<double>("theta_deg"));
         r.count = m.required<int>("count");
-        r.phi_offset = Degrees(m.optional<double>("phi_offset_deg", 0.0));
+        r.phi_offset = Degrees(m.number_or("phi_offset_deg", 0.0, -360, 360));
         m.finish();
         if (!(r.theta.value >= 0 && r.theta.value < 90))
             m.fail("theta_deg", fmt::format("{} is outside [0, 90)", r.theta.value));
         if (r.count < 1) m.fail("count", fmt::format("{} must be at least 1", r.count));
+        if (r.count > kMaxRingCount)
+            m.fail("count",
+                   fmt::format("{} is more than {} directions in a ring", r.count, kMaxRingCount));
         if (r.theta.value == 0 && r.count != 1)
             m.fail("count", fmt::format("a ring at theta 0 holds 1 direction, not {}", r.count));
+        total += r.count;
+        if (total > kMaxSamplingDirections)
+            m.fail("count", fmt::format("the rings of '{}' hold {} directions so far; at most {}",
+                                        path, total, kMaxSamplingDirections));
         rings.push_back(r);
     }
     return rings;
@@ -105,6 +124,10 @@ Sampling make_ring_sampling(std::string name, const std::vector<Ring>& views,
     s.name = std::move(name);
     s.views = number_rings(views);
     s.lights = number_rings(lights);
+    if (s.pair_count() > kMaxSamplingPairs)
+        throw InputError("sampling",
+                         fmt::format("{} views x {} lights is more than {} pairs", s.views.size(),
+                                     s.lights.size(), kMaxSamplingPairs));
     return s;
 }
 

@@ -2,6 +2,7 @@
 // rings of constant polar angle (the tensortextures-777 default, bonn-81, or a YAML file).
 #pragma once
 
+#include <cstddef>
 #include <string>
 #include <vector>
 
@@ -9,6 +10,14 @@
 #include "core/direction.h"
 
 namespace btf {
+
+/// The most directions a ring may hold (0.1 degree apart).
+inline constexpr int kMaxRingCount = 3600;
+/// The most view (or light) directions of one sampling: bonn-81 has 81, and the planner's
+/// cost table grows with the square of the pairs.
+inline constexpr int kMaxSamplingDirections = 4096;
+/// The most (view, light) pairs of one sampling (a manifest of this many entries is ~250 MB).
+inline constexpr size_t kMaxSamplingPairs = size_t(1) << 20;
 
 /// One sample direction with its id (its index in the sampling's list).
 struct SampleDirection {
@@ -36,8 +45,10 @@ struct Sampling {
 /// The directions of one ring, in order of increasing azimuth from the offset.
 std::vector<Direction> ring_directions(const Ring& ring);
 
-/// Builds a sampling from ring lists (ids in ring order). Throws btf::Error for a ring
-/// with theta outside [0, 90), count < 1, or more than one direction at theta = 0.
+/// Builds a sampling from ring lists (ids in ring order). Throws InputError for a ring
+/// with theta outside [0, 90), count outside [1, kMaxRingCount], a phi_offset that is not finite,
+/// more than one direction at theta = 0, or more than kMaxSamplingDirections directions a side or
+/// kMaxSamplingPairs pairs in all.
 Sampling make_ring_sampling(std::string name, const std::vector<Ring>& views,
                             const std::vector<Ring>& lights);
 

@@ -180,3 +180,27 @@ TEST_CASE("heldout_sampling: a small set between the samples, numbered from 0") 
             for (const auto& x : *sampled)
                 CHECK(d.direction.angle_to(x.direction).degrees().value > 5.0);
 }
+
+TEST_CASE("sampling: ring counts and totals are bounded before anything is allocated") {
+    auto bad = [](const std::string& text) {
+        try {
+            parse_sampling_yaml(text, "s.yaml");
+        } catch (const InputError& e) {
+            return std::string(e.what());
+        }
+        return std::string("accepted");
+    };
+    CHECK(
+        bad("views: [{theta_deg: 30, count: 1000000000}]\nlights: [{theta_deg: 45, count: 4}]\n") ==
+        "s.yaml:1: key 'views[0].count': 1000000000 is more than 3600 directions in a ring");
+    CHECK(bad("views: [{theta_deg: 30, count: 3000}, {theta_deg: 40, count: 3000}]\n"
+              "lights: [{theta_deg: 45, count: 4}]\n") ==
+          "s.yaml:1: key 'views[1].count': the rings of 'views' hold 6000 directions so far; at "
+          "most 4096");
+    CHECK(bad("views: [{theta_deg: 30, count: 4, phi_offset_deg: 1e300}]\n"
+              "lights: [{theta_deg: 45, count: 4}]\n") ==
+          "s.yaml:1: key 'views[0].phi_offset_deg': 1e+300 is outside [-360, 360]");
+    CHECK(bad("views: [{theta_deg: 30, count: 2048}]\nlights: [{theta_deg: 45, count: 2048}]\n")
+              .find("is more than 1048576 pairs") != std::string::npos);
+    CHECK_THROWS_AS(make_ring_sampling("x", {{Degrees(30), 5000, Degrees(0)}}, {}), InputError);
+}

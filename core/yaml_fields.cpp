@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <map>
 #include <sstream>
 
 namespace btf {
@@ -23,6 +24,14 @@ YAML::Node load_yaml_file(const std::filesystem::path& path) {
         throw FileError(
             path.string(), "cannot open file",
             std::filesystem::exists(path) ? FileProblem::Unusable : FileProblem::Missing);
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(path, ec))
+        throw FileError(path.string(), "not a regular file", FileProblem::Unusable);
+    const std::uintmax_t bytes = std::filesystem::file_size(path, ec);
+    if (!ec && bytes > kMaxYamlFileBytes)
+        throw InputError(path.string(), fmt::format("{} bytes is too large for a YAML file "
+                                                    "(at most {} MiB)",
+                                                    bytes, kMaxYamlFileBytes >> 20));
     std::stringstream ss;
     ss << in.rdbuf();
     return load_yaml_string(ss.str(), path.string());
@@ -39,6 +48,23 @@ YamlMap::YamlMap(YAML::Node node, std::string source, std::string path)
     if (!node_.IsMap())
         throw InputError(yaml_where(source_, node_),
                          fmt::format("'{}' must be a mapping", path_.empty() ? "document" : path_));
+    // yaml-cpp keeps every duplicate and node_[key] finds the first: a second value would be
+    // silently ignored. Keys must also be plain scalars for the lookups below.
+    std::map<std::string, int> first_line;
+    for (const auto& kv : node_) {
+        if (!kv.first.IsScalar())
+            throw InputError(yaml_where(source_, kv.first),
+                             fmt::format("a key of '{}' is {}, not a plain name",
+                                         path_.empty() ? "document" : path_,
+                                         kv.first.IsMap() ? "a mapping" : "a list"));
+        const std::string& k = kv.first.Scalar();
+        const int line = kv.first.Mark().line + 1;
+        auto [it, fresh] = first_line.emplace(k, line);
+        if (!fresh)
+            throw InputError(
+                yaml_where(source_, kv.first),
+                fmt::format("key '{}' given twice (first at line {})", key_path(k), it->second));
+    }
 }
 
 bool YamlMap::has(const std::string& key) const {
@@ -64,15 +90,43 @@ YamlMap YamlMap::map(const std::string& key) {
     return YamlMap(child(key), source_, key_path(key));
 }
 
+namespace {
+std::string number_text(double v) {
+    return fmt::format("{:g}", v);
+}
+}  // namespace
+
+double YamlMap::number(const std::string& key, double lo, double hi) {
+    const double v = required<double>(key);
+    if (!(v >= lo && v <= hi))
+        fail(key, fmt::format("{} is outside [{}, {}]", number_text(v), number_text(lo),
+                              number_text(hi)));
+    return v;
+}
+
+double YamlMap::number_or(const std::string& key, double fallback, double lo, double hi) {
+    return has(key) ? number(key, lo, hi) : fallback;
+}
+
+int YamlMap::integer(const std::string& key, int lo, int hi) {
+    const int v = required<int>(key);
+    if (v < lo || v > hi) fail(key, fmt::format("{} is outside [{}, {}]", v, lo, hi));
+    return v;
+}
+
+int YamlMap::integer_or(const std::string& key, int fallback, int lo, int hi) {
+    return has(key) ? integer(key, lo, hi) : fallback;
+}
+
 std::vector<std::string> YamlMap::keys() const {
     std::vector<std::string> out;
-    for (const auto& kv : node_) out.push_back(kv.first.as<std::string>());
+    for (const auto& kv : node_) out.push_back(kv.first.Scalar());
     return out;
 }
 
 void YamlMap::finish() const {
     for (const auto& kv : node_) {
-        std::string k = kv.first.as<std::string>();
+        const std::string& k = kv.first.Scalar();
         if (!read_.count(k))
             throw InputError(yaml_where(source_, kv.first),
                              fmt::format("unknown key '{}'", key_path(k)));

@@ -4,6 +4,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <cstdint>
 #include <filesystem>
 #include <set>
 #include <string>
@@ -13,8 +14,12 @@
 
 namespace btf {
 
-/// Parses a YAML file; a missing or unreadable file is a FileError, a syntax error an
-/// InputError with file:line.
+/// The largest YAML file btfkit reads (a bonn-81 manifest is about 3 MB): a bigger one is
+/// an InputError before it is read.
+inline constexpr std::uintmax_t kMaxYamlFileBytes = 256u << 20;
+
+/// Parses a YAML file; a missing or unreadable file is a FileError, a syntax error (or a file
+/// over kMaxYamlFileBytes) an InputError with file:line.
 YAML::Node load_yaml_file(const std::filesystem::path& path);
 /// Parses YAML text; `source` names it in messages.
 YAML::Node load_yaml_string(const std::string& text, const std::string& source);
@@ -27,6 +32,8 @@ std::string yaml_where(const std::string& source, const YAML::Node& node);
 class YamlMap {
   public:
     /// `source` is the file name; `path` the dotted key path for messages ("rig.axes").
+    /// InputError if the node is not a mapping, a key is not a plain scalar, or a key is
+    /// given twice (naming both lines).
     YamlMap(YAML::Node node, std::string source, std::string path);
 
     bool has(const std::string& key) const;
@@ -38,6 +45,14 @@ class YamlMap {
     YAML::Node child(const std::string& key);
     /// A required child mapping, strict in turn.
     YamlMap map(const std::string& key);
+    /// A required number in [lo, hi]; otherwise "file:line: key 'a.b': V is outside [lo, hi]".
+    double number(const std::string& key, double lo, double hi);
+    /// An optional number in [lo, hi] (`fallback` when absent).
+    double number_or(const std::string& key, double fallback, double lo, double hi);
+    /// A required whole number in [lo, hi].
+    int integer(const std::string& key, int lo, int hi);
+    /// An optional whole number in [lo, hi] (`fallback` when absent).
+    int integer_or(const std::string& key, int fallback, int lo, int hi);
     /// Keys of this mapping in file order.
     std::vector<std::string> keys() const;
     /// Throws InputError for the first key that was never read.

@@ -160,6 +160,8 @@ void write_dataset_manifest(const Dataset& d) {
     if (ec)
         throw Error(
             fmt::format("{}: cannot create the dataset folder: {}", d.dir.string(), ec.message()));
+    // Manifest temporaries of killed runs (a handful of names here, unlike images/).
+    remove_stale_temporaries(d.dir);
     write_file_atomically(d.dir / "dataset.yaml", format_dataset_manifest(d));
 }
 
@@ -170,7 +172,7 @@ namespace {
 Direction read_angles(YamlMap& parent, const std::string& key) {
     YamlMap m = parent.map(key);
     double theta = m.required<double>("theta");
-    double phi = m.required<double>("phi");
+    double phi = m.number("phi", -360, 360);
     m.finish();
     if (theta < 0 || theta > 180)
         m.fail("theta", fmt::format("{} is outside 0..180 degrees", theta));
@@ -183,13 +185,17 @@ std::vector<SampleDirection> read_directions(YamlMap& sampling, const std::strin
     if (!list.IsSequence())
         throw InputError(yaml_where(sampling.source(), list),
                          fmt::format("key '{}': expected a list", path));
+    if (list.size() > size_t(kMaxSamplingDirections))
+        throw InputError(yaml_where(sampling.source(), list),
+                         fmt::format("key '{}': {} directions; at most {}", path, list.size(),
+                                     kMaxSamplingDirections));
     std::vector<SampleDirection> out;
     for (size_t i = 0; i < list.size(); ++i) {
         YamlMap m(list[i], sampling.source(), fmt::format("{}[{}]", path, i));
         int id = m.required<int>("id");
         if (id != int(i)) m.fail("id", fmt::format("expected {} (ids count up from 0)", i));
         double theta = m.required<double>("theta");
-        double phi = m.required<double>("phi");
+        double phi = m.number("phi", -360, 360);
         if (theta < 0 || theta > 90)
             m.fail("theta", fmt::format("{} is outside the hemisphere (0..90 degrees)", theta));
         m.finish();
@@ -235,6 +241,10 @@ void read_image_size(YamlMap& top, Dataset& d) {
     if (d.width <= 0 && !unknown) image.fail("width", "must be positive");
     if (d.height <= 0 && !unknown) image.fail("height", "must be positive");
     if ((d.channels <= 0 || d.channels > 4) && !unknown) image.fail("channels", "must be 1 to 4");
+    if (!unknown) {
+        const std::string problem = image_size_problem(d.width, d.height, d.channels);
+        if (!problem.empty()) image.fail("width", problem);
+    }
     image.finish();
 }
 
@@ -244,6 +254,9 @@ Sampling read_sampling(YamlMap& top) {
     s.name = m.required<std::string>("name");
     s.views = read_directions(m, "views");
     s.lights = read_directions(m, "lights");
+    if (s.pair_count() > kMaxSamplingPairs)
+        m.fail("lights", fmt::format("{} views x {} lights is more than {} pairs", s.views.size(),
+                                     s.lights.size(), kMaxSamplingPairs));
     m.finish();
     return s;
 }
@@ -291,9 +304,23 @@ std::vector<DatasetEntry> read_entries(YamlMap& top, const Dataset& d) {
     YAML::Node entries = top.child("entries");
     if (!entries.IsSequence())
         throw InputError(yaml_where(source, entries), "key 'entries': expected a list");
+    if (entries.size() > slots.size())
+        throw InputError(yaml_where(source, entries),
+                         fmt::format("key 'entries': {} entries for the sampling's {} pairs",
+                                     entries.size(), slots.size()));
+    std::map<std::string, std::pair<size_t, int>> file_owner;  // file -> (entry, line)
     for (size_t i = 0; i < entries.size(); ++i) {
         YamlMap m(entries[i], source, fmt::format("entries[{}]", i));
         DatasetEntry e = read_entry(m, d, seen);
+        if (!e.file.empty()) {
+            const int line = entries[i].Mark().line + 1;
+            auto [it, fresh] = file_owner.emplace(fs::path(e.file).lexically_normal().string(),
+                                                  std::pair{i, line});
+            if (!fresh)
+                m.fail("file", fmt::format("'{}' is also the file of entries[{}] (line {}): one "
+                                           "file per pair",
+                                           e.file, it->second.first, it->second.second));
+        }
         size_t slot = size_t(e.view) * nl + size_t(e.light);
         slots[slot] = std::move(e);
     }

@@ -86,7 +86,8 @@ std::string format_degrees(Degrees angle);
 /// uninterrupted one.
 std::string format_dataset_manifest(const Dataset& dataset);
 
-/// Writes DIR/dataset.yaml atomically (creating DIR and DIR/images if needed).
+/// Writes DIR/dataset.yaml atomically (creating DIR and DIR/images if needed), first
+/// removing the temporaries killed runs left in DIR (remove_stale_temporaries).
 void write_dataset_manifest(const Dataset& dataset);
 
 }  // namespace btf

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <set>
 
+#include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/progress.h"
 #include "dataset/checksum.h"
@@ -87,6 +88,9 @@ VerifyReport verify_dataset(const Dataset& d, const VerifyOptions& options) {
     }
     bar.finish();
     std::error_code ec;
+    for (const fs::path& sub : {fs::path(), fs::path("images")})
+        for (const fs::path& p : stale_temporaries(d.dir / sub))
+            report.stale_temporaries.push_back((sub / p.filename()).string());
     for (const auto& f : fs::directory_iterator(d.dir / "images", ec)) {
         if (!f.is_regular_file()) continue;
         std::string rel = (fs::path("images") / f.path().filename()).string();

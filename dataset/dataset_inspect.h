@@ -24,8 +24,13 @@ struct VerifyReport {
     size_t captured = 0, missing = 0, excluded = 0;
     std::vector<std::string> problems;           ///< bad or absent files (the dataset is damaged)
     std::vector<std::pair<int, int>> bad_pairs;  ///< (view, light) of each problem
-    /// Captured files present but never listed in the manifest (left by an interrupted run).
+    /// Captured files present but never listed in the manifest (left by an interrupted run),
+    /// temporaries included.
     std::vector<std::string> stray_files;
+    /// Temporaries of atomic writes whose writer is gone (a killed run), in DIR and
+    /// DIR/images, relative to DIR: harmless, removed when a capture next opens the folder
+    /// (those in images/ are also among stray_files).
+    std::vector<std::string> stale_temporaries;
     bool intact() const { return problems.empty(); }
     bool complete() const { return intact() && missing == 0; }
 };

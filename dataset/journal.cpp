@@ -78,9 +78,21 @@ bool parse_journal_line(const std::string& line, JournalRecord* r, std::string* 
     double vt, vp, lt, lp;
     if (!parse_int(f["view"], &r->view) || !parse_int(f["light"], &r->light))
         return *why = "bad view or light id", false;
+    for (auto [key, id] : {std::pair{"view", r->view}, std::pair{"light", r->light}})
+        if (id < 0 || id >= kMaxSamplingDirections)
+            return *why =
+                       fmt::format("{} id {} is outside [0, {})", key, id, kMaxSamplingDirections),
+                   false;
     if (!parse_double(f["view_theta"], &vt) || !parse_double(f["view_phi"], &vp) ||
         !parse_double(f["light_theta"], &lt) || !parse_double(f["light_phi"], &lp))
         return *why = "bad angle", false;
+    // from_chars reads "nan" and "inf" too; achieved directions lie on the hemisphere.
+    for (auto [key, v] : {std::pair{"view_theta", vt}, std::pair{"light_theta", lt}})
+        if (!(v >= 0 && v <= 90))
+            return *why = fmt::format("{}={} is outside [0, 90] degrees", key, f[key]), false;
+    for (auto [key, v] : {std::pair{"view_phi", vp}, std::pair{"light_phi", lp}})
+        if (!(v >= -360 && v <= 360))
+            return *why = fmt::format("{}={} is outside [-360, 360] degrees", key, f[key]), false;
     const std::string& st = f["status"];
     if (st == "captured")
         r->status = SampleStatus::Captured;
@@ -97,6 +109,13 @@ bool parse_journal_line(const std::string& line, JournalRecord* r, std::string* 
     r->reason = f["reason"];
     if (r->status == SampleStatus::Captured && (r->file.empty() || r->checksum.empty()))
         return *why = "captured sample without file or checksum", false;
+    if (!r->file.empty()) {
+        const fs::path p(r->file);
+        bool leaves = p.is_absolute();
+        for (const auto& part : p) leaves = leaves || part == "..";
+        if (leaves)
+            return *why = fmt::format("file '{}' is not inside the dataset folder", r->file), false;
+    }
     return true;
 }
 
@@ -107,11 +126,19 @@ std::vector<JournalRecord> read_journal(const fs::path& dir) {
     if (!fs::exists(path, ec)) return out;
     std::ifstream in(path, std::ios::binary);
     if (!in) throw InputError(path.string(), "cannot open");
+    const std::uintmax_t bytes = fs::file_size(path, ec);
+    if (!ec && bytes > kMaxJournalBytes)
+        throw InputError(path.string(), fmt::format("{} bytes is more than a journal holds (at "
+                                                    "most {} MiB)",
+                                                    bytes, kMaxJournalBytes >> 20));
     std::stringstream ss;
     ss << in.rdbuf();
     std::string text = ss.str();
     size_t pos = 0;
     int line_no = 0;
+    // One file per pair: the file each pair's latest record names, and where.
+    std::map<std::pair<int, int>, std::string> file_of;
+    std::map<std::string, std::pair<std::pair<int, int>, int>> owner;  // file -> (pair, line)
     while (pos < text.size()) {
         size_t nl = text.find('\n', pos);
         ++line_no;
@@ -123,6 +150,22 @@ std::vector<JournalRecord> read_journal(const fs::path& dir) {
         std::string why;
         if (!parse_journal_line(line, &r, &why))
             throw InputError(fmt::format("{}:{}", path.string(), line_no), why);
+        const std::pair pair{r.view, r.light};
+        if (auto old = file_of.find(pair); old != file_of.end()) {
+            owner.erase(old->second);
+            file_of.erase(old);
+        }
+        if (!r.file.empty()) {
+            const std::string key = fs::path(r.file).lexically_normal().string();
+            auto [it, fresh] = owner.emplace(key, std::pair{pair, line_no});
+            if (!fresh)
+                throw InputError(fmt::format("{}:{}", path.string(), line_no),
+                                 fmt::format("file '{}' of view {} light {} is also the file of "
+                                             "view {} light {} (line {}): one file per pair",
+                                             r.file, r.view, r.light, it->second.first.first,
+                                             it->second.first.second, it->second.second));
+            file_of.emplace(pair, key);
+        }
         out.push_back(std::move(r));
     }
     return out;

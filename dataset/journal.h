@@ -3,6 +3,7 @@
 // the manifest is rebuilt from it. A torn last line (a crash mid-append) is ignored.
 #pragma once
 
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <string>
@@ -11,6 +12,9 @@
 #include "dataset/dataset.h"
 
 namespace btf {
+
+/// The largest journal read (a line is ~300 bytes; kMaxSamplingPairs pairs redone twice).
+inline constexpr std::uintmax_t kMaxJournalBytes = std::uintmax_t(1) << 29;
 
 /// One finished sample as the journal records it.
 struct JournalRecord {
@@ -24,12 +28,14 @@ struct JournalRecord {
 /// pairs ending in a checksum of the line, so a garbled line is recognised.
 std::string format_journal_line(const JournalRecord& record);
 
-/// Parses one line; returns false (and says why in `why`) for a malformed or garbled line.
+/// Parses one line; returns false (and says why in `why`) for a malformed or garbled line,
+/// or one whose values are out of range: ids, angles (theta in [0, 90], phi in [-360, 360],
+/// finite), a file outside the dataset folder.
 bool parse_journal_line(const std::string& line, JournalRecord* record, std::string* why);
 
 /// All complete records of DIR/journal.log (none if the file does not exist). A last line
-/// without its newline is a torn append and is skipped; any other bad line is an
-/// InputError "journal.log:N: ...".
+/// without its newline is a torn append and is skipped; any other bad line (or a file named
+/// by two pairs) is an InputError "journal.log:N: ...".
 std::vector<JournalRecord> read_journal(const std::filesystem::path& dir);
 
 /// Appends records to DIR/journal.log, fsyncing each line. Opening truncates a torn last line

@@ -5,6 +5,7 @@
 #include <fstream>
 
 #include "core/error.h"
+#include "dataset/checksum.h"
 #include "dataset/test_support.h"
 
 using namespace btf;
@@ -111,4 +112,72 @@ TEST_CASE("journal: applied over a manifest, the last record of a pair wins") {
     CHECK(d.find(1, 2)->view_achieved.theta_deg().value == Approx(30.000001));
     CHECK_THROWS_WITH(apply_journal(d, {record(5, 0, SampleStatus::Captured)}),
                       Catch::Contains("view 5 light 0 is not a pair of the sampling"));
+}
+
+namespace {
+/// `line` with its body edited and the line checksum made valid again (a tampered line).
+std::string retagged(const std::string& line, const std::string& from, const std::string& to) {
+    std::string body = line.substr(0, line.rfind("\tline="));
+    body.replace(body.find(from), from.size(), to);
+    // format_journal_line would rewrite the values: tag the tampered body directly.
+    return body + "\tline=" + bytes_checksum(body);
+}
+}  // namespace
+
+TEST_CASE("journal: out-of-range values with a valid checksum are rejected with file:line") {
+    const std::string good = format_journal_line(record(1, 2, SampleStatus::Missing));
+    JournalRecord r;
+    std::string why;
+    REQUIRE(parse_journal_line(good, &r, &why));
+    auto reason = [&](const std::string& line) {
+        JournalRecord back;
+        std::string w;
+        CHECK_FALSE(parse_journal_line(line, &back, &w));
+        return w;
+    };
+    CHECK(reason(retagged(good, "view_theta=30.000001", "view_theta=95")) ==
+          "view_theta=95 is outside [0, 90] degrees");
+    CHECK(reason(retagged(good, "light_theta=45", "light_theta=nan")) ==
+          "light_theta=nan is outside [0, 90] degrees");
+    CHECK(reason(retagged(good, "view_phi=120", "view_phi=1e300")) ==
+          "view_phi=1e300 is outside [-360, 360] degrees");
+    CHECK(reason(retagged(good, "view=1", "view=-4")) == "view id -4 is outside [0, 4096)");
+
+    const fs::path dir = test::fresh_dir("journal-range");
+    {
+        std::ofstream out(dir / "journal.log");
+        out << good << "\n" << retagged(good, "light_theta=45", "light_theta=nan") << "\n";
+    }
+    CHECK_THROWS_WITH(read_journal(dir), (dir / "journal.log").string() +
+                                             ":2: light_theta=nan is outside [0, 90] degrees");
+}
+
+TEST_CASE("journal: two pairs naming one file, or a file outside the folder, are rejected") {
+    const fs::path dir = test::fresh_dir("journal-files");
+    JournalRecord a = record(0, 0, SampleStatus::Captured),
+                  b = record(1, 1, SampleStatus::Captured);
+    b.file = a.file;
+    {
+        std::ofstream out(dir / "journal.log");
+        out << format_journal_line(a) << "\n" << format_journal_line(b) << "\n";
+    }
+    CHECK_THROWS_WITH(read_journal(dir),
+                      Catch::EndsWith(":2: file 'images/v000_l000.exr' of view 1 light 1 is also "
+                                      "the file of view 0 light 0 (line 1): one file per pair"));
+    // A pair redone under the same name, or a file freed by a later record, is fine.
+    JournalRecord a_missing = record(0, 0, SampleStatus::Missing);
+    {
+        std::ofstream out(dir / "journal.log");
+        out << format_journal_line(a) << "\n"
+            << format_journal_line(a) << "\n"
+            << format_journal_line(a_missing) << "\n"
+            << format_journal_line(b) << "\n";
+    }
+    CHECK(read_journal(dir).size() == 4);
+
+    JournalRecord escape = record(2, 2, SampleStatus::Captured), back;
+    escape.file = "../outside.exr";
+    std::string why;
+    CHECK_FALSE(parse_journal_line(format_journal_line(escape), &back, &why));
+    CHECK(why == "file '../outside.exr' is not inside the dataset folder");
 }

@@ -84,10 +84,25 @@ void check_options(const PipelineOptions& o) {
         throw InputError("completion_fits", fmt::format("{}: at least 1", o.completion_fits));
 }
 
-/// Removes a dataset folder an earlier run left (only one that is a dataset, or empty).
+/// True when every entry of `dir` is a name a capture writes (a run killed while creating
+/// the folder leaves images/ and temporaries, but no manifest yet).
+bool only_capture_files(const fs::path& dir) {
+    std::error_code ec;
+    for (const auto& f : fs::directory_iterator(dir, ec)) {
+        const std::string name = f.path().filename().string();
+        if (name == "images" || name == "inputs" || name == "journal.log" ||
+            name == "capture.yaml" || name == ".write-test" || is_atomic_temporary_name(name))
+            continue;
+        return false;
+    }
+    return !ec;
+}
+
+/// Removes a dataset folder an earlier run left (one that is a dataset, holds only what a
+/// killed capture writes, or is empty).
 void clear_dataset_dir(const fs::path& dir) {
     if (!fs::exists(dir)) return;
-    if (!fs::is_directory(dir) || (!fs::is_empty(dir) && !fs::exists(dir / "dataset.yaml")))
+    if (!fs::is_directory(dir) || (!fs::exists(dir / "dataset.yaml") && !only_capture_files(dir)))
         throw InputError(dir.string(), "exists and is not a dataset folder; will not replace it");
     fs::remove_all(dir);
 }
@@ -461,6 +476,7 @@ PipelineReport run_pipeline(const PipelineOptions& o) {
     check_options(o);
     Run run(o);
     fs::create_directories(run.out);
+    remove_stale_temporaries(run.out);  // a killed run's model, report or animation writes
     const Schedule schedule = plan(run);
     const Captured captured = capture(run, schedule);
     const Dataset held = render_heldout(run, schedule.sampling, *captured.camera);

@@ -77,7 +77,7 @@ class FaultItemParser {
     double number(const std::string& key, const std::string& value) const {
         char* end = nullptr;
         double num = std::strtod(value.c_str(), &end);
-        if (value.empty() || *end != '\0')
+        if (value.empty() || *end != '\0' || !std::isfinite(num))
             fail("key '" + key + "' needs a number, got '" + value + "'");
         return num;
     }
@@ -89,14 +89,18 @@ class FaultItemParser {
         if (key == "match") {
             f_.match = value;
         } else if (key == "line" || key == "nth" || key == "code") {
+            // Bounded before the conversion: a double beyond int's range does not convert.
+            constexpr double kMaxCount = 1e9;
             double num = number(key, value);
-            if (num < 1 || num != std::floor(num)) fail("'" + key + "' must be an integer >= 1");
+            if (num < 1 || num > kMaxCount || num != std::floor(num))
+                fail(fmt::format("'{}' must be a whole number in [1, {:g}]", key, kMaxCount));
             (key == "line" ? f_.line : key == "nth" ? f_.nth : f_.code) = static_cast<int>(num);
         } else if (key == "seconds") {
             f_.seconds = number(key, value);
-            if (!(f_.seconds > 0)) fail("'seconds' must be > 0");
+            if (!(f_.seconds > 0 && f_.seconds <= 86400)) fail("'seconds' must be in (0, 86400]");
         } else if (key == "deg") {
             f_.deg = number(key, value);
+            if (!(std::abs(f_.deg) <= 720)) fail("'deg' must be in [-720, 720]");
         } else if (key == "axis") {
             if (value.size() != 1 ||
                 std::string_view("XYZABC").find(value[0]) == std::string_view::npos)

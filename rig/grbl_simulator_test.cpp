@@ -80,7 +80,16 @@ TEST_CASE("fault specs parse, and bad ones are input errors naming --fault") {
     CHECK_THROWS_WITH(parse_fault_spec("stall:line=x"), Catch::Contains("needs a number"));
     CHECK_THROWS_WITH(parse_fault_spec("lose-steps:line=1"), Catch::Contains("needs deg=D"));
     CHECK_THROWS_WITH(parse_fault_spec("error:line=1,foo=2"), Catch::Contains("unknown key 'foo'"));
-    CHECK_THROWS_WITH(parse_fault_spec("error:line=0"), Catch::Contains("integer >= 1"));
+    CHECK_THROWS_WITH(parse_fault_spec("error:line=0"),
+                      Catch::Contains("must be a whole number in [1, 1e+09]"));
+    // Beyond int's range, not finite, or absurd: refused before any conversion.
+    CHECK_THROWS_WITH(parse_fault_spec("alarm:line=1e300"),
+                      Catch::Contains("must be a whole number in [1, 1e+09]"));
+    CHECK_THROWS_WITH(parse_fault_spec("alarm:line=3,code=inf"), Catch::Contains("needs a number"));
+    CHECK_THROWS_WITH(parse_fault_spec("stall:line=3,seconds=1e300"),
+                      Catch::Contains("'seconds' must be in (0, 86400]"));
+    CHECK_THROWS_WITH(parse_fault_spec("lose-steps:line=3,deg=1e300"),
+                      Catch::Contains("'deg' must be in [-720, 720]"));
 }
 
 TEST_CASE("simulator speaks GRBL: settings, build info, error codes, alarm lock, $X") {

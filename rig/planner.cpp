@@ -10,6 +10,8 @@
 #include <random>
 #include <thread>
 
+#include "core/error.h"
+
 namespace btf {
 
 namespace {
@@ -37,6 +39,14 @@ std::string unreachable_reason(const RigModel& rig, const ViewLight& vl) {
 }  // namespace
 
 PlanProblem make_plan_problem(const RigModel& rig, const Sampling& sampling, const IkOptions& ik) {
+    // The node costs are a table of (pairs + 1)^2 floats, each the cheapest over every
+    // pairing of two nodes' branches: bound both before any of it is built.
+    if (sampling.pair_count() > kMaxPlanPairs)
+        throw InputError("sampling '" + sampling.name + "'",
+                         fmt::format("{} views x {} lights = {} pairs; the planner handles at "
+                                     "most {} (its cost table grows with their square)",
+                                     sampling.views.size(), sampling.lights.size(),
+                                     sampling.pair_count(), kMaxPlanPairs));
     PlanProblem p;
     p.rig = rig;
     p.home = home_positions(rig);
@@ -48,6 +58,11 @@ PlanProblem make_plan_problem(const RigModel& rig, const Sampling& sampling, con
                 continue;
             }
             std::vector<AxisPositions> branches = inverse_kinematics(rig, vl, ik);
+            if (branches.size() > kMaxPlanBranches)
+                throw InputError("rig '" + rig.name + "'",
+                                 fmt::format("view {} light {} has {} axis configurations; the "
+                                             "planner handles at most {} (narrow the axis limits)",
+                                             v.id, l.id, branches.size(), kMaxPlanBranches));
             if (branches.empty()) {
                 p.excluded.push_back({v.id, l.id, unreachable_reason(rig, vl)});
                 continue;

@@ -31,8 +31,15 @@ struct PlanProblem {
     std::vector<ExcludedPair> excluded;
 };
 
+/// The planner's work bounds: pairs of a sampling (bonn-81 has 6561; the node cost table
+/// is their square in floats) and axis configurations per pair (the rig model's axis ranges
+/// of at most two turns give far fewer, and free axes at the poles a grid of candidates).
+inline constexpr size_t kMaxPlanPairs = 16384;
+inline constexpr size_t kMaxPlanBranches = size_t(1) << 15;
+
 /// Splits the sampling's pairs into feasible nodes and excluded pairs (separation below the
-/// rig's minimum, or no axis configuration inside the limits).
+/// rig's minimum, or no axis configuration inside the limits). InputError beyond the work
+/// bounds above.
 PlanProblem make_plan_problem(const RigModel& rig, const Sampling& sampling,
                               const IkOptions& ik = {});
 

@@ -37,26 +37,31 @@ controllers:
 constexpr std::array<std::pair<TriggerKind, std::string_view>, 3> kTriggerNames = {
     {{TriggerKind::None, "none"}, {TriggerKind::Coolant, "coolant"}, {TriggerKind::Aux, "aux"}}};
 
-double non_negative(YamlMap& m, const std::string& key) {
-    double v = m.required<double>(key);
-    if (v < 0) m.fail(key, fmt::format("{} must not be negative", v));
-    return v;
-}
-
-double positive(YamlMap& m, const std::string& key) {
-    double v = m.required<double>(key);
-    if (!(v > 0)) m.fail(key, fmt::format("{} must be positive", v));
-    return v;
-}
+// Sane ranges for every number of a rig file. They bound the planner's work (an axis range
+// of at most two turns gives at most three branches per axis; rates and accelerations bound
+// every move time) and keep every time finite and printable.
+constexpr double kMaxAngleDeg = 720;        // axis limits and home, in degrees
+constexpr double kMaxAxisRangeDeg = 720;    // max - min: two turns
+constexpr double kMinRateDegPerMin = 1;     // slower is a stalled axis
+constexpr double kMaxRateDegPerMin = 1e6;   // ~46 turns a second
+constexpr double kMinAccelDegPerS2 = 0.01;  // a full range then still takes minutes
+constexpr double kMaxAccelDegPerS2 = 1e6;
+constexpr double kMaxStepsPerDeg = 1e6;
+constexpr double kMaxWaitS = 3600;  // settle, exposure: an hour
+constexpr double kMaxTriggerPulseS = 60;
+constexpr int kMaxBaud = 100000000;
 
 AxisSpec parse_axis(YamlMap& m) {
     AxisSpec a;
-    a.min_deg = m.required<double>("min");
-    a.max_deg = m.required<double>("max");
+    a.min_deg = m.number("min", -kMaxAngleDeg, kMaxAngleDeg);
+    a.max_deg = m.number("max", -kMaxAngleDeg, kMaxAngleDeg);
     if (!(a.min_deg < a.max_deg))
         m.fail("max", fmt::format("max ({}) must be greater than min ({})", a.max_deg, a.min_deg));
-    a.max_rate_deg_per_min = positive(m, "max_rate_deg_per_min");
-    a.accel_deg_per_s2 = positive(m, "accel_deg_per_s2");
+    if (a.max_deg - a.min_deg > kMaxAxisRangeDeg)
+        m.fail("max", fmt::format("the range [{}, {}] is longer than {} degrees (two turns)",
+                                  a.min_deg, a.max_deg, kMaxAxisRangeDeg));
+    a.max_rate_deg_per_min = m.number("max_rate_deg_per_min", kMinRateDegPerMin, kMaxRateDegPerMin);
+    a.accel_deg_per_s2 = m.number("accel_deg_per_s2", kMinAccelDegPerS2, kMaxAccelDegPerS2);
     // "min" / "max": the home switch at that end (what GRBL's homing and soft limits expect);
     // a number inside the range: a switch part-way (soft limits then cannot be used).
     std::string home = m.required<std::string>("home");
@@ -75,7 +80,9 @@ AxisSpec parse_axis(YamlMap& m) {
     if (letter.size() != 1 || std::string_view("XYZABC").find(letter[0]) == std::string_view::npos)
         m.fail("letter", fmt::format("'{}' is not one of X Y Z A B C", letter));
     a.letter = letter[0];
-    a.steps_per_deg = positive(m, "steps_per_deg");
+    a.steps_per_deg = m.number("steps_per_deg", 0, kMaxStepsPerDeg);
+    if (!(a.steps_per_deg > 0))
+        m.fail("steps_per_deg", fmt::format("{} must be positive", a.steps_per_deg));
     m.finish();
     return a;
 }
@@ -85,16 +92,13 @@ ControllerSpec parse_controller(YamlMap& m, std::string name) {
     c.name = std::move(name);
     c.address = m.required<std::string>("address");
     if (c.address.empty()) m.fail("address", "must not be empty");
-    c.baud = m.optional<int>("baud", c.baud);
-    if (c.baud <= 0) m.fail("baud", fmt::format("{} must be positive", c.baud));
+    c.baud = m.integer_or("baud", c.baud, 1, kMaxBaud);
     std::string trigger = m.optional<std::string>("trigger", "none");
     auto kind = trigger_kind_from_name(trigger);
     if (!kind) m.fail("trigger", fmt::format("'{}' is not one of none, coolant, aux", trigger));
     c.trigger = *kind;
-    c.trigger_pin = m.optional<int>("trigger_pin", c.trigger_pin);
-    if (c.trigger_pin < 0)
-        m.fail("trigger_pin", fmt::format("{} must not be negative", c.trigger_pin));
-    c.trigger_pulse_s = m.optional<double>("trigger_pulse_s", c.trigger_pulse_s);
+    c.trigger_pin = m.integer_or("trigger_pin", c.trigger_pin, 0, 255);
+    c.trigger_pulse_s = m.number_or("trigger_pulse_s", c.trigger_pulse_s, 0, kMaxTriggerPulseS);
     if (!(c.trigger_pulse_s > 0))
         m.fail("trigger_pulse_s", fmt::format("{} must be positive", c.trigger_pulse_s));
     c.homing = m.optional<bool>("homing", c.homing);
@@ -102,13 +106,11 @@ ControllerSpec parse_controller(YamlMap& m, std::string name) {
     c.hard_limits = m.optional<bool>("hard_limits", c.hard_limits);
     if (c.soft_limits && !c.homing)
         m.fail("soft_limits", "soft limits need homing (GRBL refuses $20=1 with $22=0: error:10)");
-    c.homing_pulloff_deg = m.optional<double>("homing_pulloff_deg", c.homing_pulloff_deg);
-    if (!(c.homing_pulloff_deg >= 0))
-        m.fail("homing_pulloff_deg", fmt::format("{} must not be negative", c.homing_pulloff_deg));
+    c.homing_pulloff_deg =
+        m.number_or("homing_pulloff_deg", c.homing_pulloff_deg, 0, kMaxAxisRangeDeg);
     for (auto [key, field] : {std::pair{"homing_seek_deg_per_min", &c.homing_seek_deg_per_min},
                               std::pair{"homing_feed_deg_per_min", &c.homing_feed_deg_per_min}}) {
-        *field = m.optional<double>(key, *field);
-        if (!(*field > 0)) m.fail(key, fmt::format("{} must be positive", *field));
+        *field = m.number_or(key, *field, kMinRateDegPerMin, kMaxRateDegPerMin);
     }
     m.finish();
     return c;
@@ -170,10 +172,10 @@ RigModel rig_from_yaml(const YAML::Node& node, const std::string& source, const 
     if (rig.kinematics != "arm4")
         doc.fail("kinematics",
                  fmt::format("'{}' is not a known kinematics (known: arm4)", rig.kinematics));
-    rig.camera_azimuth_deg = doc.required<double>("camera_azimuth_deg");
-    rig.min_separation_deg = non_negative(doc, "min_separation_deg");
-    rig.settle_s = non_negative(doc, "settle_s");
-    rig.exposure_s = non_negative(doc, "exposure_s");
+    rig.camera_azimuth_deg = doc.number("camera_azimuth_deg", -360, 360);
+    rig.min_separation_deg = doc.number("min_separation_deg", 0, 180);
+    rig.settle_s = doc.number("settle_s", 0, kMaxWaitS);
+    rig.exposure_s = doc.number("exposure_s", 0, kMaxWaitS);
 
     // Controllers first, so an axis can be checked against them.
     YamlMap controllers = doc.map("controllers");

@@ -124,9 +124,9 @@ TEST_CASE("rig file errors: one line with file:line and the key") {
           "r.yaml:9: key 'axes.camera_tilt.max': max (80) must be greater than min (80)");
     // non-positive rate and acceleration
     CHECK(fails(edit(kGood, "max_rate_deg_per_min: 2400", "max_rate_deg_per_min: 0")) ==
-          "r.yaml:10: key 'axes.light_azimuth.max_rate_deg_per_min': 0 must be positive");
+          "r.yaml:10: key 'axes.light_azimuth.max_rate_deg_per_min': 0 is outside [1, 1e+06]");
     CHECK(fails(edit(kGood, "accel_deg_per_s2: 90", "accel_deg_per_s2: -5")) ==
-          "r.yaml:8: key 'axes.turntable.accel_deg_per_s2': -5 must be positive");
+          "r.yaml:8: key 'axes.turntable.accel_deg_per_s2': -5 is outside [0.01, 1e+06]");
     // home outside the limits
     CHECK(fails(edit(kGood, "max: 85, max_rate_deg_per_min: 1200, accel_deg_per_s2: 40, home: min",
                      "max: 85, max_rate_deg_per_min: 1200, accel_deg_per_s2: 40, home: 90")) ==
@@ -147,7 +147,7 @@ TEST_CASE("rig file errors: one line with file:line and the key") {
     CHECK(fails(edit(kGood, "kinematics: arm4", "kinematics: delta")) ==
           "r.yaml:2: key 'kinematics': 'delta' is not a known kinematics (known: arm4)");
     CHECK(fails(edit(kGood, "min_separation_deg: 6", "min_separation_deg: -1")) ==
-          "r.yaml:4: key 'min_separation_deg': -1 must not be negative");
+          "r.yaml:4: key 'min_separation_deg': -1 is outside [0, 180]");
     CHECK(fails(edit(kGood, "steps_per_deg: 80}\n  camera", "steps_per_deg: 0}\n  camera")) ==
           "r.yaml:8: key 'axes.turntable.steps_per_deg': 0 must be positive");
 

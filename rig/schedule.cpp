@@ -55,12 +55,16 @@ std::vector<SampleDirection> parse_directions(YamlMap& sampling, const std::stri
     if (!list.IsSequence())
         throw InputError(yaml_where(sampling.source(), list),
                          fmt::format("key '{}': expected a list of directions", path));
+    if (list.size() > size_t(kMaxSamplingDirections))
+        throw InputError(yaml_where(sampling.source(), list),
+                         fmt::format("key '{}': {} directions; at most {}", path, list.size(),
+                                     kMaxSamplingDirections));
     std::vector<SampleDirection> out;
     for (size_t i = 0; i < list.size(); ++i) {
         YamlMap m(list[i], sampling.source(), fmt::format("{}[{}]", path, i));
         int id = m.required<int>("id");
         if (id != int(i)) m.fail("id", fmt::format("expected id {} (ids count up from 0)", i));
-        double theta = m.required<double>("theta_deg"), phi = m.required<double>("phi_deg");
+        double theta = m.required<double>("theta_deg"), phi = m.number("phi_deg", -360, 360);
         if (!(theta >= 0 && theta <= 90))
             m.fail("theta_deg", fmt::format("{} is outside [0, 90]", theta));
         m.finish();
@@ -149,6 +153,10 @@ Sampling sampling_from_yaml(YamlMap& doc) {
     sampling.name = m.required<std::string>("name");
     sampling.views = parse_directions(m, "views");
     sampling.lights = parse_directions(m, "lights");
+    if (sampling.pair_count() > kMaxSamplingPairs)
+        m.fail("lights",
+               fmt::format("{} views x {} lights is more than {} pairs", sampling.views.size(),
+                           sampling.lights.size(), kMaxSamplingPairs));
     m.finish();
     return sampling;
 }
@@ -197,8 +205,8 @@ ScheduleStep step_from_yaml(YamlMap& m, const RigModel& rig, PairCheck& check_pa
                                        spec.min_deg, spec.max_deg));
     }
     axes.finish();
-    st.move_s = m.required<double>("move_s");
-    if (st.move_s < 0) m.fail("move_s", "must not be negative");
+    // A day per move: far beyond any rig, small enough that every time stays printable.
+    st.move_s = m.number("move_s", 0, 86400);
     // Older schedules have no t_s; written ones round it to the millisecond.
     const double t = elapsed + st.move_s + rig.capture_s();
     st.t_s = m.optional<double>("t_s", t);
@@ -234,8 +242,8 @@ void excluded_from_yaml(YamlMap& doc, Schedule& s, PairCheck& check_pair) {
 
 void estimate_from_yaml(YamlMap& doc, Schedule& s) {
     YamlMap estimate = doc.map("estimate");
-    double moves = estimate.required<double>("moves_s");
-    s.total_s = estimate.required<double>("total_s");
+    double moves = estimate.number("moves_s", 0, 1e12);
+    s.total_s = estimate.number("total_s", 0, 1e12);
     int captures = estimate.optional<int>("captures", int(s.steps.size()));
     if (captures != int(s.steps.size()))
         estimate.fail("captures",

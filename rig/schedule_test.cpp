@@ -192,7 +192,7 @@ TEST_CASE("read_schedule is strict") {
                Catch::Contains("differs from the steps' sum"));
     CHECK_THAT(
         fails("max_rate_deg_per_min: 3600", "max_rate_deg_per_min: 0"),
-        Catch::Contains("key 'rig.axes.turntable.max_rate_deg_per_min': 0 must be positive"));
+        Catch::Contains("key 'rig.axes.turntable.max_rate_deg_per_min': 0 is outside [1, 1e+06]"));
     CHECK_THAT(fails("order: optimized", "order: random"),
                Catch::Contains("key 'order': 'random' is not an order"));
 

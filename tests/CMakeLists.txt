@@ -17,3 +17,16 @@ add_test(NAME consumer_package
                  -DGENERATOR=${CMAKE_GENERATOR} -DCXX=${CMAKE_CXX_COMPILER}
                  -P ${PROJECT_SOURCE_DIR}/cmake/consumer_test.cmake)
 set_tests_properties(consumer_package PROPERTIES TIMEOUT 300)
+# Hostile and broken input through the real program: one ctest per case (issues 18 and 19).
+foreach(case rig_limits_1e300 rig_accel_1e-300 rig_limits_1e5 rig_range_three_turns
+             rig_settle_1e300 yaml_value_is_a_list yaml_value_is_a_mapping yaml_key_is_a_list
+             yaml_key_is_a_mapping yaml_duplicate_key yaml_duplicate_nested_key
+             sampling_count_1e9 sampling_too_many_pairs_to_plan dataset_image_size_huge
+             heightmap_header_60000 view_1e308 fault_line_1e300 camera_attempts_0
+             import_unreadable_image journal_angle_95 journal_angle_1e300
+             journal_light_theta_nan journal_two_pairs_one_file manifest_two_pairs_one_file
+             manifest_angle_1e300 stale_temporaries pipeline_killed_in_heldout)
+  add_test(NAME bad_input:${case}
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bad_input_test.sh $<TARGET_FILE:btf> ${case})
+  set_tests_properties(bad_input:${case} PROPERTIES TIMEOUT 120)
+endforeach()

@@ -1,0 +1,3 @@
+type: heightmap
+file: height.png
+texel_size: 0.5

@@ -1,0 +1,3 @@
+type: vgroove
+slope_deg: 45
+period: 16
