@@ -116,7 +116,9 @@ void write_image(const std::filesystem::path& path, const Image& image,
         options.format == PixelFormat::Half ? OIIO::TypeDesc::HALF : OIIO::TypeDesc::FLOAT);
     if (image.channels() == 1) spec.channelnames = {"Y"};
     if (!options.compression.empty()) spec.attribute("compression", options.compression);
-    for (const auto& [name, value] : attributes) {
+    for (const auto& attribute : attributes) {
+        // (a named reference, not a structured binding: clang 14 cannot capture one)
+        const std::string& name = attribute.first;
         std::visit(
             [&](const auto& v) {
                 using T = std::decay_t<decltype(v)>;
@@ -127,7 +129,7 @@ void write_image(const std::filesystem::path& path, const Image& image,
                 else
                     spec.attribute(name, v);
             },
-            value);
+            attribute.second);
     }
     AtomicFile file(path);
     write_with_oiio(file.temp_path(), spec, OIIO::TypeDesc::FLOAT, image.data(), path);

@@ -27,8 +27,9 @@ TEST_CASE("btf plan: a bad rig file exits 2 with one line naming file:line and k
     auto r =
         run_btf("plan --rig " + (dir / "rig.yaml").string() + " -o " + (dir / "s.yaml").string());
     CHECK(r.status == 2);
-    CHECK(r.output == "btf: error: " + (dir / "rig.yaml").string() +
-                          ":9: key 'axes.camera_tilt.max_rate_deg_per_min': 0 must be positive\n");
+    CHECK(r.output ==
+          "btf: error: " + (dir / "rig.yaml").string() +
+              ":9: key 'axes.camera_tilt.max_rate_deg_per_min': 0 is outside [1, 1e+06]\n");
     CHECK_FALSE(fs::exists(dir / "s.yaml"));
 
     std::ofstream(dir / "rig2.yaml") << rig.substr(0, rig.find("controllers:"));
