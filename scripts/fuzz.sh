@@ -31,6 +31,9 @@ cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_CO
 ninja -C "$build" -j"${FUZZ_JOBS:-2}" "${harnesses[@]/#/fuzz_}"
 
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+# Leaks are not findings here: OpenImageIO keeps per-thread error strings and caches for the
+# process' lifetime, which LeakSanitizer would report at every exit.
+export ASAN_OPTIONS=detect_leaks=0
 findings=0
 for h in "${harnesses[@]}"; do
   seeds=fuzz/corpus/$h regressions=fuzz/regressions/$h work=$build/corpus/$h
@@ -38,7 +41,6 @@ for h in "${harnesses[@]}"; do
   before=$(ls "$regressions" | wc -l)
   echo "fuzz: $h for ${seconds}s"
   set +e
-  # Leaks are not findings here (OpenImageIO and TBB keep process-lifetime caches).
   "$build/fuzz/fuzz_$h" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
     -malloc_limit_mb=2048 -detect_leaks=0 -print_final_stats=1 \
     -artifact_prefix="$regressions/" "$work" "$seeds" "$regressions" >"$build/fuzz-$h.log" 2>&1
