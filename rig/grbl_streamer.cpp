@@ -28,7 +28,7 @@ void GrblStreamer::send_line(const std::string& line) {
         throw Error(fmt::format("{}: internal: line contains a line break", options_.name));
     // LF only: GRBL treats CR and LF each as a line end, so CRLF would add an empty line.
     transport_.write(line + "\n");
-    pending_.push_back(Pending{line, line.size() + 1, false, 0, {}});
+    pending_.push_back(Pending{line, line.size() + 1, false, 0, {}, 0});
 }
 
 void GrblStreamer::send_async(const std::string& line) {
@@ -86,11 +86,29 @@ void GrblStreamer::dispatch(const std::string& text) {
             [[fallthrough]];
         case GrblLineKind::Setting:
         case GrblLineKind::Unknown:
-            if (!pending_.empty()) pending_.front().body.push_back(text);
+            if (pending_.empty()) return;
+            pending_.front().body_bytes += text.size() + 1;
+            if (pending_.front().body_bytes > kMaxReplyBytes)
+                throw_garbage(fmt::format(
+                    "more than {} KiB of lines before the reply to {}", kMaxReplyBytes / 1024,
+                    pending_.front().line.empty() ? "a blank line"
+                                                  : "'" + pending_.front().line + "'"));
+            pending_.front().body.push_back(text);
             return;
         case GrblLineKind::Empty:
             return;
     }
+}
+
+void GrblStreamer::throw_garbage(const std::string& what) {
+    size_t lost = pending_.size();
+    pending_.clear();
+    throw GrblLinkError(
+        fmt::format("{}: {} sent {} (line noise, a wrong baud rate, or not a GRBL controller); "
+                    "the link is out of step{}",
+                    options_.name, transport_.address(), what,
+                    lost ? fmt::format(", {} line(s) unanswered", lost) : ""),
+        GrblLinkError::Kind::Garbage);
 }
 
 bool GrblStreamer::pump(Clock::time_point deadline, const std::function<bool()>& done) {
@@ -107,6 +125,8 @@ bool GrblStreamer::pump(Clock::time_point deadline, const std::function<bool()>&
                             lost ? fmt::format(", {} line(s) unanswered", lost) : ""),
                 GrblLinkError::Kind::HangUp);
         }
+        if (r.status == ReadStatus::Overlong)
+            throw_garbage(fmt::format("more than {} bytes without a line end", kMaxLineBytes));
         if (r.status == ReadStatus::Timeout) return done();
         dispatch(r.line);
     }

@@ -44,10 +44,11 @@ class GrblAlarmError : public Error {
     int code_;
 };
 
-/// The link failed: no reply in time, the peer hung up, or the controller reset by itself.
+/// The link failed: no reply in time, the peer hung up, the controller reset by itself, or
+/// what arrives is not a controller's talk (a line without end, a flood of unknown lines).
 class GrblLinkError : public Error {
   public:
-    enum class Kind { Timeout, HangUp, Reset };
+    enum class Kind { Timeout, HangUp, Reset, Garbage };
     GrblLinkError(const std::string& message, Kind kind) : Error(message), kind_(kind) {}
     Kind kind() const { return kind_; }
 
@@ -61,6 +62,10 @@ struct GrblReply {
     std::string line;
     std::vector<std::string> body;
 };
+
+/// The most text gathered for one reply ($$, $I, $#, a console's $ES): far above what any
+/// firmware sends, small enough that a peer flooding lines cannot eat the memory.
+inline constexpr size_t kMaxReplyBytes = 1 << 20;
 
 class GrblStreamer {
   public:
@@ -104,8 +109,9 @@ class GrblStreamer {
     void realtime(char c);
 
     /// Reads and dispatches lines until `done()` is true or `deadline` passes (returns false).
-    /// Throws GrblAlarmError on ALARM:N, GrblLinkError on hang-up and on a banner nobody
-    /// asked for (the controller reset itself, e.g. a USB reconnect).
+    /// Throws GrblAlarmError on ALARM:N, GrblLinkError on hang-up, on a banner nobody
+    /// asked for (the controller reset itself, e.g. a USB reconnect), and on garbage: a line
+    /// longer than kMaxLineBytes, or more than kMaxReplyBytes of lines for one reply.
     bool pump(Clock::time_point deadline, const std::function<bool()>& done);
 
     /// Like pump(), but also asks for a status report every `poll` and throws GrblLinkError
@@ -142,9 +148,11 @@ class GrblStreamer {
         bool done = false;
         int error = 0;
         std::vector<std::string> body;
+        size_t body_bytes = 0;
     };
     void send_line(const std::string& line);
     void dispatch(const std::string& text);
+    [[noreturn]] void throw_garbage(const std::string& what);
     void drain_finished();
     [[noreturn]] void throw_command_error(const Pending& p, const std::string& suffix);
     size_t bytes_in_flight() const;

@@ -84,28 +84,45 @@ void FdTransport::write(std::string_view bytes) {
     }
 }
 
-bool FdTransport::take_line(std::string& line) {
-    for (size_t i = 0; i < buffer_.size(); ++i) {
+ReadStatus FdTransport::take_line(std::string& line) {
+    for (;;) {
+        size_t i = buffer_.find_first_of("\r\n");
+        if (i == std::string::npos) {
+            if (!buffer_.empty()) last_was_cr_ = false;
+            if (buffer_.size() <= kMaxLineBytes) return ReadStatus::Timeout;  // no line yet
+            // Reported once; the rest of the line is dropped as it comes, up to its end.
+            bool first = !dropping_;
+            buffer_.clear();
+            dropping_ = true;
+            if (first) return ReadStatus::Overlong;
+            return ReadStatus::Timeout;
+        }
         char c = buffer_[i];
-        if (c != '\n' && c != '\r') continue;
         bool skip = (c == '\n' && last_was_cr_ && i == 0);  // the LF of a CRLF pair
         last_was_cr_ = (c == '\r');
-        std::string text = buffer_.substr(0, i);
+        bool was_dropping = dropping_;
+        dropping_ = false;
+        if (skip || was_dropping) {  // an overlong line's tail goes with it
+            buffer_.erase(0, i + 1);
+            continue;
+        }
+        if (i > kMaxLineBytes) {
+            buffer_.erase(0, i + 1);
+            return ReadStatus::Overlong;
+        }
+        line = buffer_.substr(0, i);
         buffer_.erase(0, i + 1);
-        if (skip) return take_line(line);
-        line = std::move(text);
-        return true;
+        return ReadStatus::Line;
     }
-    if (!buffer_.empty()) last_was_cr_ = false;
-    return false;
 }
 
 ReadResult FdTransport::read_line(std::chrono::milliseconds timeout) {
     ReadResult r;
     auto deadline = Clock::now() + timeout;
     for (;;) {
-        if (take_line(r.line)) {
-            r.status = ReadStatus::Line;
+        ReadStatus taken = take_line(r.line);
+        if (taken != ReadStatus::Timeout) {
+            r.status = taken;
             return r;
         }
         if (fd_ < 0 || hung_up_) {
@@ -124,6 +141,12 @@ ReadResult FdTransport::read_line(std::chrono::milliseconds timeout) {
         ssize_t n = ::read(fd_, buf, sizeof buf);
         if (n > 0) {
             buffer_.append(buf, static_cast<size_t>(n));
+            // The deadline holds while bytes keep coming: a peer that never ends its line
+            // (or a noisy serial line) cannot keep the reader here.
+            if (Clock::now() >= deadline) {
+                r.status = take_line(r.line);
+                return r;
+            }
             continue;
         }
         if (n < 0 && errno == EINTR) continue;
@@ -143,6 +166,7 @@ void FdTransport::flush_kernel_input() {
 void FdTransport::discard_input() {
     buffer_.clear();
     last_was_cr_ = false;
+    dropping_ = false;
     if (fd_ >= 0) flush_kernel_input();
 }
 

@@ -11,8 +11,15 @@
 
 namespace btf {
 
-/// What a read produced: a complete line, nothing before the deadline, or the peer is gone.
-enum class ReadStatus { Line, Timeout, HangUp };
+/// What a read produced: a complete line, nothing (or no line end) before the deadline, the
+/// peer is gone, or more than the longest line a controller sends arrived without a line end
+/// (noise on a serial line, a wrong baud rate, something that is not a controller): the
+/// bytes are dropped and the link is out of step.
+enum class ReadStatus { Line, Timeout, HangUp, Overlong };
+
+/// The longest line read_line() assembles: an order of magnitude above anything GRBL 1.1,
+/// grblHAL or FluidNC sends (their longest, $I's option lines, stay under 256 bytes).
+inline constexpr size_t kMaxLineBytes = 4096;
 
 struct ReadResult {
     ReadStatus status = ReadStatus::Timeout;
@@ -25,8 +32,10 @@ class Transport {
     virtual ~Transport() = default;
     /// Writes all bytes; throws btf::Error if the link is gone or the write stalls.
     virtual void write(std::string_view bytes) = 0;
-    /// Reads the next line, waiting at most `timeout`. Lines end at LF or CR; an empty line
-    /// between CR and LF is skipped, other empty lines are returned.
+    /// Reads the next line, waiting at most `timeout` (the deadline holds while bytes keep
+    /// arriving without a line end). Lines end at LF or CR; an empty line between CR and LF is
+    /// skipped, other empty lines are returned. A line longer than kMaxLineBytes gives
+    /// Overlong, once; its bytes up to the next line end are dropped.
     virtual ReadResult read_line(std::chrono::milliseconds timeout) = 0;
     /// Drops everything received but not yet read (stale output from before we connected).
     virtual void discard_input() = 0;
@@ -58,10 +67,13 @@ class FdTransport : public Transport {
     int fd_ = -1;
 
   private:
-    bool take_line(std::string& line);
+    /// Line: a complete line taken off the buffer; Overlong: one too long (dropped);
+    /// Timeout: no complete line buffered yet.
+    ReadStatus take_line(std::string& line);
     std::string buffer_;
     bool last_was_cr_ = false;
     bool hung_up_ = false;
+    bool dropping_ = false;  ///< in an overlong line: dropping bytes up to its line end
 };
 
 /// How an address is reached.

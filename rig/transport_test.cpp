@@ -6,10 +6,13 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <catch2/catch.hpp>
 #include <cstdlib>
 #include <filesystem>
+#include <functional>
 #include <string>
+#include <thread>
 
 #include "core/error.h"
 
@@ -151,4 +154,99 @@ TEST_CASE("libserialport backend: lists ports, refuses a missing port and (0.1.1
     PtyPair pty;
     CHECK_THROWS_AS(open_serial_port(pty.slave, 115200), Error);
     CHECK_THROWS_WITH(open_serial_port("/dev/null", 0), Catch::Contains("baud rate must be > 0"));
+}
+
+namespace {
+
+/// A loopback listener whose first client is fed by `feed` on a thread of its own until the
+/// client goes away or the test ends.
+class HostilePeer {
+  public:
+    explicit HostilePeer(std::function<bool(int)> feed) {
+        server_ = ::socket(AF_INET, SOCK_STREAM, 0);
+        REQUIRE(server_ >= 0);
+        sockaddr_in addr{};
+        addr.sin_family = AF_INET;
+        addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+        REQUIRE(::bind(server_, reinterpret_cast<sockaddr*>(&addr), sizeof addr) == 0);
+        REQUIRE(::listen(server_, 1) == 0);
+        socklen_t len = sizeof addr;
+        ::getsockname(server_, reinterpret_cast<sockaddr*>(&addr), &len);
+        port_ = ntohs(addr.sin_port);
+        thread_ = std::thread([this, feed] {
+            int peer = ::accept(server_, nullptr, nullptr);
+            if (peer < 0) return;
+            while (!stop_ && feed(peer)) {
+            }
+            ::close(peer);
+        });
+    }
+    ~HostilePeer() {
+        stop_ = true;
+        ::shutdown(server_, SHUT_RDWR);
+        thread_.join();
+        ::close(server_);
+    }
+    std::string address() const { return "tcp:127.0.0.1:" + std::to_string(port_); }
+    std::atomic<bool> stop_{false};
+
+  private:
+    int server_ = -1, port_ = 0;
+    std::thread thread_;
+};
+
+bool send_all(int fd, const std::string& s) {
+    return ::send(fd, s.data(), s.size(), MSG_NOSIGNAL) == static_cast<ssize_t>(s.size());
+}
+
+}  // namespace
+
+TEST_CASE("a peer that streams bytes without a line end: Overlong, and the deadline holds") {
+    std::atomic<bool> finish{false};
+    HostilePeer peer([&](int fd) {
+        if (finish) {
+            send_all(fd, "\r\nok\r\n");
+            std::this_thread::sleep_for(10ms);
+            return false;
+        }
+        return send_all(fd, std::string(8192, 'x'));
+    });
+    auto t = open_transport(peer.address(), 115200);
+    auto start = std::chrono::steady_clock::now();
+    auto r = t->read_line(5000ms);
+    CHECK(r.status == ReadStatus::Overlong);
+    CHECK(r.line.empty());
+    // The rest of that endless line is dropped as it comes, and the deadline holds although
+    // bytes never stop arriving.
+    auto t0 = std::chrono::steady_clock::now();
+    r = t->read_line(200ms);
+    auto took = std::chrono::steady_clock::now() - t0;
+    CHECK(r.status == ReadStatus::Timeout);
+    CHECK(took >= 190ms);
+    CHECK(took < 1500ms);
+    CHECK(std::chrono::steady_clock::now() - start < 3000ms);
+    // Once the line ends, what follows reads as lines again.
+    finish = true;
+    r = t->read_line(2000ms);
+    while (r.status == ReadStatus::Timeout) r = t->read_line(2000ms);
+    CHECK(r.status == ReadStatus::Line);
+    CHECK(r.line == "ok");
+}
+
+TEST_CASE("a line of exactly kMaxLineBytes is a line, one byte more is Overlong") {
+    std::string full(kMaxLineBytes, 'a');
+    int sent = 0;
+    HostilePeer peer([&](int fd) {
+        if (sent++ == 0) send_all(fd, full + "\n" + full + "b\nnext\n");
+        std::this_thread::sleep_for(20ms);
+        return true;
+    });
+    auto t = open_transport(peer.address(), 115200);
+    auto r = t->read_line(2000ms);
+    REQUIRE(r.status == ReadStatus::Line);
+    CHECK(r.line == full);
+    CHECK(t->read_line(2000ms).status == ReadStatus::Overlong);
+    r = t->read_line(2000ms);
+    CHECK(r.status == ReadStatus::Line);
+    CHECK(r.line == "next");
 }

@@ -1,0 +1,182 @@
+// End-to-end: the real `btf rig status` against hostile peers on loopback TCP (a stream of
+// bytes that never ends its line, a flood of lines that are not GRBL's): each is a clear link
+// fault within the command's deadline, and the program's memory stays flat.
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/resource.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <catch2/catch.hpp>
+
+#include <atomic>
+#include <chrono>
+#include <functional>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace {
+
+using namespace std::chrono_literals;
+using Clock = std::chrono::steady_clock;
+
+/// A loopback listener that feeds every client with `feed` (called until it returns false or
+/// the client goes away), one client at a time, until destroyed.
+class Peer {
+  public:
+    explicit Peer(std::function<bool(int)> feed) : feed_(std::move(feed)) {
+        server_ = ::socket(AF_INET, SOCK_STREAM, 0);
+        REQUIRE(server_ >= 0);
+        sockaddr_in addr{};
+        addr.sin_family = AF_INET;
+        addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+        REQUIRE(::bind(server_, reinterpret_cast<sockaddr*>(&addr), sizeof addr) == 0);
+        REQUIRE(::listen(server_, 4) == 0);
+        socklen_t len = sizeof addr;
+        ::getsockname(server_, reinterpret_cast<sockaddr*>(&addr), &len);
+        port_ = ntohs(addr.sin_port);
+        thread_ = std::thread([this] { serve(); });
+    }
+    ~Peer() {
+        stop_ = true;
+        thread_.join();
+        ::close(server_);
+    }
+    std::string address() const { return "tcp:127.0.0.1:" + std::to_string(port_); }
+
+  private:
+    void serve() {
+        while (!stop_) {
+            pollfd p{server_, POLLIN, 0};
+            if (::poll(&p, 1, 50) <= 0) continue;
+            int client = ::accept(server_, nullptr, nullptr);
+            if (client < 0) continue;
+            while (!stop_ && feed_(client)) {
+            }
+            ::close(client);
+        }
+    }
+    std::function<bool(int)> feed_;
+    int server_ = -1, port_ = 0;
+    std::thread thread_;
+    std::atomic<bool> stop_{false};
+};
+
+struct Finished {
+    int status = -1;  ///< exit status; 128 + signal when killed
+    std::string output;
+    double seconds = 0;
+    long max_rss_kib = 0;
+};
+
+/// Runs `btf args...` to the end (killed after `limit`), with its output, time and peak
+/// memory.
+Finished run_btf(const std::vector<std::string>& args, std::chrono::seconds limit) {
+    const std::string exe = std::string(BTF_BINARY_DIR) + "/bin/btf";
+    int out[2];
+    REQUIRE(::pipe(out) == 0);
+    std::vector<std::string> all = {exe};
+    all.insert(all.end(), args.begin(), args.end());
+    std::vector<char*> argv;
+    for (auto& a : all) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    auto t0 = Clock::now();
+    pid_t pid = ::fork();
+    REQUIRE(pid >= 0);
+    if (pid == 0) {
+        ::dup2(out[1], 1);
+        ::dup2(out[1], 2);
+        ::close(out[0]);
+        ::execv(exe.c_str(), argv.data());
+        ::_exit(127);
+    }
+    ::close(out[1]);
+    Finished f;
+    bool killed = false;
+    for (;;) {
+        pollfd p{out[0], POLLIN, 0};
+        if (::poll(&p, 1, 100) > 0) {
+            char buf[4096];
+            ssize_t n = ::read(out[0], buf, sizeof buf);
+            if (n <= 0) break;
+            f.output.append(buf, size_t(n));
+        }
+        if (!killed && Clock::now() - t0 > limit) {
+            ::kill(pid, SIGKILL);
+            killed = true;
+        }
+    }
+    ::close(out[0]);
+    int status = 0;
+    rusage use{};
+    ::wait4(pid, &status, 0, &use);
+    f.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+    f.status = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    f.max_rss_kib = use.ru_maxrss;
+    return f;
+}
+
+Finished rig_status(const Peer& peer) {
+    return run_btf({"rig", "status", "--controller", "main=" + peer.address(), "--connect-wait",
+                    "0.5", "--reply-timeout", "2"},
+                   std::chrono::seconds(60));
+}
+
+}  // namespace
+
+TEST_CASE("btf rig status: hostile TCP peers are link faults within the deadline, memory flat") {
+    // The baseline: a peer that says nothing and hangs up.
+    Peer silent([](int) { return false; });
+    Finished base = rig_status(silent);
+    INFO(base.output);
+    CHECK(base.status == 1);
+
+    SECTION("bytes without a line end, as fast as loopback takes them") {
+        Peer stream([](int fd) {
+            static const std::string chunk(65536, 'x');
+            return ::send(fd, chunk.data(), chunk.size(), MSG_NOSIGNAL) > 0;
+        });
+        Finished f = rig_status(stream);
+        INFO(f.output);
+        CHECK(f.status == 1);
+        CHECK(f.seconds < 10);
+        CHECK_THAT(f.output, Catch::Contains("btf: error: main: " + stream.address()) &&
+                                 Catch::Contains("more than 4096 bytes without a line end") &&
+                                 Catch::Contains("not a GRBL controller"));
+        CHECK(f.max_rss_kib < base.max_rss_kib + 16 * 1024);
+    }
+
+    SECTION("a flood of lines that are not GRBL's") {
+        Peer flood([](int fd) {
+            static const std::string lines = [] {
+                std::string s;
+                while (s.size() < 65536) s += "noise noise noise\r\n";
+                return s;
+            }();
+            return ::send(fd, lines.data(), lines.size(), MSG_NOSIGNAL) > 0;
+        });
+        Finished f = rig_status(flood);
+        INFO(f.output);
+        CHECK(f.status == 1);
+        CHECK(f.seconds < 10);
+        CHECK_THAT(f.output, Catch::Contains("btf: error: main: " + flood.address()) &&
+                                 Catch::Contains("KiB of lines before the reply"));
+        CHECK(f.max_rss_kib < base.max_rss_kib + 16 * 1024);
+    }
+
+    SECTION("a trickle without a line end: the reply deadline holds") {
+        Peer trickle([](int fd) {
+            std::this_thread::sleep_for(5ms);
+            return ::send(fd, "x", 1, MSG_NOSIGNAL) > 0;
+        });
+        Finished f = rig_status(trickle);
+        INFO(f.output);
+        CHECK(f.status == 1);
+        CHECK(f.seconds < 15);
+        CHECK_THAT(f.output, Catch::Contains("no GRBL controller answers"));
+    }
+}
