@@ -17,6 +17,7 @@ target_link_libraries(btf_capture PUBLIC btf_acquisition btf_simulator)
 btf_add_tests(acquisition_tests
   bonn_import_test.cpp
   capture_e2e_test.cpp
+  capture_faults_e2e_test.cpp
   capture_runner_test.cpp
   command_camera_test.cpp
   grbl_capture_test.cpp

@@ -11,17 +11,33 @@
 
 namespace btf {
 
-/// A rig problem, explained in words. `reconnect_safe`: the runner may reconnect, re-home and
-/// retry the move (a dropped link, a reset, a recoverable alarm); otherwise it stops.
+/// What the capture runner may do about a rig fault without a person at the rig.
+enum class RigRecovery {
+    /// Stop with the resume command: a limit switch, a failed homing cycle, mismatched
+    /// settings, a bad rig file or port, the operator's own stop.
+    Stop,
+    /// Reconnect, home again and retry (with back-off): a lost, silent or garbled link, an
+    /// unexpected reset, lost steps, an alarm that only cost the position.
+    Reconnect,
+    /// A line the controller rejected (error:N). A reconnect clears grblHAL's error latch and
+    /// a line mangled by noise, so the exchange is retried once; rejected again, it stops.
+    RetryOnce,
+};
+
+/// A rig problem, explained in words, and what may be done about it.
 class RigFault : public Error {
   public:
     /// `kind` Input: the fault is the rig file's or an option's (a port that does not exist).
+    RigFault(const std::string& message, RigRecovery recovery, ErrorKind kind = ErrorKind::Runtime)
+        : Error(message, kind), recovery_(recovery) {}
+    /// `reconnect_safe`: Reconnect, otherwise Stop.
     RigFault(const std::string& message, bool reconnect_safe, ErrorKind kind = ErrorKind::Runtime)
-        : Error(message, kind), reconnect_safe_(reconnect_safe) {}
-    bool reconnect_safe() const { return reconnect_safe_; }
+        : RigFault(message, reconnect_safe ? RigRecovery::Reconnect : RigRecovery::Stop, kind) {}
+    RigRecovery recovery() const { return recovery_; }
+    bool reconnect_safe() const { return recovery_ != RigRecovery::Stop; }
 
   private:
-    bool reconnect_safe_;
+    RigRecovery recovery_;
 };
 
 class CaptureRig {

@@ -126,13 +126,13 @@ bool capture_in_parallel(const Dataset& d, const std::vector<std::pair<int, int>
     } catch (...) {
         queue.close();
         storer.join();
-        writer.write_manifest();
+        writer.write_manifest_after_failure();
         throw;
     }
     queue.close();
     storer.join();
     if (queue.failed()) {
-        writer.write_manifest();
+        writer.write_manifest_after_failure();
         queue.rethrow();
     }
     if (stopped)
@@ -152,19 +152,38 @@ void run_render_only(Dataset& d, Camera& camera, SampleWriter& writer, const Cap
 
 // ---- scheduled: the steps in order on the rig -------------------------------------------
 
-Error needs_a_person(const RigFault& fault, const Dataset& d) {
+// The one recovery policy for every exchange with the rig (the first homing, each move, each
+// camera trigger, and the reconnects and homings of a recovery itself): what a RigFault
+// allows is done by reconnecting and homing again with a doubling back-off, a rejected line
+// at most once per step; anything else stops the run with the command that resumes it.
+
+Error needs_a_person(const RigFault& fault, const Dataset& d, const std::string& why = "") {
     if (fault.kind() == ErrorKind::Input)
         return Error(fmt::format("rig: {}; then {}", fault.what(), resume_hint(d)),
                      ErrorKind::Input);
-    return Error(fmt::format("rig: {}; this needs a person at the rig; then {}", fault.what(),
-                             resume_hint(d)));
+    return Error(fmt::format("rig: {}{}; this needs a person at the rig; then {}", fault.what(),
+                             why, resume_hint(d)));
 }
 
-/// How far the recovery from rig faults has got within one move.
+/// How far the recovery from rig faults has got within one step (or the first homing).
 struct Recovery {
     int reconnects = 0;
+    int rejections = 0;  ///< lines rejected (RigRecovery::RetryOnce)
     double backoff_s = 0;
 };
+
+/// Throws (the run stops) unless the policy lets the runner recover from `fault` itself.
+void admit(const RigFault& fault, Recovery& r, const Dataset& d) {
+    switch (fault.recovery()) {
+        case RigRecovery::Stop:
+            throw needs_a_person(fault, d);
+        case RigRecovery::RetryOnce:
+            if (r.rejections++ > 0) throw needs_a_person(fault, d, " (again after a reconnect)");
+            return;
+        case RigRecovery::Reconnect:
+            return;
+    }
+}
 
 /// Reconnects and homes again after `fault`, waiting a doubling back-off before each
 /// attempt. Throws when the attempts run out or a fault needs a person; false: stopped on
@@ -191,43 +210,49 @@ bool reconnect_and_home(CaptureRig& driver, const RigFault& fault, Recovery& r,
             return true;
         } catch (const RigFault& again) {
             log(fmt::format("rig: reconnect failed: {}", again.what()));
-            if (!again.reconnect_safe()) throw needs_a_person(again, d);
+            if (o.control && o.control->abandon) return false;
+            admit(again, r, d);
         }
     }
 }
 
+/// A fault of the exchange named by `context`: recovers by the policy (true: retry the
+/// exchange), throws when the run must stop, false when it was stopped on request.
+bool recover(CaptureRig& driver, const RigFault& fault, const std::string& context, Recovery& r,
+             const CaptureOptions& o, const Dataset& d, const CaptureLog& log) {
+    log(fmt::format("rig: {} ({})", fault.what(), context));
+    // Ctrl-C twice or SIGTERM during an exchange: the rig was halted; a stop, not a fault.
+    if (o.control && o.control->abandon) return false;
+    admit(fault, r, d);
+    return reconnect_and_home(driver, fault, r, o, d, log);
+}
+
 /// The first homing of a run, recovering from rig faults like a move does. False: stopped on
-/// request while waiting to reconnect.
+/// request.
 bool home_with_recovery(CaptureRig& driver, const CaptureOptions& o, const Dataset& d,
                         const CaptureLog& log) {
-    Recovery recovery{0, o.rig_backoff_s};
+    Recovery recovery{0, 0, o.rig_backoff_s};
     try {
         if (!driver.home_unless_trusted())
             log("rig: positions trusted (homed since power-up, or --trust-position): not "
                 "homing again");
         return true;
     } catch (const RigFault& f) {
-        log(fmt::format("rig: {} (homing before the first sample)", f.what()));
-        if (!f.reconnect_safe()) throw needs_a_person(f, d);
-        return reconnect_and_home(driver, f, recovery, o, d, log);
+        return recover(driver, f, "homing before the first sample", recovery, o, d, log);
     }
 }
 
-/// Moves to a step, recovering from rig faults by reconnecting and re-homing with back-off.
-/// nullopt: stopped on request while waiting to reconnect.
+/// Moves to a step, recovering from rig faults by the policy. nullopt: stopped on request.
 std::optional<AxisPositions> move_with_recovery(CaptureRig& driver, const CaptureStep& s,
-                                                const CaptureOptions& o, const Dataset& d,
-                                                const CaptureLog& log) {
-    Recovery recovery{0, o.rig_backoff_s};
+                                                Recovery& recovery, const CaptureOptions& o,
+                                                const Dataset& d, const CaptureLog& log) {
     for (;;) {
         try {
             return driver.move_to(s.axes);
         } catch (const RigFault& f) {
-            log(fmt::format("rig: {} (moving to view {} light {})", f.what(), s.view, s.light));
-            // Ctrl-C twice during a move: the rig was halted; this is a stop, not a fault.
-            if (o.control && o.control->abandon) return std::nullopt;
-            if (!f.reconnect_safe()) throw needs_a_person(f, d);
-            if (!reconnect_and_home(driver, f, recovery, o, d, log)) return std::nullopt;
+            if (!recover(driver, f, fmt::format("moving to view {} light {}", s.view, s.light),
+                         recovery, o, d, log))
+                return std::nullopt;
         }
     }
 }
@@ -260,9 +285,10 @@ RemainingSteps remaining_steps(const Dataset& d, const std::vector<CaptureStep>&
 bool capture_step(int index, const CaptureStep& s, RigConnection& rig, SampleWriter& writer,
                   const Dataset& d, const CaptureOptions& o, const CaptureLog& log,
                   CaptureReport& report) {
-    for (Recovery recovery{0, o.rig_backoff_s};;) {
+    for (Recovery recovery{0, 0, o.rig_backoff_s};;) {
         auto t0 = Clock::now();
-        std::optional<AxisPositions> reached = move_with_recovery(*rig.driver, s, o, d, log);
+        std::optional<AxisPositions> reached =
+            move_with_recovery(*rig.driver, s, recovery, o, d, log);
         report.move_s += seconds_since(t0);
         if (!reached) return false;
         const ViewLight achieved = rig.forward(*reached);
@@ -272,9 +298,9 @@ bool capture_step(int index, const CaptureStep& s, RigConnection& rig, SampleWri
             rig.driver->trigger();
         } catch (const RigFault& f) {
             // The trigger line is lost with the link as a move is: recover, go there again.
-            log(fmt::format("rig: {} (view {} light {})", f.what(), s.view, s.light));
-            if (!f.reconnect_safe()) throw needs_a_person(f, d);
-            if (!reconnect_and_home(*rig.driver, f, recovery, o, d, log)) return false;
+            if (!recover(*rig.driver, f, fmt::format("view {} light {}", s.view, s.light), recovery,
+                         o, d, log))
+                return false;
             continue;
         }
         wait_unless_stopped(o.exposure_wait_s, o.control, true);
@@ -323,7 +349,7 @@ void run_scheduled(Dataset& d, const std::vector<CaptureStep>& steps, RigConnect
         capture_steps(d, steps, rig, writer, o, progress, left.count > 0, report);
     } catch (...) {
         progress.abandon();
-        writer.write_manifest();
+        writer.write_manifest_after_failure();
         throw;
     }
     if (report.stopped)
@@ -342,6 +368,19 @@ std::string resume_hint(const fs::path& dir) {
     return fmt::format("resume with: btf capture --resume {}", dir.string());
 }
 
+void require_writable_capture(const fs::path& dir) {
+    try {
+        write_file_atomically(dir / ".write-test", "ok\n");
+    } catch (const Error& e) {
+        throw Error(fmt::format("{}: the dataset folder cannot be written{} ({}); make it "
+                                "writable, then {}",
+                                dir.string(), disk_condition(dir), e.what(), resume_hint(dir)),
+                    e.kind());
+    }
+    std::error_code ec;
+    fs::remove(dir / ".write-test", ec);
+}
+
 Dataset open_capture_dataset(Dataset base, bool resume, const CaptureLog& log_in, size_t* redone) {
     const CaptureLog log = capture_log_or_stderr(log_in);
     const fs::path dir = base.dir;
@@ -358,7 +397,10 @@ Dataset open_capture_dataset(Dataset base, bool resume, const CaptureLog& log_in
         throw InputError(dir.string(), "no capture to resume here (no dataset.yaml)");
     }
     // Unwritable folders are found now, not after the first (possibly hour-long) sample.
-    write_file_atomically(dir / ".write-test", "ok\n");
+    if (resume)
+        require_writable_capture(dir);
+    else
+        write_file_atomically(dir / ".write-test", "ok\n");
     fs::remove(dir / ".write-test", ec);
     fs::create_directories(dir / "images", ec);
 
@@ -390,12 +432,23 @@ CaptureReport run_capture(Dataset& d, const std::vector<CaptureStep>& steps, Cam
     CaptureReport report;
     report.already = d.count(SampleStatus::Captured);
     auto t_start = Clock::now();
-    SampleWriter writer(d, camera, o, report);
-    if (rig)
-        run_scheduled(d, steps, *rig, writer, o, report);
-    else
-        run_render_only(d, camera, writer, o, report);
-    writer.write_manifest();
+    try {
+        SampleWriter writer(d, camera, o, report);
+        if (rig)
+            run_scheduled(d, steps, *rig, writer, o, report);
+        else
+            run_render_only(d, camera, writer, o, report);
+        writer.write_manifest();
+    } catch (const Error& e) {
+        // Whatever stopped the run (a journal or manifest write, a disk, a rig), the folder
+        // is consistent: say how to go on.
+        std::string message = e.what();
+        if (message.find(resume_hint(d)) != std::string::npos) throw;
+        throw Error(fmt::format("{}; fix that, then {}", message, resume_hint(d)), e.kind());
+    } catch (const fs::filesystem_error& e) {
+        throw Error(fmt::format("{}: {}; fix that, then {}", e.path1().string(), e.code().message(),
+                                resume_hint(d)));
+    }
     report.elapsed_s = seconds_since(t_start);
     return report;
 }

@@ -78,6 +78,10 @@ Dataset open_capture_dataset(Dataset base, bool resume,
                              const std::function<void(const std::string&)>& log,
                              size_t* redone = nullptr);
 
+/// Before a resume writes anything: throws (with the resume command) when the folder of a
+/// capture cannot be written (read-only, full, no inodes left).
+void require_writable_capture(const std::filesystem::path& dir);
+
 /// Runs the steps in order (rig != nullptr) or every pending pair in parallel (render-only;
 /// the camera must be concurrent()). Samples already captured are skipped. Throws btf::Error
 /// for what stops a run (rig lost, camera failure with stop_on_camera_failure, disk full):

@@ -4,6 +4,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <memory>
 #include <optional>
 
@@ -75,6 +76,10 @@ std::unique_ptr<GrblCaptureRig> connect_rig(const RigModel& rig, const RigConnec
         }
         ro.timing.banner_wait = std::chrono::milliseconds(300);
         ro.timing.poll = std::chrono::milliseconds(20);
+        // The boards home time_scale times faster: a homing cycle that stalls (GRBL answers
+        // nothing while homing) is found as much sooner.
+        ro.timing.homing_timeout_s =
+            std::max(10.0, ro.timing.homing_timeout_s / std::max(spec.time_scale, 1.0));
     } else if (!spec.faults.empty()) {
         throw InputError("rig faults", "can only be injected into a simulated rig");
     }
@@ -164,14 +169,16 @@ CaptureJob resumed_job(const fs::path& dir, const ResumeChanges& changes,
     ro.addresses = changes.addresses;
     controller_configs(read_schedule(dir / "inputs" / job.schedule).rig, ro);  // names them
     const CaptureLog log = capture_log_or_stderr(so.log);
+    bool changed = false;
     for (const auto& [name, address] : changes.addresses) {
         auto it = job.rig.addresses.find(name);
         if (it != job.rig.addresses.end() && it->second == address) continue;
         log(fmt::format("controller '{}': now at {} (was {}; recorded in capture.yaml)", name,
                         address, it == job.rig.addresses.end() ? "the rig file's" : it->second));
         job.rig.addresses[name] = address;
+        changed = true;
     }
-    write_file_atomically(dir / "capture.yaml", format_capture_job(job));
+    if (changed) write_file_atomically(dir / "capture.yaml", format_capture_job(job));
     return job;
 }
 
@@ -275,21 +282,24 @@ CaptureReport start_capture(CaptureJob job, const std::string& source, const fs:
         if (!never_started(dir)) throw;
         remove_unstarted(dir, created);
         std::string message = e.what(), hint = resume_hint(dir);
-        std::string instead =
-            "nothing was captured, so the folder was removed: fix that and "
-            "run the same command again";
         auto at = message.find(hint);
         if (at != std::string::npos)
-            message.replace(at, hint.size(), instead);
+            message.replace(at, hint.size(),
+                            "run the same command again (nothing was captured, so the folder "
+                            "was removed)");
         else
-            message += "; " + instead;
+            message +=
+                "; nothing was captured, so the folder was removed: fix that and run the "
+                "same command again";
         throw Error(message, e.kind());
     }
 }
 
 CaptureReport resume_capture(const fs::path& dir, const SessionOptions& options,
                              const ResumeChanges& changes) {
-    return run_job(dir, true, options, resumed_job(dir, changes, options));
+    CaptureJob job = resumed_job(dir, changes, options);  // says first if there is no capture
+    require_writable_capture(dir);
+    return run_job(dir, true, options, job);
 }
 
 }  // namespace btf

@@ -8,9 +8,10 @@ namespace btf {
 
 bool alarm_allows_reconnect(int code) {
     // 1 hard limit, 2 soft limit (the target is outside the travel: it would repeat),
-    // 6-9 homing failed (switches): a person has to look. 3 (reset in motion), 4/5 (probe),
-    // 10+ (grblHAL: e-stop released, ...) only cost the position.
-    return !(code == 1 || code == 2 || (code >= 6 && code <= 9));
+    // 7 door opened during homing, 8-9 homing failed at the switches: a person has to look.
+    // 3 (reset in motion), 6 (reset during homing: the cycle was cut off, the switches are
+    // fine), 4/5 (probe), 10+ (grblHAL: e-stop released, ...) only cost the position.
+    return !(code == 1 || code == 2 || (code >= 7 && code <= 9));
 }
 
 GrblCaptureRig::GrblCaptureRig(RigModel rig, RigDriverOptions options)
@@ -25,12 +26,16 @@ auto GrblCaptureRig::guarded(const char* doing, F&& f) -> decltype(f()) {
     try {
         return f();
     } catch (const GrblAlarmError& e) {
-        throw RigFault(fmt::format("{}: {}", doing, e.what()), alarm_allows_reconnect(e.code()));
+        bool safe = alarm_allows_reconnect(e.code()) && !(abandon_ && abandon_());
+        throw RigFault(fmt::format("{}: {}", doing, e.what()), safe);
     } catch (const GrblLinkError& e) {
-        throw RigFault(fmt::format("{}: {}", doing, e.what()), true);
+        throw RigFault(fmt::format("{}: {}", doing, e.what()), !(abandon_ && abandon_()));
     } catch (const GrblCommandError& e) {
-        // A rejected line would be rejected again: the schedule or the board needs a look.
-        throw RigFault(fmt::format("{}: {}", doing, e.what()), false);
+        // A rejected line moved nothing. It may be grblHAL's latched error or a line mangled
+        // on the wire (a reconnect clears both); rejected again, the schedule or the board
+        // needs a look.
+        throw RigFault(fmt::format("{}: {}", doing, e.what()),
+                       abandon_ && abandon_() ? RigRecovery::Stop : RigRecovery::RetryOnce);
     } catch (const RigFault&) {
         throw;
     } catch (const Error& e) {

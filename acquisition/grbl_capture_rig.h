@@ -1,7 +1,10 @@
 // GrblCaptureRig: the capture runner's CaptureRig on GRBL boards (rig/rig_driver.h), turning
-// the controller layer's errors into RigFaults that say whether reconnecting is safe: a lost
-// link, a reset, lost steps or an alarm that only cost the position are; a hard or soft
-// limit, a failed homing cycle, a rejected line or mismatched settings need a person.
+// the controller layer's errors, whichever exchange they come from (homing, settings, moves,
+// the camera trigger), into RigFaults that say what recovery is safe: a lost, silent or
+// garbled link, a reset, lost steps or an alarm that only cost the position are reconnected
+// and re-homed; a rejected line is retried once after a reconnect; a hard or soft limit, a
+// homing cycle failed at the switches, mismatched settings or the operator's stop need a
+// person.
 #pragma once
 
 #include <string>

@@ -8,6 +8,7 @@
 
 #include "acquisition/capture_runner.h"
 #include "acquisition/simulated_camera.h"
+#include "dataset/dataset_inspect.h"
 #include "dataset/test_support.h"
 #include "rig/grbl_simulator.h"
 
@@ -231,4 +232,86 @@ TEST_CASE("grbl capture: a link lost at the camera trigger is recovered, the sam
     // every sample got its own trigger pulse after the recovery: 12 on + 12 off, plus the
     // pulse that was cut off by the drop (its M8 never arrived)
     CHECK(sim.output_events().size() >= 24);
+}
+
+namespace {
+
+GrblFault fault(GrblFault::Kind kind, const std::string& match, int nth = 1, int code = 0) {
+    GrblFault f;
+    f.kind = kind;
+    f.match = match;
+    f.nth = nth;
+    f.code = code ? code : 20;  // error:20, unsupported command
+    if (kind == GrblFault::Kind::Stall) f.seconds = 3600;
+    return f;
+}
+
+}  // namespace
+
+TEST_CASE("grbl capture: faults on homing, settings and the trigger are recovered by one policy") {
+    using K = GrblFault::Kind;
+    RigModel rig = load_rig("arm4");
+    fs::path ref_dir = test::fresh_dir("grbl_policy_ref"), dir = test::fresh_dir("grbl_policy");
+    {
+        GrblSimulator sim(board(rig, "policy-ref"));
+        capture(ref_dir, sim, rig, false, nullptr);
+    }
+    // ALARM:6 cuts off the first homing cycle; the reconnect's $$ is rejected; the homing
+    // after that is rejected too; a trigger (M8) stalls; a trigger's M9 is rejected; a
+    // later M8 drops the link.
+    GrblSimulator sim(
+        board(rig, "policy",
+              {fault(K::Alarm, "$H", 1, 6), fault(K::Error, "$$", 2), fault(K::Error, "$H", 3),
+               fault(K::Stall, "M8", 3), fault(K::Error, "M9", 6), fault(K::Drop, "M8", 9)}));
+    std::vector<std::string> log;
+    Run r = capture(dir, sim, rig, false, &log);
+    std::string all = joined(log);
+    INFO(all);
+    CHECK(r.report.captured == 12);
+    CHECK(sim.connections_dropped() == 1);
+    CHECK_THAT(all,
+               Catch::Contains("ALARM:6") && Catch::Contains("homing before the first sample"));
+    CHECK_THAT(all, Catch::Contains("'$$' rejected"));
+    CHECK_THAT(all, Catch::Contains("'$H' rejected"));
+    CHECK_THAT(all, Catch::Contains("no reply to 'M8'"));
+    CHECK_THAT(all, Catch::Contains("'M9' rejected"));
+    CHECK_THAT(all, Catch::Contains("triggering the camera: main: connection lost"));
+    CHECK_THAT(all, Catch::Contains("rig: reconnected and homed; continuing"));
+    CHECK(test::dataset_bytes(dir) == test::dataset_bytes(ref_dir));
+}
+
+TEST_CASE("grbl capture: a trigger line rejected again after the reconnect stops with the hint") {
+    using K = GrblFault::Kind;
+    RigModel rig = load_rig("arm4");
+    GrblSimulator sim(board(rig, "rejected", {fault(K::Error, "M8", 4), fault(K::Error, "M8", 5)}));
+    fs::path dir = test::fresh_dir("grbl_rejected");
+    std::vector<std::string> log;
+    CHECK_THROWS_WITH(capture(dir, sim, rig, false, &log),
+                      Catch::Contains("'M8' rejected") &&
+                          Catch::Contains("(again after a reconnect)") &&
+                          Catch::Contains("needs a person at the rig") &&
+                          Catch::Contains("resume with: btf capture --resume " + dir.string()));
+    CHECK(read_dataset(dir).count(SampleStatus::Captured) == 3);
+
+    GrblSimulator fixed(board(rig, "rejected-fixed"));
+    Run r = capture(dir, fixed, rig, true, &log);
+    CHECK(r.report.already == 3);
+    CHECK(r.report.captured == 9);
+    VerifyOptions vo;
+    vo.quiet = true;
+    CHECK(verify_dataset(read_dataset(dir), vo).complete());
+}
+
+TEST_CASE("grbl capture: a homing cycle failed at the switches stops with the hint") {
+    using K = GrblFault::Kind;
+    RigModel rig = load_rig("arm4");
+    // The link drops at the 5th move; the homing of the recovery fails (ALARM:9).
+    GrblSimulator sim(
+        board(rig, "homing-fail", {fault(K::Drop, "G0", 5), fault(K::Alarm, "$H", 2, 9)}));
+    fs::path dir = test::fresh_dir("grbl_homing_fail");
+    std::vector<std::string> log;
+    CHECK_THROWS_WITH(capture(dir, sim, rig, false, &log),
+                      Catch::Contains("ALARM:9") && Catch::Contains("needs a person at the rig") &&
+                          Catch::Contains("resume with: btf capture --resume " + dir.string()));
+    CHECK(read_dataset(dir).count(SampleStatus::Captured) == 4);
 }

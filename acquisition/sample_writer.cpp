@@ -45,6 +45,17 @@ JournalRecord canonical(const JournalRecord& r) {
 
 }  // namespace
 
+std::string disk_condition(const fs::path& dir) {
+    struct statvfs s {};
+    if (::statvfs(dir.c_str(), &s) != 0) return "";
+    if (s.f_flag & ST_RDONLY) return " (the dataset folder's file system is read-only)";
+    if (s.f_files > 0 && s.f_favail == 0) return " (the disk has no free inodes left)";
+    if (uint64_t(s.f_bavail) * uint64_t(s.f_frsize) < (1u << 20))
+        return fmt::format(" (the disk is full: {} KiB free)",
+                           uint64_t(s.f_bavail) * uint64_t(s.f_frsize) / 1024);
+    return "";
+}
+
 CaptureLog capture_log_or_stderr(const CaptureLog& log) {
     if (log) return log;
     return [](const std::string& line) { std::fprintf(stderr, "%s\n", line.c_str()); };
@@ -111,6 +122,22 @@ void SampleWriter::write_manifest() {
     since_manifest_ = 0;
 }
 
+void SampleWriter::write_manifest_after_failure() noexcept {
+    try {
+        write_manifest();
+    } catch (const std::exception& e) {
+        // Never in place of the error that stopped the run: the journal has every sample,
+        // and the manifest is rebuilt from it when the dataset is next opened.
+        try {
+            log_(
+                fmt::format("dataset.yaml not updated ({}); journal.log has every sample and "
+                            "the manifest is rebuilt from it when the dataset is next read",
+                            e.what()));
+        } catch (...) {
+        }
+    }
+}
+
 CaptureRequest SampleWriter::request(int step, int view, int light, const Direction& view_dir,
                                      const Direction& light_dir) const {
     CaptureRequest req;
@@ -174,8 +201,15 @@ void SampleWriter::store(JournalRecord& rec, const Image& img) {
     attrs_entry.view_achieved = rec.view_achieved;
     attrs_entry.light_achieved = rec.light_achieved;
     check_disk(d_, 1, o_);
-    write_image(d_.dir / rec.file, img, sample_attributes(d_, attrs_entry),
-                {o_.pixel_format, "zip"});
+    try {
+        write_image(d_.dir / rec.file, img, sample_attributes(d_, attrs_entry),
+                    {o_.pixel_format, "zip"});
+    } catch (const Error& e) {
+        // The first cause of the stop, said as itself (and what the disk says about it).
+        throw Error(fmt::format("view {} light {}: the image could not be written: {}{}; {}",
+                                rec.view, rec.light, e.what(), disk_condition(d_.dir),
+                                resume_hint(d_)));
+    }
     rec.checksum = file_checksum(d_.dir / rec.file);
     record(rec);
     add_time(report_.write_s, t1);

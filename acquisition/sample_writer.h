@@ -26,6 +26,10 @@ CaptureLog capture_log_or_stderr(const CaptureLog& log);
 /// with `abandon_only`, only an abandon wakes it.
 bool wait_unless_stopped(double seconds, const RunControl* control, bool abandon_only);
 
+/// What the file system of `dir` says about a failed write: " (the disk has no free inodes
+/// left)", " (... read-only)", " (the disk is full: N KiB free)", or "" when nothing is wrong.
+std::string disk_condition(const std::filesystem::path& dir);
+
 /// Refuses to start (or go on) when the dataset folder cannot take the next `samples`
 /// without eating into options.keep_free_bytes, before any work is spent on them.
 void check_disk(const Dataset& dataset, size_t samples, const CaptureOptions& options);
@@ -47,6 +51,10 @@ class SampleWriter {
 
     /// Rewrites dataset.yaml from what has been recorded so far.
     void write_manifest();
+    /// The same on the way out of a failed run: a failure is logged, never thrown in place of
+    /// the error that stopped the run (the journal has every sample; the manifest is rebuilt
+    /// from it on the next read).
+    void write_manifest_after_failure() noexcept;
 
   private:
     CaptureRequest request(int step, int view, int light, const Direction& view_dir,

@@ -5,6 +5,7 @@ add_library(btf_dataset
   dataset.cpp
   dataset_inspect.cpp
   journal.cpp
+  manifest_rebuild.cpp
   npy_export.cpp)
 target_link_libraries(btf_dataset PUBLIC btf_core)
 

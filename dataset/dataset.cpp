@@ -11,6 +11,7 @@
 #include "core/error.h"
 #include "core/yaml_fields.h"
 #include "core/yaml_text.h"
+#include "dataset/manifest_rebuild.h"
 
 namespace btf {
 
@@ -330,6 +331,7 @@ Dataset read_dataset(const fs::path& dir) {
     d.sampling = read_sampling(top);
     d.entries = read_entries(top, d);
     top.finish();
+    rebuild_manifest_from_journal(d);  // a capture that could not rewrite it left it behind
     return d;
 }
 

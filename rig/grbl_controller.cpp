@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <cctype>
 #include <cmath>
 #include <cstdlib>
 
@@ -137,6 +138,17 @@ bool GrblController::all_axes_homed() {
     return true;
 }
 
+bool GrblController::answers_status_while_homing() const {
+    auto is_hal = [](std::string s) {
+        for (char& c : s) c = char(std::tolower(static_cast<unsigned char>(c)));
+        return s.find("grblhal") != std::string::npos;
+    };
+    if (!((banner_ && is_hal(banner_->firmware)) || is_hal(firmware_))) return false;
+    // grblHAL's $10 bit 12, "Enable when homing" (4096).
+    auto report = reported_number(settings_, 10);
+    return report && *report >= 0 && *report < 1e9 && (static_cast<unsigned long>(*report) & 4096u);
+}
+
 bool GrblController::homing_covers_axes() const {
     if (!homing_.cycles_mask) return true;
     for (const auto& a : config_.axes)
@@ -235,6 +247,7 @@ void GrblController::read_build_info() {
     }
     // Without a banner (flushed, or a board that does not reset on connect) name the
     // firmware from $I: "[VER:1.1f.20240101:...]" and grblHAL's "[FIRMWARE:grblHAL]".
+    firmware_ = firmware;
     if (!banner_ && !version_.empty())
         banner_ = GrblBanner{firmware, version_.substr(0, version_.find('.', 2))};
     streamer_->set_rx_buffer_bytes(rx_buffer_bytes_);
@@ -339,13 +352,18 @@ void GrblController::home() {
     require_link();
     guarded([&] {
         streamer_->send_async("$H");
-        // GRBL 1.1 answers no status request while a homing cycle runs (grblHAL does), so
-        // silence is normal here: the watchdog is the homing timeout itself.
+        // GRBL 1.1 answers no status request while a homing cycle runs, so silence is normal
+        // there: its watchdog is the homing timeout itself. grblHAL answers them: a grblHAL
+        // that falls silent is a dead link, found by the usual watchdog.
         auto limit = std::chrono::duration_cast<std::chrono::milliseconds>(
             seconds_d(config_.timing.homing_timeout_s));
+        auto watchdog =
+            answers_status_while_homing() ? std::min(config_.timing.watchdog, limit) : limit;
+        auto aborted = [&] { return operator_.abort && operator_.abort(); };
         bool done = streamer_->pump_watched(
-            Clock::now() + limit, [&] { return streamer_->in_flight() == 0; }, config_.timing.poll,
-            limit);
+            Clock::now() + limit, [&] { return streamer_->in_flight() == 0 || aborted(); },
+            config_.timing.poll, watchdog);
+        if (streamer_->in_flight() > 0 && aborted()) stop_for_operator();
         if (!done)
             throw GrblLinkError(fmt::format("{}: homing did not finish within {:.0f} s",
                                             config_.name, config_.timing.homing_timeout_s),
@@ -663,6 +681,8 @@ std::string GrblController::halt() noexcept {
             auto st = streamer_->last_status();
             at_rest = st && ((st->state == GrblState::Hold && st->substate == 0) ||
                              st->state == GrblState::Idle || st->state == GrblState::Alarm);
+            // A homing cycle ignores feed hold; the reset is how it is cut off (ALARM:6).
+            if (st && st->state == GrblState::Home) break;
         }
         bool banner = reset_and_await_banner();
         streamer_->expect_banner(false);

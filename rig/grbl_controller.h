@@ -166,6 +166,9 @@ class GrblController {
     const ControllerAxis& axis(char letter) const;
     const MachineMapping& mapping(const ControllerAxis& a) const;
     void update_mappings();
+    /// grblHAL with $10 bit 12 answers status requests during a homing cycle; GRBL 1.1 and
+    /// grblHAL without it fall silent until the cycle ends.
+    bool answers_status_while_homing() const;
     /// Whether $H homes every axis of this board (grblHAL: its cycles $44..$49 cover them).
     bool homing_covers_axes() const;
     /// grblHAL: whether $# reports every axis of this board homed ([HOME:...:mask]).
@@ -188,6 +191,7 @@ class GrblController {
     bool trusted_ = false;
     std::optional<GrblBanner> banner_;
     std::string version_;
+    std::string firmware_;  ///< $I's [FIRMWARE:...] ("Grbl" when it has none)
     int rx_buffer_bytes_ = 128;
     std::map<int, std::string> settings_;
     std::vector<double> wco_, machine_;

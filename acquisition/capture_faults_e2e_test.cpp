@@ -1,0 +1,285 @@
+// End-to-end: the real `btf capture` program on a simulated grblHAL board (a real pty) with
+// faults injected into homing, the settings read-out and the camera trigger: the run recovers
+// by the one recovery policy, or stops with the command that resumes it, and the resumed
+// dataset verifies. And the disk under it failing: an inode-starved or read-only tmpfs (when
+// this process may mount one) stops the run with the first cause, never a masking manifest
+// error, and leaves nothing that disagrees with the journal.
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/mount.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <fmt/format.h>
+#include <catch2/catch.hpp>
+
+#include <chrono>
+#include <fstream>
+#include <thread>
+
+#include "dataset/dataset_inspect.h"
+#include "dataset/test_support.h"
+#include "rig/grbl_simulator.h"
+#include "rig/schedule.h"
+
+using namespace btf;
+namespace fs = std::filesystem;
+
+namespace {
+
+const std::string kBtf = std::string(BTF_BINARY_DIR) + "/bin/btf";
+
+pid_t spawn(const std::vector<std::string>& args, const fs::path& log) {
+    std::vector<std::string> all = {kBtf};
+    all.insert(all.end(), args.begin(), args.end());
+    std::vector<char*> argv;
+    for (auto& a : all) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    pid_t pid = ::fork();
+    REQUIRE(pid >= 0);
+    if (pid == 0) {
+        int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        ::dup2(fd, 1);
+        ::dup2(fd, 2);
+        ::execv(kBtf.c_str(), argv.data());
+        ::_exit(127);
+    }
+    return pid;
+}
+
+int wait_for(pid_t pid) {
+    int status = 0;
+    ::waitpid(pid, &status, 0);
+    return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+/// Runs btf to the end; its output is in `log` (overwritten).
+int run_btf(const std::vector<std::string>& args, const fs::path& log) {
+    return wait_for(spawn(args, log));
+}
+
+size_t journal_lines(const fs::path& dir) {
+    std::ifstream in(dir / "journal.log", std::ios::binary);
+    size_t n = 0;
+    for (char c; in.get(c);) n += c == '\n';
+    return n;
+}
+
+/// arm4 with short settle and exposure (the board runs 50x faster, the waits would not), on
+/// 5 views x 5 lights: 24 steps (the pole pair is excluded).
+RigModel quick_rig() {
+    RigModel rig = load_rig("arm4");
+    rig.settle_s = 0.01;
+    rig.exposure_s = 0.01;
+    return rig;
+}
+
+fs::path write_quick_schedule(const fs::path& dir) {
+    Sampling s = make_ring_sampling("e2e-faults",
+                                    {{Degrees(0), 1, Degrees(0)}, {Degrees(30), 4, Degrees(0)}},
+                                    {{Degrees(0), 1, Degrees(0)}, {Degrees(50), 4, Degrees(45)}});
+    fs::path p = dir / "schedule.yaml";
+    write_schedule(p, plan_schedule(quick_rig(), s));
+    return p;
+}
+
+/// A simulated grblHAL board behind `link` (a symlink that follows it across drops).
+GrblSimulatorOptions board(const fs::path& link, const std::string& faults = "") {
+    GrblSimulatorOptions o = simulator_for_rig(quick_rig(), "main");
+    o.time_scale = 50;
+    o.pty_link = link.string();
+    o.faults = parse_fault_spec(faults);
+    return o;
+}
+
+std::vector<std::string> link_args(const fs::path& link) {
+    return {"--controller", "main=" + link.string(), "--connect-wait",
+            "0.2",          "--reply-timeout",       "2"};
+}
+
+std::vector<std::string> start_args(const fs::path& schedule, const fs::path& out,
+                                    const fs::path& link) {
+    std::vector<std::string> a = {"capture", schedule.string(), "--out", out.string(), "--size",
+                                  "16",      "--spp",           "1",     "--seed",     "3"};
+    for (auto& s : link_args(link)) a.push_back(s);
+    return a;
+}
+
+std::vector<std::string> resume_args(const fs::path& out, const fs::path& link) {
+    std::vector<std::string> a = {"-q", "capture", "--resume", out.string()};
+    for (auto& s : link_args(link)) a.push_back(s);
+    return a;
+}
+
+/// `btf dataset verify DIR`: its exit status and output.
+std::pair<int, std::string> verify(const fs::path& dir, const fs::path& log) {
+    int rc = run_btf({"-q", "dataset", "verify", dir.string()}, log);
+    return {rc, test::read_bytes(log)};
+}
+
+/// A tmpfs mounted at a folder for one test (when this process may mount: root in a
+/// container or on a CI runner), unmounted at the end.
+class Tmpfs {
+  public:
+    Tmpfs(fs::path dir, const std::string& options) : dir_(std::move(dir)) {
+        ::umount2(dir_.c_str(), MNT_DETACH);  // left over by a killed earlier run
+        fs::create_directories(dir_);
+        mounted_ = ::mount("tmpfs", dir_.c_str(), "tmpfs", 0, options.c_str()) == 0;
+    }
+    ~Tmpfs() {
+        if (mounted_) ::umount2(dir_.c_str(), MNT_DETACH);
+    }
+    bool mounted() const { return mounted_; }
+    bool remount(const std::string& options, bool read_only) {
+        unsigned long flags = MS_REMOUNT | (read_only ? MS_RDONLY : 0);
+        return ::mount("tmpfs", dir_.c_str(), "tmpfs", flags, options.c_str()) == 0;
+    }
+
+  private:
+    fs::path dir_;
+    bool mounted_ = false;
+};
+
+}  // namespace
+
+TEST_CASE("e2e: faults on homing, settings and the trigger are recovered; same data") {
+    fs::path root = test::fresh_dir("e2e_policy");
+    fs::path schedule = write_quick_schedule(root);
+    fs::path ref = root / "ref", dir = root / "ds", log = root / "log.txt";
+    {
+        GrblSimulator sim(board(root / "ref-board"));
+        REQUIRE(run_btf(start_args(schedule, ref, root / "ref-board"), log) == 0);
+    }
+    // ALARM:6 cuts off the first homing; the reconnect's $$ is rejected; a trigger stalls;
+    // an M9 is rejected; an M8 drops the link.
+    GrblSimulator sim(board(root / "board",
+                            "alarm:match=$H,code=6; error:match=$$,nth=2; "
+                            "stall:match=M8,nth=3; error:match=M9,nth=6; drop:match=M8,nth=9"));
+    int rc = run_btf(start_args(schedule, dir, root / "board"), log);
+    std::string said = test::read_bytes(log);
+    INFO(said);
+    REQUIRE(rc == 0);
+    CHECK_THAT(said, Catch::Contains("ALARM:6") && Catch::Contains("'$$' rejected") &&
+                         Catch::Contains("no reply to 'M8'") && Catch::Contains("'M9' rejected") &&
+                         Catch::Contains("triggering the camera: main: connection lost"));
+    CHECK_THAT(said, Catch::Contains("rig: reconnected and homed; continuing"));
+    CHECK(sim.connections_dropped() == 1);
+    auto [vrc, vsaid] = verify(dir, log);
+    CHECK(vrc == 0);
+    CHECK_THAT(vsaid, Catch::Contains("intact and complete"));
+    CHECK(test::dataset_bytes(dir) == test::dataset_bytes(ref));
+}
+
+TEST_CASE("e2e: a trigger rejected twice, a homing failed at the switches: stop, resume, verify") {
+    fs::path root = test::fresh_dir("e2e_policy_stop");
+    fs::path schedule = write_quick_schedule(root);
+    fs::path dir = root / "ds", log = root / "log.txt";
+    {
+        // The 20th trigger is rejected, and again after the reconnect.
+        GrblSimulator sim(board(root / "board", "error:match=M8,nth=20; error:match=M8,nth=21"));
+        int rc = run_btf(start_args(schedule, dir, root / "board"), log);
+        std::string said = test::read_bytes(log);
+        INFO(said);
+        CHECK(rc == 1);
+        CHECK_THAT(said, Catch::Contains("btf: error: rig: triggering the camera") &&
+                             Catch::Contains("'M8' rejected") &&
+                             Catch::Contains("(again after a reconnect)") &&
+                             Catch::Contains("resume with: btf capture --resume " + dir.string()));
+        CHECK(journal_lines(dir) == 19);
+    }
+    {
+        // Resumed: the link drops at the 2nd move, and the homing after the reconnect fails
+        // at a limit switch (ALARM:9): a person has to look.
+        GrblSimulator sim(
+            board(root / "board", "drop:match=G0,nth=2; alarm:match=$H,nth=2,code=9"));
+        int rc = run_btf(resume_args(dir, root / "board"), log);
+        std::string said = test::read_bytes(log);
+        INFO(said);
+        CHECK(rc == 1);
+        CHECK_THAT(said, Catch::Contains("ALARM:9") &&
+                             Catch::Contains("needs a person at the rig") &&
+                             Catch::Contains("resume with: btf capture --resume " + dir.string()));
+        CHECK(journal_lines(dir) == 20);
+    }
+    GrblSimulator fixed(board(root / "board"));
+    REQUIRE(run_btf(resume_args(dir, root / "board"), log) == 0);
+    auto [vrc, vsaid] = verify(dir, log);
+    CHECK(vrc == 0);
+    CHECK_THAT(vsaid, Catch::Contains("24 captured files checked, 0 bad") &&
+                          Catch::Contains("intact and complete"));
+}
+
+TEST_CASE("e2e: inodes run out mid-capture: the image write is the error, the journal wins") {
+    fs::path root = test::fresh_dir("e2e_inodes");
+    fs::path schedule = write_quick_schedule(root);
+    fs::path ref = root / "ref", log = root / "log.txt";
+    // Enough inodes for the folder, its files and about ten images.
+    Tmpfs disk(root / "disk", "size=100m,nr_inodes=20");
+    if (!disk.mounted()) {
+        WARN("cannot mount a tmpfs here (not root?): the inode test is skipped");
+        return;
+    }
+    fs::path dir = root / "disk" / "ds";
+    {
+        GrblSimulator sim(board(root / "ref-board"));
+        REQUIRE(run_btf(start_args(schedule, ref, root / "ref-board"), log) == 0);
+    }
+    GrblSimulator sim(board(root / "board"));
+    int rc = run_btf(start_args(schedule, dir, root / "board"), log);
+    std::string said = test::read_bytes(log);
+    INFO(said);
+    CHECK(rc == 1);
+    CHECK_THAT(said, Catch::Contains("the image could not be written") &&
+                         Catch::Contains("no free inodes") &&
+                         Catch::Contains("resume with: btf capture --resume " + dir.string()));
+    // The emergency manifest write failed too: said, but never in place of the first cause.
+    CHECK_THAT(said, Catch::Contains("btf: error: view "));
+    CHECK_THAT(said, !Catch::Contains("btf: error: " + (dir / "dataset.yaml").string()));
+    size_t journaled = journal_lines(dir);
+    CHECK(journaled > 3);
+    CHECK(journaled < 24);
+
+    // A reader folds the journal into the stale manifest: no stray files, the samples there.
+    auto [vrc, vsaid] = verify(dir, log);
+    INFO(vsaid);
+    CHECK(vrc == 0);
+    CHECK_THAT(vsaid, Catch::Contains(fmt::format("{} captured files checked, 0 bad", journaled)) &&
+                          !Catch::Contains("stray file"));
+
+    // More inodes, and the resumed run ends with the bytes of an uninterrupted one.
+    REQUIRE(disk.remount("nr_inodes=200", false));
+    REQUIRE(run_btf(resume_args(dir, root / "board"), log) == 0);
+    CHECK(verify(dir, log).first == 0);
+    CHECK(test::dataset_bytes(dir) == test::dataset_bytes(ref));
+}
+
+TEST_CASE("e2e: a read-only dataset folder stops the resume with the first cause and the hint") {
+    fs::path root = test::fresh_dir("e2e_readonly");
+    fs::path schedule = write_quick_schedule(root);
+    fs::path log = root / "log.txt";
+    Tmpfs disk(root / "disk", "size=100m");
+    if (!disk.mounted()) {
+        WARN("cannot mount a tmpfs here (not root?): the read-only test is skipped");
+        return;
+    }
+    fs::path dir = root / "disk" / "ds";
+    {
+        GrblSimulator sim(board(root / "board", "error:match=M8,nth=5; error:match=M8,nth=6"));
+        CHECK(run_btf(start_args(schedule, dir, root / "board"), log) == 1);
+    }
+    REQUIRE(journal_lines(dir) == 4);
+    GrblSimulator sim(board(root / "board"));
+    REQUIRE(disk.remount("", true));
+    int rc = run_btf(resume_args(dir, root / "board"), log);
+    std::string said = test::read_bytes(log);
+    INFO(said);
+    CHECK(rc != 0);
+    CHECK_THAT(said, Catch::Contains("the dataset folder cannot be written") &&
+                         Catch::Contains("read-only") &&
+                         Catch::Contains("resume with: btf capture --resume " + dir.string()));
+    REQUIRE(disk.remount("", false));
+    REQUIRE(run_btf(resume_args(dir, root / "board"), log) == 0);
+    auto [vrc, vsaid] = verify(dir, log);
+    CHECK(vrc == 0);
+    CHECK_THAT(vsaid, Catch::Contains("intact and complete"));
+}
