@@ -19,5 +19,6 @@ btf_add_tests(dataset_tests
   dataset_inspect_test.cpp
   dataset_test.cpp
   journal_test.cpp
+  manifest_rebuild_test.cpp
   npy_export_test.cpp
   LIBS btf_dataset btf_test_support)
