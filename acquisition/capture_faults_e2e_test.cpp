@@ -17,6 +17,7 @@
 #include <fstream>
 #include <thread>
 
+#include "core/atomic_file.h"
 #include "dataset/dataset_inspect.h"
 #include "dataset/test_support.h"
 #include "rig/grbl_simulator.h"
@@ -282,4 +283,51 @@ TEST_CASE("e2e: a read-only dataset folder stops the resume with the first cause
     auto [vrc, vsaid] = verify(dir, log);
     CHECK(vrc == 0);
     CHECK_THAT(vsaid, Catch::Contains("intact and complete"));
+}
+
+namespace {
+
+/// schedule.yaml's text with the light tilt of step `index` set to `tilt`.
+std::string with_light_tilt(const std::string& yaml, int index, const std::string& tilt) {
+    std::string out = yaml;
+    size_t at = out.find("steps:\n");
+    for (int i = 0; i <= index; ++i) at = out.find("\n  - {view:", at + 1);
+    size_t from = out.find("light_tilt: ", at) + 12;
+    out.replace(from, out.find('}', from) - from, tilt);
+    return out;
+}
+
+}  // namespace
+
+TEST_CASE("e2e: a schedule step that points elsewhere than its pair is refused before motion") {
+    fs::path root = test::fresh_dir("e2e_tampered");
+    fs::path schedule = write_quick_schedule(root);
+    fs::path log = root / "log.txt";
+    std::string good = test::read_bytes(schedule);
+    fs::path bad = root / "bad.yaml";
+    write_file_atomically(bad, with_light_tilt(good, 3, "10"));
+    GrblSimulator sim(board(root / "board"));
+    int rc = run_btf(start_args(bad, root / "never", root / "board"), log);
+    std::string said = test::read_bytes(log);
+    INFO(said);
+    CHECK(rc == 2);
+    CHECK_THAT(said, Catch::Contains("btf: error: " + bad.string() + ": steps[3]") &&
+                         Catch::Contains("point the light at theta=10.00") &&
+                         Catch::Contains("deg from its pair's theta="));
+    CHECK_FALSE(fs::exists(root / "never"));
+    CHECK(sim.lines_received() == 0);  // nothing was sent: no motion
+
+    // A capture whose stored schedule was edited afterwards: a resume refuses it, and verify
+    // does not call the folder intact.
+    fs::path dir = root / "ds";
+    REQUIRE(run_btf(start_args(schedule, dir, root / "board"), log) == 0);
+    write_file_atomically(dir / "inputs" / "schedule.yaml", with_light_tilt(good, 3, "10"));
+    auto [vrc, vsaid] = verify(dir, log);
+    INFO(vsaid);
+    CHECK(vrc == 1);
+    CHECK_THAT(vsaid, Catch::Contains("problem: " + (dir / "inputs" / "schedule.yaml").string() +
+                                      ": steps[3]") &&
+                          !Catch::Contains("intact and complete"));
+    CHECK(run_btf(resume_args(dir, root / "board"), log) == 2);
+    CHECK_THAT(test::read_bytes(log), Catch::Contains("steps[3]"));
 }

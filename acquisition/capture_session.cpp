@@ -18,6 +18,7 @@
 #include "dataset/journal.h"
 #include "rig/grbl_simulator.h"
 #include "rig/schedule.h"
+#include "rig/schedule_check.h"
 
 namespace btf {
 
@@ -190,6 +191,7 @@ CaptureReport run_job(const fs::path& dir, bool resume, const SessionOptions& so
                                                       : job.sampling);
     } else {
         schedule = read_schedule(dir / "inputs" / job.schedule);
+        check_schedule(*schedule, (dir / "inputs" / job.schedule).string());  // before motion
         sampling = schedule->sampling;
     }
     std::unique_ptr<Camera> camera = make_camera(job.camera, dir);
@@ -241,6 +243,7 @@ CaptureReport start_capture(CaptureJob job, const std::string& source, const fs:
         copy = !is_sampling_preset(source);
     } else {
         Schedule schedule = read_schedule(source);
+        check_schedule(schedule, source);
         RigDriverOptions ro;
         ro.addresses = job.rig.addresses;
         controller_configs(schedule.rig, ro);  // names every override's controller
@@ -293,6 +296,18 @@ CaptureReport start_capture(CaptureJob job, const std::string& source, const fs:
                 "same command again";
         throw Error(message, e.kind());
     }
+}
+
+std::vector<std::string> capture_input_problems(const fs::path& dir) {
+    std::error_code ec;
+    if (!fs::exists(dir / "capture.yaml", ec)) return {};
+    CaptureJob job = read_capture_job(dir);
+    if (job.render_only) return {};
+    fs::path file = dir / "inputs" / job.schedule;
+    std::vector<std::string> out;
+    for (const std::string& p : schedule_problems(read_schedule(file)))
+        out.push_back(file.string() + ": " + p);
+    return out;
 }
 
 CaptureReport resume_capture(const fs::path& dir, const SessionOptions& options,

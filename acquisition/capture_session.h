@@ -6,6 +6,7 @@
 #include <functional>
 #include <map>
 #include <string>
+#include <vector>
 
 #include "acquisition/capture_job.h"
 #include "acquisition/capture_runner.h"
@@ -31,6 +32,13 @@ struct ResumeChanges {
     std::map<std::string, std::string> addresses;
     RigDriverOptions link;
 };
+
+/// What `btf dataset verify` checks of a capture's own inputs: the schedule it ran
+/// (DIR/capture.yaml names it), every step against its pair through the forward kinematics
+/// (rig/schedule_check.h). One line per problem, naming the file; none for a folder that is
+/// not a capture (an import) or a render-only one. Throws InputError for an unreadable
+/// capture.yaml or schedule.
+std::vector<std::string> capture_input_problems(const std::filesystem::path& dir);
 
 /// Continues the capture stored in `dir`: verifies what is there and captures the rest.
 CaptureReport resume_capture(const std::filesystem::path& dir, const SessionOptions& options,

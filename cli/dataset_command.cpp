@@ -5,6 +5,7 @@
 
 #include "acquisition/bonn_import.h"
 #include "acquisition/capture_job.h"
+#include "acquisition/capture_session.h"
 #include "cli/commands.h"
 #include "core/error.h"
 #include "dataset/dataset_inspect.h"
@@ -26,10 +27,18 @@ void run_verify(const DatasetOptions& o, const GlobalOptions& g) {
     vo.decode_images = o.deep;
     vo.quiet = g.quiet;
     VerifyReport r = verify_dataset(d, vo);
+    // A capture's schedule, step by step through the forward kinematics.
+    std::vector<std::string> inputs = capture_input_problems(o.dir);
+    for (const auto& p : inputs) fmt::print("problem: {}\n", p);
     for (const auto& p : r.problems) fmt::print("problem: {}\n", p);
     for (const auto& s : r.stray_files) fmt::print("stray file (not in the manifest): {}\n", s);
     fmt::print("{} captured files checked, {} bad; {} missing, {} excluded of {} pairs\n",
                r.checked, r.problems.size(), r.missing, r.excluded, d.entries.size());
+    if (!inputs.empty())
+        throw Error(
+            fmt::format("{}: its schedule has {} step(s) that do not point at their "
+                        "pairs; plan it again (btf plan) and capture again",
+                        o.dir, inputs.size()));
     if (!r.intact())
         throw Error(fmt::format("{}: {} damaged sample files (resume the capture to redo them)",
                                 o.dir, r.problems.size()));

@@ -30,6 +30,23 @@ std::string rings(const std::vector<SampleDirection>& dirs) {
     return s;
 }
 
+/// Why a captured sample was not taken at its pair ("the light was at theta=10.00 phi=90.00,
+/// 35.00 deg from the pair's ..."), or "" when both directions are within `max_deg`: a rig
+/// that reached somewhere else (a wrong schedule step) records wrong but plausible data.
+std::string off_pair(const DatasetEntry& e, double max_deg) {
+    std::string out;
+    auto check = [&](const char* what, const Direction& achieved, const Direction& requested) {
+        double off = achieved.angle_to(requested).degrees().value;
+        if (!(off > max_deg)) return;
+        out += fmt::format("{}the {} was at {}, {:.2f} deg from the pair's {}",
+                           out.empty() ? "" : "; ", what, achieved.to_string(), off,
+                           requested.to_string());
+    };
+    check("camera", e.view_achieved, e.view_requested);
+    check("light", e.light_achieved, e.light_requested);
+    return out;
+}
+
 }  // namespace
 
 std::string describe_dataset(const Dataset& d) {
@@ -69,6 +86,10 @@ VerifyReport verify_dataset(const Dataset& d, const VerifyOptions& options) {
         };
         ++report.checked;
         bar.advance();
+        if (std::string off = off_pair(e, options.max_direction_error_deg); !off.empty()) {
+            bad(off);
+            continue;
+        }
         std::error_code ec;
         if (!fs::is_regular_file(path, ec)) {
             bad("file is missing");

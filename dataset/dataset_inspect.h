@@ -16,6 +16,9 @@ struct VerifyOptions {
     /// Also decode every image and check its size against the manifest (slower).
     bool decode_images = false;
     bool quiet = false;  ///< no progress bar
+    /// A captured sample whose achieved camera or light direction is further than this
+    /// (degrees) from its pair's is a problem: taken somewhere else than it is filed under.
+    double max_direction_error_deg = 0.5;
 };
 
 /// What verification found; one line per problem, naming the file.
@@ -30,8 +33,9 @@ struct VerifyReport {
     bool complete() const { return intact() && missing == 0; }
 };
 
-/// Checks every captured entry's file: present, checksum equal (and decodable at the
-/// manifest's size when asked). Never throws for a bad sample file: it is reported.
+/// Checks every captured entry: taken at its pair's directions (achieved vs requested), its
+/// file present, checksum equal (and decodable at the manifest's size when asked). Never
+/// throws for a bad sample: it is reported.
 VerifyReport verify_dataset(const Dataset& dataset, const VerifyOptions& options = {});
 
 }  // namespace btf

@@ -1,5 +1,6 @@
 #include "dataset/dataset_inspect.h"
 
+#include <fmt/format.h>
 #include <catch2/catch.hpp>
 
 #include <fstream>
@@ -62,4 +63,25 @@ TEST_CASE("inspect: verify finds changed, absent, undecodable and stray files") 
     CHECK_THAT(bad.problems[1], Catch::Contains("v000_l001.exr (view 0 light 1): file is missing"));
     REQUIRE(bad.stray_files.size() == 1);
     CHECK(bad.stray_files[0] == "images/.v001_l001.tmp-1-0.exr");
+}
+
+TEST_CASE("inspect: verify finds a sample taken elsewhere than its pair") {
+    fs::path dir = test::fresh_dir("offpair");
+    Dataset d = three_captured(dir);
+    VerifyOptions vo;
+    vo.quiet = true;
+    REQUIRE(verify_dataset(d, vo).complete() == false);  // one missing
+    REQUIRE(verify_dataset(d, vo).intact());
+    // The light of the second sample was at 10 degrees for a 45-degree pair.
+    DatasetEntry& e = d.entries[1];
+    e.light_achieved = Direction::from_spherical(Degrees(10), e.light_requested.phi_deg());
+    VerifyReport r = verify_dataset(d, vo);
+    REQUIRE(r.problems.size() == 1);
+    CHECK_THAT(r.problems[0], Catch::Contains(fmt::format("(view {} light {})", e.view, e.light)) &&
+                                  Catch::Contains("the light was at theta=10.00") &&
+                                  Catch::Contains("35.00 deg from the pair's theta=45.00"));
+    CHECK(r.bad_pairs.size() == 1);
+    // Step-sized differences are not problems.
+    e.light_achieved = Direction::from_spherical(Degrees(45.0125), e.light_requested.phi_deg());
+    CHECK(verify_dataset(d, vo).intact());
 }

@@ -5,6 +5,7 @@ add_library(btf_rig
   planner.cpp
   rig_model.cpp
   schedule.cpp
+  schedule_check.cpp
   transport.cpp
   grbl_codes.cpp
   grbl_protocol.cpp
@@ -30,6 +31,7 @@ btf_add_tests(rig_tests
   planner_test.cpp
   rig_model_test.cpp
   schedule_test.cpp
+  schedule_check_test.cpp
   transport_test.cpp
   grbl_codes_test.cpp
   grbl_protocol_test.cpp
