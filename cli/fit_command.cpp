@@ -9,6 +9,7 @@
 #include "cli/option_values.h"
 #include "core/error.h"
 #include "dataset/dataset.h"
+#include "dataset/image_check.h"
 #include "fitting/dataset_tensor.h"
 #include "fitting/ttex.h"
 
@@ -21,6 +22,7 @@ struct FitOptions {
     double energy = 0.999;
     int hooi = 0, max_iterations = 100;
     double tolerance = 1e-4;
+    bool no_verify = false;
 };
 
 void run_fit(const FitOptions& o, const GlobalOptions& g) {
@@ -28,6 +30,10 @@ void run_fit(const FitOptions& o, const GlobalOptions& g) {
     if (!o.ranks.empty()) options.ranks = parse_ranks("--ranks", o.ranks);
     options.energy = check_range("--energy", o.energy, {0, true}, {1});
     const Dataset dataset = read_dataset(o.dataset);
+    if (o.no_verify)
+        fmt::print(stderr, "btf fit: image checksums not checked (--no-verify)\n");
+    else
+        require_intact_images(dataset, g.quiet, "--no-verify");
     DatasetTensor data = load_dataset_tensor(dataset, g.quiet);
     if (options.ranks)
         for_option("--ranks",
@@ -88,6 +94,8 @@ void setup_fit(CLI::App& app, const GlobalOptions& g) {
                     "At most this many fits when filling missing samples")
         ->capture_default_str()
         ->check(CLI::PositiveNumber);
+    cmd->add_flag("--no-verify", o->no_verify,
+                  "Use the images without checking their checksums against the manifest");
     cmd->callback([o, &g] { run_fit(*o, g); });
 }
 

@@ -4,6 +4,7 @@ add_library(btf_dataset
   checksum.cpp
   dataset.cpp
   dataset_inspect.cpp
+  image_check.cpp
   journal.cpp
   manifest_rebuild.cpp
   npy_export.cpp)

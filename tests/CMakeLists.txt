@@ -7,7 +7,7 @@ btf_add_tests(fit_e2e_tests fit_end_to_end_test.cpp LIBS btf_fitting btf_simulat
 if(TARGET fit_e2e_tests)
   add_dependencies(fit_e2e_tests btf)
 endif()
-btf_add_tests(cli_tests cli_plan_test.cpp cli_test.cpp rig_link_test.cpp LIBS btf_rig)
+btf_add_tests(cli_tests cli_plan_test.cpp cli_test.cpp rig_link_test.cpp fit_checksum_test.cpp LIBS btf_rig)
 if(TARGET cli_tests)
   add_dependencies(cli_tests btf)
 endif()

@@ -1,0 +1,48 @@
+// End-to-end: `btf fit` checks every image against its checksum in the manifest before it
+// learns from it, and says so when told to skip the check.
+#include <fmt/format.h>
+#include <catch2/catch.hpp>
+
+#include <filesystem>
+#include <fstream>
+
+#include "tests/btf_command.h"
+
+namespace fs = std::filesystem;
+using btf::test::run_btf;
+
+TEST_CASE("btf fit: an image whose checksum differs from the manifest is refused") {
+    fs::path root = btf::test::scratch_dir("fit_checksum");
+    std::ofstream(root / "small.yaml") << btf::test::kSmallSampling;
+    fs::path ds = root / "ds";
+    auto r = run_btf(fmt::format("-q capture --no-rig --sampling {} --out {} --size 8 --spp 1",
+                                 (root / "small.yaml").string(), ds.string()));
+    REQUIRE(r.status == 0);
+    std::string model = (root / "m.ttex").string();
+    r = run_btf(fmt::format("-q fit {} --ranks 4,3 -o {}", ds.string(), model));
+    INFO(r.output);
+    REQUIRE(r.status == 0);
+
+    // One byte of one image changed, the file still a valid EXR of the right size.
+    fs::path image = ds / "images" / "v002_l003.exr";
+    {
+        std::fstream f(image, std::ios::in | std::ios::out | std::ios::binary);
+        f.seekg(-1, std::ios::end);
+        char c = 0;
+        f.get(c);
+        f.seekp(-1, std::ios::end);
+        f.put(char(c ^ 0x01));
+    }
+    r = run_btf(fmt::format("-q fit {} --ranks 4,3 -o {}", ds.string(), model));
+    INFO(r.output);
+    CHECK(r.status == 1);
+    CHECK_THAT(r.output, Catch::Contains("1 of 45 captured images do not match the manifest") &&
+                             Catch::Contains("v002_l003.exr") &&
+                             Catch::Contains("btf capture --resume " + ds.string()) &&
+                             Catch::Contains("--no-verify"));
+
+    r = run_btf(fmt::format("-q fit {} --ranks 4,3 -o {} --no-verify", ds.string(), model));
+    INFO(r.output);
+    CHECK(r.status == 0);
+    CHECK_THAT(r.output, Catch::Contains("image checksums not checked (--no-verify)"));
+}
