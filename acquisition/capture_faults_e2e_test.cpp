@@ -331,3 +331,47 @@ TEST_CASE("e2e: a schedule step that points elsewhere than its pair is refused b
     CHECK(run_btf(resume_args(dir, root / "board"), log) == 2);
     CHECK_THAT(test::read_bytes(log), Catch::Contains("steps[3]"));
 }
+
+TEST_CASE("e2e: SIGTERM during homing or a move halts the board at once and says how to resume") {
+    fs::path root = test::fresh_dir("e2e_sigterm");
+    fs::path schedule = write_quick_schedule(root);
+    fs::path dir = root / "ds", log = root / "log.txt";
+    using Clock = std::chrono::steady_clock;
+    // A board at real speed: homing and moves take seconds.
+    auto slow = [&] {
+        GrblSimulatorOptions o = board(root / "board");
+        o.time_scale = 1;
+        return o;
+    };
+    for (GrblState during : {GrblState::Home, GrblState::Run}) {
+        INFO("during " << grbl_state_name(during));
+        GrblSimulator sim(slow());
+        std::vector<std::string> args = during == GrblState::Home
+                                            ? start_args(schedule, dir, root / "board")
+                                            : resume_args(dir, root / "board");
+        // The first run starts without --trust-position and homes; the second trusts the
+        // position (it resumes after the first run's reset) so that a move comes first.
+        if (during == GrblState::Run) args.push_back("--trust-position");
+        pid_t pid = spawn(args, log);
+        auto t0 = Clock::now();
+        while (sim.state() != during && Clock::now() - t0 < std::chrono::seconds(60))
+            std::this_thread::sleep_for(std::chrono::milliseconds(5));
+        REQUIRE(sim.state() == during);
+        std::this_thread::sleep_for(std::chrono::milliseconds(300));
+        auto signalled = Clock::now();
+        ::kill(pid, SIGTERM);
+        int rc = wait_for(pid);
+        double took = std::chrono::duration<double>(Clock::now() - signalled).count();
+        std::string said = test::read_bytes(log);
+        INFO(said);
+        CHECK(rc == 143);
+        CHECK(took < 3.0);
+        CHECK(sim.state() != GrblState::Run);
+        CHECK(sim.state() != GrblState::Home);
+        CHECK_THAT(said, Catch::Contains("soft reset sent") &&
+                             Catch::Contains("resume with: btf capture --resume " + dir.string()));
+    }
+    GrblSimulator fast_board(board(root / "board"));
+    REQUIRE(run_btf(resume_args(dir, root / "board"), log) == 0);
+    CHECK(verify(dir, log).first == 0);
+}
