@@ -4,6 +4,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <memory>
 #include <optional>
 
@@ -17,6 +18,7 @@
 #include "dataset/journal.h"
 #include "rig/grbl_simulator.h"
 #include "rig/schedule.h"
+#include "rig/schedule_check.h"
 
 namespace btf {
 
@@ -75,6 +77,10 @@ std::unique_ptr<GrblCaptureRig> connect_rig(const RigModel& rig, const RigConnec
         }
         ro.timing.banner_wait = std::chrono::milliseconds(300);
         ro.timing.poll = std::chrono::milliseconds(20);
+        // The boards home time_scale times faster: a homing cycle that stalls (GRBL answers
+        // nothing while homing) is found as much sooner.
+        ro.timing.homing_timeout_s =
+            std::max(10.0, ro.timing.homing_timeout_s / std::max(spec.time_scale, 1.0));
     } else if (!spec.faults.empty()) {
         throw InputError("rig faults", "can only be injected into a simulated rig");
     }
@@ -164,14 +170,16 @@ CaptureJob resumed_job(const fs::path& dir, const ResumeChanges& changes,
     ro.addresses = changes.addresses;
     controller_configs(read_schedule(dir / "inputs" / job.schedule).rig, ro);  // names them
     const CaptureLog log = capture_log_or_stderr(so.log);
+    bool changed = false;
     for (const auto& [name, address] : changes.addresses) {
         auto it = job.rig.addresses.find(name);
         if (it != job.rig.addresses.end() && it->second == address) continue;
         log(fmt::format("controller '{}': now at {} (was {}; recorded in capture.yaml)", name,
                         address, it == job.rig.addresses.end() ? "the rig file's" : it->second));
         job.rig.addresses[name] = address;
+        changed = true;
     }
-    write_file_atomically(dir / "capture.yaml", format_capture_job(job));
+    if (changed) write_file_atomically(dir / "capture.yaml", format_capture_job(job));
     return job;
 }
 
@@ -183,6 +191,7 @@ CaptureReport run_job(const fs::path& dir, bool resume, const SessionOptions& so
                                                       : job.sampling);
     } else {
         schedule = read_schedule(dir / "inputs" / job.schedule);
+        check_schedule(*schedule, (dir / "inputs" / job.schedule).string());  // before motion
         sampling = schedule->sampling;
     }
     std::unique_ptr<Camera> camera = make_camera(job.camera, dir);
@@ -234,6 +243,7 @@ CaptureReport start_capture(CaptureJob job, const std::string& source, const fs:
         copy = !is_sampling_preset(source);
     } else {
         Schedule schedule = read_schedule(source);
+        check_schedule(schedule, source);
         RigDriverOptions ro;
         ro.addresses = job.rig.addresses;
         controller_configs(schedule.rig, ro);  // names every override's controller
@@ -275,21 +285,36 @@ CaptureReport start_capture(CaptureJob job, const std::string& source, const fs:
         if (!never_started(dir)) throw;
         remove_unstarted(dir, created);
         std::string message = e.what(), hint = resume_hint(dir);
-        std::string instead =
-            "nothing was captured, so the folder was removed: fix that and "
-            "run the same command again";
         auto at = message.find(hint);
         if (at != std::string::npos)
-            message.replace(at, hint.size(), instead);
+            message.replace(at, hint.size(),
+                            "run the same command again (nothing was captured, so the folder "
+                            "was removed)");
         else
-            message += "; " + instead;
+            message +=
+                "; nothing was captured, so the folder was removed: fix that and run the "
+                "same command again";
         throw Error(message, e.kind());
     }
 }
 
+std::vector<std::string> capture_input_problems(const fs::path& dir) {
+    std::error_code ec;
+    if (!fs::exists(dir / "capture.yaml", ec)) return {};
+    CaptureJob job = read_capture_job(dir);
+    if (job.render_only) return {};
+    fs::path file = dir / "inputs" / job.schedule;
+    std::vector<std::string> out;
+    for (const std::string& p : schedule_problems(read_schedule(file)))
+        out.push_back(file.string() + ": " + p);
+    return out;
+}
+
 CaptureReport resume_capture(const fs::path& dir, const SessionOptions& options,
                              const ResumeChanges& changes) {
-    return run_job(dir, true, options, resumed_job(dir, changes, options));
+    CaptureJob job = resumed_job(dir, changes, options);  // says first if there is no capture
+    require_writable_capture(dir);
+    return run_job(dir, true, options, job);
 }
 
 }  // namespace btf

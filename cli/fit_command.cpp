@@ -11,6 +11,7 @@
 #include "cli/option_values.h"
 #include "core/error.h"
 #include "dataset/dataset.h"
+#include "dataset/image_check.h"
 #include "fitting/dataset_tensor.h"
 #include "fitting/packed_fit.h"
 #ifdef BTF_HAVE_MPI
@@ -29,6 +30,7 @@ struct FitOptions {
     double tolerance = 1e-4;
     std::string storage = "half";
     std::string memory;
+    bool no_verify = false;
 };
 
 // The dataset's tensor fitted: from DIR/tensor.pack when there is a current one (streamed
@@ -81,6 +83,10 @@ void run_fit(const FitOptions& o, const GlobalOptions& g) {
     const size_t budget =
         o.memory.empty() ? default_memory_budget() : parse_byte_size("--memory", o.memory);
     const Dataset dataset = read_dataset(o.dataset);
+    if (o.no_verify)
+        fmt::print(stderr, "btf fit: image checksums not checked (--no-verify)\n");
+    else
+        require_intact_images(dataset, g.quiet, "--no-verify");
     if (options.ranks)
         for_option("--ranks", [&] {
             check_ranks(*options.ranks, int(dataset.sampling.views.size()),
@@ -193,6 +199,8 @@ void setup_fit(CLI::App& app, const GlobalOptions& g) {
                     "size, relative error <= 2^-11) or float")
         ->capture_default_str()
         ->check(CLI::IsMember({"half", "float"}));
+    cmd->add_flag("--no-verify", o->no_verify,
+                  "Use the images without checking their checksums against the manifest");
     cmd->callback([o, &g] { run_fit(*o, g); });
 }
 

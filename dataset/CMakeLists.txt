@@ -4,7 +4,9 @@ add_library(btf_dataset
   checksum.cpp
   dataset.cpp
   dataset_inspect.cpp
+  image_check.cpp
   journal.cpp
+  manifest_rebuild.cpp
   npy_export.cpp)
 target_link_libraries(btf_dataset PUBLIC btf_core)
 
@@ -18,5 +20,6 @@ btf_add_tests(dataset_tests
   dataset_inspect_test.cpp
   dataset_test.cpp
   journal_test.cpp
+  manifest_rebuild_test.cpp
   npy_export_test.cpp
   LIBS btf_dataset btf_test_support)
