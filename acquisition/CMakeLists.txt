@@ -8,11 +8,18 @@ target_link_libraries(btf_acquisition PUBLIC btf_dataset btf_rig TBB::tbb)
 
 # The `btf capture` workflow and the simulator as a camera: kept apart so that readers of
 # datasets (fitting/) do not link Embree.
+find_package(OpenCV REQUIRED COMPONENTS core imgproc calib3d aruco)
 add_library(btf_capture
+  camera_placement.cpp
   capture_job.cpp
   capture_session.cpp
+  hdr_merge.cpp
+  perspective_capture.cpp
+  radiometry.cpp
+  rectification.cpp
   simulated_camera.cpp)
-target_link_libraries(btf_capture PUBLIC btf_acquisition btf_simulator)
+target_link_libraries(btf_capture PUBLIC btf_acquisition btf_simulator
+  PRIVATE opencv_core opencv_imgproc opencv_calib3d opencv_aruco)
 
 btf_add_tests(acquisition_tests
   bonn_import_test.cpp
@@ -20,6 +27,7 @@ btf_add_tests(acquisition_tests
   capture_runner_test.cpp
   command_camera_test.cpp
   grbl_capture_test.cpp
+  rectification_test.cpp
   LIBS btf_capture btf_test_support)
 if(TARGET acquisition_tests)
   add_dependencies(acquisition_tests btf)  # the end-to-end tests run the btf program

@@ -11,6 +11,7 @@ packages=(
   libeigen3-dev
   libyaml-cpp-dev
   libcli11-dev libfmt-dev libspdlog-dev
+  libopencv-dev libopencv-contrib-dev
   catch2 clang-format
   python3 python3-numpy
   python3-dev pybind11-dev python3-pybind11 python3-pytest

@@ -1,0 +1,50 @@
+// One perspective capture, both halves: the simulated real camera taking an exposure series
+// (and dark frames) of the sample plate at the rig's true pose, and the processing that turns
+// any such series back into a rectified texture of reflectance-scaled radiance: HDR merge,
+// vignetting correction, marker detection and plate pose, the measured view and light,
+// white-reference normalisation and the warp to the texture plane.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "acquisition/camera_placement.h"
+#include "acquisition/hdr_merge.h"
+#include "acquisition/rectification.h"
+#include "simulator/perspective_camera.h"
+
+namespace btf {
+
+struct SeriesOptions {
+    /// Relative exposures to take; empty: automatic bracketing.
+    std::vector<double> exposures;
+    BracketOptions bracket;
+};
+
+/// Renders the plate once at `placement` and exposes it as a series (each frame with its
+/// own dark frame), deterministic in `seed`.
+std::vector<ExposureFrame> take_series(const PerspectiveRenderer& renderer,
+                                       const CameraModel& camera, const CameraPlacement& placement,
+                                       const SeriesOptions& options, uint64_t seed);
+
+struct ProcessedCapture {
+    Image texture;  ///< width x height texels of the window, radiance per unit irradiance
+    Image mask;     ///< 1 where the warp had data
+    std::optional<PlatePose> pose;
+    Direction view, light;  ///< measured (pose) and kinematic light in the measured plate frame
+    double lamp_irradiance = 0;
+    HdrResult hdr;  ///< the merged frame (sensor space, vignetting corrected) and its stats
+    int filter_samples = 0;
+    /// Empty when the capture is usable; else why the sample is missing.
+    std::string problem;
+};
+
+/// Processes a series: needs the plate, camera model, the rig (camera azimuth) and the
+/// commanded light axes. Never throws for a bad capture: `problem` says what is wrong.
+ProcessedCapture process_capture(const std::vector<ExposureFrame>& series,
+                                 const CameraModel& camera, const SamplePlate& plate,
+                                 const RigModel& rig, const AxisPositions& commanded, int width,
+                                 int height, const HdrMergeOptions& merge = {});
+
+}  // namespace btf

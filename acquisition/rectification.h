@@ -1,0 +1,70 @@
+// Rectification of a perspective capture: find the sample plate's ChArUco markers and
+// chessboard corners, estimate the plate's pose with the camera's intrinsics (solvePnP over
+// the corners), and
+// resample the sample window onto the texture plane at the dataset's size with an area
+// filter (each texel averages a grid of lens-distorted samples dense enough for its
+// footprint, so a plate seen small at grazing angles does not alias), plus a validity mask
+// where the warp has no data. The measured view direction is the camera centre as the pose
+// places it.
+#pragma once
+
+#include <Eigen/Core>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/direction.h"
+#include "core/image.h"
+#include "simulator/camera_model.h"
+#include "simulator/sample_plate.h"
+
+namespace btf {
+
+/// The plate's pose as measured: x_camera = rotation * x_plate + translation (mm).
+struct PlatePose {
+    Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
+    Eigen::Vector3d translation = Eigen::Vector3d::Zero();
+    double reprojection_rms_px = 0;
+    std::vector<int> marker_ids;  ///< the markers detected
+    /// Their outlines (4 corners per id, OpenCV order) and the chessboard corners the pose
+    /// rests on, in image pixels, for drawings.
+    std::vector<std::array<double, 2>> marker_corners_px, corners_px;
+
+    Eigen::Vector3d camera_centre() const { return -rotation.transpose() * translation; }
+    /// Direction from the plate origin to the camera centre (the measured view).
+    Direction view() const;
+    /// The turntable angle this pose implies for a camera at world azimuth `camera_azimuth_deg`.
+    double turntable_deg(double camera_azimuth_deg) const;
+};
+
+/// A pose, or why there is none ("3 of 7 markers found (need 4)").
+struct PoseResult {
+    std::optional<PlatePose> pose;
+    std::string problem;
+};
+
+/// Detects the plate's markers and corners in a linear frame (any scale: it is normalised to
+/// its bright end for detection) and estimates the pose. Needs `min_markers` markers,
+/// `min_corners` usable corners and a reprojection RMS under `max_rms_px` (a blurred or
+/// damaged plate shows there).
+PoseResult estimate_plate_pose(const Image& frame, const SamplePlate& plate, const Intrinsics& k,
+                               int min_markers = 3, int min_corners = 8, double max_rms_px = 0.5);
+
+/// Projects a plate point (mm, z = 0 unless given) to distorted pixel coordinates.
+Eigen::Vector2d project(const Intrinsics& k, const PlatePose& pose, const Eigen::Vector3d& p);
+
+struct Rectified {
+    Image image;  ///< the frame's channels on the texture grid (row 0 at +y)
+    Image mask;   ///< 1 channel: 1 where every sample of the texel fell inside the frame
+    int samples_per_side = 1;  ///< the area filter's grid per texel
+};
+
+/// Resamples `region` of the plate (the window, or any rectangle) to width x height texels.
+Rectified rectify(const Image& frame, const Intrinsics& k, const PlatePose& pose,
+                  const PlateRect& region, int width, int height);
+
+/// The frame with the detected marker outlines and ids drawn (8-bit sRGB preview pixels,
+/// 3 channels), for the report.
+std::vector<uint8_t> draw_detection(const Image& frame, const PlatePose* pose, float exposure);
+
+}  // namespace btf

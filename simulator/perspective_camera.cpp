@@ -1,0 +1,195 @@
+#include "simulator/perspective_camera.h"
+
+#include <fmt/format.h>
+#include <tbb/parallel_for.h>
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "core/error.h"
+#include "core/srgb.h"
+#include "simulator/random.h"
+#include "simulator/reflectance.h"
+
+namespace btf {
+
+using Eigen::Vector2d;
+using Eigen::Vector3d;
+using Eigen::Vector3f;
+
+namespace {
+constexpr double kInvPi = 1.0 / std::numbers::pi;
+
+double radians(double deg) {
+    return deg * std::numbers::pi / 180.0;
+}
+
+/// Inverts distort() by fixed-point iteration (converges for the mild lenses of the rig).
+Vector2d undistort_normalised(const Intrinsics& k, double xd, double yd) {
+    double x = xd, y = yd;
+    for (int it = 0; it < 50; ++it) {
+        auto d = distort(k, x, y);
+        double ex = d[0] - xd, ey = d[1] - yd;
+        x -= ex;
+        y -= ey;
+        if (std::abs(ex) + std::abs(ey) < 1e-12) break;
+    }
+    return {x, y};
+}
+
+/// Poisson variate: exact for small means, normal beyond (as simulator/sensor.cpp).
+double poisson(Rng& rng, double mean) {
+    if (mean <= 0) return 0;
+    if (mean > 64) return std::max(0.0, std::round(mean + std::sqrt(mean) * rng.normal()));
+    double limit = std::exp(-mean), p = rng.uniform_double();
+    int n = 0;
+    while (p > limit) {
+        p *= rng.uniform_double();
+        ++n;
+    }
+    return n;
+}
+}  // namespace
+
+CameraPose look_at_origin(const Vector3d& centre, const Vector3d& down_hint, double pan_deg,
+                          double tilt_deg, double roll_deg) {
+    Vector3d z = (-centre).normalized();
+    Vector3d y = down_hint - z * z.dot(down_hint);
+    if (y.norm() < 1e-9) y = Vector3d::UnitX() - z * z.x();
+    y.normalize();
+    Vector3d x = y.cross(z);
+    Eigen::Matrix3d r;
+    r.row(0) = x;
+    r.row(1) = y;
+    r.row(2) = z;
+    Eigen::Matrix3d mount = (Eigen::AngleAxisd(radians(roll_deg), Vector3d::UnitZ()) *
+                             Eigen::AngleAxisd(radians(tilt_deg), Vector3d::UnitX()) *
+                             Eigen::AngleAxisd(radians(pan_deg), Vector3d::UnitY()))
+                                .toRotationMatrix();
+    return {mount * r, centre};
+}
+
+double lamp_irradiance_at(const LampState& lamp, const Vector3d& p) {
+    return lamp.irradiance * lamp.position.squaredNorm() / (lamp.position - p).squaredNorm();
+}
+
+PerspectiveRenderer::PerspectiveRenderer(const Surface* surface, SamplePlate plate,
+                                         const Intrinsics& intrinsics,
+                                         const PerspectiveRenderOptions& options)
+    : surface_(surface), plate_(std::move(plate)), intrinsics_(intrinsics), options_(options) {
+    if (options_.spp < 1 || options_.spp > 1024)
+        throw InputError("spp", fmt::format("{} must lie in [1, 1024]", options_.spp));
+    if (surface_) {
+        if (!plate_.window) throw InputError("plate", "a surface needs a plate with a window");
+        scene_ = std::make_unique<HeightfieldScene>(surface_->field);
+        texel_mm_ = (plate_.window->x1 - plate_.window->x0) / surface_->field.width();
+    }
+    const int w = intrinsics_.width, h = intrinsics_.height;
+    corner_rays_.resize(size_t(w + 1) * size_t(h + 1));
+    for (int v = 0; v <= h; ++v)
+        for (int u = 0; u <= w; ++u)
+            corner_rays_[size_t(v) * size_t(w + 1) + size_t(u)] =
+                undistort_normalised(intrinsics_, (u - 0.5 - intrinsics_.cx) / intrinsics_.fx,
+                                     (v - 0.5 - intrinsics_.cy) / intrinsics_.fy);
+}
+
+PerspectiveRenderer::~PerspectiveRenderer() = default;
+
+Vector2d PerspectiveRenderer::undistort(double u, double v) const {
+    const int w = intrinsics_.width;
+    // The grid holds pixel corners, at half-integer coordinates (OpenCV's pixel centres are
+    // at integers).
+    double fu = std::clamp(u + 0.5, 0.0, double(w) - 1e-9);
+    double fv = std::clamp(v + 0.5, 0.0, double(intrinsics_.height) - 1e-9);
+    int iu = int(fu), iv = int(fv);
+    double a = fu - iu, b = fv - iv;
+    auto at = [&](int x, int y) { return corner_rays_[size_t(y) * size_t(w + 1) + size_t(x)]; };
+    return (1 - b) * ((1 - a) * at(iu, iv) + a * at(iu + 1, iv)) +
+           b * ((1 - a) * at(iu, iv + 1) + a * at(iu + 1, iv + 1));
+}
+
+Image PerspectiveRenderer::render(const CameraPose& pose, const LampState& lamp,
+                                  uint64_t seed) const {
+    const int w = intrinsics_.width, h = intrinsics_.height, spp = options_.spp;
+    const int m = std::max(1, int(std::lround(std::sqrt(double(spp)))));
+    const int n = m * m;
+    Image image(w, h, 3);
+    const Eigen::Matrix3d to_plate = pose.rotation.transpose();
+    const PlateRect window = plate_.window.value_or(PlateRect{});
+    tbb::parallel_for(0, h, [&](int v) {
+        for (int u = 0; u < w; ++u) {
+            Rng rng(hash_combine(seed, uint64_t(v) * uint64_t(w) + uint64_t(u)));
+            double sum[3] = {0, 0, 0};
+            for (int s = 0; s < n; ++s) {
+                double su = u - 0.5 + (s % m + rng.uniform_double()) / m;
+                double sv = v - 0.5 + (s / m + rng.uniform_double()) / m;
+                Vector2d xy = undistort(su, sv);
+                Vector3d d = (to_plate * Vector3d(xy.x(), xy.y(), 1.0)).normalized();
+                if (d.z() >= -1e-9) continue;
+                double t = -pose.centre.z() / d.z();
+                if (t <= 0) continue;
+                Vector3d base = pose.centre + t * d;
+                Vector3d wi = (lamp.position - base).normalized();
+                double e = lamp_irradiance_at(lamp, base);
+                if (surface_ && window.contains(base.x(), base.y())) {
+                    // Inside the window: the periodic heightfield, in texel units.
+                    Vector3f bt(float((base.x() - window.x0) / texel_mm_),
+                                float((base.y() - window.y0) / texel_mm_), 0.0f);
+                    Vector3f df = d.cast<float>();
+                    auto hit = scene_->intersect(scene_->primary_origin(bt, -df), df);
+                    if (!hit) continue;
+                    Vector3f wif = wi.cast<float>();
+                    float cos_i = hit->normal.dot(wif);
+                    if (cos_i <= 0) continue;
+                    if (options_.shadows && scene_->occluded(scene_->lift(hit->position), wif))
+                        continue;
+                    const Heightfield& f = surface_->field;
+                    size_t cell = f.cell_of(hit->position.x(), hit->position.y());
+                    uint8_t lobe = f.lobe_of(cell);
+                    Rgb brdf = evaluate_brdf(f.albedo_of(cell), lobe ? &f.lobe(lobe) : nullptr,
+                                             hit->normal, wif, -df);
+                    for (int c = 0; c < 3; ++c) sum[c] += brdf[size_t(c)] * cos_i * e;
+                } else {
+                    double a = plate_.albedo_at(base.x(), base.y());
+                    double cos_i = wi.z();
+                    if (a <= 0 || cos_i <= 0) continue;
+                    for (double& c : sum) c += a * kInvPi * cos_i * e;
+                }
+            }
+            for (int c = 0; c < 3; ++c) image.at(u, v, c) = float(sum[c] / n);
+        }
+    });
+    return image;
+}
+
+Image expose(const Image& radiance, const CameraModel& camera, double exposure, uint64_t seed) {
+    if (!(exposure > 0) || !std::isfinite(exposure))
+        throw InputError("exposure", fmt::format("{} must be a positive number", exposure));
+    const SensorOptics& s = camera.sensor;
+    const Intrinsics& k = camera.intrinsics;
+    const double well = s.full_well_electrons;
+    const double levels = s.bits > 0 ? std::ldexp(1.0, s.bits) - 1 : 0;
+    Image out(radiance.width(), radiance.height(), radiance.channels());
+    tbb::parallel_for(0, radiance.height(), [&](int y) {
+        for (int x = 0; x < radiance.width(); ++x) {
+            double vig = vignetting(k, s, x, y);
+            for (int c = 0; c < radiance.channels(); ++c) {
+                Rng rng(hash_combine(seed, radiance.index(x, y, c)));
+                double signal = std::max(0.0, double(radiance.at(x, y, c))) * vig * exposure;
+                double e = poisson(rng, signal * well) + s.black_level * well +
+                           s.read_noise_electrons * rng.normal();
+                double dn = std::clamp(e / well, 0.0, 1.0);
+                if (s.encoding == PixelEncoding::Srgb8)
+                    dn = std::round(linear_to_srgb(float(dn)) * 255.0) / 255.0;
+                else if (levels > 0)
+                    dn = std::round(dn * levels) / levels;
+                out.at(x, y, c) = float(dn);
+            }
+        }
+    });
+    return out;
+}
+
+}  // namespace btf
