@@ -10,6 +10,7 @@ target_link_libraries(btf_acquisition PUBLIC btf_dataset btf_rig TBB::tbb)
 # datasets (fitting/) do not link Embree.
 find_package(OpenCV REQUIRED COMPONENTS core imgproc calib3d aruco)
 add_library(btf_capture
+  calibration.cpp
   camera_placement.cpp
   capture_job.cpp
   capture_session.cpp
@@ -23,6 +24,7 @@ target_link_libraries(btf_capture PUBLIC btf_acquisition btf_simulator
 
 btf_add_tests(acquisition_tests
   bonn_import_test.cpp
+  calibration_test.cpp
   capture_e2e_test.cpp
   capture_runner_test.cpp
   command_camera_test.cpp

@@ -6,6 +6,7 @@ add_executable(btf
   main.cpp
   animate_command.cpp
   basis_command.cpp
+  calibrate_command.cpp
   capture_command.cpp
   dataset_command.cpp
   eval_command.cpp

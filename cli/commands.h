@@ -31,5 +31,7 @@ void setup_eval(CLI::App& app, const GlobalOptions& g);
 void setup_pipeline(CLI::App& app, const GlobalOptions& g);
 /// btf animate: a TensorTexture on a shape, ray traced (cli/animate.h).
 void setup_animate(CLI::App& app, const GlobalOptions& g);
+/// btf calibrate camera | render-board: camera calibration (acquisition/calibration.h).
+void setup_calibrate(CLI::App& app, const GlobalOptions& g);
 
 }  // namespace btf::cli

@@ -32,6 +32,7 @@ int main(int argc, char** argv) {
     btf::cli::setup_eval(app, global);
     btf::cli::setup_pipeline(app, global);
     btf::cli::setup_animate(app, global);
+    btf::cli::setup_calibrate(app, global);
 
     if (auto unknown = btf::cli::unknown_command_message(app, argc, argv)) {
         std::fprintf(stderr, "%s\n", unknown->c_str());

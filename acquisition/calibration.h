@@ -1,0 +1,43 @@
+// Camera calibration from ChArUco board images (OpenCV's aruco module): each image's
+// markers identify the board's chessboard corners, refined to sub-pixel accuracy, and
+// calibrateCameraCharuco fits pinhole intrinsics and Brown-Conrady distortion (k1, p1, p2;
+// k2 and k3 held at 0: through a rig's long lens the field is too narrow to tell them apart
+// from k1, and left free they run off to meaningless values). The simulator renders such images
+// (calibration_views), so tests know the true parameters.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "core/image.h"
+#include "simulator/camera_model.h"
+#include "simulator/perspective_camera.h"
+#include "simulator/sample_plate.h"
+
+namespace btf {
+
+struct CalibrationResult {
+    Intrinsics intrinsics;
+    double rms_px = 0;
+    std::vector<double> per_view_rms_px;
+    std::vector<std::string> used, skipped;  ///< image names; skipped with the reason
+};
+
+/// Calibrates from images of `board` (names label them in messages). Needs at least
+/// `min_views` images with at least 8 corners each; throws InputError listing what was
+/// found otherwise. All images must share one size.
+CalibrationResult calibrate_charuco(const std::vector<Image>& images,
+                                    const std::vector<std::string>& names, const CharucoSpec& board,
+                                    int min_views = 5);
+
+/// Reads the images and calibrates (InputError naming a file that cannot be read).
+CalibrationResult calibrate_charuco_files(const std::vector<std::filesystem::path>& files,
+                                          const CharucoSpec& board, int min_views = 5);
+
+/// `count` simulated linear raw frames of the board held at varied distances, tilts and
+/// rotations in front of `camera` (deterministic in `seed`).
+std::vector<Image> calibration_views(const CameraModel& camera, const CharucoSpec& board, int count,
+                                     uint64_t seed);
+
+}  // namespace btf

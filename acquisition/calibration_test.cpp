@@ -1,0 +1,63 @@
+#include "acquisition/calibration.h"
+
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+
+#include "core/error.h"
+#include "tests/btf_command.h"
+
+using namespace btf;
+
+TEST_CASE("calibration: ChArUco views recover the simulated intrinsics") {
+    CameraModel camera = load_camera_model("default");
+    CharucoSpec board{7, 5, 20, 14};
+    std::vector<Image> views = calibration_views(camera, board, 10, 3);
+    std::vector<std::string> names;
+    for (size_t i = 0; i < views.size(); ++i) names.push_back("view" + std::to_string(i));
+    CalibrationResult r = calibrate_charuco(views, names, board);
+    const Intrinsics& t = camera.intrinsics;
+    std::printf(
+        "calibration: %zu views, RMS %.3f px, fx %.1f (true %.1f, %.3f %%), fy %.1f (%.3f %%), "
+        "cx %.1f (%.1f) cy %.1f (%.1f) k1 %.4f (%.4f) k2 %.4f (%.4f)\n",
+        r.used.size(), r.rms_px, r.intrinsics.fx, t.fx, 100 * (r.intrinsics.fx / t.fx - 1),
+        r.intrinsics.fy, 100 * (r.intrinsics.fy / t.fy - 1), r.intrinsics.cx, t.cx, r.intrinsics.cy,
+        t.cy, r.intrinsics.k1, t.k1, r.intrinsics.k2, t.k2);
+    CHECK(r.rms_px < 0.5);
+    CHECK(std::abs(r.intrinsics.fx / t.fx - 1) < 0.005);
+    CHECK(std::abs(r.intrinsics.fy / t.fy - 1) < 0.005);
+}
+
+TEST_CASE("calibration: too few board views is an input error naming them") {
+    CameraModel camera = load_camera_model("default");
+    CharucoSpec board{7, 5, 20, 14};
+    std::vector<Image> views = calibration_views(camera, board, 2, 3);
+    views.push_back(Image(camera.intrinsics.width, camera.intrinsics.height, 3, 0.2f));
+    CHECK_THROWS_WITH(calibrate_charuco(views, {"a.exr", "b.exr", "blank.exr"}, board),
+                      Catch::Contains("2 usable board views of 3") && Catch::Contains("blank.exr"));
+}
+
+TEST_CASE("calibration: btf calibrate camera writes camera.yaml, or exits 2 with too few boards") {
+    auto dir = std::filesystem::temp_directory_path() / "btf_calibrate_cli_test";
+    std::filesystem::remove_all(dir);
+    std::filesystem::create_directories(dir);
+    const std::string d = dir.string();
+    auto r = test::run_btf("calibrate render-board -q --views 6 --seed 4 -o " + d + "/boards");
+    REQUIRE(r.status == 0);
+    r = test::run_btf("calibrate camera " + d + "/boards/board_000.exr " + d +
+                      "/boards/board_001.exr -o " + d + "/few.yaml");
+    CHECK(r.status == 2);
+    CHECK_THAT(r.output, Catch::Contains("2 usable board views of 2 (need at least 5)"));
+    CHECK_FALSE(std::filesystem::exists(dir / "few.yaml"));
+    r = test::run_btf("calibrate camera " + d + "/boards/board_00*.exr -o " + d + "/camera.yaml");
+    INFO(r.output);
+    REQUIRE(r.status == 0);
+    CHECK_THAT(r.output, Catch::Contains("RMS reprojection error"));
+    CameraModel m = load_camera_model(d + "/camera.yaml");
+    REQUIRE(m.calibration_rms_px);
+    CHECK(*m.calibration_rms_px < 0.5);
+    CHECK(m.calibration_views == 6);
+    CHECK(std::abs(m.intrinsics.fx / load_camera_model("default").intrinsics.fx - 1) < 0.005);
+    std::filesystem::remove_all(dir);
+}

@@ -1,0 +1,120 @@
+// btf calibrate camera | render-board: camera intrinsics and distortion from ChArUco board
+// images into camera.yaml, and simulated board images to try it on.
+#include <fmt/format.h>
+
+#include <filesystem>
+#include <memory>
+
+#include "acquisition/calibration.h"
+#include "cli/commands.h"
+#include "core/error.h"
+
+namespace btf::cli {
+
+namespace {
+
+struct BoardOptions {
+    int squares_x = 7, squares_y = 5;
+    double square_mm = 20, marker_mm = 14;
+    CharucoSpec spec() const {
+        if (squares_x < 3 || squares_y < 3)
+            throw InputError("--squares",
+                             fmt::format("{} x {} needs at least 3 x 3", squares_x, squares_y));
+        if (!(marker_mm > 0 && marker_mm < square_mm))
+            throw InputError("--marker-mm", fmt::format("{} must lie in (0, --square-mm = {})",
+                                                        marker_mm, square_mm));
+        return {squares_x, squares_y, square_mm, marker_mm};
+    }
+};
+
+struct CalibrateOptions {
+    std::vector<std::string> images;
+    std::string output, base = "default";
+    int min_views = 5;
+    BoardOptions board;
+};
+
+struct RenderBoardOptions {
+    std::string out_dir, camera = "default";
+    int views = 10;
+    uint64_t seed = 1;
+    BoardOptions board;
+};
+
+void add_board_options(CLI::App* cmd, BoardOptions& b) {
+    cmd->add_option("--squares-x", b.squares_x, "ChArUco board squares across");
+    cmd->add_option("--squares-y", b.squares_y, "ChArUco board squares down");
+    cmd->add_option("--square-mm", b.square_mm, "Chessboard square size (mm)");
+    cmd->add_option("--marker-mm", b.marker_mm, "ArUco marker size (mm, DICT_4X4_50)");
+}
+
+void run_calibrate(const CalibrateOptions& o, const GlobalOptions& g) {
+    CharucoSpec board = o.board.spec();
+    CameraModel model = load_camera_model(o.base);
+    std::vector<std::filesystem::path> files(o.images.begin(), o.images.end());
+    CalibrationResult r = calibrate_charuco_files(files, board, o.min_views);
+    model.intrinsics = r.intrinsics;
+    model.calibration_rms_px = r.rms_px;
+    model.calibration_views = int(r.used.size());
+    model.name = std::filesystem::path(o.output).stem().string();
+    validate(model, o.output);
+    save_camera_model(o.output, model);
+    const Intrinsics& k = r.intrinsics;
+    fmt::print("calibrated from {} of {} images: RMS reprojection error {:.3f} px\n", r.used.size(),
+               o.images.size(), r.rms_px);
+    fmt::print("fx {:.2f} fy {:.2f} cx {:.2f} cy {:.2f}  k1 {:.5f} k2 {:.5f} p1 {:.6f} p2 {:.6f}\n",
+               k.fx, k.fy, k.cx, k.cy, k.k1, k.k2, k.p1, k.p2);
+    for (const std::string& s : r.skipped) fmt::print("skipped {}\n", s);
+    if (!g.quiet) fmt::print(stderr, "wrote {}\n", o.output);
+}
+
+void run_render_board(const RenderBoardOptions& o, const GlobalOptions& g) {
+    CharucoSpec board = o.board.spec();
+    CameraModel camera = load_camera_model(o.camera);
+    if (o.views < 1 || o.views > 200)
+        throw InputError("--views", fmt::format("{} must lie in [1, 200]", o.views));
+    std::filesystem::create_directories(o.out_dir);
+    std::vector<Image> views = calibration_views(camera, board, o.views, o.seed);
+    for (size_t i = 0; i < views.size(); ++i) {
+        auto path = std::filesystem::path(o.out_dir) / fmt::format("board_{:03d}.exr", i);
+        write_image(path, views[i], {}, {PixelFormat::Float, "zip"});
+    }
+    if (!g.quiet) fmt::print(stderr, "wrote {} board images to {}\n", views.size(), o.out_dir);
+}
+
+}  // namespace
+
+void setup_calibrate(CLI::App& app, const GlobalOptions& g) {
+    CLI::App* cmd =
+        app.add_subcommand("calibrate", "Calibrate the rig's camera from ChArUco board images");
+    cmd->require_subcommand(1);
+
+    auto c = std::make_shared<CalibrateOptions>();
+    CLI::App* cam = cmd->add_subcommand(
+        "camera",
+        "Fit intrinsics and Brown-Conrady distortion to ChArUco board images (OpenCV) and write "
+        "camera.yaml with the RMS reprojection error");
+    cam->add_option("IMAGES", c->images, "Board images (any format btf reads; linear or sRGB)")
+        ->required();
+    cam->add_option("-o,--output", c->output, "camera.yaml to write")->required();
+    cam->add_option(
+        "--base", c->base,
+        "Camera model (built-in name or camera.yaml) whose sensor and rig fields are kept");
+    cam->add_option("--min-views", c->min_views, "Fewest usable board images to accept")
+        ->check(CLI::Range(3, 1000));
+    add_board_options(cam, c->board);
+    cam->callback([c, &g] { run_calibrate(*c, g); });
+
+    auto r = std::make_shared<RenderBoardOptions>();
+    CLI::App* rb = cmd->add_subcommand(
+        "render-board",
+        "Render simulated ChArUco board images with a camera model (linear float EXR)");
+    rb->add_option("-o,--out-dir", r->out_dir, "Folder for board_NNN.exr")->required();
+    rb->add_option("--camera-model", r->camera, "Camera model: built-in name or camera.yaml");
+    rb->add_option("--views", r->views, "Number of board images");
+    rb->add_option("--seed", r->seed, "Seed of the board poses and sensor noise");
+    add_board_options(rb, r->board);
+    rb->callback([r, &g] { run_render_board(*r, g); });
+}
+
+}  // namespace btf::cli
