@@ -15,6 +15,7 @@ add_library(btf_capture
   capture_job.cpp
   capture_session.cpp
   hdr_merge.cpp
+  perspective_camera.cpp
   perspective_capture.cpp
   radiometry.cpp
   rectification.cpp

@@ -47,6 +47,12 @@ std::string format_capture_job(const CaptureJob& j) {
         s += fmt::format(
             "camera: {{kind: simulated, surface: {}, size: {}, spp: {}, shadows: {}}}\n",
             yaml_quoted(c.surface), c.size, c.spp, c.shadows);
+    else if (c.kind == "simulated-perspective")
+        s += fmt::format(
+            "camera: {{kind: simulated-perspective, surface: {}, camera_model: {}, size: {}, spp: "
+            "{}, "
+            "shadows: {}}}\n",
+            yaml_quoted(c.surface), yaml_quoted(c.camera_model), c.size, c.spp, c.shadows);
     else
         s += fmt::format(
             "camera: {{kind: command, command: {}, extension: {}, timeout_s: {}, srgb: {}}}\n",
@@ -97,8 +103,10 @@ CaptureJob read_capture_job(const fs::path& dir) {
     {
         YamlMap c = top.map("camera");
         j.camera.kind = c.required<std::string>("kind");
-        if (j.camera.kind == "simulated") {
+        if (j.camera.kind == "simulated" || j.camera.kind == "simulated-perspective") {
             j.camera.surface = c.required<std::string>("surface");
+            if (j.camera.kind == "simulated-perspective")
+                j.camera.camera_model = c.required<std::string>("camera_model");
             j.camera.size = c.required<int>("size");
             j.camera.spp = c.required<int>("spp");
             j.camera.shadows = c.required<bool>("shadows");
@@ -108,7 +116,8 @@ CaptureJob read_capture_job(const fs::path& dir) {
             j.camera.timeout_s = c.required<double>("timeout_s");
             j.camera.srgb = c.required<bool>("srgb");
         } else {
-            c.fail("kind", "'" + j.camera.kind + "' is not simulated or command");
+            c.fail("kind",
+                   "'" + j.camera.kind + "' is not simulated, simulated-perspective or command");
         }
         c.finish();
     }

@@ -15,9 +15,10 @@ namespace btf {
 
 /// Which camera takes the pictures, and its settings.
 struct CameraSpec {
-    std::string kind = "simulated";  ///< simulated | command
-    // simulated
+    std::string kind = "simulated";  ///< simulated | simulated-perspective | command
+    // simulated (and simulated-perspective, which adds a camera model)
     std::string surface = "coins";
+    std::string camera_model = "default";
     int size = 256, spp = 4;
     bool shadows = true;
     // command

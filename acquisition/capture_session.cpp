@@ -9,6 +9,7 @@
 
 #include "acquisition/command_camera.h"
 #include "acquisition/grbl_capture_rig.h"
+#include "acquisition/perspective_camera.h"
 #include "acquisition/sample_writer.h"
 #include "acquisition/simulated_camera.h"
 #include "core/atomic_file.h"
@@ -32,6 +33,11 @@ std::unique_ptr<Camera> make_camera(const CameraSpec& spec, const fs::path& dir)
         ro.shadows = spec.shadows;
         return std::make_unique<SimulatedCamera>(spec.surface, ro);
     }
+    if (spec.kind == "simulated-perspective")
+        return std::make_unique<PerspectiveSimCamera>(
+            PerspectiveSimOptions{spec.surface, spec.camera_model, spec.size, spec.spp,
+                                  spec.shadows},
+            load_rig("arm4"));
     CommandCameraOptions co;
     co.command_template = spec.command;
     co.scratch_dir = dir / "images";
@@ -90,6 +96,10 @@ Dataset base_dataset(const CaptureJob& job, const fs::path& dir, bool resume, co
     if (auto* sim = dynamic_cast<const SimulatedCamera*>(&camera)) {
         w = sim->width();
         h = sim->height();
+        c = 3;
+    } else if (auto* persp = dynamic_cast<const PerspectiveSimCamera*>(&camera)) {
+        w = persp->width();
+        h = persp->height();
         c = 3;
     } else if (resume && fs::exists(dir / "dataset.yaml")) {
         Dataset old = read_dataset(dir);
@@ -205,7 +215,7 @@ CaptureReport run_job(const fs::path& dir, bool resume, const SessionOptions& so
     double scale = job.rig.simulate ? job.rig.time_scale : 1.0;
     o.settle_wait_s = rig.settle_s / scale;
     // A real camera exposes while its command runs; the simulated one takes no time.
-    o.exposure_wait_s = job.camera.kind == "simulated" ? rig.exposure_s / scale : 0.0;
+    o.exposure_wait_s = job.camera.kind != "command" ? rig.exposure_s / scale : 0.0;
     o.capture_estimate_s = rig.settle_s + rig.exposure_s;
     o.rig_backoff_s /= scale;  // a simulated board is back at once
     SimulatedBoards sims;

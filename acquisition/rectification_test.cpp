@@ -3,11 +3,14 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 
 #include "acquisition/perspective_capture.h"
 #include "acquisition/radiometry.h"
 #include "rig/rig_model.h"
 #include "simulator/renderer.h"
+#include "tests/btf_command.h"
 
 using namespace btf;
 
@@ -134,4 +137,31 @@ TEST_CASE(
         CHECK_THAT(cap.problem, Catch::Contains("overexposed"));
         CHECK(cap.texture.empty());
     }
+}
+
+TEST_CASE(
+    "perspective capture: btf capture --camera simulated-perspective fills a dataset, a 75 deg "
+    "view missing with the reason") {
+    auto dir = test::scratch_dir("perspective_capture");
+    std::ofstream(dir / "tiny.yaml")
+        << "name: tiny\nviews: [{theta_deg: 30, count: 1}, {theta_deg: 75, count: 1}]\n"
+           "lights: [{theta_deg: 40, count: 1}]\n";
+    auto r = test::run_btf(
+        "capture -q --no-rig --camera simulated-perspective --camera-model default "
+        "--surface corn:size=64 --size 16 --spp 1 --camera-attempts 1 --sampling " +
+        (dir / "tiny.yaml").string() + " -o " + (dir / "ds").string());
+    INFO(r.output);
+    REQUIRE(r.status == 0);
+    std::ifstream in(dir / "ds" / "dataset.yaml");
+    std::string manifest((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    CHECK_THAT(manifest, Catch::Contains("simulated-perspective: corn"));
+    CHECK_THAT(manifest, Catch::Contains("status: captured"));
+    CHECK_THAT(manifest, Catch::Contains("status: missing") && Catch::Contains("plate not found"));
+    Image img = read_image(dir / "ds" / "images" / "v000_l000.exr");
+    CHECK(img.width() == 16);
+    r = test::run_btf(
+        "capture -q --no-rig --camera simulated-perspective --camera-model nope.yaml --sampling " +
+        (dir / "tiny.yaml").string() + " -o " + (dir / "ds2").string());
+    CHECK(r.status == 2);
+    CHECK_THAT(r.output, Catch::Contains("nope.yaml"));
 }

@@ -30,6 +30,7 @@ struct CaptureCliOptions {
     std::string rig_fault;
     bool no_rig = false, no_shadows = false, linear = false;
     std::string camera = "simulated", surface = "coins", camera_command, camera_ext = "jpg";
+    std::string camera_model = "default";
     int size = 256, spp = 4, camera_attempts = 3;
     double camera_timeout = 30;
     uint64_t seed = kDefaultSeed;
@@ -131,6 +132,7 @@ void run(const CaptureCliOptions& o, const GlobalOptions& g) {
             job.pixel_format = parse_pixel_format(o.pixel_format, "--pixel-format");
             job.camera.kind = o.camera;
             job.camera.surface = o.surface;
+            job.camera.camera_model = o.camera_model;
             job.camera.size = o.size;
             job.camera.spp = o.spp;
             job.camera.shadows = !o.no_shadows;
@@ -174,8 +176,11 @@ void setup_capture(CLI::App& app, const GlobalOptions& g) {
     cmd->add_option("--sampling", o->sampling,
                     "Sampling preset (tensortextures-777, bonn-81) or ring-list YAML file");
     cmd->add_flag("--no-rig", o->no_rig, "Render-only: no motion, all pairs in parallel");
-    cmd->add_option("--camera", o->camera, "simulated | command")
-        ->check(CLI::IsMember({"simulated", "command"}));
+    cmd->add_option("--camera", o->camera, "simulated | simulated-perspective | command")
+        ->check(CLI::IsMember({"simulated", "simulated-perspective", "command"}));
+    cmd->add_option(
+        "--camera-model", o->camera_model,
+        "simulated-perspective: camera.yaml or a built-in model (default, default-srgb)");
     cmd->add_option("--surface", o->surface, "Simulated camera: surface spec (coins:seed=7, ...)");
     cmd->add_option("--size", o->size, "Simulated camera: image width in texels");
     cmd->add_option("--spp", o->spp, "Simulated camera: samples per texel");

@@ -1,0 +1,61 @@
+#include "acquisition/perspective_camera.h"
+
+#include <fmt/format.h>
+
+#include "core/error.h"
+#include "rig/kinematics.h"
+#include "simulator/random.h"
+
+namespace btf {
+
+PerspectiveSimCamera::PerspectiveSimCamera(const PerspectiveSimOptions& o, RigModel rig)
+    : options_(o),
+      rig_(std::move(rig)),
+      camera_(load_camera_model(o.camera_model)),
+      surface_(make_surface(o.surface)),
+      plate_(make_sample_plate()) {
+    if (o.size < 4 || o.size > 4096)
+        throw InputError("size", fmt::format("{} must lie in [4, 4096]", o.size));
+    if (!(o.lamp_drift >= 0 && o.lamp_drift < 0.5))
+        throw InputError("lamp drift", fmt::format("{} must lie in [0, 0.5)", o.lamp_drift));
+    renderer_ = std::make_unique<PerspectiveRenderer>(&surface_, plate_, camera_.intrinsics,
+                                                      PerspectiveRenderOptions{o.spp, o.shadows});
+    width_ = o.size;
+    height_ = std::max(
+        1, int(std::lround(double(o.size) * surface_.field.height() / surface_.field.width())));
+}
+
+PerspectiveSimCamera::~PerspectiveSimCamera() = default;
+
+std::string PerspectiveSimCamera::description() const {
+    return fmt::format(
+        "simulated-perspective: {} camera={} {}x{} f={:.0f}px size={} spp={} shadows={}",
+        surface_.spec, camera_.name, camera_.intrinsics.width, camera_.intrinsics.height,
+        camera_.intrinsics.fx, options_.size, options_.spp, options_.shadows ? "on" : "off");
+}
+
+ProcessedCapture PerspectiveSimCamera::capture_processed(
+    const CaptureRequest& r, CameraPlacement* truth, std::vector<ExposureFrame>* series_out) const {
+    auto ik = inverse_kinematics(rig_, {r.view_dir, r.light_dir});
+    if (ik.empty())
+        throw CameraError(fmt::format("the rig cannot reach view ({}) light ({})",
+                                      r.view_dir.to_string(), r.light_dir.to_string()));
+    const AxisPositions& axes = ik.front();
+    const uint64_t seed = sample_seed(r.seed, r.sample_index);
+    Rng rng(hash_combine(seed, 0x1a3b));
+    double drift = 1 + options_.lamp_drift * (2 * rng.uniform_double() - 1);
+    CameraPlacement placement = place_camera(rig_, camera_, axes, seed, drift);
+    std::vector<ExposureFrame> series = take_series(*renderer_, camera_, placement, {}, seed);
+    ProcessedCapture p = process_capture(series, camera_, plate_, rig_, axes, width_, height_);
+    if (truth) *truth = placement;
+    if (series_out) *series_out = std::move(series);
+    return p;
+}
+
+Image PerspectiveSimCamera::capture(const CaptureRequest& r) {
+    ProcessedCapture p = capture_processed(r);
+    if (!p.problem.empty()) throw CameraError(p.problem);
+    return std::move(p.texture);
+}
+
+}  // namespace btf
