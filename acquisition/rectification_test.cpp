@@ -1,5 +1,6 @@
 #include "acquisition/rectification.h"
 
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdio>
@@ -125,6 +126,32 @@ TEST_CASE(
     SECTION("plate out of view") {
         truth.camera = look_at_origin(truth.camera.centre, Eigen::Vector3d(0, 0, -1), 12, 0, 0);
         auto frames = take_series(b.renderer, b.camera, truth, {}, 5);
+        ProcessedCapture cap = process_capture(frames, b.camera, b.plate, b.rig, cmd, 32, 32);
+        CHECK_THAT(cap.problem, Catch::Contains("plate not found"));
+        CHECK(cap.texture.empty());
+    }
+    SECTION("blurred (out of focus) plate") {
+        auto frames = take_series(b.renderer, b.camera, truth, {}, 5);
+        for (ExposureFrame& f : frames) {
+            // A defocus the size of a marker's bit (a 9 x 9 box, twice).
+            for (int pass = 0; pass < 2; ++pass) {
+                Image src = f.frame;
+                for (int y = 0; y < src.height(); ++y)
+                    for (int x = 0; x < src.width(); ++x)
+                        for (int c = 0; c < 3; ++c) {
+                            float sum = 0;
+                            int n = 0;
+                            for (int dy = -4; dy <= 4; ++dy)
+                                for (int dx = -4; dx <= 4; ++dx) {
+                                    int xx = std::clamp(x + dx, 0, src.width() - 1),
+                                        yy = std::clamp(y + dy, 0, src.height() - 1);
+                                    sum += src.at(xx, yy, c);
+                                    ++n;
+                                }
+                            f.frame.at(x, y, c) = sum / float(n);
+                        }
+            }
+        }
         ProcessedCapture cap = process_capture(frames, b.camera, b.plate, b.rig, cmd, 32, 32);
         CHECK_THAT(cap.problem, Catch::Contains("plate not found"));
         CHECK(cap.texture.empty());
