@@ -33,11 +33,15 @@ std::unique_ptr<Camera> make_camera(const CameraSpec& spec, const fs::path& dir)
         ro.shadows = spec.shadows;
         return std::make_unique<SimulatedCamera>(spec.surface, ro);
     }
-    if (spec.kind == "simulated-perspective")
-        return std::make_unique<PerspectiveSimCamera>(
-            PerspectiveSimOptions{spec.surface, spec.camera_model, spec.size, spec.spp,
-                                  spec.shadows},
-            load_rig("arm4"));
+    if (spec.kind == "simulated-perspective") {
+        PerspectiveSimOptions po;
+        po.surface = spec.surface;
+        po.camera_model = spec.camera_model;
+        po.size = spec.size;
+        po.spp = spec.spp;
+        po.shadows = spec.shadows;
+        return std::make_unique<PerspectiveSimCamera>(po, load_rig("arm4"));
+    }
     CommandCameraOptions co;
     co.command_template = spec.command;
     co.scratch_dir = dir / "images";

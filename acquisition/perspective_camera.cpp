@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+
 #include "core/error.h"
 #include "rig/kinematics.h"
 #include "simulator/random.h"
@@ -12,6 +14,7 @@ PerspectiveSimCamera::PerspectiveSimCamera(const PerspectiveSimOptions& o, RigMo
     : options_(o),
       rig_(std::move(rig)),
       camera_(load_camera_model(o.camera_model)),
+      processing_(o.processing_model.empty() ? camera_ : load_camera_model(o.processing_model)),
       surface_(make_surface(o.surface)),
       plate_(make_sample_plate()) {
     if (o.size < 4 || o.size > 4096)
@@ -46,7 +49,13 @@ ProcessedCapture PerspectiveSimCamera::capture_processed(
     double drift = 1 + options_.lamp_drift * (2 * rng.uniform_double() - 1);
     CameraPlacement placement = place_camera(rig_, camera_, axes, seed, drift);
     std::vector<ExposureFrame> series = take_series(*renderer_, camera_, placement, {}, seed);
-    ProcessedCapture p = process_capture(series, camera_, plate_, rig_, axes, width_, height_);
+    ProcessedCapture p = process_capture(series, processing_, plate_, rig_, axes, width_, height_);
+    if (p.problem.empty()) {
+        std::lock_guard lock(mutex_);
+        measured_.push_back({r.sample_index, p.view, p.light, placement.truth.view,
+                             placement.truth.light, r.view_dir, r.light_dir,
+                             p.pose->reprojection_rms_px});
+    }
     if (truth) *truth = placement;
     if (series_out) *series_out = std::move(series);
     return p;
@@ -58,4 +67,15 @@ Image PerspectiveSimCamera::capture(const CaptureRequest& r) {
     return std::move(p.texture);
 }
 
+}  // namespace btf
+
+namespace btf {
+std::vector<MeasuredSample> PerspectiveSimCamera::measurements() const {
+    std::lock_guard lock(mutex_);
+    std::vector<MeasuredSample> out = measured_;
+    std::sort(out.begin(), out.end(), [](const MeasuredSample& a, const MeasuredSample& b) {
+        return a.sample_index < b.sample_index;
+    });
+    return out;
+}
 }  // namespace btf

@@ -7,7 +7,9 @@
 #pragma once
 
 #include <memory>
+#include <mutex>
 #include <string>
+#include <vector>
 
 #include "acquisition/camera.h"
 #include "acquisition/perspective_capture.h"
@@ -18,10 +20,22 @@ namespace btf {
 struct PerspectiveSimOptions {
     std::string surface = "coins";
     std::string camera_model = "default";
+    /// The model the captures are processed with (a calibrated camera.yaml); empty: the
+    /// simulated camera's own, as if calibration were perfect.
+    std::string processing_model;
     int size = 256;  ///< rectified width in texels
     int spp = 4;     ///< rays per sensor pixel
     bool shadows = true;
     double lamp_drift = 0.05;  ///< lamp intensity varies by up to +- this between captures
+};
+
+/// What one capture measured, beside the truth the simulator knows.
+struct MeasuredSample {
+    uint64_t sample_index = 0;
+    Direction view, light;            ///< measured (pose; rig light in the measured frame)
+    Direction true_view, true_light;  ///< the true pose's
+    Direction commanded_view, commanded_light;
+    double reprojection_rms_px = 0;
 };
 
 class PerspectiveSimCamera : public Camera {
@@ -40,10 +54,15 @@ class PerspectiveSimCamera : public Camera {
                                        CameraPlacement* truth = nullptr,
                                        std::vector<ExposureFrame>* series = nullptr) const;
 
+    /// Every successful capture's measured and true directions so far, by sample index.
+    std::vector<MeasuredSample> measurements() const;
+
   private:
     PerspectiveSimOptions options_;
+    mutable std::mutex mutex_;
+    mutable std::vector<MeasuredSample> measured_;
     RigModel rig_;
-    CameraModel camera_;
+    CameraModel camera_, processing_;
     Surface surface_;
     SamplePlate plate_;
     std::unique_ptr<PerspectiveRenderer> renderer_;

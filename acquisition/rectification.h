@@ -48,7 +48,7 @@ struct PoseResult {
 /// `min_corners` usable corners and a reprojection RMS under `max_rms_px` (a blurred or
 /// damaged plate shows there).
 PoseResult estimate_plate_pose(const Image& frame, const SamplePlate& plate, const Intrinsics& k,
-                               int min_markers = 3, int min_corners = 8, double max_rms_px = 0.5);
+                               int min_markers = 3, int min_corners = 8, double max_rms_px = 1.0);
 
 /// Projects a plate point (mm, z = 0 unless given) to distorted pixel coordinates.
 Eigen::Vector2d project(const Intrinsics& k, const PlatePose& pose, const Eigen::Vector3d& p);

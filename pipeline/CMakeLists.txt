@@ -1,6 +1,7 @@
 # The end-to-end run and its report, and shapes ray traced with a TensorTexture (btf animate).
 add_library(btf_pipeline
   animate.cpp
+  perspective_pipeline.cpp
   pipeline.cpp
   report.cpp
   svg_chart.cpp)
@@ -8,6 +9,7 @@ target_link_libraries(btf_pipeline PUBLIC btf_capture btf_fitting btf_simulator 
 
 btf_add_tests(pipeline_tests pipeline_test.cpp svg_chart_test.cpp LIBS btf_pipeline)
 btf_add_tests(animate_tests animate_test.cpp LIBS btf_pipeline)
+btf_add_tests(perspective_pipeline_tests perspective_pipeline_test.cpp LIBS btf_pipeline)
 if(TARGET animate_tests)
   add_dependencies(animate_tests btf)
 endif()

@@ -1,0 +1,46 @@
+#include "pipeline/perspective_pipeline.h"
+
+#include <catch2/catch.hpp>
+#include <cstdio>
+#include <fstream>
+
+using namespace btf;
+
+TEST_CASE(
+    "perspective pipeline: a TensorTexture from the perspective path is within 1 dB of the ideal "
+    "one") {
+    auto dir = std::filesystem::path(BTF_BINARY_DIR) / "perspective_pipeline_test";
+    std::filesystem::remove_all(dir);
+    std::filesystem::create_directories(dir);
+    std::ofstream(dir / "small_sampling.yaml")
+        << "name: small\nviews: [{theta_deg: 10, count: 2}, {theta_deg: 35, count: 2}, {theta_deg: "
+           "55, count: 2}]\n"
+           "lights: [{theta_deg: 45, count: 3}]\n";
+    PerspectivePipelineOptions o;
+    o.surface = "corn:size=32,rows=6,kernels=7";
+    o.sampling = (dir / "small_sampling.yaml").string();
+    o.size = 16;
+    o.spp = 1;
+    o.calibration_views = 10;
+    o.view_rank = 4;
+    o.light_rank = 2;
+    o.out = dir / "out";
+    o.quiet = true;
+    PerspectivePipelineReport r = run_perspective_pipeline(o);
+    std::printf(
+        "perspective pipeline: calibration RMS %.3f px (focal %+.3f %%), %d captured %d missing, "
+        "view error "
+        "mean %.3f max %.3f deg, ranks (%d, %d), held-out PSNR ideal %.2f dB perspective %.2f dB\n",
+        r.calibration_rms_px, r.focal_error_percent, r.captured, r.missing, r.mean_view_error_deg,
+        r.max_view_error_deg, r.view_rank, r.light_rank, r.ideal_heldout_psnr,
+        r.perspective_heldout_psnr);
+    CHECK(r.calibration_rms_px < 0.5);
+    CHECK(r.captured >= 16);
+    // With the calibrated (not the true) intrinsics: their small bias shows here; the 0.25 deg
+    // of the issue holds with exact intrinsics (rectification_test).
+    CHECK(r.max_view_error_deg < 1.0);
+    CHECK(r.perspective_heldout_psnr > r.ideal_heldout_psnr - 1.0);
+    CHECK(std::filesystem::exists(r.report));
+    CHECK(std::filesystem::exists(o.out / "raw_frame.png"));
+    CHECK(std::filesystem::exists(o.out / "camera.yaml"));
+}
