@@ -4,12 +4,15 @@
 #include <memory>
 
 #include "cli/commands.h"
+#include "pipeline/perspective_pipeline.h"
 #include "pipeline/pipeline.h"
 
 namespace btf::cli {
 
 void setup_pipeline(CLI::App& app, const GlobalOptions& g) {
     auto o = std::make_shared<PipelineOptions>();
+    auto camera = std::make_shared<std::string>("ideal");
+    auto camera_model = std::make_shared<std::string>("default");
     CLI::App* cmd = app.add_subcommand(
         "pipeline",
         "Plan, capture (simulated GRBL rig on a pty + simulated camera), fit, evaluate, "
@@ -48,7 +51,38 @@ void setup_pipeline(CLI::App& app, const GlobalOptions& g) {
     cmd->add_option("--completion-fits", o->completion_fits,
                     "Most fit/refill rounds that fill the excluded pairs")
         ->capture_default_str();
-    cmd->callback([o, &g] {
+    cmd->add_option(
+           "--camera", *camera,
+           "ideal: rectified simulated captures; perspective: calibrate on simulated "
+           "ChArUco boards, capture with the simulated real camera, rectify/HDR/normalise, "
+           "fit, and compare with ideal captures (writes perspective.html)")
+        ->check(CLI::IsMember({"ideal", "perspective"}))
+        ->capture_default_str();
+    cmd->add_option(
+           "--camera-model", *camera_model,
+           "--camera perspective: the simulated camera (camera.yaml or default, default-srgb)")
+        ->capture_default_str();
+    cmd->callback([o, camera, camera_model, &g] {
+        if (*camera == "perspective") {
+            PerspectivePipelineOptions po;
+            po.surface = o->surface;
+            po.sampling = o->sampling;
+            po.camera_model = *camera_model;
+            po.size = o->size;
+            po.spp = o->spp;
+            po.out = o->out;
+            po.seed = o->seed;
+            po.energy = o->energy;
+            po.quiet = g.quiet;
+            PerspectivePipelineReport r = run_perspective_pipeline(po);
+            fmt::print(
+                "calibration RMS {:.3f} px; {} captured, {} missing; view error max {:.3f} deg; "
+                "held-out PSNR ideal {:.2f} dB, perspective {:.2f} dB\n",
+                r.calibration_rms_px, r.captured, r.missing, r.max_view_error_deg,
+                r.ideal_heldout_psnr, r.perspective_heldout_psnr);
+            fmt::print("report: {}\n", r.report.string());
+            return;
+        }
         PipelineOptions opts = *o;
         opts.quiet = g.quiet;
         run_pipeline(opts);

@@ -42,10 +42,12 @@ PerspectivePipelineReport run_perspective_pipeline(const PerspectivePipelineOpti
     if (o.size < 4 || o.size > 1024)
         throw InputError("--size", fmt::format("{} must lie in [4, 1024]", o.size));
     PerspectivePipelineReport r;
-    fs::create_directories(o.out);
+    // Every input is read before anything is written.
     const RigModel rig = load_rig("arm4");
     const Sampling sampling = load_sampling(o.sampling);
     const CameraModel truth_camera = load_camera_model(o.camera_model);
+    make_surface(o.surface);
+    fs::create_directories(o.out);
 
     // 1. Calibrate from simulated board images; the captures are processed with the result.
     say(o.quiet, fmt::format("calibrating from {} simulated ChArUco views", o.calibration_views));

@@ -4,6 +4,8 @@
 #include <cstdio>
 #include <fstream>
 
+#include "tests/btf_command.h"
+
 using namespace btf;
 
 TEST_CASE(
@@ -43,4 +45,17 @@ TEST_CASE(
     CHECK(std::filesystem::exists(r.report));
     CHECK(std::filesystem::exists(o.out / "raw_frame.png"));
     CHECK(std::filesystem::exists(o.out / "camera.yaml"));
+}
+
+TEST_CASE(
+    "perspective pipeline: btf pipeline --camera perspective with a bad camera model exits 2 and "
+    "writes nothing") {
+    auto dir = std::filesystem::path(BTF_BINARY_DIR) / "perspective_pipeline_cli_test";
+    std::filesystem::remove_all(dir);
+    auto r = test::run_btf("pipeline -q --camera perspective --camera-model " +
+                           (dir / "nope.yaml").string() + " -o " + (dir / "out").string());
+    CHECK(r.status == 2);
+    CHECK_THAT(r.output,
+               Catch::Contains("nope.yaml") && Catch::Contains("no such camera model file"));
+    CHECK_FALSE(std::filesystem::exists(dir / "out"));
 }
