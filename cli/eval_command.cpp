@@ -15,7 +15,7 @@ namespace btf::cli {
 namespace {
 
 struct EvalOptions {
-    std::string model, dataset, train, csv;
+    std::string model, dataset, train, csv, interpolation = "auto";
     bool per_sample = false;
 };
 
@@ -35,6 +35,7 @@ void run_eval(const EvalOptions& o, const GlobalOptions& g) {
     }
     EvaluationOptions eo;
     eo.quiet = g.quiet;
+    eo.interpolation = parse_interpolation_scheme(o.interpolation, "--interpolation");
     const Evaluation e = evaluate_model(model, test, baseline, eo);
     fmt::print("{}", format_evaluation(e, o.per_sample));
     if (!o.csv.empty()) {
@@ -59,6 +60,10 @@ void setup_eval(CLI::App& app, const GlobalOptions& g) {
                     "scored dataset when its directions are the model's)");
     cmd->add_flag("--per-sample", o->per_sample, "Print one line per sample");
     cmd->add_option("--csv", o->csv, "Write per-sample errors as CSV");
+    cmd->add_option(
+           "--interpolation", o->interpolation,
+           std::string(btf::kInterpolationHelp) + "; the baselines blend with the same weights")
+        ->capture_default_str();
     cmd->callback([o, &g] { run_eval(*o, g); });
 }
 

@@ -15,7 +15,7 @@ namespace btf::cli {
 namespace {
 
 struct SynthOptions {
-    std::string model, view, light, output, orbit = "view";
+    std::string model, view, light, output, orbit = "view", interpolation = "auto";
     int frames = 0;
 };
 
@@ -23,7 +23,7 @@ void run_synth(const SynthOptions& o, const GlobalOptions& g) {
     const Direction view = parse_direction("--view", o.view);
     const Direction light = parse_direction("--light", o.light);
     const TensorTexture model = read_ttex(o.model);
-    const Synthesizer synth(model);
+    const Synthesizer synth(model, parse_interpolation_scheme(o.interpolation, "--interpolation"));
     if (o.frames == 0) {
         const Image image = synth.render(view, light);
         write_image(o.output, image,
@@ -60,6 +60,8 @@ void setup_synth(CLI::App& app, const GlobalOptions& g) {
                     "Write an orbit of this many frames (360 degrees of azimuth)")
         ->check(CLI::PositiveNumber);
     cmd->add_option("--orbit", o->orbit, "What the orbit moves: view, light or both")
+        ->capture_default_str();
+    cmd->add_option("--interpolation", o->interpolation, btf::kInterpolationHelp)
         ->capture_default_str();
     cmd->callback([o, &g] { run_synth(*o, g); });
 }

@@ -83,8 +83,8 @@ Pca fit_pca(const DataTensor& D, int k, PcaCache* cache) {
 
 // Pairs (view, light) and weights for a direction pair, restricted to present training
 // samples and renormalised.
-std::vector<std::pair<size_t, double>> blend_weights(const SphericalTriangulation& vm,
-                                                     const SphericalTriangulation& lm,
+std::vector<std::pair<size_t, double>> blend_weights(const DirectionInterpolator& vm,
+                                                     const DirectionInterpolator& lm,
                                                      const DataTensor& D, const Direction& view,
                                                      const Direction& light) {
     const InterpolationWeights wv = vm.weights(view), wl = lm.weights(light);
@@ -93,10 +93,13 @@ std::vector<std::pair<size_t, double>> blend_weights(const SphericalTriangulatio
     for (int a = 0; a < wv.count; ++a)
         for (int b = 0; b < wl.count; ++b) {
             const double w = wv.weight[a] * wl.weight[b];
-            if (w <= 0 || !D.present(wv.index[a], wl.index[b])) continue;
+            if (w == 0 || !D.present(wv.index[a], wl.index[b])) continue;
             out.emplace_back(D.sample_run(wv.index[a], wl.index[b]), w);
             sum += w;
         }
+    // Cubic weights can be negative: when missing samples take most of the weight, the
+    // renormalised rest would be unstable, and the caller blends nothing (nearest instead).
+    if (sum < 0.5) return {};
     for (auto& p : out) p.second /= sum;
     return out;
 }
@@ -114,6 +117,7 @@ void weighted_images(const DataTensor& D, const std::vector<std::pair<size_t, do
             const float* run = D.run(b, 0, 0) + j * D.run_stride();
             for (size_t k = 0; k < r.size(); ++k) y[k] += c[i] * run[k];
         }
+        for (size_t k = 0; k < r.size(); ++k) y[k] = std::max(y[k], 0.0f);
     });
 }
 
@@ -154,7 +158,7 @@ Evaluation evaluate_model(const TensorTexture& model, const DatasetTensor& test,
     Evaluation ev;
     ev.peak = T.max_abs(true);
     ev.baselines = train != nullptr;
-    const Synthesizer synth(model);
+    const Synthesizer synth(model, options.interpolation);
 
     Pca pca;
     if (train) {
@@ -214,14 +218,18 @@ Evaluation evaluate_model(const TensorTexture& model, const DatasetTensor& test,
             // blending the PCA reconstructions).
             pca_coeff.assign(count * size_t(pca.k), 0.0f);
             for (size_t i = 0; i < count; ++i) {
-                blends[i] = blend_weights(synth.view_mesh(), synth.light_mesh(), train->tensor,
-                                          frames[i].view, frames[i].light);
+                blends[i] = blend_weights(synth.view_interpolator(), synth.light_interpolator(),
+                                          train->tensor, frames[i].view, frames[i].light);
+                if (blends[i].empty())
+                    blends[i] = {{nearest_present(train->tensor, train->views, train->lights,
+                                                  frames[i].view, frames[i].light),
+                                  1.0}};
                 Eigen::Map<Eigen::VectorXf> c(pca_coeff.data() + i * size_t(pca.k), pca.k);
                 for (const auto& [j, wt] : blends[i])
                     c += float(wt) * pca.coeff.row(long(j)).transpose();
             }
             combine_images(pca_coeff.data(), int(count), pca.k, pca.basis.data(), P,
-                           pca_images.data());
+                           pca_images.data(), true);
         }
         for (size_t i = 0; i < count; ++i) {
             const auto [v, l] = pairs[b0 + i];

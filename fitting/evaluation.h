@@ -1,7 +1,8 @@
 // Evaluation of a TensorTexture against measured images: per-sample and summary RMSE and
 // PSNR, model size and compression ratio, and baselines in the same table — PCA (SVD of
 // the image ensemble) at equal storage, the nearest measured sample, and linear blending of
-// the measured images with the same interpolation weights the model uses.
+// the measured images with the same interpolation weights the model uses (radiance clamped
+// at zero for all of them, as synthesis does).
 #pragma once
 
 #include <memory>
@@ -9,6 +10,7 @@
 #include <vector>
 
 #include "fitting/dataset_tensor.h"
+#include "fitting/interpolation.h"
 #include "fitting/tensor_texture.h"
 
 namespace btf {
@@ -48,6 +50,8 @@ struct EvaluationOptions {
     bool quiet = true;
     /// Optional: reused by every call given the same cache and the same `train` object.
     std::shared_ptr<PcaCache> pca_cache;
+    /// The interpolation of the model's coefficient rows and of the baselines' blends.
+    InterpolationScheme interpolation = InterpolationScheme::Auto;
 };
 
 /// Scores `model` on every captured image of `test` (at its sampling's directions).

@@ -46,6 +46,29 @@ double orient(const std::array<double, 2>& a, const std::array<double, 2>& b,
 
 }  // namespace
 
+void InterpolationWeights::add(int i, double w) {
+    for (int k = 0; k < count; ++k)
+        if (index[size_t(k)] == i) {
+            weight[size_t(k)] += w;
+            return;
+        }
+    if (count == kCapacity) throw Error("interpolation: more samples than weights can hold");
+    index[size_t(count)] = i;
+    weight[size_t(count)] = w;
+    ++count;
+}
+
+void InterpolationWeights::prune() {
+    int kept = 0;
+    for (int k = 0; k < count; ++k)
+        if (weight[size_t(k)] != 0) {
+            index[size_t(kept)] = index[size_t(k)];
+            weight[size_t(kept)] = weight[size_t(k)];
+            ++kept;
+        }
+    count = kept;
+}
+
 std::vector<std::array<int, 3>> delaunay_2d(const std::vector<std::array<double, 2>>& input) {
     const int n = int(input.size());
     if (n < 3) return {};
@@ -199,6 +222,37 @@ InterpolationWeights SphericalTriangulation::nearest_on_boundary(const Direction
         consider(e[0], e[1], alpha / (alpha + beta), beta / (alpha + beta), q);
     }
     return best;
+}
+
+std::string interpolation_scheme_name(InterpolationScheme s) {
+    switch (s) {
+        case InterpolationScheme::Auto:
+            return "auto";
+        case InterpolationScheme::Rings:
+            return "rings";
+        case InterpolationScheme::Triangulation:
+            return "triangulation";
+    }
+    return "auto";
+}
+
+InterpolationScheme parse_interpolation_scheme(const std::string& text, const std::string& option) {
+    for (auto s : {InterpolationScheme::Auto, InterpolationScheme::Rings,
+                   InterpolationScheme::Triangulation})
+        if (text == interpolation_scheme_name(s)) return s;
+    throw InputError(option, fmt::format("'{}' is not one of auto, rings, triangulation", text));
+}
+
+DirectionInterpolator::DirectionInterpolator(std::vector<Direction> samples,
+                                             InterpolationScheme scheme)
+    : triangulation_(std::move(samples)) {
+    if (scheme != InterpolationScheme::Triangulation)
+        rings_ = RingInterpolation::from_samples(triangulation_.samples());
+    if (scheme == InterpolationScheme::Rings && !rings_)
+        throw InputError("interpolation",
+                         "the sample directions are not rings of constant theta (each ring off "
+                         "the pole needs 3 or more samples)");
+    scheme_ = rings_ ? InterpolationScheme::Rings : InterpolationScheme::Triangulation;
 }
 
 }  // namespace btf

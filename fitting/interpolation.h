@@ -1,23 +1,21 @@
-// Interpolation over the sampled directions: a Delaunay triangulation of the sample
-// directions (built in the azimuthal equidistant projection about the normal, used with
-// great-circle edges) and spherical barycentric weights — exact at the samples, continuous
-// between them; directions outside the sampled cap take the weights of the nearest point
-// on the cap's boundary.
+// Interpolation over the sampled directions. DirectionInterpolator picks the scheme: the
+// cubic ring scheme (ring_interpolation.h) for samplings made of rings of constant θ, else
+// a Delaunay triangulation of the sample directions (built in the azimuthal equidistant
+// projection about the normal, used with great-circle edges) with spherical barycentric
+// weights — exact at the samples, continuous between them; there, directions outside the
+// sampled cap take the weights of the nearest point on the cap's boundary.
 #pragma once
 
 #include <array>
+#include <optional>
+#include <string>
 #include <vector>
 
 #include "core/direction.h"
+#include "fitting/interpolation_weights.h"
+#include "fitting/ring_interpolation.h"
 
 namespace btf {
-
-/// Up to three samples and their weights (non-negative, summing to 1).
-struct InterpolationWeights {
-    std::array<int, 3> index{0, 0, 0};
-    std::array<double, 3> weight{0, 0, 0};
-    int count = 0;
-};
 
 class SphericalTriangulation {
   public:
@@ -45,5 +43,49 @@ class SphericalTriangulation {
 
 /// Delaunay triangulation of 2D points (Bowyer–Watson), counter-clockwise triangles.
 std::vector<std::array<int, 3>> delaunay_2d(const std::vector<std::array<double, 2>>& points);
+
+/// Which interpolation a DirectionInterpolator uses: Auto picks Rings where the samples
+/// form rings (RingInterpolation::from_samples), else Triangulation.
+enum class InterpolationScheme { Auto, Rings, Triangulation };
+
+/// The schemes and what happens outside the sampled cap, for --help texts.
+inline constexpr const char* kInterpolationHelp =
+    "How directions between the samples are interpolated: auto (rings where the samples "
+    "are rings of constant theta, else triangulation), rings (cubic across rings in theta, "
+    "periodic cubic along each ring in phi), triangulation (barycentric on a Delaunay mesh). "
+    "Outside the sampled cap: beyond the outermost ring the value of that ring at the same "
+    "phi (rings), the nearest point of the cap's boundary (triangulation); radiance is "
+    "clamped at zero";
+
+/// "auto", "rings", "triangulation"; parse_interpolation_scheme throws InputError naming
+/// `option` for anything else.
+std::string interpolation_scheme_name(InterpolationScheme s);
+InterpolationScheme parse_interpolation_scheme(const std::string& text, const std::string& option);
+
+/// The interpolation of values given at sample directions, with the scheme chosen for them.
+class DirectionInterpolator {
+  public:
+    /// Throws btf::InputError if two samples coincide, a sample is below the horizon, or
+    /// Rings is asked for samples that are not rings.
+    explicit DirectionInterpolator(std::vector<Direction> samples,
+                                   InterpolationScheme scheme = InterpolationScheme::Auto);
+
+    /// Rings or Triangulation: the scheme in use.
+    InterpolationScheme scheme() const { return scheme_; }
+    size_t size() const { return triangulation_.size(); }
+    const std::vector<Direction>& samples() const { return triangulation_.samples(); }
+    const SphericalTriangulation& triangulation() const { return triangulation_; }
+    /// The ring structure (only when scheme() is Rings).
+    const std::optional<RingInterpolation>& rings() const { return rings_; }
+
+    InterpolationWeights weights(const Direction& d) const {
+        return rings_ ? rings_->weights(d) : triangulation_.weights(d);
+    }
+
+  private:
+    SphericalTriangulation triangulation_;
+    std::optional<RingInterpolation> rings_;
+    InterpolationScheme scheme_ = InterpolationScheme::Triangulation;
+};
 
 }  // namespace btf

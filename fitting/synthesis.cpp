@@ -25,10 +25,14 @@ Eigen::VectorXf interpolated_row(const Eigen::MatrixXf& U, const InterpolationWe
     return row;
 }
 
+void clamp_negative(float* x, size_t n) {
+    for (size_t i = 0; i < n; ++i) x[i] = std::max(x[i], 0.0f);
+}
+
 }  // namespace
 
-Synthesizer::Synthesizer(const TensorTexture& model)
-    : model_(model), view_mesh_(model.views), light_mesh_(model.lights) {}
+Synthesizer::Synthesizer(const TensorTexture& model, InterpolationScheme scheme)
+    : model_(model), view_mesh_(model.views, scheme), light_mesh_(model.lights, scheme) {}
 
 std::vector<float> Synthesizer::coefficients(const Direction& view, const Direction& light) const {
     const TuckerModel& t = model_.tucker;
@@ -48,6 +52,7 @@ void Synthesizer::render(const Direction& view, const Direction& light, float* o
     tbb::parallel_for(size_t(0), chunks, [&](size_t i) {
         const size_t begin = i * kSynthesisChunk, len = std::min(kSynthesisChunk, P - begin);
         combine_rows(c.data(), int(c.size()), images + begin, P, out + begin, len);
+        clamp_negative(out + begin, len);
     });
 }
 
@@ -63,16 +68,18 @@ void Synthesizer::render_batch(const std::vector<PathFrame>& frames, float* out)
         std::copy(c.begin(), c.end(), C.begin() + ptrdiff_t(f * size_t(n)));
     }
     combine_images(C.data(), int(frames.size()), n,
-                   t.pixel_truncated() ? t.U_pixel.data() : t.basis.data(), t.pixels, out);
+                   t.pixel_truncated() ? t.U_pixel.data() : t.basis.data(), t.pixels, out, true);
 }
 
-void combine_images(const float* C, int rows, int n, const float* images, size_t pixels,
-                    float* out) {
+void combine_images(const float* C, int rows, int n, const float* images, size_t pixels, float* out,
+                    bool non_negative) {
     tbb::enumerable_thread_specific<KernelScratch> scratch;
     const size_t chunks = (pixels + kSynthesisChunk - 1) / kSynthesisChunk;
     tbb::parallel_for(size_t(0), chunks, [&](size_t i) {
         const size_t begin = i * kSynthesisChunk, len = std::min(kSynthesisChunk, pixels - begin);
         project_rows(C, rows, n, images + begin, pixels, out + begin, pixels, len, scratch.local());
+        if (non_negative)
+            for (int r = 0; r < rows; ++r) clamp_negative(out + size_t(r) * pixels + begin, len);
     });
 }
 

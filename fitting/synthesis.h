@@ -1,8 +1,11 @@
 // Synthesis: the image of a TensorTexture for any view and light direction. The view and
 // light coefficient vectors are interpolated from the rows of U_view and U_light over the
-// sampled directions (barycentric on their spherical triangulations), then contracted with
+// sampled directions (DirectionInterpolator: cubic across and along rings for ring
+// samplings, barycentric on a spherical triangulation otherwise), then contracted with
 // the basis in the cheaper order: coefficients first (Rv·Rl numbers, or Rp after Z when the
-// pixel mode is truncated), then one pass over the basis images.
+// pixel mode is truncated), then one pass over the basis images. Radiance is clamped at
+// zero: the cubic weights' small negative lobes (and the model's truncation) cannot make it
+// negative.
 #pragma once
 
 #include <filesystem>
@@ -25,11 +28,12 @@ struct PathFrame {
 class Synthesizer {
   public:
     /// Keeps a reference to `model`, which must outlive the synthesizer.
-    explicit Synthesizer(const TensorTexture& model);
+    explicit Synthesizer(const TensorTexture& model,
+                         InterpolationScheme scheme = InterpolationScheme::Auto);
 
     const TensorTexture& model() const { return model_; }
-    const SphericalTriangulation& view_mesh() const { return view_mesh_; }
-    const SphericalTriangulation& light_mesh() const { return light_mesh_; }
+    const DirectionInterpolator& view_interpolator() const { return view_mesh_; }
+    const DirectionInterpolator& light_interpolator() const { return light_mesh_; }
 
     /// The image-space coefficients: the basis images' weights (Rp of them when the pixel
     /// mode is truncated, else Rv·Rl).
@@ -43,14 +47,15 @@ class Synthesizer {
 
   private:
     const TensorTexture& model_;
-    SphericalTriangulation view_mesh_, light_mesh_;
+    DirectionInterpolator view_mesh_, light_mesh_;
 };
 
 /// out[r] = sum_i C[r · n + i] · images[i] for r < rows: `rows` images of `pixels` values
 /// from n basis images (row-major C, rows × n), in parallel over pixel ranges; the basis is
-/// read once for all rows, so a batch costs little more than one image.
-void combine_images(const float* C, int rows, int n, const float* images, size_t pixels,
-                    float* out);
+/// read once for all rows, so a batch costs little more than one image. With
+/// `non_negative`, values below zero become zero.
+void combine_images(const float* C, int rows, int n, const float* images, size_t pixels, float* out,
+                    bool non_negative = false);
 
 /// An orbit: `frames` steps of 360°/frames in azimuth for the view and/or the light, from
 /// the given start directions (elevations kept).

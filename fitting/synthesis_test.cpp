@@ -51,11 +51,11 @@ TEST_CASE("Synthesis at sample directions reproduces the model's reconstruction"
 
 TEST_CASE("Synthesis between samples blends the neighbouring reconstructions") {
     const TensorTexture m = ring_model(0);
-    Synthesizer s(m);
+    Synthesizer s(m, InterpolationScheme::Triangulation);
     // Halfway (on the great circle) between view 1 (30°, 0°) and view 2 (30°, 60°), at light 0.
     const Direction a = m.views[1], b = m.views[2];
     const Direction mid(a.x() + b.x(), a.y() + b.y(), a.z() + b.z());
-    const InterpolationWeights w = s.view_mesh().weights(mid);
+    const InterpolationWeights w = s.view_interpolator().weights(mid);
     std::vector<float> ra(m.pixels()), rb(m.pixels()), got(m.pixels());
     m.tucker.reconstruct(1, 0, ra.data());
     m.tucker.reconstruct(2, 0, rb.data());
@@ -69,6 +69,59 @@ TEST_CASE("Synthesis between samples blends the neighbouring reconstructions") {
     CHECK(wb == Approx(0.5).margin(1e-6));
     for (size_t p = 0; p < m.pixels(); ++p)
         CHECK(got[p] == Approx(0.5 * (ra[p] + rb[p])).margin(1e-4));
+}
+
+TEST_CASE("Synthesis on rings weighs the reconstructions as the ring interpolation does") {
+    const TensorTexture m = ring_model(6);
+    Synthesizer s(m);
+    REQUIRE(s.view_interpolator().scheme() == InterpolationScheme::Rings);
+    REQUIRE(s.light_interpolator().scheme() == InterpolationScheme::Rings);
+    const Direction view = Direction::from_spherical(Degrees(41), Degrees(350));
+    const Direction light = Direction::from_spherical(Degrees(20), Degrees(100));
+    const InterpolationWeights wv = s.view_interpolator().weights(view);
+    const InterpolationWeights wl = s.light_interpolator().weights(light);
+    CHECK(wv.count > 3);
+    std::vector<double> want(m.pixels(), 0.0);
+    std::vector<float> r(m.pixels()), got(m.pixels());
+    for (int a = 0; a < wv.count; ++a)
+        for (int b = 0; b < wl.count; ++b) {
+            m.tucker.reconstruct(wv.index[size_t(a)], wl.index[size_t(b)], r.data());
+            for (size_t p = 0; p < m.pixels(); ++p)
+                want[p] += wv.weight[size_t(a)] * wl.weight[size_t(b)] * r[p];
+        }
+    s.render(view, light, got.data());
+    for (size_t p = 0; p < m.pixels(); ++p)
+        CHECK(got[p] == Approx(std::max(want[p], 0.0)).margin(1e-4));
+}
+
+TEST_CASE("Synthesis never gives negative radiance next to a dark sample") {
+    // One bright sample among dark ones: the cubic weights' negative lobes would go below
+    // zero beside it; the synthesized radiance stays at zero instead.
+    std::vector<Direction> views, lights = {Direction()};
+    views.push_back(Direction());
+    for (int i = 0; i < 6; ++i)
+        views.push_back(Direction::from_spherical(Degrees(30), Degrees(60.0 * i)));
+    for (int i = 0; i < 6; ++i)
+        views.push_back(Direction::from_spherical(Degrees(60), Degrees(60.0 * i)));
+    DataTensor D(int(views.size()), 1, 2, 2, 1, 16);
+    for (size_t p = 0; p < 4; ++p) D.at(1, 0, p) = 1.0f;
+    TuckerOptions o;
+    o.ranks = TuckerRanks{int(views.size()), 1, 0};
+    const TensorTexture m = fit_tensor_texture(D, views, lights, o);
+    Synthesizer s(m);
+    double lowest_weighted = 0;
+    for (double phi = 0; phi < 360; phi += 5)
+        for (double th = 0; th < 80; th += 2.5) {
+            const Direction v = Direction::from_spherical(Degrees(th), Degrees(phi));
+            const InterpolationWeights w = s.view_interpolator().weights(v);
+            double at1 = 0;
+            for (int k = 0; k < w.count; ++k)
+                if (w.index[size_t(k)] == 1) at1 += w.weight[size_t(k)];
+            lowest_weighted = std::min(lowest_weighted, at1);
+            const Image im = s.render(v, lights[0]);
+            for (size_t p = 0; p < im.size(); ++p) REQUIRE(im.data()[p] >= 0.0f);
+        }
+    CHECK(lowest_weighted < -0.01);  // the lobes are there, the clamp holds them
 }
 
 TEST_CASE("Orbit paths and frame names") {

@@ -78,8 +78,7 @@ Vector3f square_to_hemisphere(const Vector2f& q) {
     return Vector3f(px, py, std::max(0.0f, 1 - std::abs(px) - std::abs(py))).normalized();
 }
 
-HemisphereTable::HemisphereTable(const SphericalTriangulation& mesh, const Eigen::MatrixXf& U,
-                                 int n)
+HemisphereTable::HemisphereTable(const DirectionInterpolator& mesh, const Eigen::MatrixXf& U, int n)
     : n_(n), cols_(int(U.cols())) {
     if (n < 2 || n > 4097)
         throw InputError("direction table size", fmt::format("{} must lie in [2, 4097]", n));
@@ -128,8 +127,8 @@ TexelFootprint texel_footprint(float u, float v, int width, int height) {
 TexelShader::TexelShader(const TensorTexture& model, const TexelShaderOptions& options)
     : model_(model),
       synth_(model),
-      view_table_(synth_.view_mesh(), model.tucker.U_view, options.table_size),
-      light_table_(synth_.light_mesh(), model.tucker.U_light, options.table_size),
+      view_table_(synth_.view_interpolator(), model.tucker.U_view, options.table_size),
+      light_table_(synth_.light_interpolator(), model.tucker.U_light, options.table_size),
       rv_(model.tucker.view_rank()),
       rl_(model.tucker.light_rank()),
       m_(rv_ * rl_) {
@@ -245,6 +244,7 @@ void TexelShader::shade_texels(const float* data, size_t length, float u, float 
            base + size_t(f.texel[2]) * stride, base + size_t(f.texel[3]) * stride, f.weight,
            s.blend.data(), int(stride));
     dot_rows(s.blend.data(), x, C, int(length), out);
+    for (int ch = 0; ch < C; ++ch) out[ch] = std::max(out[ch], 0.0f);  // as Synthesizer
 }
 
 void TexelShader::shade_reference(float u, float v, const Vector3f& view, const Vector3f& light,
@@ -264,6 +264,7 @@ void TexelShader::shade_reference(float u, float v, const Vector3f& view, const 
             for (size_t k = 0; k < c.size(); ++k) sum += c[k] * images[k * t.pixels + at];
             out[ch] += f.weight[i] * sum;
         }
+    for (int ch = 0; ch < C; ++ch) out[ch] = std::max(out[ch], 0.0f);
 }
 
 }  // namespace btf

@@ -29,7 +29,7 @@ Eigen::Vector3f square_to_hemisphere(const Eigen::Vector2f& s);
 /// n × n octahedral grid over the hemisphere; lookups interpolate bilinearly between nodes.
 class HemisphereTable {
   public:
-    HemisphereTable(const SphericalTriangulation& mesh, const Eigen::MatrixXf& U, int n);
+    HemisphereTable(const DirectionInterpolator& mesh, const Eigen::MatrixXf& U, int n);
     int size() const { return n_; }
     int row_length() const { return cols_; }
     /// out (row_length values) ≈ the interpolated row for direction d (z > 0).

@@ -111,9 +111,9 @@ TEST_CASE("TexelShader reproduces the model at sampled directions and texel cent
                         for (int c = 0; c < 3; ++c) {
                             const float expected = want[size_t(y * m.width + x) * 3 + size_t(c)];
                             // The direction tables interpolate bilinearly between nodes ~1.4°
-                            // apart across the kinks of the piecewise-linear interpolation at
-                            // the samples: a fraction of a percent.
-                            REQUIRE(got[c] == Approx(expected).epsilon(0.01).margin(1e-3));
+                            // apart across the kinks of the piecewise-cubic ring interpolation
+                            // at the samples (72° apart on the light ring): about a percent.
+                            REQUIRE(got[c] == Approx(expected).epsilon(0.02).margin(1e-3));
                         }
                         shader.shade_reference(uv.x(), uv.y(), vec(m.views[size_t(v)]),
                                                vec(m.lights[size_t(l)]), got);

@@ -17,3 +17,4 @@ add_test(NAME consumer_package
                  -DGENERATOR=${CMAKE_GENERATOR} -DCXX=${CMAKE_CXX_COMPILER}
                  -P ${PROJECT_SOURCE_DIR}/cmake/consumer_test.cmake)
 set_tests_properties(consumer_package PROPERTIES TIMEOUT 300)
+btf_add_tests(novel_direction_tests novel_directions_test.cpp LIBS btf_fitting btf_simulator btf_rig)

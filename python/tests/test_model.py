@@ -58,9 +58,11 @@ def test_model_arrays(dataset_dir):
     assert m.spectrum_view.shape == (9,) and np.all(np.diff(m.spectrum_view) <= 0)
     assert m.spectrum_light.shape == (5,) and m.spectrum_pixel.shape == (0,)
     assert m.U_pixel is None and m.Z is None
-    # D^ = basis x_view U_view x_light U_light, and it is what synthesis gives at the samples.
+    # D^ = basis x_view U_view x_light U_light, and it is what synthesis gives at the samples
+    # (radiance clamped at zero).
     recon = np.einsum("vr,ls,rshwc->vlhwc", m.U_view, m.U_light, m.basis)
-    np.testing.assert_allclose(m.synthesize(ds.views[4], ds.lights[2]), recon[4, 2], atol=1e-5)
+    np.testing.assert_allclose(m.synthesize(ds.views[4], ds.lights[2]),
+                               np.maximum(recon[4, 2], 0), atol=1e-5)
     err = recon - ds.data
     assert m.stats.residual_energy == pytest.approx(float((err.astype(np.float64) ** 2).sum()),
                                                     rel=1e-3)
@@ -179,7 +181,9 @@ def test_evaluate_equals_btf_eval(dataset_dir, cli_model, workdir, sampling_file
     e = m.evaluate(ds)
     assert e.methods[0] == "tensortexture" and e.methods[2:] == ["nearest", "blend"]
     assert e.samples.shape == (45, 2) and e.rmse.shape == (45, 4)
-    assert e.summary["tensortexture"]["rmse"] == pytest.approx(m.stats.rmse, rel=1e-4)
+    # Synthesis clamps radiance at zero, which can only bring it nearer the (non-negative)
+    # data than the fit's reconstruction.
+    assert 0.9 * m.stats.rmse < e.summary["tensortexture"]["rmse"] <= m.stats.rmse * (1 + 1e-4)
     r = run_btf("eval", "--model", cli_model, dataset_dir, "--csv", workdir / "eval.csv", "-q")
     assert e.table() in r.stdout
     csv = np.genfromtxt(workdir / "eval.csv", delimiter=",", names=True)
