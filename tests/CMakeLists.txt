@@ -39,3 +39,4 @@ foreach(case rig_limits_1e300 rig_accel_1e-300 rig_limits_1e5 rig_range_three_tu
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bad_input_test.sh $<TARGET_FILE:btf> ${case})
   set_tests_properties(bad_input:${case} PROPERTIES TIMEOUT 120)
 endforeach()
+btf_add_tests(novel_direction_tests novel_directions_test.cpp LIBS btf_fitting btf_simulator btf_rig)
