@@ -125,8 +125,11 @@ ProcessRun run_process(const std::string& command, const char* keep = nullptr) {
 // The whole-process comparison on D written as a dataset folder.
 void process_comparison(const DataTensor& D, int repeats) {
     namespace fs = std::filesystem;
+    // BTF_BENCH_KEEP=DIR: the dataset is made there and kept (for measurements by hand).
+    const char* keep = std::getenv("BTF_BENCH_KEEP");
     const fs::path root =
-        fs::temp_directory_path() / fmt::format("btf_fit_bench_process_{}", ::getpid());
+        keep ? fs::path(keep)
+             : fs::temp_directory_path() / fmt::format("btf_fit_bench_process_{}", ::getpid());
     fs::remove_all(root);
     const fs::path dir = root / "ds";
     fs::create_directories(dir / "images");
@@ -198,7 +201,7 @@ void process_comparison(const DataTensor& D, int repeats) {
         "whole process: btf fit from the pack is %.2f x faster than numpy from .npy "
         "(from the images: %.2f x)\n",
         median(numpy) / median(packed), median(numpy) / median(images));
-    fs::remove_all(root);
+    if (!keep) fs::remove_all(root);
 }
 
 }  // namespace

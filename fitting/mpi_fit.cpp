@@ -13,7 +13,8 @@
 namespace btf {
 
 bool launched_by_mpi() {
-    for (const char* var : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_SIZE", "MPI_LOCALNRANKS"})
+    for (const char* var :
+         {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_SIZE", "SLURM_STEP_NUM_TASKS"})
         if (const char* v = std::getenv(var)) return std::atoi(v) > 1;
     return false;
 }

@@ -12,7 +12,7 @@
 namespace btf {
 
 /// Whether this process was started by mpirun/srun with more than one rank (from the
-/// launcher's environment: OMPI_COMM_WORLD_SIZE, PMI_SIZE or PMIX_SIZE... as set).
+/// launcher's environment: OMPI_COMM_WORLD_SIZE, PMI_SIZE, PMIX_SIZE, SLURM_STEP_NUM_TASKS).
 bool launched_by_mpi();
 
 /// MPI_Init on construction, MPI_Finalize on destruction.

@@ -308,6 +308,63 @@ PackReport pack_dataset(const Dataset& d, const PackOptions& o) {
     return report;
 }
 
+void write_packed_tensor(const fs::path& file, int views, int lights, int width, int height,
+                         int channels, PackDtype dtype, size_t block,
+                         const std::function<void(size_t, float*)>& fill) {
+    Layout g;
+    g.V = views;
+    g.L = lights;
+    g.P = size_t(width) * size_t(height) * size_t(channels);
+    g.block = std::min(round16(block), round16(g.P));
+    g.blocks = (g.P + g.block - 1) / g.block;
+    g.run_bytes = g.block * value_bytes(dtype);
+    const size_t samples = size_t(views) * size_t(lights);
+    g.block_bytes = samples * g.run_bytes;
+    g.data_offset = data_offset_for(samples, g.blocks);
+    AtomicFile out(file);
+    Fd fd(::open(out.temp_path().c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644));
+    if (fd.fd < 0)
+        throw FileError(file.string(), fmt::format("cannot create: {}", std::strerror(errno)),
+                        FileProblem::Unusable);
+    std::vector<uint64_t> sums(g.blocks);
+    tbb::enumerable_thread_specific<std::pair<std::vector<float>, std::vector<unsigned char>>>
+        scratch;
+    tbb::parallel_for(size_t(0), g.blocks, [&](size_t b) {
+        auto& [values, bytes] = scratch.local();
+        values.assign(samples * g.block, 0.0f);
+        bytes.resize(g.block_bytes);
+        fill(b, values.data());
+        encode(values.data(), values.size(), dtype, bytes.data());
+        sums[b] = ttex_checksum(bytes.data(), bytes.size());
+        pwrite_all(fd.fd, bytes.data(), bytes.size(), g.data_offset + uint64_t(b) * g.block_bytes,
+                   file);
+    });
+    std::vector<unsigned char> header(header_bytes(samples, g.blocks), 0);
+    unsigned char* h = header.data();
+    const auto put = [&h](const auto& v) {
+        std::memcpy(h, &v, sizeof v);
+        h += sizeof v;
+    };
+    std::memcpy(h, kMagic, sizeof kMagic);
+    h += sizeof kMagic;
+    put(kVersion);
+    put(uint32_t(dtype == PackDtype::Half ? 1 : 0));
+    put(uint32_t(0));
+    put(uint32_t(0));
+    for (int32_t v : {views, lights, width, height, channels}) put(v);
+    for (uint64_t v : {uint64_t(g.block), uint64_t(g.blocks), g.data_offset, uint64_t(0)}) put(v);
+    std::memset(h, 1, samples);
+    h += samples;
+    std::memcpy(h, sums.data(), sums.size() * 8);
+    h += sums.size() * 8;
+    const uint64_t hsum = ttex_checksum(header.data(), size_t(h - header.data()));
+    put(hsum);
+    pwrite_all(fd.fd, header.data(), header.size(), 0, file);
+    if (::fsync(fd.fd) != 0)
+        throw FileError(file.string(), "sync failed (disk full?)", FileProblem::Failed);
+    out.commit();
+}
+
 PackedTensor::PackedTensor(const fs::path& file) : file_(file) {
     const std::string name = file.string();
     fd_ = ::open(file.c_str(), O_RDONLY | O_CLOEXEC);

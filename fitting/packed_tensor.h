@@ -19,6 +19,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -56,6 +57,13 @@ struct PackReport {
 /// Packs DIR's captured images into DIR/tensor.pack (atomically; resumes an interrupted
 /// pack of the same dataset and settings). Image errors are those of load_dataset_tensor.
 PackReport pack_dataset(const Dataset& dataset, const PackOptions& options);
+
+/// Writes a pack of a tensor that is not a dataset's (benchmarks, tests): every sample present;
+/// `fill(b, runs)` gives block b's views × lights runs of `block` values each (view-major,
+/// the last block's zero past the image's end). Atomic; source hash 0.
+void write_packed_tensor(const std::filesystem::path& file, int views, int lights, int width,
+                         int height, int channels, PackDtype dtype, size_t block,
+                         const std::function<void(size_t, float*)>& fill);
 
 /// The hash of what a pack is made from: the dimensions and the captured files' checksums.
 uint64_t pack_source_hash(const Dataset& dataset);

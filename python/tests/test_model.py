@@ -20,7 +20,7 @@ def assert_same_model(a, b, rtol=1e-4):
 @pytest.fixture(scope="module")
 def cli_model(dataset_dir, workdir):
     path = workdir / "cli.ttex"
-    run_btf("fit", "-q", dataset_dir, "--ranks", "5,3", "-o", path)
+    run_btf("fit", "-q", dataset_dir, "--ranks", "5,3", "--storage", "float", "-o", path)
     return path
 
 
@@ -154,7 +154,8 @@ def test_masked_fit_of_a_numpy_tensor(dataset_dir, workdir):
     assert m.stats.missing == 4 and m.stats.completion_iterations > 1
     # The same samples missing from a dataset on disk: btf fit completes them alike.
     folder = with_missing(dataset_dir, workdir / "holes_fit", holes)
-    run_btf("fit", "-q", folder, "--ranks", "5,3", "--completion-tolerance", "1e-6", "-o",
+    run_btf("fit", "-q", folder, "--ranks", "5,3", "--completion-tolerance", "1e-6",
+            "--storage", "float", "-o",
             workdir / "holes.ttex")
     theirs = btfkit.Model.load(workdir / "holes.ttex")
     assert theirs.stats.missing == 4
