@@ -85,6 +85,7 @@ int main(int argc, char** argv) {
             pack.read_raw(b, std::min(chunk, pack.block_count() - b), raw);
         reads.push_back(seconds_since(t0));
     }
+    raw = std::vector<unsigned char>();  // not part of the fit's memory
     const double read_s = median(reads);
     std::printf("read the store once (sequential pread): median %.2f s (%.2f GB/s)\n", read_s,
                 bytes / read_s / 1e9);

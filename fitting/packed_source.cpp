@@ -70,7 +70,10 @@ void PackedSource::for_each_slab(const char* pass,
         const auto [first, count] = range(i);
         const size_t pixels = std::min(pack_.pixels(), (first + count) * pack_.block_pixels()) -
                               first * pack_.block_pixels();
-        if (slab.pixels() != pixels) slab = pack_.slab(first, count);
+        if (slab.pixels() != pixels) {
+            slab = DataTensor();  // the old slab's memory goes first: never two at once
+            slab = pack_.slab(first, count);
+        }
         pack_.unpack(raw[i % 2], slab);
         bytes_read_ += raw[i % 2].size();
         const size_t p0 = first * pack_.block_pixels();
