@@ -178,10 +178,37 @@ bool yaml_as<bool>(const YAML::Node& node, const std::string& source, const std:
     }
 }
 
+namespace {
+/// True for valid UTF-8 without NUL: text that every writer (YAML, journal, EXR headers)
+/// keeps as it is, so that what is read is what is written back.
+bool is_plain_text(const std::string& s) {
+    for (size_t i = 0; i < s.size();) {
+        const auto c = static_cast<unsigned char>(s[i]);
+        if (c < 0x80) {
+            if (c == 0) return false;
+            ++i;
+            continue;
+        }
+        const int extra = c >= 0xc2 && c <= 0xdf   ? 1
+                          : c >= 0xe0 && c <= 0xef ? 2
+                          : c >= 0xf0 && c <= 0xf4 ? 3
+                                                   : -1;
+        if (extra < 0 || i + size_t(extra) >= s.size()) return false;
+        for (int k = 1; k <= extra; ++k)
+            if ((static_cast<unsigned char>(s[i + size_t(k)]) & 0xc0) != 0x80) return false;
+        i += size_t(extra) + 1;
+    }
+    return true;
+}
+}  // namespace
+
 template <>
 std::string yaml_as<std::string>(const YAML::Node& node, const std::string& source,
                                  const std::string& key) {
     if (!node.IsScalar()) type_error(node, source, key, "a string");
+    if (!is_plain_text(node.Scalar()))
+        throw InputError(yaml_where(source, node),
+                         fmt::format("key '{}': not text (invalid UTF-8 or a NUL byte)", key));
     return node.Scalar();
 }
 

@@ -54,3 +54,17 @@ TEST_CASE("YamlMap: number and integer check their range and name the key") {
     CHECK(m.number_or("zz", 7, 0, 1) == 7);
     CHECK(m.integer_or("zz", 9, 0, 1) == 9);
 }
+
+TEST_CASE("yaml_as<std::string>: text must be valid UTF-8 without NUL bytes") {
+    YamlMap m(
+        load_yaml_string("a: \"caf\\xe9\"\nb: \"tab\\there\"\nc: \"x\\0\"\nd: grün\n", "t.yaml"),
+        "t.yaml", "");
+    CHECK(m.required<std::string>("a") == "café");
+    CHECK(m.required<std::string>("b") == "tab\there");
+    CHECK_THROWS_WITH(m.required<std::string>("c"), Catch::Contains("not text"));
+    CHECK(m.required<std::string>("d") == "grün");
+    const std::string raw = std::string("e: x") + char(0xd3) + char(0xd3) + "y\n";
+    YamlMap r(load_yaml_string(raw, "r.yaml"), "r.yaml", "");
+    CHECK_THROWS_WITH(r.required<std::string>("e"),
+                      "r.yaml:1: key 'e': not text (invalid UTF-8 or a NUL byte)");
+}
