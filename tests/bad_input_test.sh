@@ -11,12 +11,12 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 cd "$work"
 fail() { echo "FAIL [$CASE]: $*" >&2; exit 1; }
-# "Within a second" of the program's own start-up (which alone takes over a second on a
-# loaded 2-core machine): the bound is a bare `btf --version` plus BAD_INPUT_MAX_S.
+# "Within a second" of the program's own start-up (which alone takes seconds on a loaded
+# 2-core machine, and varies): the bound is twice a bare `btf --version` plus BAD_INPUT_MAX_S.
 t0=$(date +%s.%N)
 "$BTF" --version >/dev/null
 t1=$(date +%s.%N)
-MAX_S=$(awk -v a="$t0" -v b="$t1" -v m="${BAD_INPUT_MAX_S:-1}" 'BEGIN { print b - a + m }')
+MAX_S=$(awk -v a="$t0" -v b="$t1" -v m="${BAD_INPUT_MAX_S:-1}" 'BEGIN { print 2 * (b - a) + m }')
 MEM=$((4 << 30))  # address space: far below what the table's inputs used to grab
 
 # expect_bad WHERE CMD...: exit 2, one stderr line containing WHERE, no "internal error".
