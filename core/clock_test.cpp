@@ -21,7 +21,7 @@ TEST_CASE("seconds_since counts up from its start") {
     CHECK(seconds_since(start - std::chrono::seconds(2)) < 60.0);
 }
 
-TEST_CASE("format_hms never overflows: huge, infinite and NaN durations") {
+TEST_CASE("format_hms never overflows: huge or infinite or NaN durations") {
     CHECK(format_hms(3600e6) == "1000000:00:00");
     CHECK(format_hms(1e300) == "over 1000000:00:00");
     CHECK(format_hms(std::numeric_limits<double>::infinity()) == "over 1000000:00:00");

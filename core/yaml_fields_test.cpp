@@ -30,7 +30,7 @@ TEST_CASE("load_yaml_string: syntax errors carry the line") {
                       Catch::StartsWith("bad.yaml:"));
 }
 
-TEST_CASE("YamlMap: a key given twice names both lines, at any depth") {
+TEST_CASE("YamlMap: a key given twice names both lines at any depth") {
     CHECK_THROWS_WITH(YamlMap(load_yaml_string("a: 1\nb: 2\na: 3\n", "t.yaml"), "t.yaml", ""),
                       "t.yaml:3: key 'a' given twice (first at line 1)");
     YAML::Node n = load_yaml_string("top:\n  x: 1\n  y: 2\n  x: 1\n", "t.yaml");
@@ -38,7 +38,7 @@ TEST_CASE("YamlMap: a key given twice names both lines, at any depth") {
     CHECK_THROWS_WITH(doc.map("top"), "t.yaml:4: key 'top.x' given twice (first at line 2)");
 }
 
-TEST_CASE("YamlMap: keys that are lists or mappings are input errors, not bad conversions") {
+TEST_CASE("YamlMap: keys that are lists or mappings are input errors and not bad conversions") {
     CHECK_THROWS_WITH(YamlMap(load_yaml_string("[a, b]: 1\n", "t.yaml"), "t.yaml", ""),
                       "t.yaml:1: a key of 'document' is a list, not a plain name");
     CHECK_THROWS_WITH(YamlMap(load_yaml_string("? {a: 1}\n: 2\n", "t.yaml"), "t.yaml", "top"),

@@ -152,7 +152,7 @@ TEST_CASE("journal: out-of-range values with a valid checksum are rejected with 
                                              ":2: light_theta=nan is outside [0, 90] degrees");
 }
 
-TEST_CASE("journal: two pairs naming one file, or a file outside the folder, are rejected") {
+TEST_CASE("journal: two pairs naming one file or a file outside the folder are rejected") {
     const fs::path dir = test::fresh_dir("journal-files");
     JournalRecord a = record(0, 0, SampleStatus::Captured),
                   b = record(1, 1, SampleStatus::Captured);
