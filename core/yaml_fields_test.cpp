@@ -30,7 +30,7 @@ TEST_CASE("load_yaml_string: syntax errors carry the line") {
                       Catch::StartsWith("bad.yaml:"));
 }
 
-TEST_CASE("YamlMap: a key given twice names both lines, at any depth") {
+TEST_CASE("YamlMap: a key given twice names both lines at any depth") {
     CHECK_THROWS_WITH(YamlMap(load_yaml_string("a: 1\nb: 2\na: 3\n", "t.yaml"), "t.yaml", ""),
                       "t.yaml:3: key 'a' given twice (first at line 1)");
     YAML::Node n = load_yaml_string("top:\n  x: 1\n  y: 2\n  x: 1\n", "t.yaml");
@@ -38,7 +38,7 @@ TEST_CASE("YamlMap: a key given twice names both lines, at any depth") {
     CHECK_THROWS_WITH(doc.map("top"), "t.yaml:4: key 'top.x' given twice (first at line 2)");
 }
 
-TEST_CASE("YamlMap: keys that are lists or mappings are input errors, not bad conversions") {
+TEST_CASE("YamlMap: keys that are lists or mappings are input errors and not bad conversions") {
     CHECK_THROWS_WITH(YamlMap(load_yaml_string("[a, b]: 1\n", "t.yaml"), "t.yaml", ""),
                       "t.yaml:1: a key of 'document' is a list, not a plain name");
     CHECK_THROWS_WITH(YamlMap(load_yaml_string("? {a: 1}\n: 2\n", "t.yaml"), "t.yaml", "top"),
@@ -53,4 +53,18 @@ TEST_CASE("YamlMap: number and integer check their range and name the key") {
     CHECK_THROWS_WITH(m.number("c", 0, 1), Catch::Contains("expected a finite number"));
     CHECK(m.number_or("zz", 7, 0, 1) == 7);
     CHECK(m.integer_or("zz", 9, 0, 1) == 9);
+}
+
+TEST_CASE("yaml_as<std::string>: text must be valid UTF-8 without NUL bytes") {
+    YamlMap m(
+        load_yaml_string("a: \"caf\\xe9\"\nb: \"tab\\there\"\nc: \"x\\0\"\nd: grün\n", "t.yaml"),
+        "t.yaml", "");
+    CHECK(m.required<std::string>("a") == "café");
+    CHECK(m.required<std::string>("b") == "tab\there");
+    CHECK_THROWS_WITH(m.required<std::string>("c"), Catch::Contains("not text"));
+    CHECK(m.required<std::string>("d") == "grün");
+    const std::string raw = std::string("e: x") + char(0xd3) + char(0xd3) + "y\n";
+    YamlMap r(load_yaml_string(raw, "r.yaml"), "r.yaml", "");
+    CHECK_THROWS_WITH(r.required<std::string>("e"),
+                      "r.yaml:1: key 'e': not text (invalid UTF-8 or a NUL byte)");
 }
