@@ -52,16 +52,34 @@ void run_fit(const FitOptions& o, const GlobalOptions& g) {
                model.views.size(), model.lights.size(), model.width, model.height, model.channels,
                seconds, t.view_rank(), t.light_rank(),
                t.pixel_truncated() ? fmt::format(", {}", t.pixel_rank()) : "");
+    fmt::print(
+        "over the {} measured samples: relative error {:.3e}, RMSE {:.4g}, PSNR {:.2f} dB "
+        "(peak {:.4g})\n",
+        model.views.size() * model.lights.size() - s.missing,
+        s.data_energy > 0 ? std::sqrt(s.residual_energy / s.data_energy) : 0.0, s.rmse, s.psnr_db,
+        s.peak);
     if (s.missing > 0)
-        fmt::print("completed {} missing samples in {} fits (last change {:.2e})\n", s.missing,
-                   s.completion_iterations, s.completion_change);
-    fmt::print("relative error {:.3e}, RMSE {:.4g}, PSNR {:.2f} dB (peak {:.4g})\n",
-               s.data_energy > 0 ? std::sqrt(s.residual_energy / s.data_energy) : 0.0, s.rmse,
-               s.psnr_db, s.peak);
-    fmt::print("wrote {} ({:.1f} MB, {:.1f}x smaller than the images)\n", o.output,
-               double(std::filesystem::file_size(o.output)) / 1e6,
-               double(model.views.size() * model.lights.size() * model.pixels()) /
-                   double(t.stored_values()));
+        fmt::print(
+            "filled {} missing samples ({}; {} completion fits tried); estimated relative error "
+            "of the model there {:.3f}, from {} measured samples held out\n",
+            s.missing, s.completion_fill, s.completion_iterations, s.completion_change,
+            s.completion_held_out);
+    // Bytes, not value counts: the model file against the dataset's image files.
+    uintmax_t dataset_bytes = 0;
+    for (const DatasetEntry& e : dataset.entries)
+        if (!e.file.empty()) {
+            std::error_code ec;
+            const uintmax_t n = std::filesystem::file_size(dataset.dir / e.file, ec);
+            if (!ec) dataset_bytes += n;
+        }
+    const double model_bytes = double(std::filesystem::file_size(o.output));
+    fmt::print(
+        "wrote {} ({} bytes = {:.1f} MB; the dataset's images: {} bytes = {:.1f} MB, {:.2f}x "
+        "the model; {:.1f}x fewer values)\n",
+        o.output, uintmax_t(model_bytes), model_bytes / 1e6, dataset_bytes,
+        double(dataset_bytes) / 1e6, double(dataset_bytes) / model_bytes,
+        double(model.views.size() * model.lights.size() * model.pixels()) /
+            double(t.stored_values()));
 }
 
 }  // namespace
@@ -85,7 +103,8 @@ void setup_fit(CLI::App& app, const GlobalOptions& g) {
         ->capture_default_str()
         ->check(CLI::PositiveNumber);
     cmd->add_option("--completion-iterations", o->max_iterations,
-                    "At most this many fits when filling missing samples")
+                    "At most this many fits when filling missing samples (the fill is chosen "
+                    "by the error on measured samples held out, stopping early)")
         ->capture_default_str()
         ->check(CLI::PositiveNumber);
     cmd->callback([o, &g] { run_fit(*o, g); });

@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "core/error.h"
+#include "fitting/completion.h"
 
 namespace btf {
 
@@ -42,7 +43,7 @@ void check_directions(const DataTensor& D, const std::vector<Direction>& views,
 // The model around a fitted decomposition of D (as fitted: filled samples included).
 TensorTexture make_texture(const DataTensor& D, TuckerModel tucker, const FitReport& report,
                            std::vector<Direction> views, std::vector<Direction> lights,
-                           const TuckerOptions& options) {
+                           const TuckerOptions& options, const CompletionReport* completion) {
     TensorTexture model;
     model.tucker = std::move(tucker);
     model.width = D.width();
@@ -60,8 +61,15 @@ TensorTexture make_texture(const DataTensor& D, TuckerModel tucker, const FitRep
     s.completion_iterations = report.completion_iterations;
     s.completion_change = report.completion_change;
     s.hooi_sweeps = options.hooi_sweeps;
-    s.peak = D.max_abs(false);  // the tensor as fitted, filled samples included
-    const double values = double(D.views()) * D.lights() * double(D.pixels());
+    s.peak = D.max_abs(true);
+    double values = double(D.views()) * D.lights() * double(D.pixels());
+    if (completion && completion->missing > 0) {
+        s.data_energy = completion->present_energy;
+        s.residual_energy = completion->present_residual;
+        s.completion_fill = completion->fill;
+        s.completion_held_out = completion->held_out;
+        values = double(completion->present) * double(D.pixels());
+    }
     s.rmse = std::sqrt(s.residual_energy / values);
     s.psnr_db = psnr_db(s.peak, s.rmse);
     return model;
@@ -73,8 +81,11 @@ TensorTexture fit_tensor_texture(DataTensor& D, std::vector<Direction> views,
                                  std::vector<Direction> lights, const TuckerOptions& options) {
     check_directions(D, views, lights);
     FitReport report;
-    TuckerModel tucker = fit_with_completion(D, options, &report);
-    return make_texture(D, std::move(tucker), report, std::move(views), std::move(lights), options);
+    CompletionReport completion;
+    TuckerModel tucker =
+        fit_with_heldout_completion(D, views, lights, options, &report, &completion);
+    return make_texture(D, std::move(tucker), report, std::move(views), std::move(lights), options,
+                        &completion);
 }
 
 TensorTexture fit_tensor_texture(const DataTensor& D, std::vector<Direction> views,
@@ -87,7 +98,8 @@ TensorTexture fit_tensor_texture(const DataTensor& D, std::vector<Direction> vie
                         D.missing_count()));
     FitReport report;
     TuckerModel tucker = fit_tucker(D, options, &report);
-    return make_texture(D, std::move(tucker), report, std::move(views), std::move(lights), options);
+    return make_texture(D, std::move(tucker), report, std::move(views), std::move(lights), options,
+                        nullptr);
 }
 
 }  // namespace btf

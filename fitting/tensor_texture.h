@@ -14,17 +14,23 @@
 namespace btf {
 
 /// How well the model fits the tensor it was learned from.
+/// How well the model fits the tensor it was learned from: over the present (measured)
+/// samples only; filled samples are not data.
 struct FitStatistics {
-    double data_energy = 0;       ///< ||D||² (missing samples as filled)
-    double residual_energy = 0;   ///< ||D − D̂||²
-    double discarded_energy = 0;  ///< sum of discarded mode eigenvalues
-    double peak = 0;              ///< largest |value| in D: the PSNR reference
-    double rmse = 0;              ///< sqrt(residual / values)
-    double psnr_db = 0;           ///< 20 log10(peak / rmse)
-    uint64_t missing = 0;         ///< samples filled by completion
-    int32_t completion_iterations = 0;
+    double data_energy = 0;             ///< ||D||² over the present samples
+    double residual_energy = 0;         ///< ||D − D̂||² over the present samples
+    double discarded_energy = 0;        ///< sum of discarded mode eigenvalues (tensor as filled)
+    double peak = 0;                    ///< largest |value| of the present samples: PSNR reference
+    double rmse = 0;                    ///< sqrt(residual / present values)
+    double psnr_db = 0;                 ///< 20 log10(peak / rmse)
+    uint64_t missing = 0;               ///< samples filled by completion
+    int32_t completion_iterations = 0;  ///< completion fits tried (fitting/completion.h)
+    /// The fill's estimated relative error: ||fill − truth|| / ||truth|| on present samples
+    /// hidden to choose it (completion.h). Not stored in .ttex files.
     double completion_change = 0;
     int32_t hooi_sweeps = 0;
+    std::string completion_fill;       ///< which fill was kept (empty: none needed / not known)
+    uint64_t completion_held_out = 0;  ///< present samples hidden to choose it
 };
 
 struct TensorTexture {
@@ -43,7 +49,8 @@ double psnr_db(double peak, double rmse);
 /// The usual channel names for a channel count: "Y", "YA", "RGB", "RGBA", else "C<n>".
 std::string default_channel_layout(int channels);
 
-/// Fits a TensorTexture to D (completing missing samples first; D holds them filled after).
+/// Fits a TensorTexture to D (completing missing samples first with the fill chosen by
+/// held-out error, fitting/completion.h; D holds them filled after).
 /// `views`/`lights` are the sample directions of D's view and light indices.
 TensorTexture fit_tensor_texture(DataTensor& D, std::vector<Direction> views,
                                  std::vector<Direction> lights, const TuckerOptions& options);

@@ -53,6 +53,9 @@ struct TuckerOptions {
     /// or after this many fits.
     double completion_tolerance = 1e-4;
     int completion_max_iterations = 100;
+    /// Held-out completion (fitting/completion.h): stop when the held-out error stops
+    /// improving; false runs all completion_max_iterations fits (keeping the best fill).
+    bool completion_early_stop = true;
     /// Called after each completion fit with the fit count and the filled samples' change.
     std::function<void(int, double)> on_completion_step;
     /// Asked on the calling thread before each pass over the tensor and each completion fit;

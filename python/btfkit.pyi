@@ -272,6 +272,7 @@ def fit(
     lights: Optional[npt.ArrayLike] = None,
     completion_tolerance: float = 1e-4,
     completion_iterations: int = 100,
+    completion_early_stop: bool = True,
 ) -> Model:
     """Fits a TensorTexture (ST-HOSVD, optional HOOI, completion of absent samples)."""
 

@@ -205,7 +205,7 @@ TensorTexture fit_numpy(py::handle data, py::handle views, py::handle lights, py
 
 PyModel fit(py::handle data, py::handle ranks, py::handle energy, int hooi, py::handle mask,
             py::handle views, py::handle lights, double completion_tolerance,
-            int completion_iterations) {
+            int completion_iterations, bool completion_early_stop) {
     TuckerOptions options;
     options.ranks = ranks_from(ranks);
     if (!energy.is_none()) {
@@ -228,6 +228,7 @@ PyModel fit(py::handle data, py::handle ranks, py::handle energy, int hooi, py::
     options.hooi_sweeps = hooi;
     options.completion_tolerance = completion_tolerance;
     options.completion_max_iterations = completion_iterations;
+    options.completion_early_stop = completion_early_stop;
 
     if (PyDataset* ds = dataset_of(data)) {
         if (!views.is_none() || !lights.is_none())
@@ -629,6 +630,7 @@ Evaluation
           py::arg("energy") = py::none(), py::arg("hooi") = 0, py::arg("mask") = py::none(),
           py::kw_only(), py::arg("views") = py::none(), py::arg("lights") = py::none(),
           py::arg("completion_tolerance") = 1e-4, py::arg("completion_iterations") = 100,
+          py::arg("completion_early_stop") = true,
           R"(Fits a TensorTexture (ST-HOSVD, optionally HOOI), as `btf fit`.
 
 Parameters
@@ -651,9 +653,13 @@ mask : array_like of bool, (V, L), optional
 views, lights : array_like, (V, 2) and (L, 2), keyword only
     With a numpy tensor (required): the sample directions (theta, phi) in degrees.
 completion_tolerance : float
-    Stop filling absent samples when their relative change is below this.
+    Stop filling absent samples when the error on held-out measured samples improves by
+    less than this (relative).
 completion_iterations : int
     At most this many fits while filling.
+completion_early_stop : bool
+    Stop when the held-out error stops improving (default); False runs all
+    ``completion_iterations`` fits (the best fill is still the one kept).
 
 Returns
 -------

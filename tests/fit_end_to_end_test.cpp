@@ -85,7 +85,9 @@ TEST_CASE("btf fit/synth/basis/eval on simulated captures") {
                                  model_path.string()));
     INFO(r.output);
     REQUIRE(r.status == 0);
-    CHECK(r.output.find("completed 3 missing samples") != std::string::npos);
+    CHECK(r.output.find("filled 3 missing samples") != std::string::npos);
+    CHECK(r.output.find("over the 228 measured samples") != std::string::npos);
+    CHECK(r.output.find("the dataset's images: ") != std::string::npos);
     const TensorTexture model = read_ttex(model_path);
     CHECK(model.stats.missing == 3);
 
@@ -93,10 +95,13 @@ TEST_CASE("btf fit/synth/basis/eval on simulated captures") {
     // PSNR ≥ 20 log10(peak / rms(D)) + 10 log10(1 / 0.1) = (peak-to-rms) + 10 dB. (The coins BTF
     // with hard shadows and parallax is far from low-rank at 32²: 95 % already needs ranks ~(15,
     // 9).)
-    const double values = double(model.views.size() * model.lights.size() * model.pixels());
+    // The statistics are over the 228 measured samples (the bound holds over the filled
+    // tensor; the 3 filled samples' share of its energy is the slack).
+    const double values =
+        double(model.views.size() * model.lights.size() - 3) * double(model.pixels());
     const double rms = std::sqrt(model.stats.data_energy / values);
     const double bound = 20 * std::log10(model.stats.peak / rms) + 10 * std::log10(1 / 0.1);
-    CHECK(model.stats.psnr_db >= bound - 0.01);
+    CHECK(model.stats.psnr_db >= bound - 0.1);
     CHECK(model.tucker.view_rank() < int(model.views.size()));  // it did compress
 
     // Scored on its captured samples, the model stays above the bound less the share of the

@@ -29,7 +29,8 @@ SCRIPT = textwrap.dedent("""
             s = btfkit.sampling(sys.argv[2])
             # Completion that never settles: 10^6 fits unless stopped.
             return btfkit.fit(data, ranks=(3, 2), mask=mask, views=s.views, lights=s.lights,
-                              completion_tolerance=1e-300, completion_iterations=10**6)
+                              completion_tolerance=1e-300, completion_iterations=10**6,
+                              completion_early_stop=False)
 
     signalled = []
     def poke():
@@ -77,7 +78,7 @@ def test_long_calls_release_the_gil(sampling_file):
         started.set()
         result["model"] = btfkit.fit(data, ranks=(3, 2), mask=mask, views=s.views,
                                      lights=s.lights, completion_tolerance=1e-300,
-                                     completion_iterations=3000)
+                                     completion_iterations=3000, completion_early_stop=False)
         done.set()
 
     t = threading.Thread(target=work)

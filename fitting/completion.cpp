@@ -1,0 +1,218 @@
+#include "fitting/completion.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+#include "core/error.h"
+#include "fitting/interpolation.h"
+
+namespace btf {
+
+namespace {
+
+using Sample = std::pair<int, int>;
+
+double squared_norm(const float* a, size_t n) {
+    double e = 0;
+    for (size_t i = 0; i < n; ++i) e += double(a[i]) * a[i];
+    return e;
+}
+double squared_distance(const float* a, const float* b, size_t n) {
+    double e = 0;
+    for (size_t i = 0; i < n; ++i) {
+        const double d = double(a[i]) - b[i];
+        e += d * d;
+    }
+    return e;
+}
+
+// Interpolation of the known samples along one mode at `at`: into out, false if none.
+bool interpolate_along(const DataTensor& D, const std::vector<Direction>& dirs,
+                       const std::vector<int>& known, const Direction& at,
+                       const std::function<void(int, float*)>& image, float* out) {
+    if (known.empty()) return false;
+    std::vector<Direction> d;
+    for (int i : known) d.push_back(dirs[size_t(i)]);
+    const InterpolationWeights w = SphericalTriangulation(d).weights(at);
+    const size_t P = D.pixels();
+    std::vector<float> img(P);
+    std::fill(out, out + P, 0.0f);
+    for (int k = 0; k < w.count; ++k) {
+        image(known[size_t(w.index[size_t(k)])], img.data());
+        const float wk = float(w.weight[size_t(k)]);
+        for (size_t p = 0; p < P; ++p) out[p] += wk * img[p];
+    }
+    return true;
+}
+
+}  // namespace
+
+void pixel_mean_fill(const DataTensor& D, const std::vector<Sample>& from, float* out) {
+    const size_t P = D.pixels();
+    std::vector<double> sum(P, 0.0);
+    std::vector<float> img(P);
+    for (auto [v, l] : from) {
+        D.get_image(v, l, img.data());
+        for (size_t p = 0; p < P; ++p) sum[p] += img[p];
+    }
+    for (size_t p = 0; p < P; ++p)
+        out[p] = from.empty() ? 0.0f : std::max(0.0f, float(sum[p] / double(from.size())));
+}
+
+bool neighbour_fill(const DataTensor& D, const std::vector<Direction>& views,
+                    const std::vector<Direction>& lights, const std::vector<char>& known, int v,
+                    int l, float* out) {
+    const int V = D.views(), L = D.lights();
+    const size_t P = D.pixels();
+    std::vector<int> kv, kl;
+    for (int vv = 0; vv < V; ++vv)
+        if (vv != v && known[size_t(vv) * size_t(L) + size_t(l)]) kv.push_back(vv);
+    for (int ll = 0; ll < L; ++ll)
+        if (ll != l && known[size_t(v) * size_t(L) + size_t(ll)]) kl.push_back(ll);
+    std::vector<float> a(P), b(P);
+    const bool has_a = interpolate_along(
+        D, views, kv, views[size_t(v)], [&](int i, float* o) { D.get_image(i, l, o); }, a.data());
+    const bool has_b = interpolate_along(
+        D, lights, kl, lights[size_t(l)], [&](int i, float* o) { D.get_image(v, i, o); }, b.data());
+    if (!has_a && !has_b) return false;
+    for (size_t p = 0; p < P; ++p)
+        out[p] = std::max(0.0f, has_a && has_b ? 0.5f * (a[p] + b[p]) : (has_a ? a[p] : b[p]));
+    return true;
+}
+
+TuckerModel fit_with_heldout_completion(DataTensor& D, const std::vector<Direction>& views,
+                                        const std::vector<Direction>& lights,
+                                        const TuckerOptions& options, FitReport* report,
+                                        CompletionReport* completion) {
+    const int V = D.views(), L = D.lights();
+    const size_t P = D.pixels();
+    std::vector<Sample> missing, present;
+    for (int v = 0; v < V; ++v)
+        for (int l = 0; l < L; ++l) (D.present(v, l) ? present : missing).emplace_back(v, l);
+    if (present.empty()) throw InputError("", "no captured samples to fit");
+    CompletionReport c;
+    c.missing = missing.size();
+    c.present = present.size();
+    c.present_peak = D.max_abs(true);
+
+    if (!missing.empty()) {
+        // Hidden samples: as many as are missing, between 1/30 and 1/10 of the present ones
+        // (none for tiny sets), picked by a fixed shuffle.
+        std::vector<Sample> hidden = present;
+        std::mt19937 rng(20240917);
+        std::shuffle(hidden.begin(), hidden.end(), rng);
+        const size_t n_hidden =
+            present.size() < 20
+                ? 0
+                : std::clamp(missing.size(), present.size() / 30, present.size() / 10);
+        hidden.resize(n_hidden);
+        c.held_out = n_hidden;
+        std::vector<char> known(size_t(V) * size_t(L), 0);
+        for (auto [v, l] : present) known[size_t(v) * size_t(L) + size_t(l)] = 1;
+        for (auto [v, l] : hidden) known[size_t(v) * size_t(L) + size_t(l)] = 0;
+        std::vector<Sample> known_list;
+        for (auto [v, l] : present)
+            if (known[size_t(v) * size_t(L) + size_t(l)]) known_list.push_back({v, l});
+
+        // Filled set: hidden first, then missing. truth: the hidden samples' values.
+        std::vector<Sample> filled = hidden;
+        filled.insert(filled.end(), missing.begin(), missing.end());
+        const size_t F = filled.size(), H = hidden.size();
+        std::vector<float> truth(H * P), mean(P), neighbours(F * P), simple(F * P), best(F * P),
+            recon(P);
+        for (size_t i = 0; i < H; ++i)
+            D.get_image(hidden[i].first, hidden[i].second, truth.data() + i * P);
+        double truth_energy = 0;
+        for (size_t i = 0; i < H; ++i) truth_energy += squared_norm(truth.data() + i * P, P);
+        pixel_mean_fill(D, known_list, mean.data());
+        for (size_t i = 0; i < F; ++i)
+            if (!neighbour_fill(D, views, lights, known, filled[i].first, filled[i].second,
+                                neighbours.data() + i * P))
+                std::copy(mean.begin(), mean.end(), neighbours.begin() + ptrdiff_t(i * P));
+        // Relative error on the hidden samples of a fill laid out like `filled`.
+        auto hidden_error = [&](const std::function<const float*(size_t)>& fill) {
+            if (H == 0) return 0.0;
+            double e = 0;
+            for (size_t i = 0; i < H; ++i) e += squared_distance(fill(i), truth.data() + i * P, P);
+            return truth_energy > 0 ? std::sqrt(e / truth_energy) : std::sqrt(e);
+        };
+        c.mean_error = hidden_error([&](size_t) { return mean.data(); });
+        c.neighbour_error = hidden_error([&](size_t i) { return neighbours.data() + i * P; });
+        const bool use_mean = c.mean_error < c.neighbour_error;
+        c.fill = use_mean ? "pixel mean" : "neighbours";
+        c.estimated_error = std::min(c.mean_error, c.neighbour_error);
+        for (size_t i = 0; i < F; ++i)
+            std::copy_n(use_mean ? mean.data() : neighbours.data() + i * P, P,
+                        simple.begin() + ptrdiff_t(i * P));
+        best = simple;
+        for (size_t i = 0; i < F; ++i)
+            D.set_image(filled[i].first, filled[i].second, simple.data() + i * P);
+
+        // Alternating fit and refill. After fit k (to the fill f_k-1) the reconstruction
+        // at the hidden samples is what a model fitted to f_k-1 predicts there: scored, and
+        // the fill whose model predicts best is kept (early stopping; f_0 is the simple fill).
+        std::vector<float> fills(F * P);
+        std::vector<float> current = simple;
+        int since_best = 0;
+        double best_error = std::numeric_limits<double>::infinity(), last = best_error;
+        TuckerModel model;
+        for (int fit = 1; H > 0 && fit <= options.completion_max_iterations; ++fit) {
+            check_cancel(options.cancel, "fit");
+            model = fit_tucker(D, options, nullptr, std::move(model.basis));
+            for (size_t i = 0; i < F; ++i) {
+                model.reconstruct(filled[i].first, filled[i].second, recon.data());
+                for (size_t p = 0; p < P; ++p) fills[i * P + p] = std::max(0.0f, recon[p]);
+            }
+            c.fits = fit;
+            const double e = hidden_error([&](size_t i) { return fills.data() + i * P; });
+            if (options.on_completion_step) options.on_completion_step(fit, e);
+            if (e < best_error) {
+                best_error = e, c.chosen_fit = fit - 1, since_best = 0;
+                best = current;
+            } else {
+                ++since_best;
+            }
+            // Stop when the hidden samples' error stops improving (overfitting sets in) or
+            // settles.
+            if (options.completion_early_stop &&
+                (since_best >= 2 || last - e < options.completion_tolerance * e))
+                break;
+            last = e;
+            current = fills;
+            for (size_t i = 0; i < F; ++i)
+                D.set_image(filled[i].first, filled[i].second, fills.data() + i * P);
+        }
+        if (H > 0) c.estimated_error = best_error;
+        if (c.chosen_fit > 0) c.fill = "completion";
+        // The hidden samples get their measured values back; the missing ones the chosen fill.
+        for (size_t i = 0; i < H; ++i)
+            D.set_image(hidden[i].first, hidden[i].second, truth.data() + i * P);
+        for (size_t i = H; i < F; ++i)
+            D.set_image(filled[i].first, filled[i].second, best.data() + i * P);
+    }
+
+    FitReport fit;
+    TuckerModel model = fit_tucker(D, options, &fit);
+    // Present-only figures: the whole tensor's, less the filled samples' share.
+    double fill_energy = 0, fill_residual = 0;
+    std::vector<float> image(P), recon(P);
+    for (auto [v, l] : missing) {
+        D.get_image(v, l, image.data());
+        model.reconstruct(v, l, recon.data());
+        fill_energy += squared_norm(image.data(), P);
+        fill_residual += squared_distance(image.data(), recon.data(), P);
+    }
+    c.present_energy = std::max(0.0, fit.data_energy - fill_energy);
+    c.present_residual = std::max(0.0, fit.residual_energy - fill_residual);
+    fit.missing = missing.size();
+    fit.completion_iterations = c.fits;
+    fit.completion_change = c.estimated_error;
+    if (report) *report = fit;
+    if (completion) *completion = c;
+    return model;
+}
+
+}  // namespace btf
