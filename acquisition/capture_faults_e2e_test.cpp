@@ -143,7 +143,7 @@ class Tmpfs {
 
 }  // namespace
 
-TEST_CASE("e2e: faults on homing, settings and the trigger are recovered; same data") {
+TEST_CASE("e2e: faults on homing, settings and the trigger are recovered with the same data") {
     fs::path root = test::fresh_dir("e2e_policy");
     fs::path schedule = write_quick_schedule(root);
     fs::path ref = root / "ref", dir = root / "ds", log = root / "log.txt";

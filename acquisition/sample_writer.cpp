@@ -4,6 +4,7 @@
 #include <sys/statvfs.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <thread>
@@ -62,6 +63,8 @@ CaptureLog capture_log_or_stderr(const CaptureLog& log) {
 }
 
 bool wait_unless_stopped(double seconds, const RunControl* control, bool abandon_only) {
+    // Saturated: an absurd wait must not overflow the clock's ticks (undefined behaviour).
+    seconds = std::isnan(seconds) ? 0.0 : std::clamp(seconds, 0.0, 1e7);
     auto end = Clock::now() +
                std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds));
     while (Clock::now() < end) {

@@ -5,6 +5,7 @@
 #include <pthread.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
@@ -44,6 +45,27 @@ struct RigOptions {
     bool no_homing = false, wpos = false;
 };
 
+// Signal handlers can reach only globals: the stop request of the one motion command this
+// process runs (a lock-free atomic is async-signal-safe).
+std::atomic<bool> g_stop_motion{false};
+
+void on_stop_signal(int) {
+    g_stop_motion = true;
+}
+
+/// For a command that moves the rig: SIGINT and SIGTERM stop the motion the safe way (feed
+/// hold, then reset: GrblController::halt) instead of leaving the board to finish its queue.
+void stop_motion_on_signals(RigDriver& driver) {
+    struct sigaction sa {};
+    sa.sa_handler = on_stop_signal;
+    sigemptyset(&sa.sa_mask);
+    ::sigaction(SIGINT, &sa, nullptr);
+    ::sigaction(SIGTERM, &sa, nullptr);
+    OperatorHooks hooks;
+    hooks.abort = [] { return g_stop_motion.load(); };
+    driver.set_operator(hooks);
+}
+
 RigDriver make_driver(const RigOptions& o, bool ignore_settings) {
     RigDriverOptions d = rig_driver_options(o.link);
     d.ignore_settings_mismatch |= ignore_settings;
@@ -65,6 +87,7 @@ void run_ports() {
 void run_goto(const RigOptions& o) {
     ViewLight target{parse_direction("--view", o.view), parse_direction("--light", o.light)};
     RigDriver driver = make_driver(o, false);
+    stop_motion_on_signals(driver);
     driver.connect();
     if (o.home) driver.home();
     fmt::print("{}", rig_goto(driver, target).describe());
@@ -230,6 +253,7 @@ void setup_rig(CLI::App& app, const GlobalOptions& g) {
     add_common(home, *o);
     home->callback([o] {
         RigDriver d = make_driver(*o, false);
+        stop_motion_on_signals(d);
         fmt::print("{}", rig_home(d));
     });
 

@@ -44,7 +44,15 @@ size_t rebuild_manifest_from_journal(Dataset& d, bool rewrite) {
     if (!std::filesystem::exists(d.dir / "journal.log", ec)) return 0;
     Dataset rebuilt = d;
     try {
-        apply_journal(rebuilt, read_journal(d.dir));
+        // Only where the manifest has not recorded the pair yet (missing, no reason): an
+        // entry it did record (a sample found damaged at resume, one set missing on purpose)
+        // stands.
+        std::vector<JournalRecord> behind;
+        for (const JournalRecord& r : read_journal(d.dir)) {
+            const DatasetEntry* e = d.find(r.view, r.light);
+            if (e && e->status == SampleStatus::Missing && e->reason.empty()) behind.push_back(r);
+        }
+        apply_journal(rebuilt, behind);
     } catch (const Error&) {
         return 0;
     }

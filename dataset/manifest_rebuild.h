@@ -11,8 +11,9 @@
 
 namespace btf {
 
-/// Applies DIR/journal.log (if there is one) to `dataset`, as read from DIR/dataset.yaml.
-/// Returns the number of entries that changed (0: the manifest agreed with the journal).
+/// Applies DIR/journal.log (if there is one) to the entries of `dataset` (as read from
+/// DIR/dataset.yaml) that it has not recorded yet: missing, with no reason. Returns the
+/// number of entries that changed (0: the manifest was not behind the journal).
 /// When any did and `rewrite` is set, dataset.yaml is rewritten atomically; that is best
 /// effort (a read-only folder keeps its stale file; `dataset` is right all the same). A
 /// journal that cannot be read leaves `dataset` as it is: resuming the capture reports it.

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <cstdlib>
@@ -16,6 +17,9 @@ using Clock = std::chrono::steady_clock;
 constexpr std::string_view kAxisOrder = "XYZABC";
 
 Clock::duration seconds_d(double s) {
+    // Saturated (a NaN is 0): a limit computed from absurd settings must not overflow the
+    // clock's integer ticks (undefined behaviour).
+    s = std::isnan(s) ? 0.0 : std::clamp(s, 0.0, 1e7);
     return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s));
 }
 
@@ -736,8 +740,9 @@ void GrblController::trigger() {
     if (config_.trigger == TriggerKind::None) return;
     require_link();
     std::string dwell = fmt::format("G4 P{:.3f}", config_.trigger_pulse_s);
-    auto timeout = config_.timing.reply_timeout +
-                   std::chrono::milliseconds(static_cast<long>(config_.trigger_pulse_s * 1000));
+    auto timeout =
+        config_.timing.reply_timeout +
+        std::chrono::duration_cast<std::chrono::milliseconds>(seconds_d(config_.trigger_pulse_s));
     guarded([&] {
         // M8/M9 and G4 wait for motion to finish: the pulse starts only at rest.
         if (config_.trigger == TriggerKind::Coolant) {

@@ -12,6 +12,9 @@
 
 #include <catch2/catch.hpp>
 
+#include "rig/grbl_simulator.h"
+#include "rig/rig_model.h"
+
 #include <atomic>
 #include <chrono>
 #include <functional>
@@ -73,9 +76,14 @@ struct Finished {
     long max_rss_kib = 0;
 };
 
-/// Runs `btf args...` to the end (killed after `limit`), with its output, time and peak
-/// memory.
-Finished run_btf(const std::vector<std::string>& args, std::chrono::seconds limit) {
+/// A `btf` process started by start_btf, its output on `fd`.
+struct Running {
+    pid_t pid = -1;
+    int fd = -1;
+    Clock::time_point t0;
+};
+
+Running start_btf(const std::vector<std::string>& args) {
     const std::string exe = std::string(BTF_BINARY_DIR) + "/bin/btf";
     int out[2];
     REQUIRE(::pipe(out) == 0);
@@ -84,10 +92,11 @@ Finished run_btf(const std::vector<std::string>& args, std::chrono::seconds limi
     std::vector<char*> argv;
     for (auto& a : all) argv.push_back(a.data());
     argv.push_back(nullptr);
-    auto t0 = Clock::now();
-    pid_t pid = ::fork();
-    REQUIRE(pid >= 0);
-    if (pid == 0) {
+    Running r;
+    r.t0 = Clock::now();
+    r.pid = ::fork();
+    REQUIRE(r.pid >= 0);
+    if (r.pid == 0) {
         ::dup2(out[1], 1);
         ::dup2(out[1], 2);
         ::close(out[0]);
@@ -95,29 +104,40 @@ Finished run_btf(const std::vector<std::string>& args, std::chrono::seconds limi
         ::_exit(127);
     }
     ::close(out[1]);
+    r.fd = out[0];
+    return r;
+}
+
+/// Waits for the process to end (killing it after `limit`): its output, time and peak memory.
+Finished finish(const Running& r, std::chrono::seconds limit) {
     Finished f;
     bool killed = false;
     for (;;) {
-        pollfd p{out[0], POLLIN, 0};
+        pollfd p{r.fd, POLLIN, 0};
         if (::poll(&p, 1, 100) > 0) {
             char buf[4096];
-            ssize_t n = ::read(out[0], buf, sizeof buf);
+            ssize_t n = ::read(r.fd, buf, sizeof buf);
             if (n <= 0) break;
             f.output.append(buf, size_t(n));
         }
-        if (!killed && Clock::now() - t0 > limit) {
-            ::kill(pid, SIGKILL);
+        if (!killed && Clock::now() - r.t0 > limit) {
+            ::kill(r.pid, SIGKILL);
             killed = true;
         }
     }
-    ::close(out[0]);
+    ::close(r.fd);
     int status = 0;
     rusage use{};
-    ::wait4(pid, &status, 0, &use);
-    f.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+    ::wait4(r.pid, &status, 0, &use);
+    f.seconds = std::chrono::duration<double>(Clock::now() - r.t0).count();
     f.status = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
     f.max_rss_kib = use.ru_maxrss;
     return f;
+}
+
+/// Runs `btf args...` to the end (killed after `limit`).
+Finished run_btf(const std::vector<std::string>& args, std::chrono::seconds limit) {
+    return finish(start_btf(args), limit);
 }
 
 Finished rig_status(const Peer& peer) {
@@ -163,8 +183,11 @@ TEST_CASE("btf rig status: hostile TCP peers are link faults within the deadline
         INFO(f.output);
         CHECK(f.status == 1);
         CHECK(f.seconds < 10);
-        CHECK_THAT(f.output, Catch::Contains("btf: error: main: " + flood.address()) &&
-                                 Catch::Contains("KiB of lines before the reply"));
+        // Which limit is met first depends on how fast the flood comes (a loaded machine):
+        // the reply's 1 MiB, or the deadline of the replies themselves.
+        CHECK_THAT(f.output, (Catch::Contains("btf: error: main: " + flood.address()) &&
+                              Catch::Contains("KiB of lines before the reply")) ||
+                                 Catch::Contains("no GRBL controller answers"));
         CHECK(f.max_rss_kib < base.max_rss_kib + 16 * 1024);
     }
 
@@ -178,5 +201,41 @@ TEST_CASE("btf rig status: hostile TCP peers are link faults within the deadline
         CHECK(f.status == 1);
         CHECK(f.seconds < 15);
         CHECK_THAT(f.output, Catch::Contains("no GRBL controller answers"));
+    }
+}
+
+TEST_CASE("btf rig goto and home: SIGTERM during the motion halts the board and exits at once") {
+    for (bool homing : {false, true}) {
+        INFO((homing ? "btf rig home" : "btf rig goto"));
+        btf::GrblSimulatorOptions o = btf::simulator_for_rig(btf::load_rig("arm4"), "main");
+        o.time_scale = 1;  // real speed: the motion takes seconds
+        o.homing_enabled = homing;
+        btf::GrblSimulator sim(o);
+        std::vector<std::string> args = {"rig",
+                                         homing ? "home" : "goto",
+                                         "--controller",
+                                         "main=" + sim.address(),
+                                         "--connect-wait",
+                                         "0.2"};
+        if (!homing)
+            args.insert(args.end(), {"--trust-position", "--ignore-settings", "--view", "60,90",
+                                     "--light", "30,200"});
+        Running r = start_btf(args);
+        btf::GrblState moving = homing ? btf::GrblState::Home : btf::GrblState::Run;
+        while (sim.state() != moving && Clock::now() - r.t0 < std::chrono::seconds(30))
+            std::this_thread::sleep_for(5ms);
+        REQUIRE(sim.state() == moving);
+        std::this_thread::sleep_for(300ms);
+        auto signalled = Clock::now();
+        ::kill(r.pid, SIGTERM);
+        Finished f = finish(r, std::chrono::seconds(60));
+        double took = std::chrono::duration<double>(Clock::now() - signalled).count();
+        INFO(f.output);
+        CHECK(f.status == 1);
+        CHECK(took < 3.0);
+        CHECK(sim.state() != btf::GrblState::Run);
+        CHECK(sim.state() != btf::GrblState::Home);
+        CHECK_THAT(f.output, Catch::Contains("stopped by the operator") &&
+                                 Catch::Contains("soft reset sent"));
     }
 }

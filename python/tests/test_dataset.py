@@ -108,7 +108,8 @@ def test_dataset_errors(dataset_dir, workdir):
     ds = btfkit.Dataset(broken)
     with pytest.raises(ValueError) as e:
         ds.load()
-    assert str(e.value) == btf_error("fit", broken, "-o", workdir / "m.ttex")
+    # (btf fit checks the checksums first; past that check it meets the same damaged file)
+    assert str(e.value) == btf_error("fit", broken, "--no-verify", "-o", workdir / "m.ttex")
     assert not ds.loaded
 
 
