@@ -8,8 +8,8 @@
 
 #include "acquisition/bonn_import.h"
 #include "acquisition/capture_job.h"
-#include "cli/byte_size.h"
 #include "acquisition/capture_session.h"
+#include "cli/byte_size.h"
 #include "cli/commands.h"
 #include "core/error.h"
 #include "dataset/dataset_inspect.h"

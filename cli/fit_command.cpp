@@ -31,6 +31,7 @@ struct FitOptions {
     std::string storage = "half";
     std::string memory;
     bool no_verify = false;
+    std::string completion = "held-out";
 };
 
 // The dataset's tensor fitted: from DIR/tensor.pack when there is a current one (streamed
@@ -95,6 +96,8 @@ void run_fit(const FitOptions& o, const GlobalOptions& g) {
     options.hooi_sweeps = o.hooi;
     options.completion_tolerance = o.tolerance;
     options.completion_max_iterations = o.max_iterations;
+    options.completion =
+        o.completion == "alternating" ? CompletionMethod::Alternating : CompletionMethod::HeldOut;
     if (!g.quiet)
         options.on_completion_step = [&](int fits, double change) {
             fmt::print(stderr, "completion: fit {}, filled samples changed by {:.2e}\n", fits,
@@ -152,13 +155,25 @@ void run_fit(const FitOptions& o, const GlobalOptions& g) {
                model.views.size(), model.lights.size(), model.width, model.height, model.channels,
                seconds, t.view_rank(), t.light_rank(),
                t.pixel_truncated() ? fmt::format(", {}", t.pixel_rank()) : "");
-    fmt::print(
-        "over the {} measured samples: relative error {:.3e}, RMSE {:.4g}, PSNR {:.2f} dB "
-        "(peak {:.4g})\n",
-        model.views.size() * model.lights.size() - s.missing,
-        s.data_energy > 0 ? std::sqrt(s.residual_energy / s.data_energy) : 0.0, s.rmse, s.psnr_db,
-        s.peak);
-    if (s.missing > 0)
+    // Held-out completion reports over the measured samples; the alternating fill (asked for,
+    // or the only one out of core and under MPI) over the tensor as filled.
+    const bool alternated = s.missing > 0 && s.completion_fill.empty();
+    fmt::print("over the {} {}: relative error {:.3e}, RMSE {:.4g}, PSNR {:.2f} dB (peak {:.4g})\n",
+               model.views.size() * model.lights.size() - (alternated ? 0 : s.missing),
+               alternated ? "samples as filled (measured and completed)" : "measured samples",
+               s.data_energy > 0 ? std::sqrt(s.residual_energy / s.data_energy) : 0.0, s.rmse,
+               s.psnr_db, s.peak);
+    if (alternated) {
+        fmt::print(
+            "completed {} missing samples in {} fits by alternating fit and refill (last "
+            "change {:.2e}); their error is not estimated\n",
+            s.missing, s.completion_iterations, s.completion_change);
+        if (options.completion == CompletionMethod::HeldOut)
+            fmt::print(stderr,
+                       "note: out of core and under MPI missing samples are completed by "
+                       "alternating fit and refill; the held-out choice of the fill needs the "
+                       "tensor in memory (raise --memory)\n");
+    } else if (s.missing > 0)
         fmt::print(
             "filled {} missing samples ({}; {} completion fits tried); estimated relative error "
             "of the model there {:.3f}, from {} measured samples held out\n",
@@ -219,6 +234,12 @@ void setup_fit(CLI::App& app, const GlobalOptions& g) {
                     "size, relative error <= 2^-11) or float")
         ->capture_default_str()
         ->check(CLI::IsMember({"half", "float"}));
+    cmd->add_option("--completion", o->completion,
+                    "How missing samples are filled: held-out (the fill whose model best "
+                    "predicts some measured samples hidden from it; in memory) or alternating "
+                    "(fit and refill until the fill settles; what out-of-core and MPI fits do)")
+        ->capture_default_str()
+        ->check(CLI::IsMember({"held-out", "alternating"}));
     cmd->add_flag("--no-verify", o->no_verify,
                   "Use the images without checking their checksums against the manifest");
     cmd->callback([o, &g] { run_fit(*o, g); });

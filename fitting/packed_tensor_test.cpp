@@ -173,6 +173,7 @@ TEST_CASE("out-of-core fit with a tiny budget equals the in-memory fit") {
         to.ranks = TuckerRanks{3, 3, 0};
         to.hooi_sweeps = 1;
         to.completion_max_iterations = 5;
+        to.completion = CompletionMethod::Alternating;  // what the streamed fit does
         const TensorTexture a = fit_tensor_texture(mem.tensor, mem.views, mem.lights, to);
         PackedFitOptions fo;
         fo.memory = 1;  // one block per slab

@@ -61,7 +61,9 @@ TensorTexture make_texture(const DataTensor& D, TuckerModel tucker, const FitRep
     s.completion_iterations = report.completion_iterations;
     s.completion_change = report.completion_change;
     s.hooi_sweeps = options.hooi_sweeps;
-    s.peak = D.max_abs(true);
+    // Over the measured samples when completion says what they are; else the tensor as
+    // fitted (filled samples included, as the alternating and streamed fits report it).
+    s.peak = D.max_abs(completion != nullptr);
     double values = double(D.views()) * D.lights() * double(D.pixels());
     if (completion && completion->missing > 0) {
         s.data_energy = completion->present_energy;
@@ -81,6 +83,11 @@ TensorTexture fit_tensor_texture(DataTensor& D, std::vector<Direction> views,
                                  std::vector<Direction> lights, const TuckerOptions& options) {
     check_directions(D, views, lights);
     FitReport report;
+    if (options.completion == CompletionMethod::Alternating) {
+        TuckerModel tucker = fit_with_completion(D, options, &report);
+        return make_texture(D, std::move(tucker), report, std::move(views), std::move(lights),
+                            options, nullptr);
+    }
     CompletionReport completion;
     TuckerModel tucker =
         fit_with_heldout_completion(D, views, lights, options, &report, &completion);

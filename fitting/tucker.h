@@ -41,6 +41,15 @@ double st_hosvd_cost(int views, int lights, int view_rank, int light_rank, ModeO
 /// ranks chosen by energy are not known before the fit).
 ModeOrder cheapest_mode_order(int views, int lights, const std::optional<TuckerRanks>& ranks);
 
+/// How missing samples are filled before the final fit.
+enum class CompletionMethod {
+    /// The fill chosen by held-out error (fitting/completion.h); needs the tensor in memory.
+    HeldOut,
+    /// Alternating fit and refill until the filled samples change by less than the
+    /// tolerance (fit_with_completion; the out-of-core and MPI fits do this).
+    Alternating,
+};
+
 struct TuckerOptions {
     /// Ranks given; when absent they are chosen per mode by `energy`.
     std::optional<TuckerRanks> ranks;
@@ -57,6 +66,7 @@ struct TuckerOptions {
     /// Held-out completion (fitting/completion.h): stop when the held-out error stops
     /// improving; false runs all completion_max_iterations fits (keeping the best fill).
     bool completion_early_stop = true;
+    CompletionMethod completion = CompletionMethod::HeldOut;
     /// Called after each completion fit with the fit count and the filled samples' change.
     std::function<void(int, double)> on_completion_step;
     /// Asked on the calling thread before each pass over the tensor and each completion fit;

@@ -76,8 +76,8 @@ TEST_CASE("btf dataset pack, verify and export, and btf fit streaming it with a 
     const fs::path ds = render_dataset(root / "ds");
 
     // In memory from the images: the reference.
-    auto r = run(fmt::format("-q fit {} --ranks 5,4 --storage float -o {}", ds.string(),
-                             (root / "mem.ttex").string()));
+    auto r = run(fmt::format("-q fit {} --ranks 5,4 --completion alternating --storage float -o {}",
+                             ds.string(), (root / "mem.ttex").string()));
     INFO(r.output);
     REQUIRE(r.status == 0);
     CHECK(r.output.find("completed 2 missing samples") != std::string::npos);
@@ -98,6 +98,8 @@ TEST_CASE("btf dataset pack, verify and export, and btf fit streaming it with a 
     INFO(r.output);
     REQUIRE(r.status == 0);
     CHECK(r.output.find("streamed ") != std::string::npos);
+    CHECK(r.output.find("note: out of core and under MPI missing samples are completed by "
+                        "alternating") != std::string::npos);
     CHECK(r.output.find("pass 1 of 4 (completion start)") != std::string::npos);
     CHECK(r.output.find("ETA") != std::string::npos);
     const TensorTexture a = read_ttex(root / "mem.ttex"), b = read_ttex(root / "ooc.ttex");
@@ -185,10 +187,11 @@ TEST_CASE("btf fit under mpirun -np 2 gives the single-process model") {
     const fs::path ds = render_dataset(root / "ds");
     auto r = run(fmt::format("-q dataset pack {}", ds.string()));
     REQUIRE(r.status == 0);
-    r =
-        run(fmt::format("-q fit {} --ranks 5,4 --hooi 1 --completion-iterations 8 --storage float "
-                        "-o {}",
-                        ds.string(), (root / "one.ttex").string()));
+    r = run(fmt::format(
+        "-q fit {} --ranks 5,4 --hooi 1 --completion-iterations 8 --completion alternating "
+        "--storage float "
+        "-o {}",
+        ds.string(), (root / "one.ttex").string()));
     REQUIRE(r.status == 0);
     // As root, OpenMPI needs both variables; --oversubscribe: 2 ranks on fewer cores.
     const std::string command = fmt::format(
