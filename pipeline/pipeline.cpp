@@ -327,7 +327,9 @@ Fitted fit(Run& run, const Dataset& dataset, const Dataset& held) {
     f.model = fit_tensor_texture(f.completed, f.train.views, f.train.lights, to);
     for (int v = 0; v < f.completed.views(); ++v)
         for (int l = 0; l < f.completed.lights(); ++l) f.completed.set_present(v, l, true);
-    write_ttex(run.out / "model.ttex", f.model);
+    // Half-float basis, as `btf fit` writes by default (the report evaluates the model in
+    // memory; half storage costs < 0.01 dB).
+    write_ttex(run.out / "model.ttex", f.model, TtexStorage::Half);
     const TuckerModel& t = f.model.tucker;
     r.view_rank = t.view_rank();
     r.light_rank = t.light_rank();
