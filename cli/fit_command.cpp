@@ -9,6 +9,7 @@
 #include "cli/byte_size.h"
 #include "cli/commands.h"
 #include "cli/option_values.h"
+#include "core/atomic_file.h"
 #include "core/error.h"
 #include "dataset/dataset.h"
 #include "dataset/image_check.h"
@@ -147,6 +148,9 @@ void run_fit(const FitOptions& o, const GlobalOptions& g) {
 #endif
     const double seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    // Temporaries a killed fit left beside its model (only btfkit's, only of dead writers).
+    const std::filesystem::path out_dir = std::filesystem::path(o.output).parent_path();
+    remove_stale_temporaries(out_dir.empty() ? std::filesystem::path(".") : out_dir);
     const TtexStorage storage =
         write_ttex(o.output, model, o.storage == "float" ? TtexStorage::Float : TtexStorage::Half);
     const FitStatistics& s = model.stats;

@@ -256,6 +256,13 @@ stale_temporaries)
     [ ! -e "ds/images/.v000_l000.tmp-$dead-3.exr" ] || fail "the image temporary stayed"
     [ -e "ds/.dataset.tmp-$$-0.yaml" ] || fail "a live writer's temporary was removed"
     [ -e ds/.notes.tmp-x.yaml ] || fail "a file that is not btfkit's was removed"
+    # A fit killed while writing its model: the next fit into that folder removes the rest.
+    mkdir -p models
+    echo partial >"models/.m.tmp-$dead-0.ttex"
+    echo live >"models/.m.tmp-$$-1.ttex"
+    "$BTF" -q fit ds --ranks 2,2 -o models/m.ttex >/dev/null || fail "fit"
+    [ ! -e "models/.m.tmp-$dead-0.ttex" ] || fail "a killed fit's temporary stayed"
+    [ -e "models/.m.tmp-$$-1.ttex" ] || fail "a live writer's model temporary was removed"
     ;;
 pipeline_killed_in_heldout)
     small_sampling
