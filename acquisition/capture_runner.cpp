@@ -1,10 +1,12 @@
 #include "acquisition/capture_runner.h"
 
 #include <fmt/format.h>
-#include <tbb/parallel_for_each.h>
+#include <tbb/parallel_pipeline.h>
+#include <tbb/task_arena.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <cstdio>
@@ -96,33 +98,67 @@ std::vector<std::pair<int, int>> pending_pairs(const Dataset& d) {
     return pending;
 }
 
-/// Captures the pairs, in parallel when the camera allows. Rendering keeps every core; files
-/// are written and fsynced on a thread of their own, so the cores do not idle while the
-/// disk flushes. Returns true when stopped on request.
+/// Captures the pairs, in parallel when the camera allows. Rendering keeps every core; the
+/// samples are handed, in the order of `pending`, to a thread of their own that writes,
+/// fsyncs and journals them, so the cores do not idle while the disk flushes and the journal
+/// lists the samples in the same order however the renders interleave: an interrupted run
+/// has journaled a prefix of that order, and its resume appends the rest, so the resumed
+/// journal.log is byte-identical to an uninterrupted one. Returns true when stopped on request.
 bool capture_in_parallel(const Dataset& d, const std::vector<std::pair<int, int>>& pending,
                          Camera& camera, SampleWriter& writer, const CaptureOptions& o) {
     ProgressBar bar("render", pending.size(), o.quiet);
+    // Set by the recording stage, read by the stage that hands out the pairs.
     std::atomic<bool> stopped{false};
     StoreQueue queue(8);
     std::thread storer([&] { queue.drain(); });
-    auto defer = [&](std::function<void()> job) { queue.push(std::move(job)); };
-    auto one = [&](const std::pair<int, int>& p) {
-        if (stop_requested(o) || queue.failed()) {
+
+    struct Sample {
+        size_t index = 0;
+        std::function<void()> record;  // writes and journals it (empty when abandoned)
+        bool abandoned = false;
+    };
+    size_t next = 0;
+    auto take = [&]() -> std::optional<Sample> {  // in order
+        if (next == pending.size()) return std::nullopt;
+        if (stopped || stop_requested(o) || queue.failed()) {
             stopped = true;
-            return;
+            return std::nullopt;
         }
-        const DatasetEntry& e = *d.find(p.first, p.second);
-        int index = int(size_t(p.first) * d.sampling.lights.size() + size_t(p.second));
-        if (!writer.capture_and_store(index, p.first, p.second, e.view_requested, e.light_requested,
-                                      defer))
-            stopped = true;
+        return Sample{next++, {}, false};
+    };
+    auto shoot = [&](Sample s) {  // in parallel
+        const auto& [view, light] = pending[s.index];
+        const DatasetEntry& e = *d.find(view, light);
+        int index = int(size_t(view) * d.sampling.lights.size() + size_t(light));
+        s.abandoned = !writer.capture_and_store(
+            index, view, light, e.view_requested, e.light_requested,
+            [&s](std::function<void()> job) { s.record = std::move(job); });
+        return s;
+    };
+    auto record = [&](Sample s) {  // in order
+        // After an abandoned sample nothing later is recorded: the journal stays a prefix.
+        if (s.abandoned) stopped = true;
+        if (stopped) return;
+        if (s.record) queue.push(std::move(s.record));
         bar.advance();
     };
+
     try {
-        if (camera.concurrent())
-            tbb::parallel_for_each(pending.begin(), pending.end(), one);
-        else
-            std::for_each(pending.begin(), pending.end(), one);
+        if (camera.concurrent()) {
+            size_t tokens = 2 * size_t(tbb::this_task_arena::max_concurrency()) + 2;
+            tbb::parallel_pipeline(
+                tokens,
+                tbb::make_filter<void, Sample>(tbb::filter_mode::serial_in_order,
+                                               [&](tbb::flow_control& fc) {
+                                                   std::optional<Sample> s = take();
+                                                   if (!s) fc.stop();
+                                                   return s.value_or(Sample{});
+                                               }) &
+                    tbb::make_filter<Sample, Sample>(tbb::filter_mode::parallel, shoot) &
+                    tbb::make_filter<Sample, void>(tbb::filter_mode::serial_in_order, record));
+        } else {
+            while (std::optional<Sample> s = take()) record(shoot(std::move(*s)));
+        }
     } catch (...) {
         queue.close();
         storer.join();

@@ -395,7 +395,13 @@ TEST_CASE("runner: resume redoes damaged files and survives a torn journal and t
     CHECK_FALSE(fs::exists(dir / "images/.v003_l002.tmp-99-0.exr"));
     CaptureReport r = run_capture(d, {}, cam2, nullptr, o);
     CHECK(r.captured == 1);
-    CHECK(test::dataset_bytes(dir) == test::dataset_bytes(whole));
+    // The journal records the history: the damaged sample, redone, is journaled a second
+    // time. Everything else matches to the byte.
+    auto got = test::dataset_bytes(dir), want = test::dataset_bytes(whole);
+    CHECK(got.at("journal.log") != want.at("journal.log"));
+    got.erase("journal.log");
+    want.erase("journal.log");
+    CHECK(got == want);
 }
 
 TEST_CASE("runner: no space or an unusable folder stops before any work") {

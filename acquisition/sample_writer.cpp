@@ -107,7 +107,10 @@ bool SampleWriter::capture_and_store(int step, int view, int light, const Direct
     rec.view_achieved = view_dir;
     rec.light_achieved = light_dir;
     if (!failure.empty()) {
-        record_missing(rec, failure);
+        if (defer)
+            defer([this, rec, failure]() mutable { record_missing(rec, failure); });
+        else
+            record_missing(rec, failure);
         return true;
     }
     rec.status = SampleStatus::Captured;

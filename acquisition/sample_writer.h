@@ -36,7 +36,8 @@ void check_disk(const Dataset& dataset, size_t samples, const CaptureOptions& op
 
 class SampleWriter {
   public:
-    /// Receives the storing of a captured sample (write, checksum, journal) to run elsewhere.
+    /// Receives the recording of a captured sample (write, checksum, journal; or the journal
+    /// line of a sample the camera failed) to run elsewhere, later, in the order it chooses.
     using Defer = std::function<void(std::function<void()>)>;
 
     /// Opens the dataset's journal for appending. Thread-safe from here on.

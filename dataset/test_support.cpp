@@ -41,6 +41,7 @@ std::string read_bytes(const fs::path& path) {
 std::map<std::string, std::string> dataset_bytes(const fs::path& dir) {
     std::map<std::string, std::string> out;
     out["dataset.yaml"] = read_bytes(dir / "dataset.yaml");
+    out["journal.log"] = read_bytes(dir / "journal.log");
     for (const auto& f : fs::directory_iterator(dir / "images"))
         out[f.path().filename().string()] = read_bytes(f.path());
     return out;

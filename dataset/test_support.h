@@ -17,7 +17,7 @@ std::filesystem::path fresh_dir(const std::string& name);
 Sampling small_sampling(int views, int lights);
 
 /// The bytes of every file of a finished dataset that must match between runs:
-/// dataset.yaml and each image (not the journal, whose lines record the run's history).
+/// dataset.yaml, journal.log and each image.
 std::map<std::string, std::string> dataset_bytes(const std::filesystem::path& dir);
 
 /// Reads a whole file as bytes.
