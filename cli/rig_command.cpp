@@ -129,6 +129,7 @@ void run_jog(const RigOptions& o) {
                                              o.axis));
     check_range("--feed", o.feed, {0}, {1e6});
     RigDriver driver = make_driver(o, false);
+    stop_motion_on_signals(driver);
     driver.connect();
     if (o.home) driver.home();
     fmt::print("{}", rig_jog(driver, *axis, o.delta, o.feed));

@@ -448,14 +448,17 @@ void GrblController::jog(char letter, double target_deg, double feed_deg_per_min
             auto st = streamer_->last_status();
             return streamer_->status_count() > asked && st && st->state == GrblState::Idle;
         };
-        if (!streamer_->pump_watched(Clock::now() + seconds_d(limit), idle, config_.timing.poll,
-                                     config_.timing.watchdog)) {
+        auto aborted = [&] { return operator_.abort && operator_.abort(); };
+        if (!streamer_->pump_watched(
+                Clock::now() + seconds_d(limit), [&] { return idle() || aborted(); },
+                config_.timing.poll, config_.timing.watchdog)) {
             streamer_->realtime(char(0x85));  // jog cancel: decelerates, empties the jog queue
             throw GrblLinkError(fmt::format("{}: the jog did not end within {:.1f} s; jog "
                                             "cancel sent",
                                             config_.name, limit),
                                 GrblLinkError::Kind::Timeout);
         }
+        if (!idle() && aborted()) cancel_jog_for_operator();
     });
     query_status();
 }
@@ -658,6 +661,26 @@ void GrblController::wait_out_hold(const GrblStatus& held) {
         if (cycle_start_sent && held_now()) cycle_start_sent = false;  // e.g. the door is open
     }
     say(fmt::format("{}: running again; the capture continues", config_.name));
+}
+
+void GrblController::cancel_jog_for_operator() {
+    // A jog is stopped by jog cancel: the board decelerates to rest and drops the jog, and
+    // keeps its position (no reset). Only if it does not come to rest is it halted.
+    streamer_->realtime(char(0x85));
+    long asked = streamer_->status_count();
+    bool at_rest = streamer_->pump_watched(
+        Clock::now() + config_.timing.reply_timeout,
+        [&] {
+            auto st = streamer_->last_status();
+            return streamer_->status_count() > asked && st && st->state == GrblState::Idle;
+        },
+        config_.timing.poll, config_.timing.watchdog);
+    if (!at_rest) stop_for_operator();
+    query_status();
+    throw Error(
+        fmt::format("{}: stopped by the operator: jog cancelled (0x85); the axis came "
+                    "to rest and its position is still trusted",
+                    config_.name));
 }
 
 void GrblController::stop_for_operator() {

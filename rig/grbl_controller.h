@@ -179,6 +179,8 @@ class GrblController {
     /// on the machine, or from the operator hook), stops on the abort hook.
     void wait_out_hold(const GrblStatus& held);
     [[noreturn]] void stop_for_operator();
+    /// The operator's stop during a jog: jog cancel, then at rest (halt if it is not).
+    [[noreturn]] void cancel_jog_for_operator();
     /// 0x18, then the banner (false: none within the reply timeout).
     bool reset_and_await_banner();
     /// After a reset: positions untrusted, no motion queued.

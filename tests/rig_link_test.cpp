@@ -204,24 +204,26 @@ TEST_CASE("btf rig status: hostile TCP peers are link faults within the deadline
     }
 }
 
-TEST_CASE("btf rig goto and home: SIGTERM during the motion halts the board and exits at once") {
-    for (bool homing : {false, true}) {
-        INFO((homing ? "btf rig home" : "btf rig goto"));
+TEST_CASE("btf rig goto, home and jog: SIGTERM during the motion stops the board at once") {
+    for (std::string command : {"goto", "home", "jog"}) {
+        INFO("btf rig " << command);
+        bool homing = command == "home", jog = command == "jog";
         btf::GrblSimulatorOptions o = btf::simulator_for_rig(btf::load_rig("arm4"), "main");
         o.time_scale = 1;  // real speed: the motion takes seconds
         o.homing_enabled = homing;
         btf::GrblSimulator sim(o);
-        std::vector<std::string> args = {"rig",
-                                         homing ? "home" : "goto",
-                                         "--controller",
-                                         "main=" + sim.address(),
-                                         "--connect-wait",
-                                         "0.2"};
-        if (!homing)
+        std::vector<std::string> args = {
+            "rig", command, "--controller", "main=" + sim.address(), "--connect-wait", "0.2"};
+        if (command == "goto")
             args.insert(args.end(), {"--trust-position", "--ignore-settings", "--view", "60,90",
                                      "--light", "30,200"});
+        if (jog)  // 300 degrees at 200 deg/min: a minute and a half
+            args.insert(args.end(), {"--trust-position", "--ignore-settings", "turntable", "300",
+                                     "--feed", "200"});
         Running r = start_btf(args);
-        btf::GrblState moving = homing ? btf::GrblState::Home : btf::GrblState::Run;
+        btf::GrblState moving = homing ? btf::GrblState::Home
+                                : jog  ? btf::GrblState::Jog
+                                       : btf::GrblState::Run;
         while (sim.state() != moving && Clock::now() - r.t0 < std::chrono::seconds(30))
             std::this_thread::sleep_for(5ms);
         REQUIRE(sim.state() == moving);
@@ -235,7 +237,13 @@ TEST_CASE("btf rig goto and home: SIGTERM during the motion halts the board and 
         CHECK(took < 3.0);
         CHECK(sim.state() != btf::GrblState::Run);
         CHECK(sim.state() != btf::GrblState::Home);
-        CHECK_THAT(f.output, Catch::Contains("stopped by the operator") &&
-                                 Catch::Contains("soft reset sent"));
+        CHECK(sim.state() != btf::GrblState::Jog);
+        if (jog) {  // a jog is cancelled, not reset: the board is idle and keeps its position
+            CHECK(sim.state() == btf::GrblState::Idle);
+            CHECK_THAT(f.output, Catch::Contains("stopped by the operator: jog cancelled"));
+        } else {
+            CHECK_THAT(f.output, Catch::Contains("stopped by the operator") &&
+                                     Catch::Contains("soft reset sent"));
+        }
     }
 }
