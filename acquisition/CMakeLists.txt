@@ -23,6 +23,12 @@ add_library(btf_capture
 target_link_libraries(btf_capture PUBLIC btf_acquisition btf_simulator
   PRIVATE opencv_core opencv_imgproc opencv_calib3d opencv_aruco)
 
+# The render-only capture shared across MPI ranks (acquisition/mpi_render.h), with MPI.
+if(TARGET btf_mpi)
+  add_library(btf_mpi_capture STATIC mpi_render.cpp)
+  target_link_libraries(btf_mpi_capture PUBLIC btf_capture btf_mpi)
+endif()
+
 btf_add_tests(acquisition_tests
   bonn_import_test.cpp
   calibration_test.cpp

@@ -16,6 +16,7 @@
 #include <optional>
 #include <thread>
 
+#include "acquisition/render_share.h"
 #include "acquisition/sample_writer.h"
 #include "core/atomic_file.h"
 #include "core/clock.h"
@@ -117,6 +118,19 @@ bool capture_in_parallel(const Dataset& d, const std::vector<std::pair<int, int>
         std::function<void()> record;  // writes and journals it (empty when abandoned)
         bool abandoned = false;
     };
+    // A shared render: every rank learns the pending requests; the others' pictures arrive
+    // in the recording stage, in order.
+    std::vector<CaptureRequest> requests;
+    for (size_t i = 0; i < pending.size(); ++i) {
+        const auto& [view, light] = pending[i];
+        const DatasetEntry& e = *d.find(view, light);
+        requests.push_back(
+            writer.request(int(size_t(view) * d.sampling.lights.size() + size_t(light)), view,
+                           light, e.view_requested, e.light_requested));
+    }
+    RenderShare* share = o.share;
+    if (share) share->begin(requests);
+    auto here = [&](size_t i) { return !share || share->renders_here(i); };
     size_t next = 0;
     auto take = [&]() -> std::optional<Sample> {  // in order
         if (next == pending.size()) return std::nullopt;
@@ -126,19 +140,25 @@ bool capture_in_parallel(const Dataset& d, const std::vector<std::pair<int, int>
         }
         return Sample{next++, {}, false};
     };
+    auto keep = [](Sample& s) {
+        return [&s](std::function<void()> job) { s.record = std::move(job); };
+    };
     auto shoot = [&](Sample s) {  // in parallel
-        const auto& [view, light] = pending[s.index];
-        const DatasetEntry& e = *d.find(view, light);
-        int index = int(size_t(view) * d.sampling.lights.size() + size_t(light));
-        s.abandoned = !writer.capture_and_store(
-            index, view, light, e.view_requested, e.light_requested,
-            [&s](std::function<void()> job) { s.record = std::move(job); });
+        if (!here(s.index)) return s;
+        const CaptureRequest& r = requests[s.index];
+        s.abandoned =
+            !writer.capture_and_store(r.step, r.view, r.light, r.view_dir, r.light_dir, keep(s));
         return s;
     };
     auto record = [&](Sample s) {  // in order
         // After an abandoned sample nothing later is recorded: the journal stays a prefix.
         if (s.abandoned) stopped = true;
         if (stopped) return;
+        if (!here(s.index)) {
+            const CaptureRequest& r = requests[s.index];
+            writer.store_rendered(r.view, r.light, r.view_dir, r.light_dir, share->receive(s.index),
+                                  keep(s));
+        }
         if (s.record) queue.push(std::move(s.record));
         bar.advance();
     };

@@ -16,6 +16,8 @@
 
 namespace btf {
 
+class RenderShare;
+
 /// One step of a schedule as the runner sees it.
 struct CaptureStep {
     int view = 0, light = 0;
@@ -57,6 +59,9 @@ struct CaptureOptions {
     /// One line per problem (camera retries, rig faults); default: stderr.
     std::function<void(const std::string&)> log;
     RunControl* control = nullptr;
+    /// Render-only: the pairs are shared with other processes (acquisition/render_share.h);
+    /// this one still writes and journals them all.
+    RenderShare* share = nullptr;
 };
 
 /// What a run did, and where its time went (for the benchmark).

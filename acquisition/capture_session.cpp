@@ -222,7 +222,9 @@ CaptureReport run_job(const fs::path& dir, bool resume, const SessionOptions& so
     o.quiet = so.quiet;
     o.log = so.log;
     o.control = so.control;
+    o.share = so.share;
     if (!schedule) return run_capture(d, {}, *camera, nullptr, o);
+    if (so.share) throw InputError("capture", "only a render-only capture can be shared");
 
     const RigModel& rig = schedule->rig;
     double scale = job.rig.simulate ? job.rig.time_scale : 1.0;
@@ -239,6 +241,10 @@ CaptureReport run_job(const fs::path& dir, bool resume, const SessionOptions& so
 }
 
 }  // namespace
+
+std::unique_ptr<Camera> camera_of_capture(const fs::path& dir) {
+    return make_camera(read_capture_job(dir).camera, dir);
+}
 
 CaptureReport start_capture(CaptureJob job, const std::string& source, const fs::path& dir,
                             const SessionOptions& options) {

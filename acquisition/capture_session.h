@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <functional>
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -17,7 +18,13 @@ struct SessionOptions {
     bool quiet = false;
     RunControl* control = nullptr;
     std::function<void(const std::string&)> log;  ///< default: stderr
+    /// A render-only capture shared with other processes (acquisition/render_share.h).
+    RenderShare* share = nullptr;
 };
+
+/// The camera of the capture stored in `dir` (its capture.yaml), as a run of it uses: what
+/// the other processes of a shared render take their pictures with.
+std::unique_ptr<Camera> camera_of_capture(const std::filesystem::path& dir);
 
 /// Starts a new capture into `dir` (which must not hold one). `source` is the sampling (a
 /// preset name or ring-list YAML file) for a render-only job, the schedule.yaml otherwise;

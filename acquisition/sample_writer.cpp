@@ -97,29 +97,46 @@ SampleWriter::SampleWriter(Dataset& d, Camera& camera, const CaptureOptions& o,
 
 bool SampleWriter::capture_and_store(int step, int view, int light, const Direction& view_dir,
                                      const Direction& light_dir, const Defer& defer) {
-    Image img;
-    std::string failure;
-    if (!capture_with_retries(request(step, view, light, view_dir, light_dir), img, failure))
+    RenderedSample sample;
+    auto t0 = Clock::now();
+    if (!capture_with_retries(camera_, request(step, view, light, view_dir, light_dir), o_, log_,
+                              sample, [this](const Image& img) { check_size(img); }))
         return false;
+    add_time(report_.camera_s, t0);
+    store_rendered(view, light, view_dir, light_dir, std::move(sample), defer);
+    return true;
+}
+
+void SampleWriter::store_rendered(int view, int light, const Direction& view_dir,
+                                  const Direction& light_dir, RenderedSample sample,
+                                  const Defer& defer) {
     JournalRecord rec;
     rec.view = view;
     rec.light = light;
     rec.view_achieved = view_dir;
     rec.light_achieved = light_dir;
-    if (!failure.empty()) {
+    if (sample.failure.empty() && !sample.image.empty()) {
+        try {
+            check_size(sample.image);  // a no-op for a picture taken here (checked already)
+        } catch (const CameraError& e) {
+            sample.failure = e.what();
+            sample.image = Image();
+        }
+    }
+    if (!sample.failure.empty() || sample.image.empty()) {
+        std::string failure = sample.failure.empty() ? "no image" : sample.failure;
         if (defer)
             defer([this, rec, failure]() mutable { record_missing(rec, failure); });
         else
             record_missing(rec, failure);
-        return true;
+        return;
     }
     rec.status = SampleStatus::Captured;
     rec.file = sample_file_name(view, light);
     if (defer)
-        defer([this, rec, img = std::move(img)]() mutable { store(rec, img); });
+        defer([this, rec, img = std::move(sample.image)]() mutable { store(rec, img); });
     else
-        store(rec, img);
-    return true;
+        store(rec, sample.image);
 }
 
 void SampleWriter::write_manifest() {
@@ -158,27 +175,27 @@ CaptureRequest SampleWriter::request(int step, int view, int light, const Direct
     return req;
 }
 
-bool SampleWriter::capture_with_retries(const CaptureRequest& req, Image& img,
-                                        std::string& failure) {
-    auto t0 = Clock::now();
-    for (int attempt = 1; attempt <= o_.camera_attempts; ++attempt) {
+bool capture_with_retries(Camera& camera, const CaptureRequest& req, const CaptureOptions& o,
+                          const CaptureLog& log, RenderedSample& sample,
+                          const std::function<void(const Image&)>& check) {
+    for (int attempt = 1; attempt <= o.camera_attempts; ++attempt) {
         try {
-            img = camera_.capture(req);
-            check_size(img);
-            failure.clear();
+            sample.image = camera.capture(req);
+            if (check) check(sample.image);
+            sample.failure.clear();
             break;
         } catch (const CaptureAbandoned&) {
             return false;
         } catch (const CameraError& e) {
-            failure = e.what();
-            log_(fmt::format("view {} light {}: camera failed (attempt {}/{}): {}", req.view,
-                             req.light, attempt, o_.camera_attempts, failure));
-            if (attempt < o_.camera_attempts &&
-                !wait_unless_stopped(o_.camera_retry_wait_s, o_.control, true))
+            sample.image = Image();
+            sample.failure = e.what();
+            log(fmt::format("view {} light {}: camera failed (attempt {}/{}): {}", req.view,
+                            req.light, attempt, o.camera_attempts, sample.failure));
+            if (attempt < o.camera_attempts &&
+                !wait_unless_stopped(o.camera_retry_wait_s, o.control, true))
                 return false;
         }
     }
-    add_time(report_.camera_s, t0);
     return true;
 }
 

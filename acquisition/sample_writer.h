@@ -12,6 +12,7 @@
 
 #include "acquisition/camera.h"
 #include "acquisition/capture_runner.h"
+#include "acquisition/render_share.h"
 #include "dataset/dataset.h"
 #include "dataset/journal.h"
 
@@ -34,6 +35,15 @@ std::string disk_condition(const std::filesystem::path& dir);
 /// without eating into options.keep_free_bytes, before any work is spent on them.
 void check_disk(const Dataset& dataset, size_t samples, const CaptureOptions& options);
 
+/// Captures `request`, retrying a failed camera up to options.camera_attempts times with
+/// options.camera_retry_wait_s between tries; `check` (when set) may reject a picture with a
+/// CameraError. Returns false when abandoned on request; otherwise `sample` holds the
+/// picture, or no picture and the last failure after every attempt failed.
+bool capture_with_retries(Camera& camera, const CaptureRequest& request,
+                          const CaptureOptions& options, const CaptureLog& log,
+                          RenderedSample& sample,
+                          const std::function<void(const Image&)>& check = {});
+
 class SampleWriter {
   public:
     /// Receives the recording of a captured sample (write, checksum, journal; or the journal
@@ -50,6 +60,15 @@ class SampleWriter {
     bool capture_and_store(int step, int view, int light, const Direction& view_dir,
                            const Direction& light_dir, const Defer& defer = {});
 
+    /// Stores a sample taken elsewhere (another process of a shared render) or above: its
+    /// image, or records it as missing with its failure. Throws like capture_and_store.
+    void store_rendered(int view, int light, const Direction& view_dir, const Direction& light_dir,
+                        RenderedSample sample, const Defer& defer = {});
+
+    /// What the camera is asked for this pair (the dataset's seed, the pair's index).
+    CaptureRequest request(int step, int view, int light, const Direction& view_dir,
+                           const Direction& light_dir) const;
+
     /// Rewrites dataset.yaml from what has been recorded so far.
     void write_manifest();
     /// The same on the way out of a failed run: a failure is logged, never thrown in place of
@@ -58,11 +77,6 @@ class SampleWriter {
     void write_manifest_after_failure() noexcept;
 
   private:
-    CaptureRequest request(int step, int view, int light, const Direction& view_dir,
-                           const Direction& light_dir) const;
-    /// The image, or an empty one with *failure set after the last failed attempt; false
-    /// when abandoned.
-    bool capture_with_retries(const CaptureRequest& request, Image& image, std::string& failure);
     void record_missing(JournalRecord& record, const std::string& failure);
     void store(JournalRecord& record, const Image& image);
     void check_size(const Image& image);

@@ -18,8 +18,8 @@ add_executable(btf
   rig_link_options.cpp
   synth_command.cpp)
 target_link_libraries(btf PRIVATE btf_cli_options btf_pipeline CLI11::CLI11)
-if(TARGET btf_mpi_fit)
-  target_link_libraries(btf PRIVATE btf_mpi_fit)
+if(TARGET btf_mpi)
+  target_link_libraries(btf PRIVATE btf_mpi_fit btf_mpi_capture)
 endif()
 target_compile_definitions(btf PRIVATE BTF_VERSION="${PROJECT_VERSION}")
 set_target_properties(btf PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

@@ -15,6 +15,9 @@
 #include <vector>
 
 #include "acquisition/capture_session.h"
+#ifdef BTF_HAVE_MPI
+#include "acquisition/mpi_render.h"
+#endif
 #include "cli/commands.h"
 #include "cli/option_values.h"
 #include "cli/rig_link_options.h"
@@ -31,6 +34,12 @@ namespace btf::cli {
 namespace {
 
 namespace fs = std::filesystem;
+
+/// A capture stopped on request (SIGINT/SIGTERM): the folder is consistent, the resume
+/// command printed; the process exits with this code.
+struct CaptureStopped {
+    int exit_code;
+};
 
 struct CaptureCliOptions {
     std::string schedule, sampling, out, resume;
@@ -155,13 +164,14 @@ bool enter_pressed() {
     return n > 0;
 }
 
-void run(const CaptureCliOptions& o, const GlobalOptions& g) {
+void run(const CaptureCliOptions& o, const GlobalOptions& g, RenderShare* share) {
     RunControl control;
     control.operator_continue = enter_pressed;
     RigDriverOptions link = rig_driver_options(o.link);
     SessionOptions so;
     so.quiet = g.quiet;
     so.control = &control;
+    so.share = share;
     std::string dir = o.resume.empty() ? o.out : o.resume;
     check_options(o);
     if (o.replace && !o.resume.empty())
@@ -223,12 +233,70 @@ void run(const CaptureCliOptions& o, const GlobalOptions& g) {
                r.elapsed_s, r.already, r.missing,
                r.redone ? fmt::format(", {} damaged files redone", r.redone) : "");
     if (r.stopped) {
-        std::fprintf(stderr, "btf: capture stopped; %s\n",
-                     fmt::format("resume with: btf capture --resume {}", dir).c_str());
+        std::fprintf(
+            stderr, "btf: capture stopped; %s\n",
+            fmt::format("resume with: {}btf capture --resume {}", share ? "mpirun ... " : "", dir)
+                .c_str());
         std::fflush(stdout);
-        std::exit(g_signal == SIGTERM ? 143 : 130);
+        throw CaptureStopped{g_signal == SIGTERM ? 143 : 130};
     }
 }
+
+#ifdef BTF_HAVE_MPI
+/// Under mpirun: only a render-only capture with a simulated camera is shared.
+void check_shareable(const CaptureCliOptions& o) {
+    bool render_only = o.no_rig, simulated = o.camera != "command";
+    if (!o.resume.empty()) {
+        CaptureJob job = read_capture_job(o.resume);
+        render_only = job.render_only;
+        simulated = job.camera.kind != "command";
+    }
+    if (!render_only)
+        throw InputError("mpirun", "only a render-only capture (--no-rig) is shared across ranks");
+    if (!simulated) throw InputError("mpirun", "a command camera cannot be shared across ranks");
+}
+
+/// Rank 0 runs the capture and owns the dataset; the other ranks render their share.
+void run_shared(const CaptureCliOptions& o, const GlobalOptions& g) {
+    MpiSession mpi;
+    const fs::path dir = o.resume.empty() ? o.out : o.resume;
+    if (mpi.rank() != 0) {
+        try {
+            CaptureOptions co;
+            co.quiet = true;
+            MpiRenderReport r = render_share_of_rank(mpi, dir, co);
+            if (!g.quiet && r.rendered + r.failed > 0)
+                fmt::print(stderr, "rank {} of {}: rendered {} pairs ({} failed) in {:.1f} s\n",
+                           mpi.rank(), mpi.size(), r.rendered, r.failed, r.seconds);
+        } catch (const std::exception& e) {
+            fmt::print(stderr, "btf: error: rank {}: {}\n", mpi.rank(), e.what());
+            mpi.abort(1);
+        }
+        return;
+    }
+    MpiRenderShare share(mpi);
+    int code = 0;
+    std::string error;
+    try {
+        check_shareable(o);
+        run(o, g, &share);
+    } catch (const CaptureStopped& stopped) {
+        code = stopped.exit_code;
+    } catch (const Error& e) {
+        code = e.exit_code();
+        error = e.what();
+    } catch (const std::exception& e) {
+        code = 1;
+        error = e.what();
+    }
+    // The others end by themselves when they were told there is nothing to do or every
+    // picture was taken; otherwise they wait on rank 0 and the whole job is ended.
+    const bool others_done = share.finish();
+    if (!error.empty()) fmt::print(stderr, "btf: error: {}\n", error);
+    std::fflush(stdout);
+    if (!others_done || code != 0) mpi.abort(code ? code : 1);
+}
+#endif
 
 }  // namespace
 
@@ -273,7 +341,16 @@ void setup_capture(CLI::App& app, const GlobalOptions& g) {
     cmd->add_option("--seed", o->seed, "Seed of the simulated captures");
     cmd->add_option("--pixel-format", o->pixel_format, "half | float EXR")
         ->check(CLI::IsMember({"half", "float"}));
-    cmd->callback([o, &g] { run(*o, g); });
+    cmd->callback([o, &g] {
+#ifdef BTF_HAVE_MPI
+        if (launched_by_mpi()) return run_shared(*o, g);
+#endif
+        try {
+            run(*o, g, nullptr);
+        } catch (const CaptureStopped& stopped) {
+            std::exit(stopped.exit_code);
+        }
+    });
 }
 
 }  // namespace btf::cli

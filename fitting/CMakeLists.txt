@@ -23,13 +23,8 @@ btf_add_tests(fitting_tests block_kernels_test.cpp completion_test.cpp evaluatio
   texel_shader_test.cpp
   ttex_test.cpp tucker_test.cpp LIBS btf_fitting)
 
-# The distributed fit (fitting/mpi_fit.h), when MPI is installed (OpenMPI from Debian).
-find_package(MPI COMPONENTS CXX QUIET)
-if(MPI_CXX_FOUND)
+# The distributed fit (fitting/mpi_fit.h), when MPI is installed (core/CMakeLists.txt).
+if(TARGET btf_mpi)
   add_library(btf_mpi_fit STATIC mpi_fit.cpp)
-  target_link_libraries(btf_mpi_fit PUBLIC btf_fitting MPI::MPI_CXX)
-  target_compile_definitions(btf_mpi_fit PUBLIC BTF_HAVE_MPI=1)
-  message(STATUS "btfkit: MPI found (${MPI_CXX_LIBRARIES}): the distributed fit is built")
-else()
-  message(STATUS "btfkit: MPI not found: the distributed fit is not built")
+  target_link_libraries(btf_mpi_fit PUBLIC btf_fitting btf_mpi)
 endif()

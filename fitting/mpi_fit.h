@@ -7,29 +7,10 @@
 #include <vector>
 
 #include "core/direction.h"
+#include "core/mpi_session.h"
 #include "fitting/packed_fit.h"
 
 namespace btf {
-
-/// Whether this process was started by mpirun/srun with more than one rank (from the
-/// launcher's environment: OMPI_COMM_WORLD_SIZE, PMI_SIZE, PMIX_SIZE, SLURM_STEP_NUM_TASKS).
-bool launched_by_mpi();
-
-/// MPI_Init on construction, MPI_Finalize on destruction.
-class MpiSession {
-  public:
-    MpiSession();
-    ~MpiSession();
-    MpiSession(const MpiSession&) = delete;
-    MpiSession& operator=(const MpiSession&) = delete;
-    int rank() const { return rank_; }
-    int size() const { return size_; }
-    /// Ends every rank (a failure on one would leave the others waiting in a collective).
-    [[noreturn]] void abort(int code) const;
-
-  private:
-    int rank_ = 0, size_ = 1;
-};
 
 struct MpiFitReport {
     size_t blocks_begin = 0, blocks_end = 0;  ///< this rank's blocks

@@ -17,12 +17,13 @@ add_test(NAME consumer_package
                  -DGENERATOR=${CMAKE_GENERATOR} -DCXX=${CMAKE_CXX_COMPILER}
                  -P ${PROJECT_SOURCE_DIR}/cmake/consumer_test.cmake)
 set_tests_properties(consumer_package PROPERTIES TIMEOUT 300)
-btf_add_tests(scale_tests scale_test.cpp LIBS btf_fitting btf_simulator btf_rig)
+btf_add_tests(scale_tests scale_test.cpp LIBS btf_fitting btf_simulator btf_rig btf_test_support)
 if(TARGET scale_tests)
   add_dependencies(scale_tests btf)
-  # The 2-rank fit runs where btf was built with MPI (fitting/CMakeLists.txt) and mpirun exists.
+  # The 2-rank fit and capture run where btf was built with MPI (core/CMakeLists.txt) and
+  # mpirun exists.
   find_program(BTF_MPIEXEC NAMES mpirun mpiexec)
-  if(TARGET btf_mpi_fit AND BTF_MPIEXEC)
+  if(TARGET btf_mpi AND BTF_MPIEXEC)
     target_compile_definitions(scale_tests PRIVATE BTF_MPIEXEC="${BTF_MPIEXEC}")
   endif()
 endif()

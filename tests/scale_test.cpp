@@ -1,17 +1,20 @@
 // End to end through the real `btf` program: the packed tensor store (pack, verify, export),
 // the out-of-core fit with a tiny --memory against the in-memory fit, half-float models, and
-// hostile .ttex headers.
+// hostile .ttex headers; the 2-rank MPI fit and render-only capture.
 #include <fmt/format.h>
+#include <sys/wait.h>
 
 #include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 
 #include "core/sampling.h"
 #include "dataset/checksum.h"
 #include "dataset/dataset.h"
+#include "dataset/test_support.h"
 #include "fitting/packed_tensor.h"
 #include "fitting/ttex.h"
 #include "simulator/renderer.h"
@@ -62,6 +65,26 @@ std::string slurp(const fs::path& p) {
     std::ifstream in(p, std::ios::binary);
     return {std::istreambuf_iterator<char>(in), {}};
 }
+
+#ifdef BTF_MPIEXEC
+/// `mpirun -np 2 btf ARGS` (stdout and stderr together). As root, OpenMPI needs both
+/// variables; --oversubscribe: 2 ranks on fewer cores.
+test::BtfRun mpirun_btf(const std::string& args) {
+    const std::string command = fmt::format(
+        "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 {} --oversubscribe -np 2 "
+        "{}/bin/btf {} 2>&1",
+        BTF_MPIEXEC, BTF_BINARY_DIR, args);
+    test::BtfRun r;
+    FILE* p = ::popen(command.c_str(), "r");
+    REQUIRE(p);
+    char buf[4096];
+    size_t n;
+    while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) r.output.append(buf, n);
+    const int status = ::pclose(p);
+    r.status = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    return r;
+}
+#endif
 
 float max_difference(const FloatBuffer& a, const FloatBuffer& b) {
     float m = 0;
@@ -193,21 +216,12 @@ TEST_CASE("btf fit under mpirun -np 2 gives the single-process model") {
         "-o {}",
         ds.string(), (root / "one.ttex").string()));
     REQUIRE(r.status == 0);
-    // As root, OpenMPI needs both variables; --oversubscribe: 2 ranks on fewer cores.
-    const std::string command = fmt::format(
-        "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 {} --oversubscribe -np 2 "
-        "{}/bin/btf fit {} --ranks 5,4 --hooi 1 --completion-iterations 8 --storage float -o {} "
-        "2>&1",
-        BTF_MPIEXEC, BTF_BINARY_DIR, ds.string(), (root / "two.ttex").string());
-    std::string output;
-    FILE* p = ::popen(command.c_str(), "r");
-    REQUIRE(p);
-    char buf[4096];
-    size_t n;
-    while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) output.append(buf, n);
-    const int status = ::pclose(p);
+    const test::BtfRun two = mpirun_btf(
+        fmt::format("fit {} --ranks 5,4 --hooi 1 --completion-iterations 8 --storage float -o {}",
+                    ds.string(), (root / "two.ttex").string()));
+    const std::string& output = two.output;
     INFO(output);
-    REQUIRE(status == 0);
+    REQUIRE(two.status == 0);
     CHECK(output.find("rank 0 of 2: blocks [0, 3)") != std::string::npos);
     CHECK(output.find("rank 1 of 2: blocks [3, 6)") != std::string::npos);
     CHECK(output.find("wrote ") != std::string::npos);
@@ -218,5 +232,61 @@ TEST_CASE("btf fit under mpirun -np 2 gives the single-process model") {
     CHECK(max_difference(a.tucker.basis, b.tucker.basis) < 1e-3f * float(a.stats.peak));
     CHECK(b.stats.psnr_db == Approx(a.stats.psnr_db).epsilon(1e-4));
     CHECK(b.stats.peak == a.stats.peak);
+#endif
+}
+
+TEST_CASE("btf capture --no-rig under mpirun -np 2 gives the single-process dataset") {
+#ifndef BTF_MPIEXEC
+    WARN(
+        "skipped: btf was built without MPI or mpirun is missing (scripts/install-deps.sh "
+        "installs libopenmpi-dev and openmpi-bin)");
+#else
+    const fs::path root = test::scratch_dir("scale_mpi_capture");
+    fs::remove_all(root);
+    fs::create_directories(root);
+    const fs::path sampling = root / "small.yaml";
+    std::ofstream(sampling) << "name: small\n"
+                               "views: [{theta_deg: 0, count: 1}, {theta_deg: 30, count: 4}, "
+                               "{theta_deg: 60, count: 4}]\n"
+                               "lights: [{theta_deg: 0, count: 1}, {theta_deg: 45, count: 4}]\n";
+    const std::string options =
+        fmt::format("--sampling {} --size 32 --spp 2 --seed 7", sampling.string());
+    const fs::path one = root / "one", two = root / "two";
+    auto r = run(fmt::format("-q capture --no-rig {} -o {}", options, one.string()));
+    REQUIRE(r.status == 0);
+
+    // Rank 1 renders every second pair and sends it; rank 0 writes and journals them all.
+    r = mpirun_btf(fmt::format("capture --no-rig {} -o {}", options, two.string()));
+    INFO(r.output);
+    REQUIRE(r.status == 0);
+    CHECK(r.output.find("rank 1 of 2: rendered 22 pairs (0 failed)") != std::string::npos);
+    CHECK(r.output.find("45 captured") != std::string::npos);
+    const auto want = test::dataset_bytes(one);
+    CHECK(test::dataset_bytes(two) == want);  // manifest, journal and every image
+
+    // A resume under mpirun shares what is left: here six files lost since.
+    int removed = 0;
+    for (const auto& f : fs::directory_iterator(two / "images"))
+        if (removed < 6 && f.path().filename().string().find("_l001") != std::string::npos) {
+            fs::remove(f.path());
+            ++removed;
+        }
+    REQUIRE(removed > 0);
+    r = mpirun_btf(fmt::format("capture --resume {}", two.string()));
+    INFO(r.output);
+    REQUIRE(r.status == 0);
+    CHECK(r.output.find(fmt::format("{} captured", removed)) != std::string::npos);
+    auto got = test::dataset_bytes(two), expected = want;
+    got.erase("journal.log");  // the lost files are journaled again
+    expected.erase("journal.log");
+    CHECK(got == expected);
+
+    // A rig capture is not shared: refused before anything is created.
+    r = mpirun_btf(fmt::format("capture {} -o {}", (root / "schedule.yaml").string(),
+                               (root / "rig").string()));
+    CHECK(r.status == 2);
+    CHECK(r.output.find("btf: error: mpirun: only a render-only capture (--no-rig) is shared") !=
+          std::string::npos);
+    CHECK_FALSE(fs::exists(root / "rig"));
 #endif
 }
