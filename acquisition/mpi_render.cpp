@@ -111,6 +111,8 @@ MpiRenderReport render_share_of_rank(const MpiSession& session, const std::files
     if (messages.empty()) return report;
     const auto t0 = std::chrono::steady_clock::now();
     std::unique_ptr<Camera> camera = camera_of_capture(dir);
+    CaptureOptions o = options;
+    o.camera_attempts = read_capture_job(dir).camera_attempts;  // as rank 0 retries its own
     const size_t n = size_t(session.size()), me = size_t(session.rank());
     const CaptureLog log = capture_log_or_stderr(options.log);
 
@@ -129,7 +131,7 @@ MpiRenderReport render_share_of_rank(const MpiSession& session, const std::files
         r.sample_index = m.sample_index;
         r.view_dir = m.view_dir;
         r.light_dir = m.light_dir;
-        capture_with_retries(*camera, r, options, log, s.result);
+        capture_with_retries(*camera, r, o, log, s.result);
         return s;
     };
     auto send = [&](Sample s) {  // in order, one at a time

@@ -42,8 +42,8 @@ struct MpiRenderReport {
 
 /// Ranks 1..N-1: waits for rank 0's requests, then renders this rank's share with the
 /// camera of the capture in `dir` (its capture.yaml, written before the requests go out),
-/// in parallel, retrying the camera as options say, and sends the pictures to rank 0 in
-/// order.
+/// in parallel, retrying the camera as the capture says (options give the log and the
+/// wait between tries), and sends the pictures to rank 0 in order.
 MpiRenderReport render_share_of_rank(const MpiSession& session, const std::filesystem::path& dir,
                                      const CaptureOptions& options);
 
