@@ -1,8 +1,12 @@
 #include "fitting/half_float.h"
 
-#include <immintrin.h>
-
 #include <Eigen/Core>
+
+#if defined(__x86_64__) || defined(__i386__)
+#include <cpuid.h>
+#include <immintrin.h>
+#define BTF_X86 1
+#endif
 
 namespace btf {
 
@@ -22,6 +26,7 @@ void portable_to_floats(const uint16_t* in, float* out, size_t n) {
     for (size_t i = 0; i < n; ++i) out[i] = float(Eigen::numext::bit_cast<Eigen::half>(in[i]));
 }
 
+#ifdef BTF_X86
 __attribute__((target("avx,f16c"))) bool f16c_to_halves(const float* in, uint16_t* out, size_t n) {
     size_t i = 0;
     __m256 differ = _mm256_setzero_ps();
@@ -44,10 +49,31 @@ __attribute__((target("avx,f16c"))) void f16c_to_floats(const uint16_t* in, floa
     portable_to_floats(in + i, out + i, n - i);
 }
 
+/// F16C and AVX in the processor (CPUID leaf 1), and the YMM state enabled by the operating
+/// system (OSXSAVE, then XCR0's SSE and AVX bits). By hand: Clang's __builtin_cpu_supports
+/// does not know "f16c".
+bool detect_f16c() {
+    unsigned a = 0, b = 0, c = 0, d = 0;
+    if (!__get_cpuid(1, &a, &b, &c, &d)) return false;
+    if (!(c & bit_F16C) || !(c & bit_AVX) || !(c & bit_OSXSAVE)) return false;
+    unsigned lo = 0, hi = 0;
+    __asm__("xgetbv" : "=a"(lo), "=d"(hi) : "c"(0));
+    return (lo & 0x6) == 0x6;
+}
+
 bool has_f16c() {
-    static const bool yes = __builtin_cpu_supports("avx") && __builtin_cpu_supports("f16c");
+    static const bool yes = detect_f16c();
     return yes;
 }
+#else
+bool f16c_to_halves(const float*, uint16_t*, size_t) {
+    return false;
+}
+void f16c_to_floats(const uint16_t*, float*, size_t) {}
+bool has_f16c() {
+    return false;
+}
+#endif
 
 }  // namespace
 
