@@ -18,49 +18,28 @@
 #include "dataset/test_support.h"
 #include "rig/grbl_simulator.h"
 #include "rig/schedule.h"
+#include "tests/btf_command.h"
 
 using namespace btf;
 namespace fs = std::filesystem;
 
 namespace {
 
-const std::string kBtf = std::string(BTF_BINARY_DIR) + "/bin/btf";
-
-/// Starts `btf args...` with stdout/stderr into `log`; returns its pid.
 pid_t spawn(const std::vector<std::string>& args, const fs::path& log) {
-    std::vector<std::string> all = {kBtf};
-    all.insert(all.end(), args.begin(), args.end());
-    std::vector<char*> argv;
-    for (auto& a : all) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    pid_t pid = ::fork();
-    REQUIRE(pid >= 0);
-    if (pid == 0) {
-        int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
-        ::dup2(fd, 1);
-        ::dup2(fd, 2);
-        ::execv(kBtf.c_str(), argv.data());
-        ::_exit(127);
-    }
-    return pid;
+    return test::spawn_btf(args, log, true);
 }
 
-/// Waits for the process; returns its exit status, or 128 + signal.
 int wait_for(pid_t pid) {
-    int status = 0;
-    ::waitpid(pid, &status, 0);
-    return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    return test::wait_for_exit(pid);
 }
 
+/// Runs btf to the end; its output is in `log` (appended).
 int run_btf(const std::vector<std::string>& args, const fs::path& log) {
     return wait_for(spawn(args, log));
 }
 
 size_t journal_lines(const fs::path& dir) {
-    std::ifstream in(dir / "journal.log", std::ios::binary);
-    size_t n = 0;
-    for (char c; in.get(c);) n += c == '\n';
-    return n;
+    return test::journal_lines(dir);
 }
 
 /// Runs until the capture is set up and its journal has `lines` complete lines (plus

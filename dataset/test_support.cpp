@@ -47,4 +47,11 @@ std::map<std::string, std::string> dataset_bytes(const fs::path& dir) {
     return out;
 }
 
+size_t journal_lines(const fs::path& dir) {
+    std::ifstream in(dir / "journal.log", std::ios::binary);
+    size_t n = 0;
+    for (char c; in.get(c);) n += c == '\n';
+    return n;
+}
+
 }  // namespace btf::test

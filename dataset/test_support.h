@@ -20,6 +20,9 @@ Sampling small_sampling(int views, int lights);
 /// dataset.yaml, journal.log and each image.
 std::map<std::string, std::string> dataset_bytes(const std::filesystem::path& dir);
 
+/// The complete lines of DIR/journal.log (0 when there is none).
+size_t journal_lines(const std::filesystem::path& dir);
+
 /// Reads a whole file as bytes.
 std::string read_bytes(const std::filesystem::path& path);
 

@@ -1,14 +1,17 @@
 // What the end-to-end tests share: running the built `btf` program (its exit status and
-// what it printed, stdout and stderr together), a fresh folder per test case, a small
-// sampling.
+// what it printed, stdout and stderr together; or in the background, its output in a log),
+// a fresh folder per test case, a small sampling.
 #pragma once
 
+#include <fcntl.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <filesystem>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace btf::test {
 
@@ -17,9 +20,14 @@ struct BtfRun {
     std::string output;  ///< stdout and stderr together
 };
 
-/// Runs `btf ARGS` (ARGS as a shell would split them).
-inline BtfRun run_btf(const std::string& args) {
-    const std::string command = std::string(BTF_BINARY_DIR "/bin/btf ") + args + " 2>&1";
+/// The path of the built `btf` program.
+inline std::string btf_program() {
+    return BTF_BINARY_DIR "/bin/btf";
+}
+
+/// Runs a shell command line (its stderr joined to stdout).
+inline BtfRun run_shell(const std::string& command_line) {
+    const std::string command = command_line + " 2>&1";
     FILE* p = ::popen(command.c_str(), "r");
     if (!p) throw std::runtime_error("cannot run " + command);
     BtfRun r;
@@ -29,6 +37,40 @@ inline BtfRun run_btf(const std::string& args) {
     const int status = ::pclose(p);
     r.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
     return r;
+}
+
+/// Runs `btf ARGS` (ARGS as a shell would split them).
+inline BtfRun run_btf(const std::string& args) {
+    return run_shell(btf_program() + " " + args);
+}
+
+/// Starts `btf args...` (no shell) with stdout and stderr into `log`, appended to or
+/// overwritten; returns its pid.
+inline pid_t spawn_btf(const std::vector<std::string>& args, const std::filesystem::path& log,
+                       bool append = true) {
+    std::vector<std::string> all = {btf_program()};
+    all.insert(all.end(), args.begin(), args.end());
+    std::vector<char*> argv;
+    for (auto& a : all) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    const pid_t pid = ::fork();
+    if (pid < 0) throw std::runtime_error("fork failed");
+    if (pid == 0) {
+        const int fd =
+            ::open(log.c_str(), O_WRONLY | O_CREAT | (append ? O_APPEND : O_TRUNC), 0644);
+        ::dup2(fd, 1);
+        ::dup2(fd, 2);
+        ::execv(all[0].c_str(), argv.data());
+        ::_exit(127);
+    }
+    return pid;
+}
+
+/// Waits for the process; returns its exit status, or 128 + the signal that ended it.
+inline int wait_for_exit(pid_t pid) {
+    int status = 0;
+    ::waitpid(pid, &status, 0);
+    return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
 }
 
 /// A ring-list sampling of 9 views x 5 lights (one pair below the rig's minimum separation),

@@ -2,12 +2,10 @@
 // the out-of-core fit with a tiny --memory against the in-memory fit, half-float models, and
 // hostile .ttex headers; the 2-rank MPI fit and render-only capture.
 #include <fmt/format.h>
-#include <sys/wait.h>
 
 #include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 
@@ -67,22 +65,12 @@ std::string slurp(const fs::path& p) {
 }
 
 #ifdef BTF_MPIEXEC
-/// `mpirun -np 2 btf ARGS` (stdout and stderr together). As root, OpenMPI needs both
-/// variables; --oversubscribe: 2 ranks on fewer cores.
+/// `mpirun -np 2 btf ARGS`. As root, OpenMPI needs both variables; --oversubscribe: 2 ranks
+/// on fewer cores.
 test::BtfRun mpirun_btf(const std::string& args) {
-    const std::string command = fmt::format(
-        "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 {} --oversubscribe -np 2 "
-        "{}/bin/btf {} 2>&1",
-        BTF_MPIEXEC, BTF_BINARY_DIR, args);
-    test::BtfRun r;
-    FILE* p = ::popen(command.c_str(), "r");
-    REQUIRE(p);
-    char buf[4096];
-    size_t n;
-    while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) r.output.append(buf, n);
-    const int status = ::pclose(p);
-    r.status = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-    return r;
+    return test::run_shell(fmt::format(
+        "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 {} --oversubscribe -np 2 {} {}",
+        BTF_MPIEXEC, test::btf_program(), args));
 }
 #endif
 
@@ -245,10 +233,7 @@ TEST_CASE("btf capture --no-rig under mpirun -np 2 gives the single-process data
     fs::remove_all(root);
     fs::create_directories(root);
     const fs::path sampling = root / "small.yaml";
-    std::ofstream(sampling) << "name: small\n"
-                               "views: [{theta_deg: 0, count: 1}, {theta_deg: 30, count: 4}, "
-                               "{theta_deg: 60, count: 4}]\n"
-                               "lights: [{theta_deg: 0, count: 1}, {theta_deg: 45, count: 4}]\n";
+    std::ofstream(sampling) << test::kSmallSampling;
     const std::string options =
         fmt::format("--sampling {} --size 32 --spp 2 --seed 7", sampling.string());
     const fs::path one = root / "one", two = root / "two";
