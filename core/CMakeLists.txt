@@ -3,6 +3,7 @@ add_library(btf_core
   capture_header.cpp
   clock.cpp
   direction.cpp
+  direction_list_yaml.cpp
   drawing.cpp
   gif.cpp
   image.cpp

@@ -8,6 +8,7 @@
 
 #include "core/atomic_file.h"
 #include "core/capture_header.h"
+#include "core/direction_list_yaml.h"
 #include "core/error.h"
 #include "core/yaml_fields.h"
 #include "core/yaml_text.h"
@@ -180,34 +181,6 @@ Direction read_angles(YamlMap& parent, const std::string& key) {
     return Direction::from_spherical(Degrees(theta), Degrees(phi));
 }
 
-std::vector<SampleDirection> read_directions(YamlMap& sampling, const std::string& key) {
-    YAML::Node list = sampling.child(key);
-    std::string path = sampling.key_path(key);
-    if (!list.IsSequence())
-        throw InputError(yaml_where(sampling.source(), list),
-                         fmt::format("key '{}': expected a list", path));
-    if (list.size() > size_t(kMaxSamplingDirections))
-        throw InputError(yaml_where(sampling.source(), list),
-                         fmt::format("key '{}': {} directions; at most {}", path, list.size(),
-                                     kMaxSamplingDirections));
-    std::vector<SampleDirection> out;
-    for (size_t i = 0; i < list.size(); ++i) {
-        YamlMap m(list[i], sampling.source(), fmt::format("{}[{}]", path, i));
-        int id = m.required<int>("id");
-        if (id != int(i)) m.fail("id", fmt::format("expected {} (ids count up from 0)", i));
-        double theta = m.required<double>("theta");
-        double phi = m.number("phi", -360, 360);
-        if (theta < 0 || theta > 90)
-            m.fail("theta", fmt::format("{} is outside the hemisphere (0..90 degrees)", theta));
-        m.finish();
-        out.push_back(SampleDirection{id, Direction::from_spherical(Degrees(theta), Degrees(phi))});
-    }
-    if (out.empty())
-        throw InputError(yaml_where(sampling.source(), list),
-                         fmt::format("key '{}': needs at least one direction", path));
-    return out;
-}
-
 uint64_t read_seed(YamlMap& m, const std::string& key) {
     std::string s = m.required<std::string>(key);
     std::optional<uint64_t> seed = parse_seed(s);
@@ -253,8 +226,8 @@ Sampling read_sampling(YamlMap& top) {
     YamlMap m = top.map("sampling");
     Sampling s;
     s.name = m.required<std::string>("name");
-    s.views = read_directions(m, "views");
-    s.lights = read_directions(m, "lights");
+    s.views = read_direction_list(m, "views");
+    s.lights = read_direction_list(m, "lights");
     if (s.pair_count() > kMaxSamplingPairs)
         m.fail("lights", fmt::format("{} views x {} lights is more than {} pairs", s.views.size(),
                                      s.lights.size(), kMaxSamplingPairs));

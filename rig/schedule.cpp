@@ -8,6 +8,7 @@
 
 #include "core/atomic_file.h"
 #include "core/clock.h"
+#include "core/direction_list_yaml.h"
 #include "core/error.h"
 #include "core/yaml_fields.h"
 #include "core/yaml_text.h"
@@ -47,30 +48,6 @@ void emit_directions(std::string& out, const char* key, const std::vector<Sample
         out += fmt::format("    - {{id: {}, theta_deg: {}, phi_deg: {}}}\n", d.id,
                            yaml_angle(d.direction.theta_deg().value),
                            yaml_angle(d.direction.phi_deg().value));
-}
-
-std::vector<SampleDirection> parse_directions(YamlMap& sampling, const std::string& key) {
-    YAML::Node list = sampling.child(key);
-    std::string path = sampling.key_path(key);
-    if (!list.IsSequence())
-        throw InputError(yaml_where(sampling.source(), list),
-                         fmt::format("key '{}': expected a list of directions", path));
-    if (list.size() > size_t(kMaxSamplingDirections))
-        throw InputError(yaml_where(sampling.source(), list),
-                         fmt::format("key '{}': {} directions; at most {}", path, list.size(),
-                                     kMaxSamplingDirections));
-    std::vector<SampleDirection> out;
-    for (size_t i = 0; i < list.size(); ++i) {
-        YamlMap m(list[i], sampling.source(), fmt::format("{}[{}]", path, i));
-        int id = m.required<int>("id");
-        if (id != int(i)) m.fail("id", fmt::format("expected id {} (ids count up from 0)", i));
-        double theta = m.required<double>("theta_deg"), phi = m.number("phi_deg", -360, 360);
-        if (!(theta >= 0 && theta <= 90))
-            m.fail("theta_deg", fmt::format("{} is outside [0, 90]", theta));
-        m.finish();
-        out.push_back({id, Direction::from_spherical(Degrees(theta), Degrees(phi))});
-    }
-    return out;
 }
 
 }  // namespace
@@ -151,8 +128,8 @@ Sampling sampling_from_yaml(YamlMap& doc) {
     YamlMap m = doc.map("sampling");
     Sampling sampling;
     sampling.name = m.required<std::string>("name");
-    sampling.views = parse_directions(m, "views");
-    sampling.lights = parse_directions(m, "lights");
+    sampling.views = read_direction_list(m, "views", {"theta_deg", "phi_deg"});
+    sampling.lights = read_direction_list(m, "lights", {"theta_deg", "phi_deg"});
     if (sampling.pair_count() > kMaxSamplingPairs)
         m.fail("lights",
                fmt::format("{} views x {} lights is more than {} pairs", sampling.views.size(),
