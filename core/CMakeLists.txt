@@ -5,6 +5,7 @@ add_library(btf_core
   direction.cpp
   direction_list_yaml.cpp
   drawing.cpp
+  exr_header_check.cpp
   gif.cpp
   image.cpp
   image_ops.cpp

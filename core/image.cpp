@@ -6,10 +6,13 @@
 #include <OpenImageIO/imageio.h>
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <memory>
+#include <vector>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/exr_header_check.h"
 #include "core/srgb.h"
 
 namespace btf {
@@ -38,8 +41,25 @@ std::string image_size_problem(int64_t width, int64_t height, int64_t channels) 
 
 namespace {
 
+/// An OpenEXR file's header framing against the file's size (core/exr_header_check.h),
+/// before OpenEXR allocates what it claims.
+void check_openexr_header(const std::filesystem::path& path) {
+    std::ifstream file(path, std::ios::binary);
+    if (!file) return;  // OpenImageIO says why
+    std::vector<uint8_t> head(1 << 20);
+    file.read(reinterpret_cast<char*>(head.data()), std::streamsize(head.size()));
+    head.resize(size_t(file.gcount()));
+    if (!is_openexr(head.data(), head.size())) return;
+    std::error_code ec;
+    const uint64_t file_size = std::filesystem::file_size(path, ec);
+    if (ec) return;
+    const std::string problem = openexr_header_problem(head.data(), head.size(), file_size);
+    if (!problem.empty()) throw InputError(path.string(), "cannot read image: " + problem);
+}
+
 /// Opens the file and checks the header's size before anything allocates for its pixels.
 std::unique_ptr<OIIO::ImageInput> open_checked(const std::filesystem::path& path) {
+    check_openexr_header(path);
     auto in = OIIO::ImageInput::open(path.string());
     if (!in) {
         std::string why = OIIO::geterror();

@@ -2,9 +2,14 @@
 
 #include <catch2/catch.hpp>
 
+#include <chrono>
+#include <cstring>
 #include <filesystem>
+#include <fstream>
+#include <vector>
 
 #include "core/error.h"
+#include "core/exr_header_check.h"
 
 using namespace btf;
 namespace fs = std::filesystem;
@@ -49,6 +54,38 @@ TEST_CASE("Image: reading a missing or corrupt file names the file") {
         std::fclose(f);
     }
     CHECK_THROWS_AS(read_image(dir / "junk.exr"), InputError);
+}
+
+TEST_CASE("Image: an EXR attribute claiming more bytes than the file is refused at once") {
+    fs::path dir = temp_dir("exr_claim");
+    Image img(4, 4, 3, 0.5f);
+    write_image(dir / "a.exr", img, {{"btf:surface", std::string("coins")}});
+    std::ifstream in(dir / "a.exr", std::ios::binary);
+    std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)), {});
+    in.close();
+    REQUIRE(is_openexr(bytes.data(), bytes.size()));
+    CHECK(openexr_header_problem(bytes.data(), bytes.size(), bytes.size()).empty());
+    // The first attribute's size field (after the magic, the version, its name and type)
+    // claims 1.9 GB, as a fuzzed file did: OpenEXR would allocate it.
+    size_t at = 8;
+    while (bytes[at] != 0) ++at;
+    ++at;
+    while (bytes[at] != 0) ++at;
+    ++at;
+    const int32_t claim = 1946157056;
+    std::memcpy(bytes.data() + at, &claim, 4);
+    std::ofstream(dir / "b.exr", std::ios::binary)
+        .write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
+    CHECK_THAT(openexr_header_problem(bytes.data(), bytes.size(), bytes.size()),
+               Catch::Contains("claims 1946157056 bytes, beyond the file's"));
+    const auto t0 = std::chrono::steady_clock::now();
+    CHECK_THROWS_AS(read_image(dir / "b.exr"), InputError);
+    CHECK_THROWS_WITH(read_image_info(dir / "b.exr"),
+                      Catch::Contains("b.exr") && Catch::Contains("claims 1946157056 bytes"));
+    CHECK(std::chrono::steady_clock::now() - t0 < std::chrono::seconds(1));
+    // A header longer than what was read is left to OpenEXR; a file that ends in one is not.
+    CHECK(openexr_header_problem(bytes.data(), 10, bytes.size()).empty());
+    CHECK_THAT(openexr_header_problem(bytes.data(), 10, 10), Catch::Contains("file's end"));
 }
 
 TEST_CASE("Image: writing into a missing folder fails cleanly") {

@@ -101,7 +101,7 @@ std::optional<GrblStatus> parse_status_report(std::string_view line) {
     if (st.state == GrblState::Unknown) return std::nullopt;
     if (!sub.empty()) {
         auto v = to_long(sub);
-        if (!v) return std::nullopt;
+        if (!v || *v < 0 || *v > 1000) return std::nullopt;
         st.substate = static_cast<int>(*v);
     }
     for (size_t i = 1; i < fields.size(); ++i) {
@@ -115,7 +115,20 @@ std::optional<GrblStatus> parse_status_report(std::string_view line) {
             out = *v;
             return true;
         };
+        // Counts (buffer room, override percentages): small non-negative integers, or
+        // the report is not GRBL's (and no conversion to int overflows).
+        auto counts = [&](std::vector<int>& out, size_t count) {
+            auto v = to_doubles(value);
+            if (!v || v->size() < count) return false;
+            out.clear();
+            for (double d : *v) {
+                if (!(d >= 0 && d <= 1e6)) return false;
+                out.push_back(static_cast<int>(d));
+            }
+            return true;
+        };
         std::vector<double> tmp;
+        std::vector<int> ints;
         if (key == "MPos") {
             if (!numbers(st.mpos, 1)) return std::nullopt;
         } else if (key == "WPos") {
@@ -130,9 +143,9 @@ std::optional<GrblStatus> parse_status_report(std::string_view line) {
             if (!numbers(tmp, 1)) return std::nullopt;
             st.feed = tmp[0];
         } else if (key == "Bf") {
-            if (!numbers(tmp, 2)) return std::nullopt;
-            st.planner_free = static_cast<int>(tmp[0]);
-            st.rx_free = static_cast<int>(tmp[1]);
+            if (!counts(ints, 2)) return std::nullopt;
+            st.planner_free = ints[0];
+            st.rx_free = ints[1];
         } else if (key == "Ln") {
             auto v = to_long(value);
             if (!v) return std::nullopt;
@@ -140,8 +153,8 @@ std::optional<GrblStatus> parse_status_report(std::string_view line) {
         } else if (key == "Pn") {
             st.pins = std::string(value);
         } else if (key == "Ov") {
-            if (!numbers(tmp, 3)) return std::nullopt;
-            for (double d : tmp) st.overrides.push_back(static_cast<int>(d));
+            if (!counts(ints, 3)) return std::nullopt;
+            st.overrides = ints;
         } else if (key == "A") {
             st.accessories = std::string(value);
             st.has_accessories = true;

@@ -75,6 +75,11 @@ TEST_CASE("grbl protocol: status reports with every state and field") {
     CHECK_FALSE(parse_status_report("<Idle|FS:0,0>"));
     CHECK_FALSE(parse_status_report("<Idle|MPos:0,0,0"));
     CHECK_FALSE(parse_status_report("<Hold:x|MPos:0,0,0>"));
+    // Counts beyond any int (a fuzzed report): not GRBL's, and nothing overflows.
+    CHECK_FALSE(parse_status_report("<Idle|MPos:0,0,0|Bf:6.66667e+20,128>"));
+    CHECK_FALSE(parse_status_report("<Idle|MPos:0,0,0|Ov:100,1e300,100>"));
+    CHECK_FALSE(parse_status_report("<Idle|MPos:0,0,0|Ov:100,-5,100>"));
+    CHECK_FALSE(parse_status_report("<Hold:99999999999|MPos:0,0,0>"));
     CHECK(grbl_state_name(GrblState::Home) == "Home");
 }
 
