@@ -31,6 +31,7 @@ btf_add_tests(acquisition_tests
   capture_runner_test.cpp
   command_camera_test.cpp
   grbl_capture_test.cpp
+  perspective_camera_test.cpp
   rectification_test.cpp
   LIBS btf_capture btf_test_support)
 if(TARGET acquisition_tests)

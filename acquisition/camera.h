@@ -5,6 +5,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <optional>
 #include <string>
 
 #include "core/direction.h"
@@ -38,6 +39,20 @@ class CaptureAbandoned : public Error {
     CaptureAbandoned() : Error("capture abandoned on request") {}
 };
 
+/// The directions a camera measured for its own capture (the perspective path: from the
+/// plate's pose in the image), in the sample frame.
+struct MeasuredDirections {
+    Direction view, light;
+};
+
+/// One capture and, when the camera measures them, the directions it was really taken at:
+/// the dataset records those as achieved (beside the requested ones) instead of what the
+/// rig's kinematics say.
+struct CameraShot {
+    Image image;
+    std::optional<MeasuredDirections> measured;
+};
+
 class Camera {
   public:
     virtual ~Camera() = default;
@@ -45,6 +60,10 @@ class Camera {
     virtual std::string description() const = 0;
     /// Takes one image (linear float). Throws CameraError for a failure worth retrying.
     virtual Image capture(const CaptureRequest& request) = 0;
+    /// capture() plus the measured directions; the default measures nothing.
+    virtual CameraShot capture_measured(const CaptureRequest& request) {
+        return {capture(request), std::nullopt};
+    }
     /// True when capture() may be called from several threads at once (render-only mode).
     virtual bool concurrent() const { return false; }
 };

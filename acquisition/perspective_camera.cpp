@@ -62,9 +62,13 @@ ProcessedCapture PerspectiveSimCamera::capture_processed(
 }
 
 Image PerspectiveSimCamera::capture(const CaptureRequest& r) {
+    return std::move(capture_measured(r).image);
+}
+
+CameraShot PerspectiveSimCamera::capture_measured(const CaptureRequest& r) {
     ProcessedCapture p = capture_processed(r);
     if (!p.problem.empty()) throw CameraError(p.problem);
-    return std::move(p.texture);
+    return {std::move(p.texture), MeasuredDirections{p.view, p.light}};
 }
 
 }  // namespace btf

@@ -2,7 +2,8 @@
 // each sample it places the camera and lamp by the rig's kinematics (with the camera model's
 // mounting errors and a seeded lamp drift), takes an automatically bracketed exposure series
 // of the sample plate, and processes it like a real capture (perspective_capture.h): the
-// dataset receives the rectified, white-reference-normalised texture. A capture whose plate
+// dataset receives the rectified, white-reference-normalised texture and, as the achieved
+// directions, the view and light measured from the plate's pose. A capture whose plate
 // cannot be found or measured fails with the reason, so the sample is recorded missing.
 #pragma once
 
@@ -45,6 +46,9 @@ class PerspectiveSimCamera : public Camera {
     ~PerspectiveSimCamera() override;
     std::string description() const override;
     Image capture(const CaptureRequest& request) override;
+    /// The texture and the directions measured from the plate's pose (the light from the
+    /// rig's light axes in the measured plate frame): what the dataset records as achieved.
+    CameraShot capture_measured(const CaptureRequest& request) override;
     bool concurrent() const override { return true; }
 
     int width() const { return width_; }

@@ -97,15 +97,18 @@ SampleWriter::SampleWriter(Dataset& d, Camera& camera, const CaptureOptions& o,
 
 bool SampleWriter::capture_and_store(int step, int view, int light, const Direction& view_dir,
                                      const Direction& light_dir, const Defer& defer) {
-    Image img;
+    CameraShot shot;
     std::string failure;
-    if (!capture_with_retries(request(step, view, light, view_dir, light_dir), img, failure))
+    if (!capture_with_retries(request(step, view, light, view_dir, light_dir), shot, failure))
         return false;
     JournalRecord rec;
     rec.view = view;
     rec.light = light;
-    rec.view_achieved = view_dir;
-    rec.light_achieved = light_dir;
+    // What the camera measured (the plate's pose) beats what the rig says it reached.
+    const bool measured = failure.empty() && shot.measured;
+    rec.view_achieved = measured ? shot.measured->view : view_dir;
+    rec.light_achieved = measured ? shot.measured->light : light_dir;
+    Image img = std::move(shot.image);
     if (!failure.empty()) {
         if (defer)
             defer([this, rec, failure]() mutable { record_missing(rec, failure); });
@@ -158,13 +161,13 @@ CaptureRequest SampleWriter::request(int step, int view, int light, const Direct
     return req;
 }
 
-bool SampleWriter::capture_with_retries(const CaptureRequest& req, Image& img,
+bool SampleWriter::capture_with_retries(const CaptureRequest& req, CameraShot& shot,
                                         std::string& failure) {
     auto t0 = Clock::now();
     for (int attempt = 1; attempt <= o_.camera_attempts; ++attempt) {
         try {
-            img = camera_.capture(req);
-            check_size(img);
+            shot = camera_.capture_measured(req);
+            check_size(shot.image);
             failure.clear();
             break;
         } catch (const CaptureAbandoned&) {

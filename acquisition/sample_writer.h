@@ -60,9 +60,10 @@ class SampleWriter {
   private:
     CaptureRequest request(int step, int view, int light, const Direction& view_dir,
                            const Direction& light_dir) const;
-    /// The image, or an empty one with *failure set after the last failed attempt; false
-    /// when abandoned.
-    bool capture_with_retries(const CaptureRequest& request, Image& image, std::string& failure);
+    /// The image (and what the camera measured), or an empty one with *failure set after the
+    /// last failed attempt; false when abandoned.
+    bool capture_with_retries(const CaptureRequest& request, CameraShot& shot,
+                              std::string& failure);
     void record_missing(JournalRecord& record, const std::string& failure);
     void store(JournalRecord& record, const Image& image);
     void check_size(const Image& image);
