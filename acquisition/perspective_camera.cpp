@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cmath>
 
 #include "core/error.h"
 #include "rig/kinematics.h"
@@ -21,8 +22,12 @@ PerspectiveSimCamera::PerspectiveSimCamera(const PerspectiveSimOptions& o, RigMo
         throw InputError("size", fmt::format("{} must lie in [4, 4096]", o.size));
     if (!(o.lamp_drift >= 0 && o.lamp_drift < 0.5))
         throw InputError("lamp drift", fmt::format("{} must lie in [0, 0.5)", o.lamp_drift));
-    renderer_ = std::make_unique<PerspectiveRenderer>(&surface_, plate_, camera_.intrinsics,
-                                                      PerspectiveRenderOptions{o.spp, o.shadows});
+    if (!(std::abs(o.plate_slip_mm) <= 1000))
+        throw InputError("plate slip",
+                         fmt::format("{} mm must lie within +-1000", o.plate_slip_mm));
+    renderer_ = std::make_unique<PerspectiveRenderer>(
+        &surface_, damage_plate(plate_, o.plate_damage), camera_.intrinsics,
+        PerspectiveRenderOptions{o.spp, o.shadows, o.defocus_px});
     width_ = o.size;
     height_ = std::max(
         1, int(std::lround(double(o.size) * surface_.field.height() / surface_.field.width())));
@@ -48,6 +53,16 @@ ProcessedCapture PerspectiveSimCamera::capture_processed(
     Rng rng(hash_combine(seed, 0x1a3b));
     double drift = 1 + options_.lamp_drift * (2 * rng.uniform_double() - 1);
     CameraPlacement placement = place_camera(rig_, camera_, axes, seed, drift);
+    if (options_.plate_slip_mm != 0) {
+        // The turntable's axis (the world origin the camera aims at) is off the plate's centre.
+        const Eigen::Vector3d slip(options_.plate_slip_mm, 0, 0);
+        placement.camera.centre += slip;
+        placement.lamp.position += slip;
+        placement.truth = {Direction(placement.camera.centre.x(), placement.camera.centre.y(),
+                                     placement.camera.centre.z()),
+                           Direction(placement.lamp.position.x(), placement.lamp.position.y(),
+                                     placement.lamp.position.z())};
+    }
     std::vector<ExposureFrame> series = take_series(*renderer_, camera_, placement, {}, seed);
     ProcessedCapture p = process_capture(series, processing_, plate_, rig_, axes, width_, height_);
     if (p.problem.empty()) {

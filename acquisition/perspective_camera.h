@@ -28,6 +28,14 @@ struct PerspectiveSimOptions {
     int spp = 4;     ///< rays per sensor pixel
     bool shadows = true;
     double lamp_drift = 0.05;  ///< lamp intensity varies by up to +- this between captures
+    /// Faults of a worn or badly set up rig, which the processing must notice (a missing
+    /// sample with the reason, never a wrong one): markers painted over or scratched on the
+    /// simulated plate (the processing expects the intact one), a lens out of focus
+    /// (Gaussian sigma, px), and the plate slipped off the turntable's axis (mm along the
+    /// plate's x).
+    PlateDamage plate_damage;
+    double defocus_px = 0;
+    double plate_slip_mm = 0;
 };
 
 /// What one capture measured, beside the truth the simulator knows.

@@ -2,6 +2,8 @@
 
 #include <catch2/catch.hpp>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 
 #include "acquisition/capture_runner.h"
 #include "core/sampling.h"
@@ -76,4 +78,123 @@ TEST_CASE("perspective camera: the dataset records the view and light measured f
     CHECK(max_commanded > 0.3);
     CHECK(max_light < 0.25);
     CHECK(max_light_commanded > 0.3);
+}
+
+namespace {
+
+/// Captures a small sampling with the simulated perspective camera through the capture
+/// runner into DIR/ds and reads the dataset back.
+Dataset capture_small(const std::filesystem::path& dir, const PerspectiveSimOptions& po) {
+    Sampling sampling = make_ring_sampling("faults", {{Degrees(30), 2, Degrees(15)}},
+                                           {{Degrees(45), 1, Degrees(10)}});
+    PerspectiveSimCamera camera(po, load_rig("arm4"));
+    Dataset d = open_capture_dataset(
+        make_dataset(dir / "ds", sampling, "none (render-only)", camera.description(), 9,
+                     camera.width(), camera.height(), 3),
+        false, [](const std::string&) {});
+    CaptureOptions co;
+    co.quiet = true;
+    co.camera_attempts = 1;
+    co.log = [](const std::string&) {};
+    run_capture(d, {}, camera, nullptr, co);
+    return read_dataset(dir / "ds");
+}
+
+PerspectiveSimOptions small_options() {
+    PerspectiveSimOptions po;
+    po.surface = "corn:size=32,rows=6,kernels=7";
+    po.size = 16;
+    po.spp = 1;
+    return po;
+}
+
+/// The markers of the default plate that the window does not hide.
+std::vector<int> visible_markers() {
+    SamplePlate plate = make_sample_plate();
+    std::vector<int> ids;
+    for (const PlateMarker& m : plate.markers) {
+        const PlateRect& w = *plate.window;
+        bool hidden =
+            m.bounds.x1 > w.x0 && m.bounds.x0 < w.x1 && m.bounds.y1 > w.y0 && m.bounds.y0 < w.y1;
+        if (!hidden) ids.push_back(m.id);
+    }
+    return ids;
+}
+
+void require_all_missing(const Dataset& d, const std::string& why) {
+    REQUIRE(d.count(SampleStatus::Missing) == d.entries.size());
+    for (const DatasetEntry& e : d.entries) {
+        INFO("view " << e.view << " light " << e.light << ": " << e.reason);
+        CHECK_THAT(e.reason, Catch::Contains(why));
+        CHECK(e.file.empty());
+    }
+}
+
+}  // namespace
+
+TEST_CASE(
+    "perspective camera: damaged or missing markers or a blurred lens or the plate out of view "
+    "through the capture runner") {
+    auto dir = test::scratch_dir("perspective_faults");
+    const std::vector<int> visible = visible_markers();
+    REQUIRE(visible.size() >= 12);
+    PerspectiveSimOptions po = small_options();
+    SECTION("one marker painted over and one scratched: still measured, and right") {
+        po.spp = 4;
+        po.plate_damage.missing = {visible[0]};
+        po.plate_damage.scratched = {visible[5]};
+        Dataset d = capture_small(dir, po);
+        REQUIRE(d.count(SampleStatus::Captured) == d.entries.size());
+        // The truth, from a second camera of the same options (captures are deterministic).
+        PerspectiveSimCamera twin(po, load_rig("arm4"));
+        for (const DatasetEntry& e : d.entries) {
+            CaptureRequest r;
+            r.view_dir = e.view_requested;
+            r.light_dir = e.light_requested;
+            r.seed = d.seed;
+            r.sample_index = uint64_t(e.view) * d.sampling.lights.size() + uint64_t(e.light);
+            CameraPlacement truth;
+            ProcessedCapture p = twin.capture_processed(r, &truth);
+            REQUIRE(p.problem.empty());
+            CHECK(p.pose->marker_ids.size() + 2 <= visible.size());
+            CHECK(e.view_achieved.angle_to(truth.truth.view).degrees().value < 0.25);
+        }
+    }
+    SECTION("all but two markers painted over: missing, with the count") {
+        po.plate_damage.missing.assign(visible.begin() + 2, visible.end());
+        require_all_missing(capture_small(dir, po), "2 plate markers found (need 3)");
+    }
+    SECTION("every marker scratched: missing") {
+        po.plate_damage.scratched = visible;
+        require_all_missing(capture_small(dir, po), "plate not found");
+    }
+    SECTION("a lens out of focus: missing") {
+        po.defocus_px = 6;
+        require_all_missing(capture_small(dir, po), "plate not found");
+    }
+    SECTION("the plate slipped out of view: missing") {
+        po.plate_slip_mm = 150;
+        require_all_missing(capture_small(dir, po), "plate not found");
+    }
+}
+
+TEST_CASE(
+    "perspective camera: btf capture with a lamp too bright for any exposure records the samples "
+    "missing as overexposed") {
+    auto dir = test::scratch_dir("perspective_overexposed");
+    CameraModel bright = load_camera_model("default");
+    bright.rig.lamp_irradiance = 5e4;
+    save_camera_model(dir / "bright.yaml", bright);
+    std::ofstream(dir / "tiny.yaml")
+        << "name: tiny\nviews: [{theta_deg: 30, count: 1}]\nlights: [{theta_deg: 40, count: 1}]\n";
+    auto r = test::run_btf(
+        "capture -q --no-rig --camera simulated-perspective --camera-model " +
+        (dir / "bright.yaml").string() +
+        " --surface corn:size=32,rows=6,kernels=7 --size 16 --spp 1 --camera-attempts 1 "
+        "--sampling " +
+        (dir / "tiny.yaml").string() + " -o " + (dir / "ds").string());
+    INFO(r.output);
+    REQUIRE(r.status == 0);
+    Dataset d = read_dataset(dir / "ds");
+    require_all_missing(d, "the series is overexposed");
 }

@@ -7,6 +7,8 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "core/error.h"
 #include "core/srgb.h"
@@ -81,6 +83,8 @@ PerspectiveRenderer::PerspectiveRenderer(const Surface* surface, SamplePlate pla
     : surface_(surface), plate_(std::move(plate)), intrinsics_(intrinsics), options_(options) {
     if (options_.spp < 1 || options_.spp > 1024)
         throw InputError("spp", fmt::format("{} must lie in [1, 1024]", options_.spp));
+    if (!(options_.defocus_px >= 0 && options_.defocus_px <= 100))
+        throw InputError("defocus", fmt::format("{} px must lie in [0, 100]", options_.defocus_px));
     if (surface_) {
         if (!plate_.window) throw InputError("plate", "a surface needs a plate with a window");
         scene_ = std::make_unique<HeightfieldScene>(surface_->field);
@@ -161,6 +165,12 @@ Image PerspectiveRenderer::render(const CameraPose& pose, const LampState& lamp,
             for (int c = 0; c < 3; ++c) image.at(u, v, c) = float(sum[c] / n);
         }
     });
+    if (options_.defocus_px > 0) {
+        cv::Mat pixels(h, w, CV_32FC3, image.data()), blurred;
+        cv::GaussianBlur(pixels, blurred, cv::Size(0, 0), options_.defocus_px, options_.defocus_px,
+                         cv::BORDER_REPLICATE);
+        blurred.copyTo(pixels);
+    }
     return image;
 }
 

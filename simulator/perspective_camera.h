@@ -2,9 +2,9 @@
 // sensor pixel through the distorted lens (camera_model.h), meet the plate in perspective
 // and are shaded by a point lamp with inverse-square falloff: inside the plate's window the
 // heightfield is traced on Embree with shadows (the renderer's scene), elsewhere the printed
-// frame (markers, white patch) is Lambertian. expose() then applies vignetting, exposure,
-// the dark offset, shot and read noise, clipping at full well, quantisation and the output
-// encoding, as the camera's firmware would.
+// frame (markers, white patch) is Lambertian; a defocused lens blurs the result. expose() then
+// applies vignetting, exposure, the dark offset, shot and read noise, clipping at full well,
+// quantisation and the output encoding, as the camera's firmware would.
 #pragma once
 
 #include <Eigen/Core>
@@ -48,6 +48,8 @@ double lamp_irradiance_at(const LampState& lamp, const Eigen::Vector3d& p);
 struct PerspectiveRenderOptions {
     int spp = 4;  ///< stratified rays per pixel
     bool shadows = true;
+    /// A lens out of focus: the image blurred by a Gaussian of this sigma (pixels); 0: sharp.
+    double defocus_px = 0;
 };
 
 class PerspectiveRenderer {

@@ -74,6 +74,14 @@ void print_board(SamplePlate& p, const CharucoSpec& s, double ink, double paper)
         cv::aruco::interpolateCornersCharuco(marker_corners, marker_ids, img, board, corners, ids);
     const double mm = (p.extent.x1 - p.extent.x0) / p.albedo.width();
     p.board = s;
+    for (size_t m = 0; m < marker_ids.size(); ++m) {
+        PlateRect b{1e9, 1e9, -1e9, -1e9};
+        for (const cv::Point2f& q : marker_corners[m]) {
+            double x = p.extent.x0 + (q.x + 0.5) * mm, y = p.extent.y1 - (q.y + 0.5) * mm;
+            b = {std::min(b.x0, x), std::min(b.y0, y), std::max(b.x1, x), std::max(b.y1, y)};
+        }
+        p.markers.push_back({marker_ids[m], b});
+    }
     for (size_t i = 0; i < ids.size(); ++i) {
         // Snap to the square grid: the print is exact, detection is within a pixel.
         double x = p.extent.x0 + (corners[i].x + 0.5) * mm,
@@ -109,6 +117,30 @@ SamplePlate make_sample_plate(const SamplePlateOptions& o) {
                         c.y < patch.y1 + tol;
         return window || on_patch;
     });
+    return p;
+}
+
+SamplePlate damage_plate(SamplePlate p, const PlateDamage& damage, double paper, double ink) {
+    auto fill = [&](const PlateRect& r, double albedo) {
+        auto [c0, r0] = to_pixel(p, r.x0, r.y1);
+        auto [c1, r1] = to_pixel(p, r.x1, r.y0);
+        for (int y = std::max(r0, 0); y < std::min(r1, p.albedo.height()); ++y)
+            for (int x = std::max(c0, 0); x < std::min(c1, p.albedo.width()); ++x)
+                p.albedo.at(x, y, 0) = float(albedo);
+    };
+    auto find = [&](int id) -> const PlateMarker* {
+        auto it = std::find_if(p.markers.begin(), p.markers.end(),
+                               [&](const PlateMarker& m) { return m.id == id; });
+        return it == p.markers.end() ? nullptr : &*it;
+    };
+    for (int id : damage.missing)
+        if (const PlateMarker* m = find(id)) fill(m->bounds, paper);
+    for (int id : damage.scratched)
+        if (const PlateMarker* m = find(id)) {
+            const PlateRect& b = m->bounds;
+            double h = (b.y1 - b.y0) / 3;
+            fill({b.x0, b.y0 + h, b.x1, b.y1 - h}, ink);
+        }
     return p;
 }
 

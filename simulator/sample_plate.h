@@ -32,6 +32,12 @@ struct PlateCorner {
     double x = 0, y = 0;
 };
 
+/// An ArUco marker of the printed board where it lies on the plate (its outline's bounds).
+struct PlateMarker {
+    int id = 0;
+    PlateRect bounds;
+};
+
 struct SamplePlate {
     /// The plate's printed albedo (1 channel), covering `extent`; row 0 at the top (+y).
     Image albedo;
@@ -42,6 +48,8 @@ struct SamplePlate {
     /// or the white patch do not touch).
     CharucoSpec board;
     std::vector<PlateCorner> corners;
+    /// Every marker printed (the window may hide some).
+    std::vector<PlateMarker> markers;
     /// The white reference patch and its albedo.
     std::optional<PlateRect> white_patch;
     double white_albedo = 0;
@@ -59,6 +67,17 @@ struct SamplePlateOptions {
     double texel_mm = 0.1;  ///< resolution of the printed albedo
 };
 SamplePlate make_sample_plate(const SamplePlateOptions& options = {});
+
+/// A plate worn in use, for tests of what the acquisition makes of it: the `missing` markers
+/// painted over in the paper's albedo (gone), the `scratched` ones crossed by an ink stroke
+/// through their middle (a third of their height: the code no longer reads). Ids the plate
+/// does not print are ignored.
+struct PlateDamage {
+    std::vector<int> missing, scratched;
+    bool empty() const { return missing.empty() && scratched.empty(); }
+};
+SamplePlate damage_plate(SamplePlate plate, const PlateDamage& damage, double paper_albedo = 0.8,
+                         double ink_albedo = 0.04);
 
 /// A flat ChArUco board (no window), centred on the origin, for calibration images.
 SamplePlate make_charuco_plate(const CharucoSpec& spec, double texel_mm = 0.1);
