@@ -21,11 +21,13 @@ TEST_CASE("perspective camera: the dataset records the view and light measured f
     auto dir = test::scratch_dir("perspective_measured");
     Sampling sampling = make_ring_sampling(
         "measured", {{Degrees(0), 1, {}}, {Degrees(30), 3, {}}, {Degrees(60), 4, Degrees(20)}},
-        {{Degrees(45), 2, Degrees(10)}});
+        {{Degrees(45), 1, Degrees(10)}});
     PerspectiveSimOptions po;
     po.surface = "corn:size=32,rows=6,kernels=7";
     po.size = 16;
-    po.spp = 4;  // a sensor integrates its pixels: one ray each aliases the corners
+    // A sensor integrates its pixels: with few random rays each, the simulator's Monte-Carlo
+    // noise moves the corners (at 4 rays the pole's view is off by up to 0.8 deg).
+    po.spp = 16;
     PerspectiveSimCamera camera(po, load_rig("arm4"));
     Dataset d = open_capture_dataset(
         make_dataset(dir / "ds", sampling, "none (render-only)", camera.description(), 5,
@@ -51,13 +53,11 @@ TEST_CASE("perspective camera: the dataset records the view and light measured f
                      << " deg, commanded " << commanded << " deg off the true view");
         // Seen square on, a planar target's tilt shows only through perspective (the plate
         // spans 8 deg of the field): the pole's pose is the least certain.
-        if (e.view_requested.theta_deg().value > 3) {
-            CHECK(measured < 0.25);
+        CHECK(measured < 0.25);
+        if (e.view_requested.theta_deg().value > 3)
             max_measured = std::max(max_measured, measured);
-        } else {
-            CHECK(measured < 1.0);
+        else
             max_pole = std::max(max_pole, measured);
-        }
         // The manifest's angles are the measurement's, to its 12 digits.
         CHECK(e.view_achieved.angle_to(m.view).degrees().value < 1e-6);
         CHECK(e.light_achieved.angle_to(m.light).degrees().value < 1e-6);

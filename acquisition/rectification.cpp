@@ -22,7 +22,7 @@ namespace {
 
 /// A frame's luminance as 8-bit sRGB, normalised to its 99.5th percentile (markers are
 /// detected on what a display would show).
-cv::Mat to_gray8(const Image& frame, float exposure_hint = 0) {
+cv::Mat to_gray(const Image& frame, bool eight_bit, float exposure_hint = 0) {
     const int w = frame.width(), h = frame.height(), ch = frame.channels();
     std::vector<float> lum(frame.pixel_count());
     for (size_t i = 0; i < lum.size(); ++i) {
@@ -37,12 +37,16 @@ cv::Mat to_gray8(const Image& frame, float exposure_hint = 0) {
         std::nth_element(sorted.begin(), k, sorted.end());
         scale = *k > 0 ? 1.0f / *k : 1.0f;
     }
-    cv::Mat out(h, w, CV_8UC1);
+    cv::Mat out(h, w, eight_bit ? CV_8UC1 : CV_32FC1);
     for (int y = 0; y < h; ++y)
-        for (int x = 0; x < w; ++x)
-            out.at<uint8_t>(y, x) = uint8_t(std::lround(
-                255.0f * linear_to_srgb(std::clamp(lum[size_t(y) * size_t(w) + size_t(x)] * scale,
-                                                   0.0f, 1.0f))));
+        for (int x = 0; x < w; ++x) {
+            float v = 255.0f * linear_to_srgb(std::clamp(
+                                   lum[size_t(y) * size_t(w) + size_t(x)] * scale, 0.0f, 1.0f));
+            if (eight_bit)
+                out.at<uint8_t>(y, x) = uint8_t(std::lround(v));
+            else
+                out.at<float>(y, x) = v;
+        }
     return out;
 }
 
@@ -52,21 +56,6 @@ cv::Mat camera_matrix(const Intrinsics& k) {
 
 cv::Mat dist_coeffs(const Intrinsics& k) {
     return (cv::Mat_<double>(1, 5) << k.k1, k.k2, k.p1, k.p2, k.k3);
-}
-
-/// Bilinear lookup with pixel centres at integers (OpenCV's convention); false outside.
-bool sample(const Image& img, double x, double y, float* out) {
-    if (x < 0 || y < 0 || x > img.width() - 1 || y > img.height() - 1) return false;
-    int x0 = std::min(int(x), img.width() - 2), y0 = std::min(int(y), img.height() - 2);
-    x0 = std::max(x0, 0);
-    y0 = std::max(y0, 0);
-    float a = float(x - x0), b = float(y - y0);
-    for (int c = 0; c < img.channels(); ++c) {
-        float p00 = img.at(x0, y0, c), p10 = img.at(x0 + 1, y0, c);
-        float p01 = img.at(x0, y0 + 1, c), p11 = img.at(x0 + 1, y0 + 1, c);
-        out[c] = (1 - b) * ((1 - a) * p00 + a * p10) + b * ((1 - a) * p01 + a * p11);
-    }
-    return true;
 }
 
 }  // namespace
@@ -95,7 +84,7 @@ PoseResult estimate_plate_pose(const Image& frame, const SamplePlate& plate, con
                                      frame.height(), k.width, k.height);
         return result;
     }
-    cv::Mat gray = to_gray8(frame);
+    cv::Mat gray = to_gray(frame, true);
     auto dict = cv::aruco::getPredefinedDictionary(cv::aruco::DICT_4X4_50);
     auto params = cv::aruco::DetectorParameters::create();
     params->cornerRefinementMethod = cv::aruco::CORNER_REFINE_SUBPIX;
@@ -142,6 +131,33 @@ PoseResult estimate_plate_pose(const Image& frame, const SamplePlate& plate, con
         result.problem = "the plate pose could not be solved from the markers";
         return result;
     }
+    {
+        // Each corner again on the unquantised frame, with a window that stays clear of the
+        // markers' edges beside it (seen foreshortened they come within a few pixels, and
+        // interpolateCornersCharuco's window then reaches them), and the pose again.
+        const double gap = (s.square_mm - s.marker_mm) / 2;
+        const cv::Mat fine = to_gray(frame, false);
+        std::vector<cv::Point3f> around(5);
+        std::vector<cv::Point2f> at;
+        for (size_t i = 0; i < object.size(); ++i) {
+            around[0] = object[i];
+            int q = 1;
+            for (auto [dx, dy] : {std::pair{1.0, 0.0}, {-1.0, 0.0}, {0.0, 1.0}, {0.0, -1.0}})
+                around[size_t(q++)] =
+                    cv::Point3f(object[i].x + float(dx * gap), object[i].y + float(dy * gap), 0.0f);
+            cv::projectPoints(around, rvec, tvec, K, D, at);
+            double d = 1e9;
+            for (size_t m = 1; m < at.size(); ++m) d = std::min(d, double(cv::norm(at[m] - at[0])));
+            const int half = std::clamp(int(d - 0.5), 2, 12);
+            std::vector<cv::Point2f> pt{image[i]};
+            cv::cornerSubPix(
+                fine, pt, cv::Size(half, half), cv::Size(-1, -1),
+                cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 50, 1e-4));
+            image[i] = pt[0];
+            pose.corners_px[i] = {image[i].x, image[i].y};
+        }
+        cv::solvePnP(object, image, K, D, rvec, tvec, true, cv::SOLVEPNP_ITERATIVE);
+    }
     cv::Mat R;
     cv::Rodrigues(rvec, R);
     cv::cv2eigen(R, pose.rotation);
@@ -172,7 +188,7 @@ PoseResult estimate_plate_pose(const Image& frame, const SamplePlate& plate, con
 Rectified rectify(const Image& frame, const Intrinsics& k, const PlatePose& pose,
                   const PlateRect& region, int width, int height) {
     const double tx = (region.x1 - region.x0) / width, ty = (region.y1 - region.y0) / height;
-    // The area filter's grid: at most half a pixel between samples over the largest texel
+    // The supersampling: at most half a pixel between samples over the largest texel
     // footprint (checked at the region's corners and centre).
     double extent = 0;
     for (double fx : {0.0, 0.5, 1.0})
@@ -184,32 +200,47 @@ Rectified rectify(const Image& frame, const Intrinsics& k, const PlatePose& pose
                                (project(k, pose, p + Eigen::Vector3d(0, ty, 0)) - a).norm()});
         }
     const int n = std::clamp(int(std::ceil(2 * extent)), 1, 32);
-    Rectified out;
-    out.samples_per_side = n;
-    out.image = Image(width, height, frame.channels());
-    out.mask = Image(width, height, 1);
-    const int ch = frame.channels();
-    tbb::parallel_for(0, height, [&](int j) {
-        std::vector<float> acc(static_cast<size_t>(ch)), s(static_cast<size_t>(ch));
-        for (int i = 0; i < width; ++i) {
-            std::fill(acc.begin(), acc.end(), 0.0f);
-            bool valid = true;
-            for (int b = 0; b < n && valid; ++b)
-                for (int a = 0; a < n; ++a) {
-                    Eigen::Vector3d p(region.x0 + (i + (a + 0.5) / n) * tx,
-                                      region.y1 - (j + (b + 0.5) / n) * ty, 0);
-                    Eigen::Vector2d uv = project(k, pose, p);
-                    if (!sample(frame, uv.x(), uv.y(), s.data())) {
-                        valid = false;
-                        break;
-                    }
-                    for (int c = 0; c < ch; ++c) acc[size_t(c)] += s[size_t(c)];
-                }
-            out.mask.at(i, j, 0) = valid ? 1.0f : 0.0f;
-            for (int c = 0; c < ch; ++c)
-                out.image.at(i, j, c) = valid ? acc[size_t(c)] / float(n * n) : 0.0f;
+    // Where each sample of the n x n grid per texel falls in the (distorted) frame.
+    const int sw = width * n, sh = height * n;
+    cv::Mat map_x(sh, sw, CV_32FC1), map_y(sh, sw, CV_32FC1);
+    tbb::parallel_for(0, sh, [&](int j) {
+        float* mx = map_x.ptr<float>(j);
+        float* my = map_y.ptr<float>(j);
+        for (int i = 0; i < sw; ++i) {
+            Eigen::Vector3d p(region.x0 + (i + 0.5) / n * tx, region.y1 - (j + 0.5) / n * ty, 0);
+            Eigen::Vector2d uv = project(k, pose, p);
+            mx[i] = float(uv.x());
+            my[i] = float(uv.y());
         }
     });
+    // Bicubic interpolation keeps the detail a bilinear one blurs away; the area reduction
+    // is the box filter over each texel's footprint (no aliasing at grazing angles). A sample
+    // whose interpolation reaches past the frame (the cubic's 4 x 4 support) voids its texel.
+    const int ch = frame.channels();
+    cv::Mat src(frame.height(), frame.width(), CV_32FC(ch), const_cast<float*>(frame.data()));
+    cv::Mat ones(frame.height(), frame.width(), CV_32FC1, cv::Scalar(1));
+    cv::Mat warped, support;
+    cv::remap(src, warped, map_x, map_y, cv::INTER_CUBIC, cv::BORDER_CONSTANT, cv::Scalar::all(0));
+    cv::remap(ones, support, map_x, map_y, cv::INTER_CUBIC, cv::BORDER_CONSTANT, cv::Scalar(0));
+    cv::Mat inside = cv::abs(support - 1.0) < 1e-4, inside_f;
+    inside.convertTo(inside_f, CV_32FC1, 1.0 / 255);
+    cv::Mat texels, coverage;
+    cv::resize(warped, texels, cv::Size(width, height), 0, 0, cv::INTER_AREA);
+    cv::resize(inside_f, coverage, cv::Size(width, height), 0, 0, cv::INTER_AREA);
+    Rectified out;
+    out.samples_per_side = n;
+    out.image = Image(width, height, ch);
+    out.mask = Image(width, height, 1);
+    for (int j = 0; j < height; ++j) {
+        const float* t = texels.ptr<float>(j);
+        const float* c = coverage.ptr<float>(j);
+        for (int i = 0; i < width; ++i) {
+            const bool valid = c[i] > 1 - 1e-4f;
+            out.mask.at(i, j, 0) = valid ? 1.0f : 0.0f;
+            for (int q = 0; q < ch; ++q)
+                out.image.at(i, j, q) = valid ? t[size_t(i) * size_t(ch) + size_t(q)] : 0.0f;
+        }
+    }
     return out;
 }
 

@@ -2,8 +2,9 @@
 // chessboard corners, estimate the plate's pose with the camera's intrinsics (solvePnP over
 // the corners), and
 // resample the sample window onto the texture plane at the dataset's size with an area
-// filter (each texel averages a grid of lens-distorted samples dense enough for its
-// footprint, so a plate seen small at grazing angles does not alias), plus a validity mask
+// filter (each texel averages a grid of bicubic lookups through the lens, dense enough for
+// its footprint, so a plate seen small at grazing angles does not alias; OpenCV's remap and
+// area resize), plus a validity mask
 // where the warp has no data. The measured view direction is the camera centre as the pose
 // places it.
 #pragma once
@@ -55,7 +56,7 @@ Eigen::Vector2d project(const Intrinsics& k, const PlatePose& pose, const Eigen:
 
 struct Rectified {
     Image image;  ///< the frame's channels on the texture grid (row 0 at +y)
-    Image mask;   ///< 1 channel: 1 where every sample of the texel fell inside the frame
+    Image mask;   ///< 1 channel: 1 where every sample's interpolation lay inside the frame
     int samples_per_side = 1;  ///< the area filter's grid per texel
 };
 
