@@ -131,10 +131,23 @@ PoseResult estimate_plate_pose(const Image& frame, const SamplePlate& plate, con
         result.problem = "the plate pose could not be solved from the markers";
         return result;
     }
+    auto rms_of = [&](const std::vector<cv::Point2f>& points, const cv::Mat& r, const cv::Mat& t) {
+        std::vector<cv::Point2f> reprojected;
+        cv::projectPoints(object, r, t, K, D, reprojected);
+        double se = 0;
+        for (size_t i = 0; i < points.size(); ++i) {
+            cv::Point2f d = reprojected[i] - points[i];
+            se += d.x * d.x + d.y * d.y;
+        }
+        return std::sqrt(se / double(points.size()));
+    };
     {
         // Each corner again on the unquantised frame, with a window that stays clear of the
         // markers' edges beside it (seen foreshortened they come within a few pixels, and
-        // interpolateCornersCharuco's window then reaches them), and the pose again.
+        // interpolateCornersCharuco's window then reaches them), and the pose again; kept
+        // when the corners agree better with the plate (at the most grazing views the
+        // smallest window can lose a corner).
+        std::vector<cv::Point2f> refined = image;
         const double gap = (s.square_mm - s.marker_mm) / 2;
         const cv::Mat fine = to_gray(frame, false);
         std::vector<cv::Point3f> around(5);
@@ -149,27 +162,26 @@ PoseResult estimate_plate_pose(const Image& frame, const SamplePlate& plate, con
             double d = 1e9;
             for (size_t m = 1; m < at.size(); ++m) d = std::min(d, double(cv::norm(at[m] - at[0])));
             const int half = std::clamp(int(d - 0.5), 2, 12);
-            std::vector<cv::Point2f> pt{image[i]};
+            std::vector<cv::Point2f> pt{refined[i]};
             cv::cornerSubPix(
                 fine, pt, cv::Size(half, half), cv::Size(-1, -1),
                 cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 50, 1e-4));
-            image[i] = pt[0];
-            pose.corners_px[i] = {image[i].x, image[i].y};
+            refined[i] = pt[0];
         }
-        cv::solvePnP(object, image, K, D, rvec, tvec, true, cv::SOLVEPNP_ITERATIVE);
+        cv::Mat r2 = rvec.clone(), t2 = tvec.clone();
+        if (cv::solvePnP(object, refined, K, D, r2, t2, true, cv::SOLVEPNP_ITERATIVE) &&
+            rms_of(refined, r2, t2) < rms_of(image, rvec, tvec)) {
+            image = std::move(refined);
+            rvec = r2;
+            tvec = t2;
+            for (size_t i = 0; i < image.size(); ++i) pose.corners_px[i] = {image[i].x, image[i].y};
+        }
     }
     cv::Mat R;
     cv::Rodrigues(rvec, R);
     cv::cv2eigen(R, pose.rotation);
     cv::cv2eigen(tvec, pose.translation);
-    std::vector<cv::Point2f> reprojected;
-    cv::projectPoints(object, rvec, tvec, K, D, reprojected);
-    double se = 0;
-    for (size_t i = 0; i < image.size(); ++i) {
-        cv::Point2f d = reprojected[i] - image[i];
-        se += d.x * d.x + d.y * d.y;
-    }
-    pose.reprojection_rms_px = std::sqrt(se / double(image.size()));
+    pose.reprojection_rms_px = rms_of(image, rvec, tvec);
     if (pose.reprojection_rms_px > max_rms_px) {
         result.problem = fmt::format(
             "plate corners disagree with the plate (reprojection RMS {:.2f} px over {:.2f}): "

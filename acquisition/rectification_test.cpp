@@ -68,8 +68,9 @@ double psnr_in_mask(const Image& a, const Image& b, const Image& mask, double* c
 
 // The issue asks for 35 dB up to 60 deg. Bicubic lookups under the area filter, corners
 // refined clear of the markers' edges and a converged reference reach 39.1 / 39.4 / 38.0 /
-// 35.2 dB at 0 / 30 / 45 / 60 deg (before: 34.4 / 31.4 / 30.7 / 29.2 with bilinear lookups
-// against a 16-ray reference); at 75 deg the markers are too foreshortened to read.
+// 35.3 dB at 0 / 30 / 45 / 60 deg (before: 34.4 / 31.4 / 30.7 / 29.2 with bilinear lookups
+// against a 16-ray reference, 35.5 / 37.8 / 36.5 / 32.6 against this one); 75 deg gives
+// 27.5 dB (its pose, from corners 4 px apart, is the limit: 31.4 dB with the true one).
 TEST_CASE("rectification: a perspective capture matches the ideal render up to 60 deg") {
     Bench b;
     for (double theta : {0.0, 30.0, 45.0, 60.0, 75.0}) {
