@@ -8,9 +8,10 @@ target_link_libraries(btf_acquisition PUBLIC btf_dataset btf_rig TBB::tbb)
 
 # The `btf capture` workflow and the simulator as a camera: kept apart so that readers of
 # datasets (fitting/) do not link Embree.
-find_package(OpenCV REQUIRED COMPONENTS core imgproc calib3d aruco)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc calib3d aruco photo)
 add_library(btf_capture
   calibration.cpp
+  camera_response.cpp
   camera_placement.cpp
   capture_job.cpp
   capture_session.cpp
@@ -21,11 +22,12 @@ add_library(btf_capture
   rectification.cpp
   simulated_camera.cpp)
 target_link_libraries(btf_capture PUBLIC btf_acquisition btf_simulator
-  PRIVATE opencv_core opencv_imgproc opencv_calib3d opencv_aruco)
+  PRIVATE opencv_core opencv_imgproc opencv_calib3d opencv_aruco opencv_photo)
 
 btf_add_tests(acquisition_tests
   bonn_import_test.cpp
   calibration_test.cpp
+  camera_response_test.cpp
   capture_e2e_test.cpp
   capture_faults_e2e_test.cpp
   capture_runner_test.cpp

@@ -34,6 +34,13 @@ HdrResult merge_exposures(const std::vector<ExposureFrame>& series, const HdrMer
               [&](size_t a, size_t b) { return series[a].exposure < series[b].exposure; });
     HdrResult out;
     out.radiance = Image(first.width(), first.height(), first.channels());
+    const int channels = first.channels();
+    if (o.response && o.response->size() != 256)
+        throw InputError("camera response", "needs 256 entries");
+    auto lin = [&](float stored, size_t i) {
+        return o.response ? double(linearise(*o.response, stored, int(i % size_t(channels))))
+                          : double(stored);
+    };
     size_t clipped = 0, dark = 0;
     for (size_t i = 0; i < first.size(); ++i) {
         double signal = 0, time = 0;
@@ -43,7 +50,7 @@ HdrResult merge_exposures(const std::vector<ExposureFrame>& series, const HdrMer
             double raw = f.frame.data()[i];
             if (raw >= o.clip_level) continue;
             any_unclipped = true;
-            double s = raw - f.dark.data()[i];
+            double s = lin(float(raw), i) - lin(f.dark.data()[i], i);
             if (s < o.noise_floor) continue;
             signal += s;
             time += f.exposure;
@@ -53,7 +60,7 @@ HdrResult merge_exposures(const std::vector<ExposureFrame>& series, const HdrMer
             v = float(signal / time);
         } else if (!any_unclipped) {
             const ExposureFrame& f = series[order.front()];
-            v = float((f.frame.data()[i] - f.dark.data()[i]) / f.exposure);
+            v = float((lin(f.frame.data()[i], i) - lin(f.dark.data()[i], i)) / f.exposure);
             ++clipped;
         } else {
             // Under the floor everywhere: the longest unclipped exposure's estimate.
@@ -61,7 +68,7 @@ HdrResult merge_exposures(const std::vector<ExposureFrame>& series, const HdrMer
             for (auto it = order.rbegin(); it != order.rend(); ++it) {
                 const ExposureFrame& f = series[*it];
                 if (f.frame.data()[i] >= o.clip_level) continue;
-                v = float((f.frame.data()[i] - f.dark.data()[i]) / f.exposure);
+                v = float((lin(f.frame.data()[i], i) - lin(f.dark.data()[i], i)) / f.exposure);
                 break;
             }
             ++dark;

@@ -1,7 +1,8 @@
 // HDR merge: an exposure series of one view turned into linear radiance. Each frame has its
 // dark frame subtracted; a pixel counts from every frame where it is neither clipped (at full
 // well) nor lost in the noise floor, weighted by exposure (for shot-noise-limited pixels the
-// maximum-likelihood estimate is the sum of signals over the sum of exposures). Automatic
+// maximum-likelihood estimate is the sum of signals over the sum of exposures); 8-bit sRGB
+// frames are first linearised with the camera's response (camera_response.h). Automatic
 // bracketing picks the series from the clipped fraction.
 #pragma once
 
@@ -9,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "acquisition/camera_response.h"
 #include "core/image.h"
 
 namespace btf {
@@ -24,6 +26,10 @@ struct ExposureFrame {
 struct HdrMergeOptions {
     double clip_level = 0.98;   ///< raw values at or above this are clipped
     double noise_floor = 0.01;  ///< dark-subtracted values below this carry no signal
+    /// For cameras storing tone-mapped 8-bit codes: their inverse response, applied to frame
+    /// and dark frame before the subtraction (the clip level applies to the stored value).
+    /// Null: the frames are linear.
+    const CameraResponse* response = nullptr;
 };
 
 struct HdrResult {

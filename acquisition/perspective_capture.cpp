@@ -37,7 +37,13 @@ ProcessedCapture process_capture(const std::vector<ExposureFrame>& series,
                                  const RigModel& rig, const AxisPositions& commanded, int width,
                                  int height, const HdrMergeOptions& merge) {
     ProcessedCapture out;
-    out.hdr = merge_exposures(series, merge);
+    // An sRGB camera's codes are linearised with its calibrated response (camera.yaml), or
+    // the nominal sRGB curve until it has one.
+    const CameraResponse nominal = srgb_response();
+    HdrMergeOptions merge_with = merge;
+    if (camera.sensor.encoding == PixelEncoding::Srgb8 && !merge_with.response)
+        merge_with.response = camera.response.empty() ? &nominal : &camera.response;
+    out.hdr = merge_exposures(series, merge_with);
     if (out.hdr.clipped_fraction > 0.05) {
         out.problem = fmt::format(
             "{:.1f} % of the frame is clipped in every exposure: the series is overexposed",
