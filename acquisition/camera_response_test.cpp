@@ -39,6 +39,12 @@ double psnr(const Image& a, const Image& b, const Image& mask) {
     return 10 * std::log10(peak * peak / (se / double(n)));
 }
 
+std::string fmt_series(const std::string& dir, int i) {
+    char name[32];
+    std::snprintf(name, sizeof name, "/series_%03d.png", i);
+    return " " + dir + name;
+}
+
 }  // namespace
 
 TEST_CASE(
@@ -52,13 +58,9 @@ TEST_CASE(
     PerspectiveRenderer renderer(&surface, plate, camera.intrinsics, {4, true});
 
     // The calibration series: the plate at 30 deg, eight exposures a stop apart.
-    CameraPlacement at = place_camera(rig, camera, axes_at(30), 21);
-    SeriesOptions calibration;
-    calibration.exposures = {1.0 / 16, 1.0 / 8, 1.0 / 4, 1.0 / 2, 1, 2, 4, 8};
-    std::vector<ExposureFrame> series = take_series(renderer, camera, at, calibration, 21);
-    std::vector<Image> frames;
-    for (const ExposureFrame& f : series) frames.push_back(f.frame);
-    CameraResponse response = recover_camera_response(frames, calibration.exposures);
+    const std::vector<double> exposures = {1.0 / 16, 1.0 / 8, 1.0 / 4, 1.0 / 2, 1, 2, 4, 8};
+    CameraResponse response =
+        recover_camera_response(response_series(camera, exposures, 21), exposures);
 
     // The truth: code z holds srgb(signal + black level); the response recovers the signal.
     const double black = camera.sensor.black_level;
@@ -103,4 +105,35 @@ TEST_CASE(
         with_response, without);
     CHECK(with_response > without + 6);
     CHECK(with_response > 30);
+}
+
+TEST_CASE(
+    "camera response: btf calibrate render-series then response writes camera.yaml or exits 2 "
+    "for mismatched exposures") {
+    auto dir = test::scratch_dir("camera_response_cli");
+    const std::string series = (dir / "series").string();
+    auto r = test::run_btf("calibrate render-series -q -o " + series +
+                           " --camera-model default-srgb --exposures 0.0625,0.25,1,4,8");
+    INFO(r.output);
+    REQUIRE(r.status == 0);
+    std::string images;
+    for (int i = 0; i < 5; ++i) images += fmt_series(series, i);
+    r = test::run_btf("calibrate response -q" + images + " --exposures 0.0625,0.25,1,4,8 -o " +
+                      (dir / "srgb.yaml").string());
+    INFO(r.output);
+    REQUIRE(r.status == 0);
+    CHECK_THAT(r.output, Catch::Contains("camera response from 5 exposures"));
+    CameraModel m = load_camera_model((dir / "srgb.yaml").string());
+    REQUIRE(m.response.size() == 256);
+    const double black = m.sensor.black_level;
+    for (int z : {64, 160, 224}) {
+        double expected =
+            (srgb_to_linear(float(z) / 255.0f) - black) / (srgb_to_linear(128.0f / 255.0f) - black);
+        CHECK(m.response[size_t(z)][1] / m.response[128][1] == Approx(expected).epsilon(0.06));
+    }
+    r = test::run_btf("calibrate response -q" + images + " --exposures 1,2 -o " +
+                      (dir / "bad.yaml").string());
+    CHECK(r.status == 2);
+    CHECK_THAT(r.output, Catch::Contains("--exposures") && Catch::Contains("2 values for 5"));
+    CHECK_FALSE(std::filesystem::exists(dir / "bad.yaml"));
 }

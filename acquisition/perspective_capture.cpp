@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include "acquisition/radiometry.h"
+#include "rig/rig_model.h"
 #include "simulator/random.h"
 
 namespace btf {
@@ -30,6 +31,25 @@ std::vector<ExposureFrame> take_series(const PerspectiveRenderer& renderer,
         take(ts.back());  // bracket_exposures leaves the long one to the caller
     }
     return series;
+}
+
+std::vector<Image> response_series(const CameraModel& camera, const std::vector<double>& exposures,
+                                   uint64_t seed) {
+    const RigModel rig = load_rig("arm4");
+    const Surface surface = make_surface("corn:size=64");
+    PerspectiveRenderer renderer(&surface, make_sample_plate(), camera.intrinsics, {4, true});
+    AxisPositions axes;
+    axes[Axis::CameraTilt] = 30;
+    axes[Axis::Turntable] = 35;
+    axes[Axis::LightTilt] = 40;
+    axes[Axis::LightAzimuth] = 200;
+    SeriesOptions o;
+    o.exposures = exposures;
+    std::vector<Image> frames;
+    for (ExposureFrame& f :
+         take_series(renderer, camera, place_camera(rig, camera, axes, seed), o, seed))
+        frames.push_back(std::move(f.frame));
+    return frames;
 }
 
 ProcessedCapture process_capture(const std::vector<ExposureFrame>& series,

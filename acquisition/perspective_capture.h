@@ -28,6 +28,11 @@ std::vector<ExposureFrame> take_series(const PerspectiveRenderer& renderer,
                                        const CameraModel& camera, const CameraPlacement& placement,
                                        const SeriesOptions& options, uint64_t seed);
 
+/// A camera-response calibration series as the simulated rig takes it: the sample plate
+/// (corn in its window) seen at 30 deg, one frame per relative exposure.
+std::vector<Image> response_series(const CameraModel& camera, const std::vector<double>& exposures,
+                                   uint64_t seed);
+
 struct ProcessedCapture {
     Image texture;  ///< width x height texels of the window, radiance per unit irradiance
     Image mask;     ///< 1 where the warp had data
