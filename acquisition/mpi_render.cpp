@@ -36,6 +36,8 @@ struct SampleHeader {
     uint64_t index;
     int32_t width, height, channels;
     uint64_t failure_bytes;
+    int32_t measured;  ///< 1: the camera measured the directions below
+    Direction view, light;
 };
 static_assert(std::is_trivially_copyable_v<SampleHeader>);
 
@@ -80,6 +82,7 @@ RenderedSample MpiRenderShare::receive(size_t index) {
         throw Error(fmt::format("mpi render: rank {} sent sample {} where {} was due", source,
                                 h.index, index));
     RenderedSample s;
+    if (h.measured) s.measured = MeasuredDirections{h.view, h.light};
     if (h.failure_bytes > 0) {
         s.failure.resize(h.failure_bytes);
         MPI_Recv(s.failure.data(), mpi_count(h.failure_bytes, "a failure text"), MPI_CHAR, source,
@@ -137,8 +140,15 @@ MpiRenderReport render_share_of_rank(const MpiSession& session, const std::files
     auto send = [&](Sample s) {  // in order, one at a time
         const Image& img = s.result.image;
         const std::string& failure = s.result.failure;
-        SampleHeader h{s.index, img.width(), img.height(), img.channels(),
-                       img.empty() ? std::max<uint64_t>(failure.size(), 1) : 0};
+        const std::optional<MeasuredDirections>& measured = s.result.measured;
+        SampleHeader h{s.index,
+                       img.width(),
+                       img.height(),
+                       img.channels(),
+                       img.empty() ? std::max<uint64_t>(failure.size(), 1) : 0,
+                       measured ? 1 : 0,
+                       measured ? measured->view : Direction(),
+                       measured ? measured->light : Direction()};
         MPI_Send(&h, int(sizeof h), MPI_BYTE, 0, kHeaderTag, MPI_COMM_WORLD);
         if (h.failure_bytes > 0) {
             std::string text = failure.empty() ? std::string("?") : failure;

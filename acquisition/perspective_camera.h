@@ -2,7 +2,8 @@
 // each sample it places the camera and lamp by the rig's kinematics (with the camera model's
 // mounting errors and a seeded lamp drift), takes an automatically bracketed exposure series
 // of the sample plate, and processes it like a real capture (perspective_capture.h): the
-// dataset receives the rectified, white-reference-normalised texture. A capture whose plate
+// dataset receives the rectified, white-reference-normalised texture and, as the achieved
+// directions, the view and light measured from the plate's pose. A capture whose plate
 // cannot be found or measured fails with the reason, so the sample is recorded missing.
 #pragma once
 
@@ -27,6 +28,14 @@ struct PerspectiveSimOptions {
     int spp = 4;     ///< rays per sensor pixel
     bool shadows = true;
     double lamp_drift = 0.05;  ///< lamp intensity varies by up to +- this between captures
+    /// Faults of a worn or badly set up rig, which the processing must notice (a missing
+    /// sample with the reason, never a wrong one): markers painted over or scratched on the
+    /// simulated plate (the processing expects the intact one), a lens out of focus
+    /// (Gaussian sigma, px), and the plate slipped off the turntable's axis (mm along the
+    /// plate's x).
+    PlateDamage plate_damage;
+    double defocus_px = 0;
+    double plate_slip_mm = 0;
 };
 
 /// What one capture measured, beside the truth the simulator knows.
@@ -45,6 +54,9 @@ class PerspectiveSimCamera : public Camera {
     ~PerspectiveSimCamera() override;
     std::string description() const override;
     Image capture(const CaptureRequest& request) override;
+    /// The texture and the directions measured from the plate's pose (the light from the
+    /// rig's light axes in the measured plate frame): what the dataset records as achieved.
+    CameraShot capture_measured(const CaptureRequest& request) override;
     bool concurrent() const override { return true; }
 
     int width() const { return width_; }

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include "acquisition/radiometry.h"
+#include "rig/rig_model.h"
 #include "simulator/random.h"
 
 namespace btf {
@@ -32,12 +33,37 @@ std::vector<ExposureFrame> take_series(const PerspectiveRenderer& renderer,
     return series;
 }
 
+std::vector<Image> response_series(const CameraModel& camera, const std::vector<double>& exposures,
+                                   uint64_t seed) {
+    const RigModel rig = load_rig("arm4");
+    const Surface surface = make_surface("corn:size=64");
+    PerspectiveRenderer renderer(&surface, make_sample_plate(), camera.intrinsics, {4, true});
+    AxisPositions axes;
+    axes[Axis::CameraTilt] = 30;
+    axes[Axis::Turntable] = 35;
+    axes[Axis::LightTilt] = 40;
+    axes[Axis::LightAzimuth] = 200;
+    SeriesOptions o;
+    o.exposures = exposures;
+    std::vector<Image> frames;
+    for (ExposureFrame& f :
+         take_series(renderer, camera, place_camera(rig, camera, axes, seed), o, seed))
+        frames.push_back(std::move(f.frame));
+    return frames;
+}
+
 ProcessedCapture process_capture(const std::vector<ExposureFrame>& series,
                                  const CameraModel& camera, const SamplePlate& plate,
                                  const RigModel& rig, const AxisPositions& commanded, int width,
                                  int height, const HdrMergeOptions& merge) {
     ProcessedCapture out;
-    out.hdr = merge_exposures(series, merge);
+    // An sRGB camera's codes are linearised with its calibrated response (camera.yaml), or
+    // the nominal sRGB curve until it has one.
+    const CameraResponse nominal = srgb_response();
+    HdrMergeOptions merge_with = merge;
+    if (camera.sensor.encoding == PixelEncoding::Srgb8 && !merge_with.response)
+        merge_with.response = camera.response.empty() ? &nominal : &camera.response;
+    out.hdr = merge_exposures(series, merge_with);
     if (out.hdr.clipped_fraction > 0.05) {
         out.problem = fmt::format(
             "{:.1f} % of the frame is clipped in every exposure: the series is overexposed",

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cstddef>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -14,9 +15,11 @@
 
 namespace btf {
 
-/// A picture taken, or the last camera failure after every attempt failed.
+/// A picture taken (and the directions the camera measured, when it measures them), or the
+/// last camera failure after every attempt failed.
 struct RenderedSample {
-    Image image;          ///< empty when every attempt failed
+    Image image;  ///< empty when every attempt failed
+    std::optional<MeasuredDirections> measured;
     std::string failure;  ///< the last camera error then
 };
 

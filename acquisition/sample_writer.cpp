@@ -113,8 +113,10 @@ void SampleWriter::store_rendered(int view, int light, const Direction& view_dir
     JournalRecord rec;
     rec.view = view;
     rec.light = light;
-    rec.view_achieved = view_dir;
-    rec.light_achieved = light_dir;
+    // What the camera measured (the plate's pose) beats what the rig says it reached.
+    const bool measured = sample.failure.empty() && sample.measured;
+    rec.view_achieved = measured ? sample.measured->view : view_dir;
+    rec.light_achieved = measured ? sample.measured->light : light_dir;
     if (sample.failure.empty() && !sample.image.empty()) {
         try {
             check_size(sample.image);  // a no-op for a picture taken here (checked already)
@@ -180,7 +182,9 @@ bool capture_with_retries(Camera& camera, const CaptureRequest& req, const Captu
                           const std::function<void(const Image&)>& check) {
     for (int attempt = 1; attempt <= o.camera_attempts; ++attempt) {
         try {
-            sample.image = camera.capture(req);
+            CameraShot shot = camera.capture_measured(req);
+            sample.image = std::move(shot.image);
+            sample.measured = shot.measured;
             if (check) check(sample.image);
             sample.failure.clear();
             break;
@@ -188,6 +192,7 @@ bool capture_with_retries(Camera& camera, const CaptureRequest& req, const Captu
             return false;
         } catch (const CameraError& e) {
             sample.image = Image();
+            sample.measured.reset();
             sample.failure = e.what();
             log(fmt::format("view {} light {}: camera failed (attempt {}/{}): {}", req.view,
                             req.light, attempt, o.camera_attempts, sample.failure));
