@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
+#include <limits>
 #include <random>
 
 #include "core/error.h"
@@ -142,20 +144,16 @@ TuckerModel fit_with_heldout_completion(DataTensor& D, const std::vector<Directi
         c.mean_error = hidden_error([&](size_t) { return mean.data(); });
         c.neighbour_error = hidden_error([&](size_t i) { return neighbours.data() + i * P; });
         const bool use_mean = c.mean_error < c.neighbour_error;
-        c.fill = use_mean ? "pixel mean" : "neighbours";
-        c.estimated_error = std::min(c.mean_error, c.neighbour_error);
         for (size_t i = 0; i < F; ++i)
             std::copy_n(use_mean ? mean.data() : neighbours.data() + i * P, P,
                         simple.begin() + ptrdiff_t(i * P));
-        best = simple;
         for (size_t i = 0; i < F; ++i)
             D.set_image(filled[i].first, filled[i].second, simple.data() + i * P);
 
         // Alternating fit and refill. After fit k (to the fill f_k-1) the reconstruction
-        // at the hidden samples is what a model fitted to f_k-1 predicts there: scored, and
-        // the fill whose model predicts best is kept (early stopping; f_0 is the simple fill).
-        std::vector<float> fills(F * P);
-        std::vector<float> current = simple;
+        // at all filled samples is what a model fitted to f_k-1 predicts there: scored at the
+        // hidden ones, and the best prediction kept (early stopping; f_0 is the simple fill).
+        std::vector<float> fills(F * P), predicted;
         int since_best = 0;
         double best_error = std::numeric_limits<double>::infinity(), last = best_error;
         TuckerModel model;
@@ -170,8 +168,8 @@ TuckerModel fit_with_heldout_completion(DataTensor& D, const std::vector<Directi
             const double e = hidden_error([&](size_t i) { return fills.data() + i * P; });
             if (options.on_completion_step) options.on_completion_step(fit, e);
             if (e < best_error) {
-                best_error = e, c.chosen_fit = fit - 1, since_best = 0;
-                best = current;
+                best_error = e, c.chosen_fit = fit, since_best = 0;
+                predicted = fills;
             } else {
                 ++since_best;
             }
@@ -181,21 +179,127 @@ TuckerModel fit_with_heldout_completion(DataTensor& D, const std::vector<Directi
                 (since_best >= 2 || last - e < options.completion_tolerance * e))
                 break;
             last = e;
-            current = fills;
             for (size_t i = 0; i < F; ++i)
                 D.set_image(filled[i].first, filled[i].second, fills.data() + i * P);
         }
-        if (H > 0) c.estimated_error = best_error;
-        if (c.chosen_fit > 0) c.fill = "completion";
+        c.completion_error = best_error;
+
+        // The candidates, each laid out like `filled`: the simple fills, the completion's best
+        // prediction, and their least-squares blend on the hidden samples (weights fitted on
+        // one half of them and scored on the other, both ways, so its error is not
+        // optimistic; then refitted on all).
+        std::vector<std::function<float(size_t, size_t)>> cand = {
+            [&](size_t, size_t p) { return mean[p]; },
+            [&](size_t i, size_t p) { return neighbours[i * P + p]; }};
+        if (!predicted.empty())
+            cand.push_back([&](size_t i, size_t p) { return predicted[i * P + p]; });
+        const int K = int(cand.size());
+        auto blend_weights = [&](size_t parity) {  // parity 2: all hidden samples
+            Eigen::MatrixXd G = Eigen::MatrixXd::Zero(K, K);
+            Eigen::VectorXd b = Eigen::VectorXd::Zero(K);
+            std::vector<double> x(static_cast<size_t>(K));
+            for (size_t i = 0; i < H; ++i) {
+                if (parity < 2 && i % 2 != parity) continue;
+                for (size_t p = 0; p < P; ++p) {
+                    for (int k = 0; k < K; ++k) x[size_t(k)] = cand[size_t(k)](i, p);
+                    for (int a = 0; a < K; ++a) {
+                        b(a) += x[size_t(a)] * truth[i * P + p];
+                        for (int k = 0; k <= a; ++k) G(a, k) += x[size_t(a)] * x[size_t(k)];
+                    }
+                }
+            }
+            G = G.selfadjointView<Eigen::Lower>();
+            G.diagonal().array() += 1e-9 * std::max(1e-30, G.trace());
+            return Eigen::VectorXd(G.ldlt().solve(b));
+        };
+        auto blend_value = [&](const Eigen::VectorXd& w, size_t i, size_t p) {
+            double y = 0;
+            for (int k = 0; k < K; ++k) y += w(k) * cand[size_t(k)](i, p);
+            return std::max(0.0f, float(y));
+        };
+        double blend_residual = 0;
+        if (H >= 4) {
+            for (size_t parity = 0; parity < 2; ++parity) {
+                const Eigen::VectorXd w = blend_weights(parity);
+                for (size_t i = 1 - parity; i < H; i += 2)
+                    for (size_t p = 0; p < P; ++p)
+                        blend_residual += std::pow(blend_value(w, i, p) - truth[i * P + p], 2);
+            }
+            c.blend_error = truth_energy > 0 ? std::sqrt(blend_residual / truth_energy)
+                                             : std::sqrt(blend_residual);
+        } else {
+            c.blend_error = std::numeric_limits<double>::infinity();
+        }
+        if (H == 0) c.completion_error = c.blend_error = std::numeric_limits<double>::infinity();
+
+        // The best candidate on the hidden samples (ties to the simpler one).
+        c.fill = use_mean ? "pixel mean" : "neighbours";
+        c.estimated_error = std::min(c.mean_error, c.neighbour_error);
+        std::vector<float> chosen = simple;
+        if (c.completion_error < c.estimated_error) {
+            c.fill = "completion", c.estimated_error = c.completion_error;
+            chosen = predicted;
+        } else {
+            c.chosen_fit = 0;
+        }
+        if (c.blend_error < c.estimated_error) {
+            c.fill = "blend", c.estimated_error = c.blend_error;
+            const Eigen::VectorXd w = blend_weights(2);
+            c.blend_weights.assign(w.data(), w.data() + w.size());
+            for (size_t i = 0; i < F; ++i)
+                for (size_t p = 0; p < P; ++p) chosen[i * P + p] = blend_value(w, i, p);
+        }
         // The hidden samples get their measured values back; the missing ones the chosen fill.
         for (size_t i = 0; i < H; ++i)
             D.set_image(hidden[i].first, hidden[i].second, truth.data() + i * P);
         for (size_t i = H; i < F; ++i)
-            D.set_image(filled[i].first, filled[i].second, best.data() + i * P);
+            D.set_image(filled[i].first, filled[i].second, chosen.data() + i * P);
     }
 
     FitReport fit;
     TuckerModel model = fit_tucker(D, options, &fit);
+    // The model's prediction at the missing samples mixes in other samples (through the view
+    // and light factors) and can drift from the chosen fill t. Correction fits: refill with
+    // g + (t − prediction) (non-negative) and refit, kept while the prediction gets closer
+    // to t; D's missing samples hold t again after.
+    std::vector<float> target(missing.size() * P), pushed, recon_m(P);
+    for (size_t i = 0; i < missing.size(); ++i)
+        D.get_image(missing[i].first, missing[i].second, target.data() + i * P);
+    auto gap = [&](const TuckerModel& m, std::vector<float>* next) {
+        double g = 0;
+        for (size_t i = 0; i < missing.size(); ++i) {
+            m.reconstruct(missing[i].first, missing[i].second, recon_m.data());
+            for (size_t p = 0; p < P; ++p) {
+                const float t = target[i * P + p], d = t - recon_m[p];
+                g += double(d) * d;
+                if (next) {
+                    float& x = (*next)[i * P + p];
+                    x = std::max(0.0f, x + d);
+                }
+            }
+        }
+        return g;
+    };
+    if (!missing.empty()) {
+        std::vector<float> current = target;
+        double best_gap = gap(model, nullptr);
+        for (int k = 0; k < options.completion_corrections; ++k) {
+            check_cancel(options.cancel, "fit");
+            std::vector<float> next = current;
+            gap(model, &next);
+            for (size_t i = 0; i < missing.size(); ++i)
+                D.set_image(missing[i].first, missing[i].second, next.data() + i * P);
+            FitReport trial_report;
+            TuckerModel trial = fit_tucker(D, options, &trial_report);
+            const double g = gap(trial, nullptr);
+            if (!(g < best_gap)) break;
+            best_gap = g, model = std::move(trial), fit = trial_report, current = std::move(next);
+            ++c.corrections;
+        }
+        for (size_t i = 0; i < missing.size(); ++i)
+            D.set_image(missing[i].first, missing[i].second, current.data() + i * P);
+        pushed = std::move(current);
+    }
     // Present-only figures: the whole tensor's, less the filled samples' share.
     double fill_energy = 0, fill_residual = 0;
     std::vector<float> image(P), recon(P);
@@ -207,6 +311,9 @@ TuckerModel fit_with_heldout_completion(DataTensor& D, const std::vector<Directi
     }
     c.present_energy = std::max(0.0, fit.data_energy - fill_energy);
     c.present_residual = std::max(0.0, fit.residual_energy - fill_residual);
+    if (!pushed.empty())
+        for (size_t i = 0; i < missing.size(); ++i)
+            D.set_image(missing[i].first, missing[i].second, target.data() + i * P);
     fit.missing = missing.size();
     fit.completion_iterations = c.fits;
     fit.completion_change = c.estimated_error;

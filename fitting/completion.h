@@ -1,13 +1,17 @@
 // Completion of missing samples chosen by held-out error: some present samples are hidden,
-// the missing and hidden ones filled with the better (on the hidden samples) of two simple
-// fills — the pixel mean of the present samples, or the interpolation of the neighbouring
-// measured samples (same light across views, same view across lights) — and then refilled
-// by alternating fit and reconstruction. After each fit the model's prediction at the hidden
-// samples is scored; the fill whose model predicts them best is kept (early stopping: the
-// simple fill itself when refilling does not help, so the choice is never worse on the
-// hidden samples than a model fitted to the better simple fill). Fills are non-negative. The
-// final model is fitted once to the tensor with the chosen fill; its statistics are
-// reported over the present samples only, the hidden samples' error beside them.
+// and candidate fills of the missing and hidden samples are scored on the hidden ones: the
+// pixel mean of the present samples, the interpolation of the neighbouring measured samples
+// (same light across views, same view across lights), the best prediction of alternating fit
+// and reconstruction (early stopping: after each fit the model's prediction at the hidden
+// samples is scored, the best kept), and the least-squares blend of these three (its weights
+// fitted on one half of the hidden samples and scored on the other, both ways, so its score is
+// not optimistic). The best-scoring one fills the missing samples, so the fill is never worse
+// on the hidden samples than the better simple fill. Fills are non-negative. The final model
+// is fitted to the tensor with the chosen fill, then (options.completion_corrections) refitted
+// with the fill pushed by the gap between the model's prediction at the missing samples and
+// the chosen fill, while that gap shrinks: the model's prediction there follows the chosen
+// fill, not a blur of it through the factors. Its statistics are reported over the present
+// samples only, the chosen fill's hidden-sample error beside them.
 #pragma once
 
 #include <string>
@@ -24,13 +28,16 @@ namespace btf {
 struct CompletionReport {
     size_t missing = 0;         ///< samples filled
     size_t held_out = 0;        ///< present samples hidden to choose the fill
-    std::string fill = "none";  ///< "pixel mean", "neighbours" or "completion"
+    std::string fill = "none";  ///< "pixel mean", "neighbours", "completion" or "blend"
     int fits = 0;               ///< completion fits run (not counting the final fit)
-    int chosen_fit = 0;         ///< fit whose reconstruction was kept (0: the simple fill)
-    /// Relative RMSE (||x − truth|| / ||truth||) on the hidden samples: of the pixel mean and
-    /// the neighbours' interpolation as fills, and of the prediction of the model fitted to
-    /// the chosen fill (the estimated error at the missing samples).
-    double mean_error = 0, neighbour_error = 0, estimated_error = 0;
+    int chosen_fit = 0;         ///< fit whose prediction was kept (0: none, a simple fill won)
+    int corrections = 0;        ///< correction fits kept (the prediction pulled to the fill)
+    /// Relative RMSE (||x − truth|| / ||truth||) on the hidden samples of each candidate: the
+    /// pixel mean, the neighbours' interpolation, the completion's best prediction and the
+    /// blend (infinite when not tried); estimated_error is the chosen one's.
+    double mean_error = 0, neighbour_error = 0, completion_error = 0, blend_error = 0,
+           estimated_error = 0;
+    std::vector<double> blend_weights;  ///< of mean, neighbours, completion (fill "blend")
     /// The final fit over the present samples only: ||D||², ||D − D̂||², largest |value|,
     /// sample count.
     double present_energy = 0, present_residual = 0, present_peak = 0;

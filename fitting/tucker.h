@@ -67,6 +67,9 @@ struct TuckerOptions {
     /// improving; false runs all completion_max_iterations fits (keeping the best fill).
     bool completion_early_stop = true;
     CompletionMethod completion = CompletionMethod::HeldOut;
+    /// Held-out completion: at most this many correction fits pulling the final model's
+    /// prediction at the missing samples towards the chosen fill (fitting/completion.h).
+    int completion_corrections = 1;
     /// Called after each completion fit with the fit count and the filled samples' change.
     std::function<void(int, double)> on_completion_step;
     /// Asked on the calling thread before each pass over the tensor and each completion fit;

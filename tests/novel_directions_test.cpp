@@ -109,7 +109,7 @@ TEST_CASE("Completion of a simulated capture beats the simple fills and stays no
     const TuckerModel old_model = fit_with_completion(old_style, o);
     const TensorTexture m = fit_tensor_texture(c.tensor, c.views, c.lights, o);
     const Synthesizer synth(m);
-    double e_mean = 0, e_neighbours = 0, e_model = 0, e_old = 0, energy = 0;
+    double e_mean = 0, e_neighbours = 0, e_model = 0, e_old = 0, e_fill = 0, energy = 0;
     float lowest = 0;
     for (auto [v, l] : missing) {
         truth.get_image(v, l, want.data());
@@ -122,23 +122,32 @@ TEST_CASE("Completion of a simulated capture beats the simple fills and stays no
             e_mean += std::pow(mean[p] - want[p], 2);
             e_neighbours += std::pow(neighbours[p] - want[p], 2);
             e_model += std::pow(got[p] - want[p], 2);
+            lowest = std::min(lowest, got[p]);  // the model's prediction, then the fill
             energy += std::pow(want[p], 2);
         }
         c.tensor.get_image(v, l, got.data());  // the fill itself
+        for (size_t p = 0; p < P; ++p) e_fill += std::pow(got[p] - want[p], 2);
         for (float g : got) lowest = std::min(lowest, g);
     }
     const double r_mean = std::sqrt(e_mean / energy),
                  r_neighbours = std::sqrt(e_neighbours / energy),
-                 r_model = std::sqrt(e_model / energy), r_old = std::sqrt(e_old / energy);
+                 r_model = std::sqrt(e_model / energy), r_old = std::sqrt(e_old / energy),
+                 r_fill = std::sqrt(e_fill / energy);
     INFO("relative error on the missing samples: pixel mean "
-         << r_mean << ", neighbours " << r_neighbours << ", model " << r_model
-         << ", alternating fit and fill " << r_old << " (fill " << m.stats.completion_fill << ")");
+         << r_mean << ", neighbours " << r_neighbours << ", model " << r_model << ", fill "
+         << r_fill << ", alternating fit and fill " << r_old << " (fill " << m.stats.completion_fill
+         << ")");
     // Far better than alternating fit and fill to convergence (which overfits), better than
-    // the pixel mean; the rank-(12, 8) model's prediction comes within 2 % of the neighbours'
-    // interpolation used as a fill directly (measured: 0.877 against 0.868, old 1.34).
+    // the pixel mean; the rank-(12, 8) model's prediction, which its factors cannot make equal
+    // to the fill, comes within 1 % of the neighbours' interpolation used as a fill directly
+    // (measured: 0.874 against 0.868, old 1.34).
     CHECK(r_model < 0.75 * r_old);
+    // The completed fill (the candidate that scored best on the measured samples hidden
+    // from it: here the blend of pixel mean, neighbours and completion) is at least as good
+    // as the better simple fill on the truly missing samples (measured: 0.857 against 0.868).
+    CHECK(r_fill <= std::min(r_mean, r_neighbours));
     CHECK(r_model < r_mean);
-    CHECK(r_model <= 1.02 * std::min(r_mean, r_neighbours));
+    CHECK(r_model <= 1.01 * std::min(r_mean, r_neighbours));
     CHECK(lowest >= 0.0f);
     // Statistics over the present samples: no better than the same ranks without missing data
     // can do on them by much, and the fill's estimated error beside them.
