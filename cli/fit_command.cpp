@@ -13,6 +13,7 @@
 #include "core/error.h"
 #include "dataset/dataset.h"
 #include "dataset/image_check.h"
+#include "fitting/cross_validation.h"
 #include "fitting/dataset_tensor.h"
 #include "fitting/packed_fit.h"
 #ifdef BTF_HAVE_MPI
@@ -33,7 +34,47 @@ struct FitOptions {
     std::string memory;
     bool no_verify = false;
     std::string completion = "held-out";
+    // --ranks auto: the cross-validation's settings.
+    double auto_margin = 0.25;
+    int folds = 4, folds_run = 1, texel_step = 0;
+    std::string ranks_grid;
 };
+
+// --ranks auto: cross-validates the candidate rank pairs on the loaded tensor, prints the
+// table and the choice, and returns the smallest storage within the margin of the best.
+TuckerRanks choose_ranks_by_cross_validation(const FitOptions& o, const DatasetTensor& data,
+                                             const TuckerOptions& base, bool quiet) {
+    CrossValidationOptions co;
+    co.candidates = o.ranks_grid.empty()
+                        ? default_rank_grid(data.tensor.views(), data.tensor.lights())
+                        : parse_rank_grid("--ranks-grid", o.ranks_grid);
+    for_option("--ranks-grid", [&] {
+        for (const TuckerRanks& r : co.candidates)
+            check_ranks(r, data.tensor.views(), data.tensor.lights());
+    });
+    co.every = o.folds;
+    co.folds = o.folds_run;
+    co.texel_step = o.texel_step;
+    co.fit.hooi_sweeps = base.hooi_sweeps;
+    co.fit.cancel = base.cancel;
+    if (!quiet)
+        co.on_candidate = [&](size_t i, size_t n) {
+            fmt::print(stderr, "cross-validation: ranks ({}, {}) scored ({} of {})\n",
+                       co.candidates[i].view, co.candidates[i].light, i + 1, n);
+        };
+    const CrossValidation cv = for_option(
+        "--folds", [&] { return cross_validate(data.tensor, data.views, data.lights, co); });
+    const size_t chosen = choose_by_margin(cv, o.auto_margin);
+    double best = cv.rows[0].psnr_db;
+    for (const CrossValidationRow& r : cv.rows) best = std::max(best, r.psnr_db);
+    fmt::print("{}", format_cross_validation(cv, chosen));
+    const CrossValidationRow& c = cv.rows[chosen];
+    fmt::print(
+        "--ranks auto: ({}, {}), the smallest storage within {:.2f} dB of the best held-out "
+        "PSNR ({:.2f} dB against {:.2f} dB)\n",
+        c.ranks.view, c.ranks.light, o.auto_margin, c.psnr_db, best);
+    return c.ranks;
+}
 
 // The dataset's tensor fitted: from DIR/tensor.pack when there is a current one (streamed
 // when it exceeds the budget), else from the images, in memory.
@@ -80,7 +121,16 @@ TensorTexture fit_dataset(const Dataset& dataset, const TuckerOptions& options, 
 
 void run_fit(const FitOptions& o, const GlobalOptions& g) {
     TuckerOptions options;
-    if (!o.ranks.empty()) options.ranks = parse_ranks("--ranks", o.ranks);
+    const bool auto_ranks = o.ranks == "auto";
+    if (!o.ranks.empty() && !auto_ranks) options.ranks = parse_ranks("--ranks", o.ranks);
+    if (!auto_ranks && !o.ranks_grid.empty())
+        throw InputError("--ranks-grid", "needs --ranks auto");
+    check_range("--auto-margin", o.auto_margin, {0}, {100});
+    if (o.folds < 2) throw InputError("--folds", fmt::format("{} is below 2", o.folds));
+    if (o.folds_run < 0)
+        throw InputError("--folds-run", fmt::format("{} is negative", o.folds_run));
+    if (o.texel_step < 0)
+        throw InputError("--texel-step", fmt::format("{} is negative", o.texel_step));
     options.energy = check_range("--energy", o.energy, {0, true}, {1});
     const size_t budget =
         o.memory.empty() ? default_memory_budget() : parse_byte_size("--memory", o.memory);
@@ -105,13 +155,37 @@ void run_fit(const FitOptions& o, const GlobalOptions& g) {
                        change);
         };
     const auto t0 = std::chrono::steady_clock::now();
+    // --ranks auto: the tensor in memory once, for the cross-validation and the fit.
+    std::optional<DatasetTensor> loaded;
+    if (auto_ranks) {
+        const size_t need = in_memory_tensor_bytes(
+            int(dataset.sampling.views.size()), int(dataset.sampling.lights.size()),
+            size_t(dataset.width) * size_t(dataset.height) * size_t(dataset.channels),
+            DataTensor::kDefaultBlock);
+        if (need > budget)
+            throw InputError("--ranks", fmt::format("auto cross-validates in memory: the tensor "
+                                                    "needs {}, more than --memory {}",
+                                                    byte_size_text(double(need)),
+                                                    byte_size_text(double(budget))));
+        loaded = load_dataset_tensor(dataset, g.quiet);
+        options.ranks = choose_ranks_by_cross_validation(o, *loaded, options, g.quiet);
+    }
+    auto fit_here = [&] {
+        if (!loaded) return fit_dataset(dataset, options, budget, g.quiet);
+        return fit_tensor_texture(loaded->tensor, std::move(loaded->views),
+                                  std::move(loaded->lights), options);
+    };
 #ifdef BTF_HAVE_MPI
     // Under mpirun: the ranks share the packed store; rank 0 writes the model and reports.
     std::optional<MpiSession> mpi;
     if (launched_by_mpi()) mpi.emplace();
     const bool lead = !mpi || mpi->rank() == 0;
     const TensorTexture model = [&] {
-        if (!mpi) return fit_dataset(dataset, options, budget, g.quiet);
+        if (!mpi) return fit_here();
+        if (auto_ranks)
+            throw InputError("--ranks",
+                             "auto is not available under MPI: cross-validate with "
+                             "btf eval --cross-validate and pass the ranks");
         const std::unique_ptr<PackedTensor> pack = open_current_pack(dataset);
         if (!pack)
             throw InputError(o.dataset, fmt::format("a distributed fit reads the packed store: "
@@ -144,7 +218,7 @@ void run_fit(const FitOptions& o, const GlobalOptions& g) {
     }();
     if (!lead) return;
 #else
-    const TensorTexture model = fit_dataset(dataset, options, budget, g.quiet);
+    const TensorTexture model = fit_here();
 #endif
     const double seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -212,7 +286,10 @@ void setup_fit(CLI::App& app, const GlobalOptions& g) {
     cmd->add_option("DATASET,--dataset", o->dataset, "Dataset folder")->required();
     cmd->add_option("-o,--out,--output", o->output, "Model file to write (.ttex)")->required();
     auto* ranks = cmd->add_option("--ranks", o->ranks,
-                                  "View,light[,pixel] ranks (default: chosen by --energy)");
+                                  "View,light[,pixel] ranks (default: chosen by --energy), or "
+                                  "auto: cross-validate candidate rank pairs (every --folds-th "
+                                  "sample of each ring held out) and take the smallest storage "
+                                  "within --auto-margin dB of the best held-out PSNR");
     cmd->add_option("--energy", o->energy,
                     "Fraction of each mode's energy to keep when choosing ranks")
         ->capture_default_str()
@@ -244,6 +321,23 @@ void setup_fit(CLI::App& app, const GlobalOptions& g) {
                     "(fit and refill until the fill settles; what out-of-core and MPI fits do)")
         ->capture_default_str()
         ->check(CLI::IsMember({"held-out", "alternating"}));
+    cmd->add_option("--auto-margin", o->auto_margin,
+                    "With --ranks auto: the held-out PSNR margin (dB) within which the "
+                    "smallest model is taken")
+        ->capture_default_str();
+    cmd->add_option("--folds", o->folds,
+                    "With --ranks auto: K (every K-th sample of each ring held out)")
+        ->capture_default_str();
+    cmd->add_option("--folds-run", o->folds_run,
+                    "With --ranks auto: folds run (offsets 0, 1, ...; 0: all K)")
+        ->capture_default_str();
+    cmd->add_option("--texel-step", o->texel_step,
+                    "With --ranks auto: cross-validate on every S-th texel in x and y (0: the "
+                    "smallest step leaving at most 64 texels a side)")
+        ->capture_default_str();
+    cmd->add_option("--ranks-grid", o->ranks_grid,
+                    "With --ranks auto: candidate rank pairs \"V,L V,L ...\" (default: about "
+                    "a quarter of each mode to all of it, in five steps)");
     cmd->add_flag("--no-verify", o->no_verify,
                   "Use the images without checking their checksums against the manifest");
     cmd->callback([o, &g] { run_fit(*o, g); });

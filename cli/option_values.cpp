@@ -92,6 +92,25 @@ TuckerRanks parse_ranks(std::string_view option, std::string_view text) {
     return {r[0], r[1], r[2]};
 }
 
+std::vector<TuckerRanks> parse_rank_grid(std::string_view option, std::string_view text) {
+    std::vector<TuckerRanks> grid;
+    size_t i = 0;
+    while (i < text.size()) {
+        const size_t end = text.find_first_of("; ", i);
+        const std::string_view item =
+            text.substr(i, end == std::string_view::npos ? text.npos : end - i);
+        if (!item.empty()) {
+            const TuckerRanks r = parse_ranks(option, item);
+            if (r.pixel != 0) not_a(option, text, "rank pairs V,L separated by spaces or ';'");
+            grid.push_back(r);
+        }
+        if (end == std::string_view::npos) break;
+        i = end + 1;
+    }
+    if (grid.empty()) not_a(option, text, "rank pairs V,L separated by spaces or ';'");
+    return grid;
+}
+
 std::pair<std::string, std::string> parse_name_address(std::string_view option,
                                                        std::string_view text) {
     const size_t eq = text.find('=');

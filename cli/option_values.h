@@ -7,6 +7,7 @@
 #include <string>
 #include <string_view>
 #include <utility>
+#include <vector>
 
 #include "core/direction.h"
 #include "core/error.h"
@@ -22,6 +23,9 @@ Direction parse_direction(std::string_view option, std::string_view text);
 
 /// "V,L" or "V,L,P": positive whole ranks (view, light, optionally pixel).
 TuckerRanks parse_ranks(std::string_view option, std::string_view text);
+
+/// Rank pairs "V,L V,L ..." (separated by spaces or ';'), at least one, no pixel ranks.
+std::vector<TuckerRanks> parse_rank_grid(std::string_view option, std::string_view text);
 
 /// "NAME=ADDRESS", both parts non-empty.
 std::pair<std::string, std::string> parse_name_address(std::string_view option,

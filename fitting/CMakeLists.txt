@@ -2,6 +2,7 @@ add_library(btf_fitting
   basis_sheet.cpp
   block_kernels.cpp
   completion.cpp
+  cross_validation.cpp
   data_tensor.cpp
   dataset_tensor.cpp
   evaluation.cpp
@@ -19,7 +20,7 @@ add_library(btf_fitting
   tucker.cpp)
 target_link_libraries(btf_fitting PUBLIC btf_dataset Eigen3::Eigen TBB::tbb)
 
-btf_add_tests(fitting_tests block_kernels_test.cpp completion_test.cpp evaluation_test.cpp interpolation_test.cpp packed_tensor_test.cpp ring_interpolation_test.cpp synthesis_test.cpp
+btf_add_tests(fitting_tests block_kernels_test.cpp completion_test.cpp cross_validation_test.cpp evaluation_test.cpp interpolation_test.cpp packed_tensor_test.cpp ring_interpolation_test.cpp synthesis_test.cpp
   texel_shader_test.cpp
   ttex_test.cpp tucker_test.cpp LIBS btf_fitting)
 

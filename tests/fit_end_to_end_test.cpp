@@ -174,3 +174,53 @@ TEST_CASE("btf fit/synth/basis/eval on simulated captures") {
     CHECK(r.status == 2);
     CHECK(r.output.find("junk.ttex: not a btfkit TensorTexture model") != std::string::npos);
 }
+
+TEST_CASE("btf eval --cross-validate and btf fit --ranks auto on simulated captures") {
+    fs::create_directories(kRoot);
+    const Sampling sampling = make_ring_sampling(
+        "cv",
+        {{Degrees(0), 1, Degrees(0)},
+         {Degrees(20), 6, Degrees(0)},
+         {Degrees(40), 6, Degrees(30)},
+         {Degrees(60), 8, Degrees(0)}},
+        {{Degrees(0), 1, Degrees(0)}, {Degrees(30), 4, Degrees(45)}, {Degrees(55), 6, Degrees(0)}});
+    const fs::path dir = kRoot / "cv";
+    render_dataset(dir, sampling, {{3, 2}});
+    auto r = test::run_btf(fmt::format(
+        "eval --cross-validate {} --folds 3 --ranks-grid '4,2 8,4;12,6'", dir.string()));
+    INFO(r.output);
+    REQUIRE(r.status == 0);
+    CHECK(r.output.find("cross-validation: ranks (8, 4) scored (2 of 3)") != std::string::npos);
+    CHECK(r.output.find("over 3 folds") != std::string::npos);
+    for (const char* row : {"(4, 2)", "(8, 4)", "(12, 6)"})
+        CHECK(r.output.find(row) != std::string::npos);
+    CHECK(r.output.find("held-out PSNR") != std::string::npos);
+    CHECK(r.output.find("the dataset's images: ") != std::string::npos);
+
+    const fs::path model_path = kRoot / "cv_auto.ttex";
+    r = run_btf(fmt::format("fit {} --ranks auto --ranks-grid '4,2 8,4 12,6' -o {}", dir.string(),
+                            model_path.string()));
+    REQUIRE(r.status == 0);
+    const size_t at = r.output.find("--ranks auto: (");
+    REQUIRE(at != std::string::npos);
+    const TensorTexture model = read_ttex(model_path);
+    CHECK(r.output.substr(at, 40).find(
+              fmt::format("({}, {})", model.tucker.view_rank(), model.tucker.light_rank())) !=
+          std::string::npos);
+    CHECK(r.output.find("filled 1 missing samples") != std::string::npos);
+
+    // Bad settings: one line naming the option, exit 2.
+    r = run_btf(fmt::format("eval --cross-validate {} --folds 1", dir.string()));
+    CHECK(r.status == 2);
+    CHECK(r.output.find("--folds") != std::string::npos);
+    r = run_btf(fmt::format("eval --cross-validate {} --ranks-grid 8,x", dir.string()));
+    CHECK(r.status == 2);
+    CHECK(r.output.find("--ranks-grid") != std::string::npos);
+    r = run_btf(fmt::format("eval --cross-validate {} --ranks-grid 40,2", dir.string()));
+    CHECK(r.status == 2);
+    CHECK(r.output.find("--ranks-grid") != std::string::npos);
+    r = run_btf(fmt::format("fit {} --ranks 4,2 --ranks-grid 4,2 -o {}", dir.string(),
+                            model_path.string()));
+    CHECK(r.status == 2);
+    CHECK(r.output.find("--ranks-grid: needs --ranks auto") != std::string::npos);
+}
