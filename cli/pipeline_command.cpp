@@ -39,8 +39,19 @@ void setup_pipeline(CLI::App& app, const GlobalOptions& g) {
         ->check(CLI::NonNegativeNumber);
     cmd->add_option("--seed", o->seed, "Seed of the planner and the simulated captures")
         ->capture_default_str();
+    cmd->add_option("--ranks", o->ranks,
+                    "Rank choice of the reported model: auto (cross-validation on the captures, "
+                    "as btf fit --ranks auto: smallest storage within --auto-margin dB of the "
+                    "best held-out PSNR) or energy (--energy of each mode's energy kept)")
+        ->capture_default_str()
+        ->check(CLI::IsMember({"auto", "energy"}));
+    cmd->add_option("--auto-margin", o->auto_margin,
+                    "With --ranks auto: held-out PSNR margin in dB")
+        ->capture_default_str()
+        ->check(CLI::Range(0.0, 100.0));
     cmd->add_option("--energy", o->energy,
-                    "Fraction of each mode's energy the reported model keeps (rank choice)")
+                    "With --ranks energy: fraction of each mode's energy the reported model "
+                    "keeps")
         ->capture_default_str()
         ->check(CLI::Range(0.0, 1.0));
     cmd->add_option("--frames", o->frames, "Frames of the orbit animation")->capture_default_str();

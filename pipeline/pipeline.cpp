@@ -23,6 +23,7 @@
 #include "core/image_ops.h"
 #include "core/srgb.h"
 #include "fitting/basis_sheet.h"
+#include "fitting/cross_validation.h"
 #include "fitting/dataset_tensor.h"
 #include "fitting/evaluation.h"
 #include "fitting/synthesis.h"
@@ -78,6 +79,8 @@ void check_options(const PipelineOptions& o) {
         throw InputError("time_scale",
                          fmt::format("{}: must be positive (0: automatic)", o.time_scale));
     if (o.frames < 2) throw InputError("frames", fmt::format("{}: at least 2", o.frames));
+    if (o.ranks != "auto" && o.ranks != "energy")
+        throw InputError("ranks", fmt::format("'{}' is not auto or energy", o.ranks));
     if (o.sweep_points < 1)
         throw InputError("sweep_points", fmt::format("{}: at least 1", o.sweep_points));
     if (o.completion_fits < 1)
@@ -282,12 +285,13 @@ Captured capture(Run& run, const Schedule& schedule) {
     dataset = read_dataset(dir);
     r.captured = dataset.count(SampleStatus::Captured);
     r.missing = dataset.count(SampleStatus::Missing);
+    r.dataset_excluded = dataset.count(SampleStatus::Excluded);
     r.width = dataset.width;
     r.height = dataset.height;
     r.contact_sheet = "captures.png";
     write_capture_sheet(run.out / r.contact_sheet, dataset);
     run.end(fmt::format("{} captured, {} missing, {} excluded", r.captured, r.missing,
-                        dataset.count(SampleStatus::Excluded)));
+                        r.dataset_excluded));
     return {std::move(camera_ptr), std::move(dataset)};
 }
 
@@ -315,14 +319,40 @@ struct Fitted {
     TensorTexture model;
 };
 
-/// 4. Fit the TensorTexture, its ranks chosen by energy.
+/// 4. Fit the TensorTexture, its ranks chosen by cross-validation (or by energy).
 Fitted fit(Run& run, const Dataset& dataset, const Dataset& held) {
     PipelineReport& r = run.r;
-    run.begin("fit");
     Fitted f{load_dataset_tensor(dataset, run.o.quiet), load_dataset_tensor(held, true), {}, {}};
-    f.completed = f.train.tensor;
     TuckerOptions to;
     to.energy = run.o.energy;
+    r.rank_choice = run.o.ranks;
+    if (run.o.ranks == "auto") {
+        run.begin("cross-validate");
+        CrossValidationOptions co;
+        co.candidates = default_rank_grid(f.train.tensor.views(), f.train.tensor.lights());
+        co.folds = 1;
+        try {
+            r.cross_validation = cross_validate(f.train.tensor, f.train.views, f.train.lights, co);
+        } catch (const InputError& e) {
+            // Rings too small to hold a sample out: the energy choice instead, said so.
+            r.rank_choice = "energy";
+            r.rank_choice_note = e.what();
+            run.end(fmt::format("not possible ({}); ranks by energy", e.what()));
+        }
+        if (r.rank_choice == "auto") {
+            r.cv_chosen = choose_by_margin(r.cross_validation, run.o.auto_margin);
+            r.auto_margin = run.o.auto_margin;
+            const CrossValidationRow& c = r.cross_validation.rows[r.cv_chosen];
+            to.ranks = c.ranks;
+            if (!run.o.quiet)
+                std::fprintf(stderr, "%s",
+                             format_cross_validation(r.cross_validation, r.cv_chosen).c_str());
+            run.end(fmt::format("ranks ({}, {}), held-out PSNR {:.2f} dB", c.ranks.view,
+                                c.ranks.light, c.psnr_db));
+        }
+    }
+    run.begin("fit");
+    f.completed = f.train.tensor;
     to.completion_max_iterations = run.o.completion_fits;
     f.model = fit_tensor_texture(f.completed, f.train.views, f.train.lights, to);
     for (int v = 0; v < f.completed.views(); ++v)
@@ -330,6 +360,14 @@ Fitted fit(Run& run, const Dataset& dataset, const Dataset& held) {
     // Half-float basis, as `btf fit` writes by default (the report evaluates the model in
     // memory; half storage costs < 0.01 dB).
     write_ttex(run.out / "model.ttex", f.model, TtexStorage::Half);
+    r.model_bytes = double(fs::file_size(run.out / "model.ttex"));
+    r.dataset_bytes = 0;
+    for (const DatasetEntry& e : dataset.entries)
+        if (!e.file.empty()) {
+            std::error_code ec;
+            const uintmax_t n = fs::file_size(dataset.dir / e.file, ec);
+            if (!ec) r.dataset_bytes += double(n);
+        }
     const TuckerModel& t = f.model.tucker;
     r.view_rank = t.view_rank();
     r.light_rank = t.light_rank();

@@ -24,8 +24,13 @@ struct PipelineOptions {
     double time_scale = 0;  ///< simulated board speed-up; 0: so the motion takes ~motion_target_s
     double motion_target_s = 30;
     uint64_t seed = 1;
-    /// Rank choice of the reported model (fraction of each mode's energy kept). Lower than
-    /// `btf fit`'s 0.999, which keeps every rank of the default coins set.
+    /// Rank choice of the reported model: "auto" (cross-validation, as `btf fit --ranks
+    /// auto`: the smallest storage within auto_margin dB of the best held-out PSNR over a
+    /// five-point grid, one fold of every 4th sample of each ring, every 4th texel of a 256²
+    /// capture) or "energy" (the fraction `energy` of each mode's energy kept; lower than
+    /// `btf fit`'s 0.999, which keeps every rank of the default coins set).
+    std::string ranks = "auto";
+    double auto_margin = 0.25;
     double energy = 0.95;
     int frames = 36;   ///< orbit animation frames
     int examples = 4;  ///< held-out pairs shown as images

@@ -62,9 +62,11 @@ TEST_CASE("pipeline: reduced run through the pty rig, Embree camera, fit, synthe
     o.out = dir / "out";
     o.frames = 6;
     o.examples = 3;
+    o.ranks = "energy";  // the bound below is the energy criterion's
     o.energy = 0.999;
     o.quiet = true;
     const PipelineReport r = run_pipeline(o);
+    CHECK(r.rank_choice == "energy");
 
     // Plan: the optimized order beats the naive one (each counted the same captures).
     CHECK(r.pairs == 45);
@@ -130,12 +132,26 @@ TEST_CASE("pipeline: reduced run through the pty rig, Embree camera, fit, synthe
     CHECK(fs::exists(o.out / "frames" / "frame_005.png"));
     CHECK(fs::exists(o.out / "model.ttex"));
 
-    // A second run into the same folder replaces the pipeline's outputs.
+    // A second run into the same folder replaces the pipeline's outputs; its ranks are
+    // chosen by cross-validation (the default), the table in the report.
     o.no_rig = true;
     o.frames = 2;
+    o.ranks = "auto";
     const PipelineReport again = run_pipeline(o);
     CHECK(again.captured == again.pairs);
     CHECK(again.capture_mode.find("render-only") != std::string::npos);
+    CHECK(again.rank_choice == "auto");
+    REQUIRE(again.cross_validation.rows.size() >= 3);
+    CHECK(again.cross_validation.rows[again.cv_chosen].ranks.view == again.view_rank);
+    CHECK(again.cross_validation.rows[again.cv_chosen].ranks.light == again.light_rank);
+    CHECK(again.model_bytes > 0);
+    CHECK(again.dataset_bytes > 0);
+    const std::string again_html = slurp(page);
+    CHECK(again_html.find("chosen by cross-validation") != std::string::npos);
+    CHECK(again_html.find("Cross-validation on the captures") != std::string::npos);
+    // Render-only captures every pair: the rig's exclusions are said to be rendered.
+    CHECK(again.dataset_excluded == 0);
+    CHECK(again_html.find("render-only, so the") != std::string::npos);
     CHECK_FALSE(fs::exists(o.out / "frames" / "frame_005.png"));
     CHECK_FALSE(fs::exists(o.out / "cylinder" / "frame_0005.png"));
     CHECK(count_frames(o.out / "cylinder" / "animation.gif") == 2);

@@ -28,17 +28,22 @@ std::string angles(const Direction& d) {
     return fmt::format("({:.1f}°, {:.1f}°)", d.theta_deg().value, d.phi_deg().value);
 }
 
-std::string evaluation_table(const Evaluation& e, const std::string& caption) {
+/// `training`: the scored set is the one fitted; nearest and blend return its samples
+/// themselves there, so their (rounding-level) errors are not shown as figures.
+std::string evaluation_table(const Evaluation& e, const std::string& caption, bool training) {
     std::string s = fmt::format(
         "<table><caption>{}</caption><tr><th>method</th><th>stored values</th>"
         "<th>compression</th><th>RMSE</th><th>PSNR (dB)</th><th>worst sample PSNR (dB)</th></tr>\n",
         esc(caption));
-    for (const auto& m : e.methods)
+    for (const auto& m : e.methods) {
+        const bool copies = training && (m.name == "nearest" || m.name == "blend");
         s += fmt::format(
-            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{:.5f}</td><td>{}</td><td>{}</td></tr>\n",
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
             esc(m.name), m.stored_values ? fmt::format("{}", m.stored_values) : "–",
-            m.compression > 0 ? fmt::format("{:.1f}×", m.compression) : "–", m.rmse, db(m.psnr_db),
-            db(m.worst_psnr_db));
+            m.compression > 0 ? fmt::format("{:.1f}×", m.compression) : "–",
+            copies ? "0 (the samples)" : fmt::format("{:.5f}", m.rmse),
+            copies ? "exact" : db(m.psnr_db), copies ? "exact" : db(m.worst_psnr_db));
+    }
     s += fmt::format(
         "</table><p class=\"note\">{} samples scored; PSNR against the peak value "
         "{:.4g} of the scored images.</p>\n",
@@ -143,23 +148,71 @@ std::string schedule_section(const PipelineReport& r) {
         esc(r.schedule_plot), esc(r.schedule_naive_plot));
 }
 
+/// How the ranks were chosen, in words, with the cross-validation table when it chose them.
+std::string rank_choice_text(const PipelineReport& r) {
+    if (r.rank_choice != "auto" || r.cross_validation.rows.empty())
+        return fmt::format(
+            "chosen to keep {:.4g} of each mode's energy{}", r.energy,
+            r.rank_choice_note.empty()
+                ? std::string()
+                : fmt::format(" (cross-validation not possible: {})", esc(r.rank_choice_note)));
+    const CrossValidation& cv = r.cross_validation;
+    double best = -1e300;
+    for (const auto& row : cv.rows) best = std::max(best, row.psnr_db);
+    return fmt::format(
+        "chosen by cross-validation: the smallest model whose held-out PSNR is within {:.2f} dB "
+        "of the best candidate's ({} against {} dB; {} held-out pairs, every {}th texel)",
+        r.auto_margin, db(cv.rows[r.cv_chosen].psnr_db), db(best), cv.held_out_pairs,
+        cv.texel_step);
+}
+
+std::string cross_validation_table(const PipelineReport& r) {
+    if (r.rank_choice != "auto" || r.cross_validation.rows.empty()) return "";
+    std::string h =
+        "<table><caption>Cross-validation on the captures (every 4th sample of each ring of "
+        "views and of lights held out, the rest fitted, the held-out pairs synthesized)"
+        "</caption><tr><th>ranks (view, light)</th><th>.ttex bytes (half float)</th>"
+        "<th>held-out RMSE</th><th>held-out PSNR (dB)</th></tr>\n";
+    for (size_t i = 0; i < r.cross_validation.rows.size(); ++i) {
+        const CrossValidationRow& row = r.cross_validation.rows[i];
+        h += fmt::format(
+            "<tr{}><td>({}, {}){}</td><td>{:.0f}</td><td>{:.5f}</td><td>{}</td></tr>\n",
+            i == r.cv_chosen ? " class=\"chosen\"" : "", row.ranks.view, row.ranks.light,
+            i == r.cv_chosen ? " chosen" : "", row.storage_bytes, row.rmse, db(row.psnr_db));
+    }
+    return h + "</table>\n";
+}
+
 std::string captures_and_model_sections(const PipelineReport& r) {
     return fmt::format(
-               "<h2>Captures</h2>\n<p>{} captured, {} missing, {} excluded. Views down (ring "
-               "order), lights across; dark tiles were not captured.</p>\n"
+               "<h2>Captures</h2>\n<p>{} of the {} pairs captured ({} excluded by the rig, "
+               "{} scheduled but not captured{}). Views down (ring order), lights across; dark "
+               "tiles were not captured.</p>\n"
                "<img src=\"{}\" alt=\"contact sheet of the captures\">\n",
-               r.captured, r.missing, r.excluded, esc(r.contact_sheet)) +
+               r.captured, r.pairs, r.dataset_excluded, r.missing,
+               r.time_scale > 0 || r.excluded == 0
+                   ? std::string()
+                   : fmt::format("; render-only, so the {} pairs the rig would exclude are "
+                                 "rendered too",
+                                 r.excluded),
+               esc(r.contact_sheet)) +
            fmt::format(
-               "<h2>Model</h2>\n<p>Ranks (view {}, light {}{}) chosen to keep {:.4g} of each "
-               "mode's energy: {} stored values, {:.1f}× smaller than the {} image values. PSNR "
-               "of the fit on the tensor: {} dB.</p>\n<p>Leading basis images (view factors "
-               "down, light factors across; mid-grey is zero):</p>\n"
+               "<h2>Model</h2>\n<p>Ranks (view {}, light {}{}) {}: {} stored values, {:.1f}× "
+               "fewer than the {} image values; <code>model.ttex</code> (half-float basis) is "
+               "{:.1f} MB against {:.1f} MB of captured images ({:.2f}× smaller). PSNR of the "
+               "model on the captured samples: {} dB (as in the table below).</p>\n{}<p>Leading "
+               "basis images (view "
+               "factors down, light factors across; mid-grey is zero):</p>\n"
                "<img class=\"px\" src=\"{}\" alt=\"basis images\">\n",
                r.view_rank, r.light_rank,
-               r.pixel_rank > 0 ? fmt::format(", pixel {}", r.pixel_rank) : "", r.energy,
+               r.pixel_rank > 0 ? fmt::format(", pixel {}", r.pixel_rank) : "", rank_choice_text(r),
                r.stored_values,
                r.stored_values ? double(r.raw_values) / double(r.stored_values) : 0.0, r.raw_values,
-               db(r.fit_psnr), esc(r.basis_sheet));
+               r.model_bytes / 1e6, r.dataset_bytes / 1e6,
+               r.model_bytes > 0 ? r.dataset_bytes / r.model_bytes : 0.0,
+               db(r.captured_eval.methods.empty() ? r.fit_psnr
+                                                  : r.captured_eval.methods[0].psnr_db),
+               cross_validation_table(r), esc(r.basis_sheet));
 }
 
 std::string sweep_table(const PipelineReport& r) {
@@ -179,11 +232,12 @@ std::string sweep_table(const PipelineReport& r) {
 
 std::string errors_section(const PipelineReport& r) {
     std::string h = "<h2>Errors</h2>\n";
-    h += evaluation_table(r.captured_eval, "On the captured set");
+    h += evaluation_table(r.captured_eval, "On the captured set", true);
     h += evaluation_table(r.heldout_eval,
                           fmt::format("On {} held-out pairs rendered fresh (directions between "
                                       "the samples)",
-                                      r.heldout_pairs));
+                                      r.heldout_pairs),
+                          false);
     h += "<p class=\"note\">pca-K: PCA of the image ensemble with K components at the "
          "TensorTexture's storage (held-out: the PCA coefficients of the neighbouring samples "
          "blended with the model's interpolation weights); "

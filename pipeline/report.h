@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "core/direction.h"
+#include "fitting/cross_validation.h"
 #include "fitting/evaluation.h"
 
 namespace btf {
@@ -44,7 +45,9 @@ struct PipelineReport {
     int width = 0, height = 0, spp = 0;
     uint64_t seed = 0;
 
-    size_t pairs = 0, scheduled = 0, excluded = 0, captured = 0, missing = 0;
+    /// excluded: pairs the schedule leaves out; dataset_excluded: those the dataset marks
+    /// excluded (none in render-only mode, which captures every pair).
+    size_t pairs = 0, scheduled = 0, excluded = 0, captured = 0, missing = 0, dataset_excluded = 0;
     double optimized_s = 0, naive_s = 0;  ///< estimated schedule totals
     double time_scale = 0;                ///< 0 in render-only mode
     std::string schedule_plot, schedule_naive_plot;
@@ -53,6 +56,14 @@ struct PipelineReport {
     int view_rank = 0, light_rank = 0, pixel_rank = 0;
     size_t stored_values = 0, raw_values = 0;
     double fit_psnr = 0, energy = 0;
+    /// How the ranks were chosen: "auto" (cross-validation, its table in `cross_validation`,
+    /// the chosen row `cv_chosen`, margin `auto_margin`) or "energy".
+    std::string rank_choice = "energy";
+    std::string rank_choice_note;  ///< why cross-validation was not possible, if asked for
+    CrossValidation cross_validation;
+    size_t cv_chosen = 0;
+    double auto_margin = 0;
+    double model_bytes = 0, dataset_bytes = 0;  ///< model.ttex and the dataset's image files
     Evaluation captured_eval, heldout_eval;
     size_t heldout_pairs = 0;
     std::vector<RankPoint> sweep;
