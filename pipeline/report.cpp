@@ -230,6 +230,26 @@ std::string sweep_table(const PipelineReport& r) {
     return h + "</table>\n";
 }
 
+/// The held-out table in words: the model against PCA at equal storage and blending.
+std::string heldout_summary(const PipelineReport& r) {
+    const auto& m = r.heldout_eval.methods;
+    if (m.size() < 4) return "";
+    auto versus = [](double a, double b) {
+        return a >= b ? fmt::format("{:.2f} dB above", a - b)
+                      : fmt::format("{:.2f} dB below", b - a);
+    };
+    return fmt::format(
+        "<p>In words: on directions that were not captured the TensorTexture scores {} dB, "
+        "{} PCA at equal storage ({} dB) and {} blending the measured images with the same "
+        "interpolation weights ({} dB); the nearest sample scores {} dB. On the captured set "
+        "the model scores {} dB, PCA {} dB (nearest and blend return the samples themselves "
+        "there).</p>\n",
+        db(m[0].psnr_db), versus(m[0].psnr_db, m[1].psnr_db), db(m[1].psnr_db),
+        versus(m[0].psnr_db, m[3].psnr_db), db(m[3].psnr_db), db(m[2].psnr_db),
+        r.captured_eval.methods.empty() ? "–" : db(r.captured_eval.methods[0].psnr_db),
+        r.captured_eval.methods.size() < 2 ? "–" : db(r.captured_eval.methods[1].psnr_db));
+}
+
 std::string errors_section(const PipelineReport& r) {
     std::string h = "<h2>Errors</h2>\n";
     h += evaluation_table(r.captured_eval, "On the captured set", true);
@@ -238,6 +258,7 @@ std::string errors_section(const PipelineReport& r) {
                                       "the samples)",
                                       r.heldout_pairs),
                           false);
+    h += heldout_summary(r);
     h += "<p class=\"note\">pca-K: PCA of the image ensemble with K components at the "
          "TensorTexture's storage (held-out: the PCA coefficients of the neighbouring samples "
          "blended with the model's interpolation weights); "
