@@ -9,7 +9,8 @@ void add_rig_link_options(CLI::App* cmd, RigLinkOptions& o) {
     cmd->add_option("--controller", o.controllers,
                     "Override a controller's address: NAME=ADDRESS (/dev/ttyUSB0, a pty, "
                     "tcp:HOST:PORT); repeatable")
-        ->default_str("");
+        ->default_str("")
+        ->allow_extra_args(false);  // one NAME=ADDRESS each: AXIS and DELTA are not taken
     cmd->add_flag("--ignore-settings", o.ignore_settings,
                   "Run although the controller's $$ settings differ from the rig file");
     cmd->add_flag("--trust-position", o.trust_position,

@@ -63,6 +63,22 @@ TEST_CASE("btf: a bad direction gives the same error in every command") {
     }
 }
 
+TEST_CASE("btf rig: --controller takes one NAME=ADDRESS and leaves the positionals alone") {
+    // Before, `--controller X turntable 300 --feed 200` gave turntable and 300 to
+    // --controller and said "AXIS is required". The refused connection shows the jog's
+    // arguments were read.
+    for (const std::string& args :
+         {"rig jog --controller main=tcp:127.0.0.1:1 turntable 300 --feed 200",
+          "rig jog --controller main=tcp:127.0.0.1:1 --controller main=tcp:127.0.0.1:1 "
+          "camera_tilt -5 --feed 100"}) {
+        INFO(args);
+        const auto r = run_btf(args + " --connect-wait 0.1");
+        CHECK(r.status != 0);
+        CHECK(r.output.find("tcp:127.0.0.1:1: cannot connect") != std::string::npos);
+        CHECK(r.output.find("is required") == std::string::npos);
+    }
+}
+
 TEST_CASE("btf: -o, --out and --output name the same output") {
     const fs::path dir = scratch_dir("out");
     std::ofstream(dir / "small.yaml") << kSmallSampling;
