@@ -61,6 +61,8 @@ if(NOT rc EQUAL 0)
   message(FATAL_ERROR "pkg-config btfkit failed: ${err}")
 endif()
 separate_arguments(flags UNIX_COMMAND "${flags}")
-run("build the consumer with pkg-config" ${CXX} -O1 ${SOURCE_DIR}/tests/consumer/consumer.cpp
+# The user's own flags too (scripts/sanitize.sh: the sanitizers the libraries were built with).
+separate_arguments(user_flags UNIX_COMMAND "$ENV{CXXFLAGS} $ENV{LDFLAGS}")
+run("build the consumer with pkg-config" ${CXX} -O1 ${user_flags} ${SOURCE_DIR}/tests/consumer/consumer.cpp
     -o ${work}/consumer-pc ${flags})
 run("run the pkg-config consumer" ${work}/consumer-pc ${work}/model.ttex)

@@ -18,6 +18,14 @@ t0=$(date +%s.%N)
 t1=$(date +%s.%N)
 MAX_S=$(awk -v a="$t0" -v b="$t1" -v m="${BAD_INPUT_MAX_S:-1}" 'BEGIN { print 2 * (b - a) + m }')
 MEM=$((4 << 30))  # address space: far below what the table's inputs used to grab
+# The memory bound: the address space, or under AddressSanitizer (which reserves terabytes of
+# shadow address space; scripts/sanitize.sh sets BTF_SANITIZED) its own limits on one
+# allocation and on the resident size, at the same 4 GiB.
+if [ -n "${BTF_SANITIZED:-}" ]; then
+    limit=(env "ASAN_OPTIONS=${ASAN_OPTIONS:-}:max_allocation_size_mb=4096:hard_rss_limit_mb=4096")
+else
+    limit=(prlimit --as=$MEM)
+fi
 
 # expect_bad WHERE CMD...: exit 2, one stderr line containing WHERE, no "internal error".
 expect_bad() {
@@ -26,7 +34,7 @@ expect_bad() {
     local start end rc
     start=$(date +%s.%N)
     set +e
-    timeout 20 prlimit --as=$MEM "$@" >out.txt 2>err.txt </dev/null
+    timeout 20 "${limit[@]}" "$@" >out.txt 2>err.txt </dev/null
     rc=$?
     set -e
     end=$(date +%s.%N)

@@ -17,6 +17,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <cstdlib>
 #include <functional>
 #include <string>
 #include <thread>
@@ -148,6 +149,14 @@ Finished rig_status(const Peer& peer) {
 
 }  // namespace
 
+namespace {
+/// What "memory flat" allows above the baseline: 16 MiB, or 64 under AddressSanitizer, which
+/// keeps freed blocks in its quarantine (scripts/sanitize.sh sets BTF_SANITIZED).
+long rss_margin_kib() {
+    return (std::getenv("BTF_SANITIZED") ? 64 : 16) * 1024;
+}
+}  // namespace
+
 TEST_CASE("btf rig status: hostile TCP peers are link faults within the deadline, memory flat") {
     // The baseline: a peer that says nothing and hangs up.
     Peer silent([](int) { return false; });
@@ -167,7 +176,7 @@ TEST_CASE("btf rig status: hostile TCP peers are link faults within the deadline
         CHECK_THAT(f.output, Catch::Contains("btf: error: main: " + stream.address()) &&
                                  Catch::Contains("more than 4096 bytes without a line end") &&
                                  Catch::Contains("not a GRBL controller"));
-        CHECK(f.max_rss_kib < base.max_rss_kib + 16 * 1024);
+        CHECK(f.max_rss_kib < base.max_rss_kib + rss_margin_kib());
     }
 
     SECTION("a flood of lines that are not GRBL's") {
@@ -188,7 +197,7 @@ TEST_CASE("btf rig status: hostile TCP peers are link faults within the deadline
         CHECK_THAT(f.output, (Catch::Contains("btf: error: main: " + flood.address()) &&
                               Catch::Contains("KiB of lines before the reply")) ||
                                  Catch::Contains("no GRBL controller answers"));
-        CHECK(f.max_rss_kib < base.max_rss_kib + 16 * 1024);
+        CHECK(f.max_rss_kib < base.max_rss_kib + rss_margin_kib());
     }
 
     SECTION("a trickle without a line end: the reply deadline holds") {
