@@ -150,10 +150,15 @@ bool capture_in_parallel(const Dataset& d, const std::vector<std::pair<int, int>
             !writer.capture_and_store(r.step, r.view, r.light, r.view_dir, r.light_dir, keep(s));
         return s;
     };
+    bool dropping = false;         // the recording stage's own: after an abandoned sample
     auto record = [&](Sample s) {  // in order
-        // After an abandoned sample nothing later is recorded: the journal stays a prefix.
-        if (s.abandoned) stopped = true;
-        if (stopped) return;
+        // A stop request lets the samples in flight be recorded; after an abandoned one
+        // nothing later is, so that the journal stays a prefix of the run's order.
+        if (s.abandoned) {
+            dropping = true;
+            stopped = true;
+        }
+        if (dropping) return;
         if (!here(s.index)) {
             const CaptureRequest& r = requests[s.index];
             writer.store_rendered(r.view, r.light, r.view_dir, r.light_dir, share->receive(s.index),

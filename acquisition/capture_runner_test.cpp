@@ -265,6 +265,28 @@ TEST_CASE("runner: stopped runs resume to the same bytes as an uninterrupted run
     }
 }
 
+TEST_CASE("runner: a stop during a parallel render records every picture already taken") {
+    for (int stop_at : {1, 3, 6}) {
+        INFO("stop at call " << stop_at);
+        Logged log;
+        CaptureOptions o = quiet_options(log);
+        RunControl control;
+        o.control = &control;
+        fs::path dir = test::fresh_dir("run_stop_parallel" + std::to_string(stop_at));
+        ScriptedCamera cam;  // concurrent: several pairs in flight when the stop comes
+        cam.before = [&](const CaptureRequest&) {
+            if (cam.calls == stop_at) control.stop = true;
+        };
+        CaptureReport r = capture(dir, false, cam, nullptr, o);
+        CHECK(r.stopped);
+        CHECK(r.captured == size_t(cam.calls));  // none rendered is dropped
+        CHECK(read_journal(dir).size() == size_t(cam.calls));
+        ScriptedCamera cam2;
+        CaptureReport r2 = capture(dir, true, cam2, nullptr, quiet_options(log));
+        CHECK(r2.captured == size_t(11 - cam.calls));
+    }
+}
+
 TEST_CASE("runner: abandon gives up the current sample without recording it") {
     Logged log;
     CaptureOptions o = quiet_options(log);
