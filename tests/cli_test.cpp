@@ -67,7 +67,7 @@ TEST_CASE("btf rig: --controller takes one NAME=ADDRESS and leaves the positiona
     // Before, `--controller X turntable 300 --feed 200` gave turntable and 300 to
     // --controller and said "AXIS is required". The refused connection shows the jog's
     // arguments were read.
-    for (const std::string& args :
+    for (const std::string args :
          {"rig jog --controller main=tcp:127.0.0.1:1 turntable 300 --feed 200",
           "rig jog --controller main=tcp:127.0.0.1:1 --controller main=tcp:127.0.0.1:1 "
           "camera_tilt -5 --feed 100"}) {
