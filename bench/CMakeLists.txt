@@ -32,3 +32,12 @@ add_executable(bench_synthesis synthesis_bench.cpp)
 target_link_libraries(bench_synthesis PRIVATE btf_fitting btf_rig)
 add_executable(bench_out_of_core out_of_core_bench.cpp)
 target_link_libraries(bench_out_of_core PRIVATE btf_fitting)
+# One rank against two under mpirun (render-only capture and the fit), where btf has MPI.
+find_program(BTF_BENCH_MPIEXEC NAMES mpirun mpiexec)
+if(TARGET btf_mpi AND BTF_BENCH_MPIEXEC)
+  add_executable(bench_mpi mpi_bench.cpp)
+  target_link_libraries(bench_mpi PRIVATE btf_fitting)
+  target_compile_definitions(bench_mpi PRIVATE BTF_EXE="$<TARGET_FILE:btf>"
+    BTF_MPIEXEC="${BTF_BENCH_MPIEXEC}")
+  add_dependencies(bench_mpi btf)
+endif()

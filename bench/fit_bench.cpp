@@ -33,11 +33,14 @@
 #include "fitting/tucker.h"
 
 #include "bench/bench_timing.h"
+#include "bench/process_run.h"
 
 using namespace btf;
 using btf::bench::Clock;
 using btf::bench::cpu_seconds;
 using btf::bench::median;
+using btf::bench::ProcessRun;
+using btf::bench::run_process;
 using btf::bench::seconds_since;
 
 namespace {
@@ -95,31 +98,6 @@ DataTensor make_tensor(int V, int L, int size, size_t block) {
         D.set_image(v, l, img);
     });
     return D;
-}
-
-// Runs a shell command under /usr/bin/time: wall seconds and peak RSS (MB); its output lines
-// starting with `keep` are echoed.
-struct ProcessRun {
-    double seconds = 0, peak_mb = 0;
-    bool ok = false;
-};
-ProcessRun run_process(const std::string& command, const char* keep = nullptr) {
-    const std::string cmd = "/usr/bin/time -f 'TIME %e %M' " + command + " 2>&1";
-    ProcessRun r;
-    if (FILE* p = ::popen(cmd.c_str(), "r")) {
-        char line[4096];
-        while (std::fgets(line, sizeof line, p)) {
-            double s, kb;
-            if (std::sscanf(line, "TIME %lf %lf", &s, &kb) == 2) {
-                r.seconds = s;
-                r.peak_mb = kb / 1024.0;
-            } else if (keep && std::strncmp(line, keep, std::strlen(keep)) == 0) {
-                std::printf("    %s", line);
-            }
-        }
-        r.ok = ::pclose(p) == 0;
-    }
-    return r;
 }
 
 // The whole-process comparison on D written as a dataset folder.

@@ -2,15 +2,17 @@
 // directly into a packed store (a low-rank multilinear signal plus noise), with a memory
 // budget smaller than the tensor. Prints the time to read the store once (sequential pread),
 // the streamed fit at ranks (16, 12), its ratio to (passes × one read) — target ≤ 1.5 — and
-// the process's peak RSS against the budget plus the model. Medians of the reads.
+// the fit's peak RSS against the budget plus the model; all twice: from the disk (the store
+// dropped from the page cache, as a store larger than memory is read), and from the page
+// cache. Medians of the reads.
 // Usage: bench_out_of_core [SIZE=128] [MEMORY_MB=256] [DIR=/work/scratch]
 //   SIZE=512 is the Bonn-style full size (10.3 GB as half floats: check `df -h` first).
 #include <fmt/format.h>
-#include <sys/resource.h>
 #include <sys/statvfs.h>
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <random>
 
@@ -19,6 +21,31 @@
 #include "fitting/packed_tensor.h"
 
 using namespace btf;
+
+namespace {
+
+// A "Vm...:" figure of /proc/self/status in MiB (0 where there is none).
+double resident_mib(const char* field) {
+    std::FILE* f = std::fopen("/proc/self/status", "r");
+    if (!f) return 0;
+    char line[256];
+    double kib = 0;
+    const size_t n = std::strlen(field);
+    while (std::fgets(line, sizeof line, f))
+        if (std::strncmp(line, field, n) == 0 && line[n] == ':') kib = std::atof(line + n + 1);
+    std::fclose(f);
+    return kib / 1024.0;
+}
+
+// Resets VmHWM to the current RSS (Linux >= 4.0), so the peak is the fit's own.
+void reset_peak_rss() {
+    if (std::FILE* f = std::fopen("/proc/self/clear_refs", "w")) {
+        std::fputs("5", f);
+        std::fclose(f);
+    }
+}
+
+}  // namespace
 using btf::bench::Clock;
 using btf::bench::median;
 using btf::bench::seconds_since;
@@ -76,19 +103,22 @@ int main(int argc, char** argv) {
     std::printf("generated and packed in %.1f s\n", seconds_since(t0));
 
     const PackedTensor pack(file);
-    std::vector<double> reads;
-    std::vector<unsigned char> raw;
+    // One read of the store, sequential preads into a buffer allocated once; `cold` drops the
+    // store from the page cache first, so the read comes from the disk.
     const size_t chunk = std::max<size_t>(1, (size_t(64) << 20) / pack.block_bytes());
-    for (int i = 0; i < 2; ++i) {
-        t0 = Clock::now();
-        for (size_t b = 0; b < pack.block_count(); b += chunk)
-            pack.read_raw(b, std::min(chunk, pack.block_count() - b), raw);
-        reads.push_back(seconds_since(t0));
-    }
-    raw = std::vector<unsigned char>();  // not part of the fit's memory
-    const double read_s = median(reads);
-    std::printf("read the store once (sequential pread): median %.2f s (%.2f GB/s)\n", read_s,
-                bytes / read_s / 1e9);
+    const auto read_once = [&](bool cold) {
+        std::vector<double> reads;
+        std::vector<unsigned char> raw;
+        raw.reserve(chunk * pack.block_bytes());
+        for (int i = 0; i < 2; ++i) {
+            if (cold) pack.drop_cached();
+            const auto r0 = Clock::now();
+            for (size_t b = 0; b < pack.block_count(); b += chunk)
+                pack.read_raw(b, std::min(chunk, pack.block_count() - b), raw);
+            reads.push_back(seconds_since(r0));
+        }
+        return median(reads);
+    };
 
     std::vector<Direction> views, lights;
     for (int i = 0; i < V; ++i)
@@ -97,26 +127,41 @@ int main(int argc, char** argv) {
         lights.push_back(Direction::from_spherical(Degrees(75.0 * i / L), Degrees(53.0 * i)));
     TuckerOptions to;
     to.ranks = TuckerRanks{16, 12, 0};
-    PackedFitOptions fo;
-    fo.memory = memory;
-    fo.quiet = true;
-    PackedFitReport rep;
-    t0 = Clock::now();
-    const TensorTexture model = fit_packed(pack, views, lights, to, fo, &rep);
-    const double fit_s = seconds_since(t0);
-    rusage ru{};
-    ::getrusage(RUSAGE_SELF, &ru);
-    const double model_mib = double(model.tucker.basis.size()) * 4 / 1048576.0;
     const double budget_mib = double(memory) / 1048576.0;
-    std::printf(
-        "out-of-core fit ranks (16,12): %.2f s, %s, %d passes of %zu slabs (%zu blocks "
-        "each), %.2f s waiting for reads; PSNR %.2f dB\n",
-        fit_s, rep.streamed ? "streamed" : "in memory", rep.passes, rep.slabs, rep.slab_blocks,
-        rep.read_wait_seconds, model.stats.psnr_db);
-    std::printf("fit / (passes x one read) = %.2f (target <= 1.5)\n",
-                fit_s / (rep.passes * read_s));
-    std::printf("peak RSS %.0f MiB; budget %.0f MiB + model %.0f MiB = %.0f MiB\n",
-                double(ru.ru_maxrss) / 1024.0, budget_mib, model_mib, budget_mib + model_mib);
+
+    // The fit from the disk (the store dropped behind every slab, as for a store larger than
+    // the machine's memory), then from the page cache (the store read once beforehand).
+    for (const bool cold : {true, false}) {
+        const double read_s = read_once(cold);
+        std::printf("%s: read the store once (sequential pread): median %.2f s (%.2f GB/s)\n",
+                    cold ? "from disk" : "from the page cache", read_s, bytes / read_s / 1e9);
+        if (cold) pack.drop_cached();
+        PackedFitOptions fo;
+        fo.memory = memory;
+        fo.quiet = true;
+        fo.force_stream = true;
+        fo.page_cache = cold ? PageCacheUse::DropBehind : PageCacheUse::Keep;
+        const double before_mib = resident_mib("VmRSS");
+        reset_peak_rss();
+        PackedFitReport rep;
+        t0 = Clock::now();
+        const TensorTexture model = fit_packed(pack, views, lights, to, fo, &rep);
+        const double fit_s = seconds_since(t0);
+        const double peak_mib = resident_mib("VmHWM");
+        const double model_mib = double(model.tucker.basis.size()) * 4 / 1048576.0;
+        std::printf(
+            "  out-of-core fit ranks (16,12): %.2f s, %d passes of %zu slabs (%zu blocks "
+            "each), %.2f s waiting for reads; PSNR %.2f dB\n",
+            fit_s, rep.passes, rep.slabs, rep.slab_blocks, rep.read_wait_seconds,
+            model.stats.psnr_db);
+        std::printf("  fit / (passes x one read) = %.2f (target <= 1.5)\n",
+                    fit_s / (rep.passes * read_s));
+        std::printf(
+            "  peak RSS during the fit %.0f MiB = %.0f MiB before it + %.0f MiB; budget %.0f MiB "
+            "+ model %.0f MiB = %.0f MiB\n",
+            peak_mib, before_mib, peak_mib - before_mib, budget_mib, model_mib,
+            budget_mib + model_mib);
+    }
     fs::remove(file);
     return 0;
 }

@@ -3,6 +3,7 @@
 #include <immintrin.h>
 
 #include <algorithm>
+#include <cmath>
 
 // GCC 12 reports false "(maybe) uninitialized" inside its own AVX-512 headers, and ABI notes
 // for the __m512 helpers, which are internal to this file.
@@ -594,6 +595,24 @@ double sum_squares(const float* x, size_t n, KernelIsa isa) {
     double total = 0;
     for (size_t k = 0; k < n; ++k) total += double(x[k]) * double(x[k]);
     return total;
+}
+
+float max_abs(const float* x, size_t n) {
+    // SSE2 (every x86-64): maxps(v, m) keeps m where v is NaN, as std::max(m, v) does.
+    const __m128 magnitude = _mm_castsi128_ps(_mm_set1_epi32(0x7fffffff));
+    __m128 m0 = _mm_setzero_ps(), m1 = m0, m2 = m0, m3 = m0;
+    size_t k = 0;
+    for (; k + 16 <= n; k += 16) {
+        m0 = _mm_max_ps(_mm_and_ps(_mm_loadu_ps(x + k), magnitude), m0);
+        m1 = _mm_max_ps(_mm_and_ps(_mm_loadu_ps(x + k + 4), magnitude), m1);
+        m2 = _mm_max_ps(_mm_and_ps(_mm_loadu_ps(x + k + 8), magnitude), m2);
+        m3 = _mm_max_ps(_mm_and_ps(_mm_loadu_ps(x + k + 12), magnitude), m3);
+    }
+    alignas(16) float lanes[4];
+    _mm_store_ps(lanes, _mm_max_ps(_mm_max_ps(m0, m1), _mm_max_ps(m2, m3)));
+    float m = std::max(std::max(lanes[0], lanes[1]), std::max(lanes[2], lanes[3]));
+    for (; k < n; ++k) m = std::max(m, std::abs(x[k]));
+    return m;
 }
 
 }  // namespace btf

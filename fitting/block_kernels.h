@@ -52,6 +52,9 @@ void project_rows(const float* M, int m, int n, const float* X, size_t x_stride,
 void combine_rows(const float* c, int n, const float* X, size_t x_stride, float* y, size_t length,
                   KernelIsa isa = best_kernel_isa());
 
+/// The largest |x[k]| of n floats, NaN ignored (vectorised): one streaming read.
+float max_abs(const float* x, size_t n);
+
 /// Sum of squares of n floats (vectorised, double result): one streaming read.
 double sum_squares(const float* x, size_t n, KernelIsa isa = best_kernel_isa());
 

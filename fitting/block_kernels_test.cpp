@@ -1,6 +1,8 @@
 #include "fitting/block_kernels.h"
 
 #include <catch2/catch.hpp>
+#include <cmath>
+#include <limits>
 #include <random>
 #include <vector>
 
@@ -100,4 +102,19 @@ TEST_CASE("sum_squares is a double-accurate sum") {
     for (float v : x) s += double(v) * v;
     for (KernelIsa isa : isas())
         CHECK(sum_squares(x.data(), x.size(), isa) == Approx(s).epsilon(1e-6));
+}
+
+TEST_CASE("max_abs is the largest magnitude and ignores NaN") {
+    for (size_t n : {size_t(0), size_t(5), size_t(16), size_t(37), size_t(1000)}) {
+        std::vector<float> x(n);
+        for (size_t k = 0; k < n; ++k) x[k] = float(std::sin(0.37 * double(k)));
+        float expect = 0;
+        for (float v : x) expect = std::max(expect, std::abs(v));
+        CHECK(max_abs(x.data(), n) == expect);
+        if (n > 3) {
+            x[n - 1] = -7.5f;  // in the scalar tail or the last vector
+            x[1] = std::numeric_limits<float>::quiet_NaN();
+            CHECK(max_abs(x.data(), n) == 7.5f);
+        }
+    }
 }

@@ -88,14 +88,14 @@ double DataTensor::max_abs(bool present_only) const {
     return tbb::parallel_reduce(
         tbb::blocked_range<size_t>(0, blocks_), 0.0,
         [&](const tbb::blocked_range<size_t>& r, double m) {
-            for (size_t b = r.begin(); b < r.end(); ++b)
+            for (size_t b = r.begin(); b < r.end(); ++b) {
+                const size_t len = block_range(b).size();
                 for (int v = 0; v < views_; ++v)
                     for (int l = 0; l < lights_; ++l) {
                         if (present_only && !present(v, l)) continue;
-                        const float* x = run(b, v, l);
-                        for (size_t k = 0; k < block_range(b).size(); ++k)
-                            m = std::max(m, double(std::abs(x[k])));
+                        m = std::max(m, double(btf::max_abs(run(b, v, l), len)));
                     }
+            }
             return m;
         },
         [](double a, double b) { return std::max(a, b); });

@@ -2,7 +2,6 @@
 
 #include <fmt/format.h>
 #include <tbb/parallel_for.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -17,9 +16,8 @@ size_t in_memory_tensor_bytes(int views, int lights, size_t pixels, size_t block
 }
 
 size_t default_memory_budget() {
-    const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGE_SIZE);
-    if (pages <= 0 || page <= 0) return size_t(4) << 30;
-    return size_t(pages) * size_t(page) / 2;
+    const size_t physical = physical_memory();
+    return physical > 0 ? physical / 2 : size_t(4) << 30;
 }
 
 namespace {
@@ -147,6 +145,7 @@ TensorTexture fit_packed(const PackedTensor& pack, std::vector<Direction> views,
     StreamOptions so;
     so.memory = fit.memory;
     so.quiet = fit.quiet;
+    so.page_cache = fit.page_cache;
     so.cancel = options.cancel;
     PackedSource src(pack, so);
     std::vector<std::pair<int, int>> missing;
@@ -160,6 +159,7 @@ TensorTexture fit_packed(const PackedTensor& pack, std::vector<Direction> views,
         report->slab_blocks = src.slab_blocks();
         report->slabs = src.slabs();
         report->passes = src.passes();
+        report->dropped_behind = src.dropping_behind();
         report->read_wait_seconds = src.read_wait_seconds();
         report->bytes_read = src.bytes_read();
     }

@@ -21,6 +21,8 @@ struct PackedFitOptions {
     size_t memory = default_memory_budget();
     /// Stream even when the tensor would fit the budget (tests, benchmarks).
     bool force_stream = false;
+    /// What a streamed fit leaves in the page cache (see PageCacheUse).
+    PageCacheUse page_cache = PageCacheUse::Auto;
     bool quiet = false;
 };
 
@@ -28,6 +30,7 @@ struct PackedFitReport {
     bool streamed = false;
     size_t slab_blocks = 0, slabs = 0;
     int passes = 0;
+    bool dropped_behind = false;
     double read_wait_seconds = 0;
     uint64_t bytes_read = 0;
 };

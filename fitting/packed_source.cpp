@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 #include <tbb/parallel_for.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -10,6 +11,16 @@
 #include "core/error.h"
 
 namespace btf {
+
+size_t physical_memory() {
+    const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGE_SIZE);
+    return pages > 0 && page > 0 ? size_t(pages) * size_t(page) : 0;
+}
+
+bool drops_behind(PageCacheUse use, uint64_t store_bytes, size_t budget, size_t physical) {
+    if (use != PageCacheUse::Auto) return use == PageCacheUse::DropBehind;
+    return physical <= budget || store_bytes > physical - budget;
+}
 
 size_t slab_blocks_for(const PackedTensor& pack, size_t memory) {
     // A slab holds each block as floats (runs a cache line longer than the block), and the
@@ -28,6 +39,8 @@ PackedSource::PackedSource(const PackedTensor& pack, const StreamOptions& option
       slab_blocks_(slab_blocks_for(pack, options.memory)),
       start_(std::chrono::steady_clock::now()) {
     if (end_ < begin_) end_ = begin_;
+    drop_behind_ = drops_behind(options.page_cache, uint64_t(pack.block_bytes()) * (end_ - begin_),
+                                options.memory, physical_memory());
 }
 
 void PackedSource::set_fill(int view, int light, std::vector<float> image) {
@@ -40,42 +53,53 @@ const std::vector<float>* PackedSource::fill(int view, int light) const {
     return it == fills_.end() ? nullptr : &it->second;
 }
 
+void PackedSource::start_read(size_t slab, int buffer) {
+    const size_t first = begin_ + slab * slab_blocks_;
+    const size_t count = std::min(slab_blocks_, end_ - first);
+    RawBlocks& raw = raw_[buffer];
+    ahead_ = std::async(std::launch::async, [this, &raw, first, count] {
+        pack_.read_blocks(first, count, raw, drop_behind_);
+    });
+    ahead_slab_ = slab;
+    ahead_buffer_ = buffer;
+}
+
 void PackedSource::for_each_slab(const char* pass,
                                  const std::function<void(const DataTensor&, size_t)>& visit) {
     using Clock = std::chrono::steady_clock;
     check_cancel(options_.cancel, "fit");
     const auto t0 = Clock::now();
     const size_t n = slabs();
-    const auto range = [&](size_t i) {
-        const size_t first = begin_ + i * slab_blocks_;
-        return std::make_pair(first, std::min(slab_blocks_, end_ - first));
-    };
-    // Two raw buffers: one being unpacked, one being filled by the background read.
-    std::vector<unsigned char> raw[2];
-    std::future<void> ahead;
-    const auto read = [&](size_t i) {
-        const auto [first, count] = range(i);
-        return std::async(std::launch::async, [this, &raw, i, first = first, count = count] {
-            pack_.read_raw(first, count, raw[i % 2]);
-        });
-    };
-    if (n > 0) ahead = read(0);
-    DataTensor slab;  // reused while the slabs have the same size (all but the last may)
-    bool peak = peak_pending_;
+    // Two raw buffers: one being unpacked, one being filled by the background read. The
+    // first slab may already be on its way (read ahead at the end of the last pass).
+    if (n > 0 && ahead_slab_ != 0) {
+        if (ahead_.valid()) ahead_.get();
+        start_read(0, 0);
+    }
+    const bool peak = peak_pending_;
     for (size_t i = 0; i < n; ++i) {
         const auto w0 = Clock::now();
-        ahead.get();
+        ahead_.get();
+        ahead_slab_ = size_t(-1);
         read_wait_ += std::chrono::duration<double>(Clock::now() - w0).count();
-        if (i + 1 < n) ahead = read(i + 1);
-        const auto [first, count] = range(i);
+        const int buffer = ahead_buffer_;
+        if (i + 1 < n)
+            start_read(i + 1, 1 - buffer);
+        else if (passes_ + 1 < options_.expected_passes)
+            start_read(0, 1 - buffer);  // the next pass's first slab
+        const size_t first = begin_ + i * slab_blocks_;
+        const size_t count = std::min(slab_blocks_, end_ - first);
         const size_t pixels = std::min(pack_.pixels(), (first + count) * pack_.block_pixels()) -
                               first * pack_.block_pixels();
-        if (slab.pixels() != pixels) {
-            slab = DataTensor();  // the old slab's memory goes first: never two at once
-            slab = pack_.slab(first, count);
+        if (slab_.pixels() != pixels) {
+            slab_ = DataTensor();  // the old slab's memory goes first: never two at once
+            slab_ = pack_.slab(first, count);
         }
-        pack_.unpack(raw[i % 2], slab);
-        bytes_read_ += raw[i % 2].size();
+        DataTensor& slab = slab_;
+        const RawBlocks& raw = raw_[buffer];
+        pack_.unpack(raw.data, raw.size, slab);
+        bytes_read_ += raw.size;
+        if (drop_behind_) pack_.drop_cached(first, count);  // where a direct read was refused
         const size_t p0 = first * pack_.block_pixels();
         if (peak) peak_ = std::max(peak_, slab.max_abs(true));  // the store's samples only
         for (const auto& [vl, image] : fills_) {

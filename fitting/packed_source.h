@@ -5,6 +5,7 @@
 #pragma once
 
 #include <chrono>
+#include <future>
 #include <map>
 #include <utility>
 #include <vector>
@@ -14,6 +15,17 @@
 #include "fitting/tensor_source.h"
 
 namespace btf {
+
+/// What a stream leaves in the page cache. A store the cache can hold next to the fit is
+/// kept (later passes read memory); a larger one is dropped behind each slab, so its passes
+/// do not evict everything else the machine caches — they read the disk either way.
+enum class PageCacheUse { Auto, Keep, DropBehind };
+
+/// The machine's physical memory in bytes (0 when unknown).
+size_t physical_memory();
+
+/// Auto's choice: drop behind when the store does not fit in the memory the fit leaves free.
+bool drops_behind(PageCacheUse use, uint64_t store_bytes, size_t budget, size_t physical);
 
 struct StreamOptions {
     /// Bytes the streamed slabs may hold (the slab being computed on and the one being read).
@@ -26,6 +38,7 @@ struct StreamOptions {
     std::function<void(Eigen::MatrixXd&)> sum;
     std::function<void(float*, size_t)> gather;
     std::function<double(double)> max;
+    PageCacheUse page_cache = PageCacheUse::Auto;
     bool quiet = false;
     CancelCheck cancel;
 };
@@ -58,6 +71,7 @@ class PackedSource final : public TensorSource {
     double peak() const { return peak_; }
 
     size_t slab_blocks() const { return slab_blocks_; }
+    bool dropping_behind() const { return drop_behind_; }
     size_t slabs() const { return (end_ - begin_ + slab_blocks_ - 1) / slab_blocks_; }
     int passes() const { return passes_; }
     /// Seconds spent waiting for reads, and bytes read, over all passes.
@@ -66,15 +80,27 @@ class PackedSource final : public TensorSource {
     void set_expected_passes(int n) { options_.expected_passes = n; }
 
   private:
+    /// Reads slab `slab` of this pass into raw_[buffer] on a background thread (ahead_).
+    void start_read(size_t slab, int buffer);
+
     const PackedTensor& pack_;
     StreamOptions options_;
     size_t begin_, end_, slab_blocks_;
+    bool drop_behind_;
     std::map<std::pair<int, int>, std::vector<float>> fills_;
     bool peak_pending_ = false;
     double peak_ = 0, read_wait_ = 0;
     uint64_t bytes_read_ = 0;
     int passes_ = 0;
     std::chrono::steady_clock::time_point start_;
+    // Kept from pass to pass (the budget holds them): the slab computed on, and the raw
+    // bytes of two slabs — the one unpacked and the one being read. ahead_ is declared
+    // after raw_, so a read in flight ends before its buffer goes.
+    DataTensor slab_;
+    RawBlocks raw_[2];
+    std::future<void> ahead_;
+    size_t ahead_slab_ = size_t(-1);
+    int ahead_buffer_ = 0;
 };
 
 }  // namespace btf

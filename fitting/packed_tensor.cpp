@@ -446,6 +446,9 @@ PackedTensor::PackedTensor(const fs::path& file) : file_(file) {
         all.insert(all.end(), rest.begin(), rest.end() - 8);
         if (stored != ttex_checksum(all.data(), all.size()))
             throw InputError(name, "header checksum mismatch: the file is corrupt");
+        // The fit reads the store front to back, pass after pass: a larger read-ahead window.
+        (void)::posix_fadvise(fd_, 0, 0, POSIX_FADV_SEQUENTIAL);
+        direct_fd_ = ::open(file.c_str(), O_RDONLY | O_DIRECT | O_CLOEXEC);
     } catch (...) {
         ::close(fd_);
         throw;
@@ -454,6 +457,7 @@ PackedTensor::PackedTensor(const fs::path& file) : file_(file) {
 
 PackedTensor::~PackedTensor() {
     if (fd_ >= 0) ::close(fd_);
+    if (direct_fd_ >= 0) ::close(direct_fd_);
 }
 
 size_t PackedTensor::block_bytes() const {
@@ -465,6 +469,50 @@ void PackedTensor::read_raw(size_t first, size_t count, std::vector<unsigned cha
     pread_all(fd_, raw.data(), raw.size(), data_offset_ + uint64_t(first) * block_bytes(), file_);
 }
 
+void PackedTensor::read_blocks(size_t first, size_t count, RawBlocks& raw, bool direct) const {
+    const uint64_t offset = data_offset_ + uint64_t(first) * block_bytes();
+    const size_t bytes = count * block_bytes();
+    if (direct && direct_fd_ >= 0 && direct_ok_.load(std::memory_order_relaxed)) {
+        // O_DIRECT moves whole aligned sectors into aligned memory: read the 4 KiB-aligned
+        // span around the blocks (the file's end may cut the last sector short).
+        constexpr uint64_t kAlign = 4096;
+        const uint64_t begin = offset / kAlign * kAlign;
+        const uint64_t end = (offset + bytes + kAlign - 1) / kAlign * kAlign;
+        const size_t span = size_t(end - begin), need = size_t(offset + bytes - begin);
+        if (raw.storage.size() < span + kAlign) raw.storage.resize(span + kAlign);
+        auto* base = reinterpret_cast<unsigned char*>(
+            (reinterpret_cast<uintptr_t>(raw.storage.data()) + kAlign - 1) / kAlign * kAlign);
+        size_t got = 0;
+        while (got < need) {
+            const ssize_t r = ::pread(direct_fd_, base + got, span - got, off_t(begin + got));
+            if (r < 0 && errno == EINTR) continue;
+            if (r < 0 && errno == EINVAL && got == 0) break;  // alignment refused: cached reads
+            if (r < 0)
+                throw FileError(file_.string(),
+                                fmt::format("read failed: {}", std::strerror(errno)),
+                                FileProblem::Unusable);
+            if (r == 0) throw InputError(file_.string(), "truncated: the data ends early");
+            got += size_t(r);
+        }
+        if (got >= need) {
+            raw.data = base + (offset - begin);
+            raw.size = bytes;
+            return;
+        }
+        direct_ok_.store(false, std::memory_order_relaxed);
+    }
+    if (raw.storage.size() < bytes) raw.storage.resize(bytes);
+    pread_all(fd_, raw.storage.data(), bytes, offset, file_);
+    raw.data = raw.storage.data();
+    raw.size = bytes;
+}
+
+void PackedTensor::drop_cached(size_t first, size_t count) const {
+    // Advice only: a kernel that keeps the pages anyway changes the speed, not the result.
+    (void)::posix_fadvise(fd_, off_t(data_offset_ + uint64_t(first) * block_bytes()),
+                          off_t(uint64_t(count) * block_bytes()), POSIX_FADV_DONTNEED);
+}
+
 DataTensor PackedTensor::slab(size_t first, size_t count) const {
     const size_t begin = first * block_, end = std::min(pixels(), (first + count) * block_);
     DataTensor s(views_, lights_, int(end - begin), 1, 1, block_);
@@ -473,11 +521,11 @@ DataTensor PackedTensor::slab(size_t first, size_t count) const {
     return s;
 }
 
-void PackedTensor::unpack(const std::vector<unsigned char>& raw, DataTensor& s) const {
-    const size_t count = raw.size() / block_bytes(), run = block_ * value_bytes(dtype_);
+void PackedTensor::unpack(const unsigned char* raw, size_t bytes, DataTensor& s) const {
+    const size_t count = bytes / block_bytes(), run = block_ * value_bytes(dtype_);
     tbb::parallel_for(size_t(0), count, [&](size_t j) {
         const size_t len = s.block_range(j).size();
-        const unsigned char* b = raw.data() + j * block_bytes();
+        const unsigned char* b = raw + j * block_bytes();
         for (int v = 0; v < views_; ++v)
             for (int l = 0; l < lights_; ++l)
                 decode(b + (size_t(v) * size_t(lights_) + size_t(l)) * run, len, dtype_,

@@ -17,6 +17,7 @@
 // batch by batch of images; an interrupted pack resumes at its first unfinished batch.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -68,6 +69,15 @@ void write_packed_tensor(const std::filesystem::path& file, int views, int light
 /// The hash of what a pack is made from: the dimensions and the captured files' checksums.
 uint64_t pack_source_hash(const Dataset& dataset);
 
+/// The bytes of a range of blocks as read from a store: `data` points at the first block
+/// inside `storage`, which begins earlier for a direct read (from a 4 KiB boundary).
+/// Reused from read to read: storage only grows.
+struct RawBlocks {
+    std::vector<unsigned char> storage;
+    const unsigned char* data = nullptr;
+    size_t size = 0;
+};
+
 /// An open pack file (read with pread from any thread).
 class PackedTensor {
   public:
@@ -101,11 +111,23 @@ class PackedTensor {
 
     /// Reads the bytes of blocks [first, first + count) into `raw` (resized); one pread.
     void read_raw(size_t first, size_t count, std::vector<unsigned char>& raw) const;
+    /// Reads blocks [first, first + count) into `raw`. `direct` bypasses the page cache
+    /// (O_DIRECT: the disk writes into `raw` itself, no copy on the CPU, nothing cached) and
+    /// reads through the cache where the filesystem does not allow that (tmpfs).
+    void read_blocks(size_t first, size_t count, RawBlocks& raw, bool direct) const;
+    /// Asks the kernel to drop blocks [first, first + count) from the page cache (a store
+    /// larger than memory read pass after pass: what was read is not kept at the expense of
+    /// other files; the next read of them comes from the disk).
+    void drop_cached(size_t first, size_t count) const;
+    void drop_cached() const { drop_cached(0, blocks_); }
     /// A DataTensor of blocks [first, first + count) — `block_pixels()` per block, the last
     /// one shorter — for `raw` as read_raw gave it, with the pack's presence mask.
     DataTensor slab(size_t first, size_t count) const;
-    /// Fills `slab` (from slab()) with `raw`.
-    void unpack(const std::vector<unsigned char>& raw, DataTensor& slab) const;
+    /// Fills `slab` (from slab()) with the `bytes` of whole blocks at `raw`.
+    void unpack(const unsigned char* raw, size_t bytes, DataTensor& slab) const;
+    void unpack(const std::vector<unsigned char>& raw, DataTensor& slab) const {
+        unpack(raw.data(), raw.size(), slab);
+    }
     /// The whole tensor in memory (the layout load_dataset_tensor gives, this pack's blocks).
     DataTensor load(bool quiet = true) const;
     /// Blocks whose checksum does not match (empty: intact).
@@ -114,6 +136,8 @@ class PackedTensor {
   private:
     std::filesystem::path file_;
     int fd_ = -1;
+    int direct_fd_ = -1;  ///< the file opened with O_DIRECT (-1: the filesystem refused)
+    mutable std::atomic<bool> direct_ok_{true};
     int views_ = 0, lights_ = 0, width_ = 0, height_ = 0, channels_ = 0;
     size_t block_ = 0, blocks_ = 0;
     uint64_t data_offset_ = 0, source_ = 0;

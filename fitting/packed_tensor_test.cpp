@@ -4,6 +4,7 @@
 
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -180,17 +181,23 @@ TEST_CASE("out-of-core fit with a tiny budget equals the in-memory fit") {
         fo.force_stream = true;
         fo.quiet = true;
         PackedFitReport rep;
-        const TensorTexture b = fit_packed(pack, mem.views, mem.lights, to, fo, &rep);
-        CHECK(rep.streamed);
-        CHECK(rep.slabs == 13);
-        CHECK(rep.passes == (with_missing ? 1 + 5 * 5 : 5));
-        CHECK(b.stats.missing == a.stats.missing);
-        CHECK(b.stats.completion_iterations == a.stats.completion_iterations);
-        CHECK(b.tucker.U_view.isApprox(a.tucker.U_view, 1e-4f));
-        CHECK(b.tucker.U_light.isApprox(a.tucker.U_light, 1e-4f));
-        CHECK(max_difference(b.tucker.basis, a.tucker.basis) < 1e-3);
-        CHECK(b.stats.peak == Approx(a.stats.peak).epsilon(1e-6));
-        CHECK(b.stats.psnr_db == Approx(a.stats.psnr_db).epsilon(1e-3));
+        // Through the page cache, and dropping behind (direct reads where the filesystem
+        // allows them, at offsets that are no multiple of a sector).
+        for (PageCacheUse use : {PageCacheUse::Keep, PageCacheUse::DropBehind}) {
+            fo.page_cache = use;
+            const TensorTexture b = fit_packed(pack, mem.views, mem.lights, to, fo, &rep);
+            CHECK(rep.streamed);
+            CHECK(rep.dropped_behind == (use == PageCacheUse::DropBehind));
+            CHECK(rep.slabs == 13);
+            CHECK(rep.passes == (with_missing ? 1 + 5 * 5 : 5));
+            CHECK(b.stats.missing == a.stats.missing);
+            CHECK(b.stats.completion_iterations == a.stats.completion_iterations);
+            CHECK(b.tucker.U_view.isApprox(a.tucker.U_view, 1e-4f));
+            CHECK(b.tucker.U_light.isApprox(a.tucker.U_light, 1e-4f));
+            CHECK(max_difference(b.tucker.basis, a.tucker.basis) < 1e-3);
+            CHECK(b.stats.peak == Approx(a.stats.peak).epsilon(1e-6));
+            CHECK(b.stats.psnr_db == Approx(a.stats.psnr_db).epsilon(1e-3));
+        }
         // In memory when it fits: the same fit again.
         fo.force_stream = false;
         fo.memory = size_t(1) << 30;
@@ -198,4 +205,33 @@ TEST_CASE("out-of-core fit with a tiny budget equals the in-memory fit") {
         CHECK_FALSE(rep.streamed);
         CHECK(c.tucker.U_view.isApprox(a.tucker.U_view, 1e-5f));
     }
+}
+
+TEST_CASE("packed store: direct reads give the bytes buffered reads give") {
+    const Dataset d = random_dataset("direct_read", {});
+    PackOptions o;
+    o.quiet = true;
+    o.dtype = PackDtype::Half;
+    o.block = 48;  // blocks of an odd number of bytes' worth of sectors
+    pack_dataset(d, o);
+    const PackedTensor pack(d.dir / kPackedTensorFile);
+    std::vector<unsigned char> buffered;
+    RawBlocks direct;
+    for (size_t first = 0; first < pack.block_count(); ++first)
+        for (size_t count : {size_t(1), size_t(3), pack.block_count() - first}) {
+            count = std::min(count, pack.block_count() - first);
+            pack.read_raw(first, count, buffered);
+            pack.read_blocks(first, count, direct, true);
+            REQUIRE(direct.size == buffered.size());
+            CHECK(std::memcmp(direct.data, buffered.data(), buffered.size()) == 0);
+        }
+}
+
+TEST_CASE("packed store: a store the page cache cannot hold beside the fit is dropped behind") {
+    const size_t GiB = size_t(1) << 30;
+    CHECK_FALSE(drops_behind(PageCacheUse::Auto, 8 * GiB, 4 * GiB, 24 * GiB));
+    CHECK(drops_behind(PageCacheUse::Auto, 21 * GiB, 4 * GiB, 24 * GiB));
+    CHECK(drops_behind(PageCacheUse::Auto, 1, 24 * GiB, 24 * GiB));
+    CHECK(drops_behind(PageCacheUse::DropBehind, 1, 1, 24 * GiB));
+    CHECK_FALSE(drops_behind(PageCacheUse::Keep, 100 * GiB, 4 * GiB, 24 * GiB));
 }
