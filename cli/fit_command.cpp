@@ -233,8 +233,8 @@ void run_fit(const FitOptions& o, const GlobalOptions& g) {
                model.views.size(), model.lights.size(), model.width, model.height, model.channels,
                seconds, t.view_rank(), t.light_rank(),
                t.pixel_truncated() ? fmt::format(", {}", t.pixel_rank()) : "");
-    // Held-out completion reports over the measured samples; the alternating fill (asked for,
-    // or the only one out of core and under MPI) over the tensor as filled.
+    // Held-out completion reports over the measured samples; the alternating fill (asked for)
+    // over the tensor as filled.
     const bool alternated = s.missing > 0 && s.completion_fill.empty();
     fmt::print("over the {} {}: relative error {:.3e}, RMSE {:.4g}, PSNR {:.2f} dB (peak {:.4g})\n",
                model.views.size() * model.lights.size() - (alternated ? 0 : s.missing),
@@ -246,17 +246,19 @@ void run_fit(const FitOptions& o, const GlobalOptions& g) {
             "completed {} missing samples in {} fits by alternating fit and refill (last "
             "change {:.2e}); their error is not estimated\n",
             s.missing, s.completion_iterations, s.completion_change);
-        if (options.completion == CompletionMethod::HeldOut)
+    } else if (s.missing > 0) {
+        // In memory a held-out choice runs completion fits; out of core it chooses none.
+        if (s.completion_iterations == 0 && s.completion_held_out > 0)
             fmt::print(stderr,
-                       "note: out of core and under MPI missing samples are completed by "
-                       "alternating fit and refill; the held-out choice of the fill needs the "
-                       "tensor in memory (raise --memory)\n");
-    } else if (s.missing > 0)
+                       "note: out of core and under MPI the fill is chosen between the pixel "
+                       "mean and the neighbours' interpolation; the completion candidates need "
+                       "the tensor in memory (raise --memory)\n");
         fmt::print(
             "filled {} missing samples ({}; {} completion fits tried); estimated relative error "
             "of the model there {:.3f}, from {} measured samples held out\n",
             s.missing, s.completion_fill, s.completion_iterations, s.completion_change,
             s.completion_held_out);
+    }
     if (o.storage == "half" && storage == TtexStorage::Float)
         fmt::print(stderr, "note: basis values beyond half float's range: stored as float\n");
     // Bytes, not value counts: the model file against the dataset's image files.

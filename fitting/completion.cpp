@@ -52,6 +52,15 @@ bool interpolate_along(const DataTensor& D, const std::vector<Direction>& dirs,
 
 }  // namespace
 
+std::vector<Sample> held_out_samples(std::vector<Sample> present, size_t missing, size_t at_most) {
+    if (present.size() < 20) return {};
+    std::mt19937 rng(20240917);
+    std::shuffle(present.begin(), present.end(), rng);
+    present.resize(
+        std::min(at_most, std::clamp(missing, present.size() / 30, present.size() / 10)));
+    return present;
+}
+
 void pixel_mean_fill(const DataTensor& D, const std::vector<Sample>& from, float* out) {
     const size_t P = D.pixels();
     std::vector<double> sum(P, 0.0);
@@ -101,17 +110,8 @@ TuckerModel fit_with_heldout_completion(DataTensor& D, const std::vector<Directi
     c.present_peak = D.max_abs(true);
 
     if (!missing.empty()) {
-        // Hidden samples: as many as are missing, between 1/30 and 1/10 of the present ones
-        // (none for tiny sets), picked by a fixed shuffle.
-        std::vector<Sample> hidden = present;
-        std::mt19937 rng(20240917);
-        std::shuffle(hidden.begin(), hidden.end(), rng);
-        const size_t n_hidden =
-            present.size() < 20
-                ? 0
-                : std::clamp(missing.size(), present.size() / 30, present.size() / 10);
-        hidden.resize(n_hidden);
-        c.held_out = n_hidden;
+        const std::vector<Sample> hidden = held_out_samples(present, missing.size());
+        c.held_out = hidden.size();
         std::vector<char> known(size_t(V) * size_t(L), 0);
         for (auto [v, l] : present) known[size_t(v) * size_t(L) + size_t(l)] = 1;
         for (auto [v, l] : hidden) known[size_t(v) * size_t(L) + size_t(l)] = 0;

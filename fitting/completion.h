@@ -44,6 +44,12 @@ struct CompletionReport {
     size_t present = 0;
 };
 
+/// The present samples hidden to choose a fill when `missing` samples are missing: as many
+/// as are missing, between 1/30 and 1/10 of the present ones, at most `at_most` (none for
+/// tiny sets), picked by a fixed shuffle.
+std::vector<std::pair<int, int>> held_out_samples(std::vector<std::pair<int, int>> present,
+                                                  size_t missing, size_t at_most = size_t(-1));
+
 /// Per-pixel mean of the samples of D in `from`, into out (pixels() values).
 void pixel_mean_fill(const DataTensor& D, const std::vector<std::pair<int, int>>& from, float* out);
 /// The interpolation at sample (v, l) of the samples in `known` (a views × lights mask)

@@ -4,9 +4,11 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 #include "core/error.h"
+#include "fitting/completion.h"
 
 namespace btf {
 
@@ -58,6 +60,116 @@ void start_fills(PackedSource& src, const std::vector<std::pair<int, int>>& miss
     }
 }
 
+// Out of core, completion chooses between the two simple fills by held-out error (as
+// fitting/completion.h does in memory, without its alternating candidates, each of which
+// would cost a fit's passes): some present samples are hidden, both fills are predicted for
+// them from the others and scored against their values, and the better one fills the
+// missing samples from every present sample. One pass (two when both fills of every missing
+// sample would take more than a quarter of the budget).
+struct SimpleFillChoice {
+    std::string fill;
+    double error = 0;  ///< the chosen fill's relative error on the hidden samples
+    size_t held_out = 0;
+};
+
+// At most this many samples hidden out of core: enough to tell two fills apart, and each
+// costs two interpolations per slab.
+constexpr size_t kStreamedHeldOut = 48;
+
+// Whether both fills of every missing sample fit a quarter of the budget (one pass).
+bool both_fills_fit(size_t missing, size_t pixels, size_t budget) {
+    return 2 * missing * pixels * sizeof(float) <= budget / 4;
+}
+
+SimpleFillChoice choose_simple_fill(PackedSource& src, const std::vector<Direction>& views,
+                                    const std::vector<Direction>& lights,
+                                    const std::vector<std::pair<int, int>>& missing) {
+    const size_t budget = src.memory_budget();
+    using Sample = std::pair<int, int>;
+    const int V = src.views(), L = src.lights();
+    const size_t P = src.pixels(), M = missing.size();
+    std::vector<char> measured(size_t(V) * size_t(L), 1);
+    for (auto [v, l] : missing) measured[size_t(v) * size_t(L) + size_t(l)] = 0;
+    std::vector<Sample> present;
+    for (int v = 0; v < V; ++v)
+        for (int l = 0; l < L; ++l)
+            if (measured[size_t(v) * size_t(L) + size_t(l)]) present.emplace_back(v, l);
+    const std::vector<Sample> hidden = held_out_samples(present, M, kStreamedHeldOut);
+    std::vector<char> known = measured;
+    for (auto [v, l] : hidden) known[size_t(v) * size_t(L) + size_t(l)] = 0;
+    std::vector<Sample> known_list;
+    for (const Sample& s : present)
+        if (known[size_t(s.first) * size_t(L) + size_t(s.second)]) known_list.push_back(s);
+    const size_t H = hidden.size();
+
+    // One slab: the hidden samples scored (errors[h]: mean, neighbours, truth energy) and
+    // the missing samples' fills written at p0 (into the images that are not empty).
+    std::vector<std::array<double, 3>> errors(H, {0, 0, 0});
+    std::vector<std::vector<float>> mean_fill(M), neighbour_fill_of(M);
+    const auto visit = [&](bool score, const DataTensor& D, size_t p0) {
+        const size_t n = D.pixels();
+        std::vector<float> mean_known(n), mean_all(n);
+        if (score) pixel_mean_fill(D, known_list, mean_known.data());
+        pixel_mean_fill(D, present, mean_all.data());
+        tbb::parallel_for(size_t(0), (score ? H : 0) + M, [&](size_t task) {
+            std::vector<float> guess(n);
+            if (task < (score ? H : 0)) {
+                const auto [v, l] = hidden[task];
+                std::vector<float> truth(n);
+                D.get_image(v, l, truth.data());
+                if (!neighbour_fill(D, views, lights, known, v, l, guess.data()))
+                    guess = mean_known;
+                for (size_t p = 0; p < n; ++p) {
+                    const double t = truth[p], a = mean_known[p] - t, b = guess[p] - t;
+                    errors[task][0] += a * a;
+                    errors[task][1] += b * b;
+                    errors[task][2] += t * t;
+                }
+                return;
+            }
+            const size_t i = task - (score ? H : 0);
+            const auto [v, l] = missing[i];
+            if (!mean_fill[i].empty()) std::copy_n(mean_all.data(), n, mean_fill[i].data() + p0);
+            if (!neighbour_fill_of[i].empty()) {
+                if (!neighbour_fill(D, views, lights, measured, v, l, guess.data()))
+                    guess = mean_all;
+                std::copy_n(guess.data(), n, neighbour_fill_of[i].data() + p0);
+            }
+        });
+    };
+    const bool both = both_fills_fit(M, P, budget);
+    if (both)
+        for (size_t i = 0; i < M; ++i)
+            mean_fill[i].assign(P, 0.0f), neighbour_fill_of[i].assign(P, 0.0f);
+    src.for_each_slab("completion: choosing the fill",
+                      [&](const DataTensor& D, size_t p0) { visit(true, D, p0); });
+    Eigen::MatrixXd sums = Eigen::MatrixXd::Zero(3, 1);
+    for (const auto& e : errors)
+        for (int k = 0; k < 3; ++k) sums(k, 0) += e[size_t(k)];
+    src.sum(sums);  // the other processes' pixels
+    // No hidden samples (a tiny set): the neighbours, which follow the sampling.
+    const bool use_mean = sums(0, 0) < sums(1, 0);
+    if (!both) {
+        for (size_t i = 0; i < M; ++i)
+            (use_mean ? mean_fill : neighbour_fill_of)[i].assign(P, 0.0f);
+        src.for_each_slab("completion: filling",
+                          [&](const DataTensor& D, size_t p0) { visit(false, D, p0); });
+    }
+    for (size_t i = 0; i < M; ++i) {
+        std::vector<float>& fill = use_mean ? mean_fill[i] : neighbour_fill_of[i];
+        src.gather(fill.data(), 1);
+        src.set_fill(missing[i].first, missing[i].second, std::move(fill));
+        mean_fill[i] = std::vector<float>();
+        neighbour_fill_of[i] = std::vector<float>();
+    }
+    SimpleFillChoice c;
+    c.fill = use_mean ? "pixel mean" : "neighbours";
+    c.held_out = H;
+    const double truth = sums(2, 0), err = sums(use_mean ? 0 : 1, 0);
+    c.error = truth > 0 ? std::sqrt(err / truth) : std::sqrt(err);
+    return c;
+}
+
 }  // namespace
 
 TensorTexture fit_streamed(PackedSource& src, int width, int height, int channels,
@@ -70,9 +182,16 @@ TensorTexture fit_streamed(PackedSource& src, int width, int height, int channel
                                 views.size(), lights.size(), V, L));
     if (missing.size() == size_t(V) * size_t(L)) throw InputError("", "no captured samples to fit");
     const int passes_per_fit = 3 + 2 * options.hooi_sweeps;
-    if (!missing.empty()) {
+    // Held-out: the better simple fill, then one fit; alternating: fit and refill.
+    const bool alternate = !missing.empty() && options.completion == CompletionMethod::Alternating;
+    SimpleFillChoice chosen;
+    if (alternate) {
         src.set_expected_passes(src.passes() + 1 + passes_per_fit);
         start_fills(src, missing);
+    } else if (!missing.empty()) {
+        const int choice_passes = both_fills_fit(missing.size(), P, src.memory_budget()) ? 1 : 2;
+        src.set_expected_passes(src.passes() + choice_passes + passes_per_fit);
+        chosen = choose_simple_fill(src, views, lights, missing);
     }
 
     src.set_expected_passes(src.passes() + passes_per_fit);
@@ -83,7 +202,7 @@ TensorTexture fit_streamed(PackedSource& src, int width, int height, int channel
     int iterations = 1;
     double change = 0;
     std::vector<float> image(P);
-    while (!missing.empty()) {
+    while (alternate) {
         double diff = 0, norm = 0;
         for (auto [v, l] : missing) {
             model.reconstruct(v, l, image.data());
@@ -119,15 +238,35 @@ TensorTexture fit_streamed(PackedSource& src, int width, int height, int channel
     s.residual_energy = fit.residual_energy;
     s.discarded_energy = fit.discarded_energy;
     s.missing = missing.size();
-    s.completion_iterations = missing.empty() ? 0 : iterations;
+    s.completion_iterations = alternate ? iterations : 0;
     s.completion_change = change;
     s.hooi_sweeps = options.hooi_sweeps;
-    // The tensor as fitted, filled samples included (as fit_tensor_texture reports it).
-    double peak = present_peak;
-    for (auto [v, l] : missing)
-        for (float x : *src.fill(v, l)) peak = std::max(peak, double(std::fabs(x)));
+    double values = double(V) * L * double(P), peak = present_peak;
+    if (alternate) {
+        // The tensor as fitted, filled samples included (as fit_tensor_texture reports it).
+        for (auto [v, l] : missing)
+            for (float x : *src.fill(v, l)) peak = std::max(peak, double(std::fabs(x)));
+    } else if (!missing.empty()) {
+        // Over the measured samples: the filled ones' energy and residual taken out.
+        double fill_energy = 0, fill_residual = 0;
+        for (auto [v, l] : missing) {
+            t.tucker.reconstruct(v, l, image.data());
+            const std::vector<float>& f = *src.fill(v, l);
+            for (size_t p = 0; p < P; ++p) {
+                const double d = double(image[p]) - f[p];
+                fill_energy += double(f[p]) * f[p];
+                fill_residual += d * d;
+            }
+        }
+        s.data_energy = std::max(0.0, s.data_energy - fill_energy);
+        s.residual_energy = std::max(0.0, s.residual_energy - fill_residual);
+        s.completion_fill = chosen.fill;
+        s.completion_held_out = chosen.held_out;
+        s.completion_change = chosen.error;
+        values = (double(V) * L - double(missing.size())) * double(P);
+    }
     s.peak = peak;
-    s.rmse = std::sqrt(s.residual_energy / (double(V) * L * double(P)));
+    s.rmse = std::sqrt(s.residual_energy / values);
     s.psnr_db = psnr_db(s.peak, s.rmse);
     return t;
 }

@@ -72,6 +72,7 @@ class PackedSource final : public TensorSource {
 
     size_t slab_blocks() const { return slab_blocks_; }
     bool dropping_behind() const { return drop_behind_; }
+    size_t memory_budget() const { return options_.memory; }
     size_t slabs() const { return (end_ - begin_ + slab_blocks_ - 1) / slab_blocks_; }
     int passes() const { return passes_; }
     /// Seconds spent waiting for reads, and bytes read, over all passes.

@@ -12,6 +12,7 @@
 #include "core/error.h"
 #include "core/sampling.h"
 #include "dataset/checksum.h"
+#include "fitting/completion.h"
 #include "fitting/dataset_tensor.h"
 #include "fitting/packed_fit.h"
 
@@ -234,4 +235,81 @@ TEST_CASE("packed store: a store the page cache cannot hold beside the fit is dr
     CHECK(drops_behind(PageCacheUse::Auto, 1, 24 * GiB, 24 * GiB));
     CHECK(drops_behind(PageCacheUse::DropBehind, 1, 1, 24 * GiB));
     CHECK_FALSE(drops_behind(PageCacheUse::Keep, 100 * GiB, 4 * GiB, 24 * GiB));
+}
+
+TEST_CASE("out-of-core held-out completion fills with the better simple fill") {
+    const std::vector<std::pair<int, int>> missing = {{1, 1}, {6, 4}};
+    const Dataset d = random_dataset("ooc_heldout", missing);
+    PackOptions o;
+    o.quiet = true;
+    o.dtype = PackDtype::Float;
+    o.block = 64;
+    pack_dataset(d, o);
+    const PackedTensor pack(d.dir / kPackedTensorFile);
+    DatasetTensor mem = load_dataset_tensor(d, true);
+    const DataTensor& D = mem.tensor;
+    const size_t P = D.pixels();
+
+    // The choice worked out in memory with the same pieces: hidden samples, both fills for
+    // them from the rest, scored; the better fill of each missing sample from every sample.
+    std::vector<std::pair<int, int>> present;
+    std::vector<char> measured(45, 1), known;
+    for (auto [v, l] : missing) measured[size_t(v * 5 + l)] = 0;
+    for (int v = 0; v < 9; ++v)
+        for (int l = 0; l < 5; ++l)
+            if (measured[size_t(v * 5 + l)]) present.emplace_back(v, l);
+    const auto hidden = held_out_samples(present, missing.size(), 48);
+    REQUIRE(hidden.size() == 2);
+    known = measured;
+    std::vector<std::pair<int, int>> rest;
+    for (auto [v, l] : hidden) known[size_t(v * 5 + l)] = 0;
+    for (auto s : present)
+        if (known[size_t(s.first * 5 + s.second)]) rest.push_back(s);
+    std::vector<float> mean(P), guess(P), truth(P);
+    pixel_mean_fill(D, rest, mean.data());
+    double mean_error = 0, neighbour_error = 0, energy = 0;
+    for (auto [v, l] : hidden) {
+        D.get_image(v, l, truth.data());
+        REQUIRE(neighbour_fill(D, mem.views, mem.lights, known, v, l, guess.data()));
+        for (size_t p = 0; p < P; ++p) {
+            mean_error += std::pow(double(mean[p]) - truth[p], 2);
+            neighbour_error += std::pow(double(guess[p]) - truth[p], 2);
+            energy += double(truth[p]) * truth[p];
+        }
+    }
+    const bool use_mean = mean_error < neighbour_error;
+    DataTensor filled = D;
+    pixel_mean_fill(D, present, mean.data());
+    double present_energy = D.energy();
+    for (auto [v, l] : missing) {
+        if (!use_mean)
+            REQUIRE(neighbour_fill(D, mem.views, mem.lights, measured, v, l, guess.data()));
+        filled.set_image(v, l, use_mean ? mean.data() : guess.data());
+        filled.set_present(v, l, true);
+    }
+    TuckerOptions to;
+    to.ranks = TuckerRanks{3, 3, 0};
+    const TensorTexture expect =
+        fit_tensor_texture(static_cast<const DataTensor&>(filled), mem.views, mem.lights, to);
+
+    // Both fills of the missing samples in the scoring pass (a budget that holds them), or
+    // the chosen one in a second pass (a budget that does not).
+    for (size_t memory : {size_t(1), size_t(64) << 20}) {
+        PackedFitOptions fo;
+        fo.memory = memory;
+        fo.force_stream = true;
+        fo.quiet = true;
+        PackedFitReport rep;
+        const TensorTexture got = fit_packed(pack, mem.views, mem.lights, to, fo, &rep);
+        CHECK(rep.passes == (memory == 1 ? 2 + 3 : 1 + 3));
+        CHECK(got.stats.completion_fill == (use_mean ? "pixel mean" : "neighbours"));
+        CHECK(got.stats.completion_held_out == 2);
+        CHECK(got.stats.completion_iterations == 0);
+        CHECK(got.stats.completion_change ==
+              Approx(std::sqrt((use_mean ? mean_error : neighbour_error) / energy)).epsilon(1e-6));
+        CHECK(max_difference(got.tucker.basis, expect.tucker.basis) < 1e-3);
+        // Statistics over the measured samples only.
+        CHECK(got.stats.data_energy == Approx(present_energy).epsilon(1e-4));
+        CHECK(got.stats.peak == Approx(D.max_abs(true)).epsilon(1e-6));
+    }
 }

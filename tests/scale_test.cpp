@@ -104,13 +104,12 @@ TEST_CASE("btf dataset pack, verify and export, and btf fit streaming it with a 
     CHECK(r.output.find("intact (6 blocks") != std::string::npos);
 
     // Streamed: a budget of a few blocks forces many slabs per pass.
-    r = run(fmt::format("fit {} --ranks 5,4 --storage float --memory 300K -o {}", ds.string(),
-                        (root / "ooc.ttex").string()));
+    r = run(fmt::format(
+        "fit {} --ranks 5,4 --completion alternating --storage float --memory 300K -o {}",
+        ds.string(), (root / "ooc.ttex").string()));
     INFO(r.output);
     REQUIRE(r.status == 0);
     CHECK(r.output.find("streamed ") != std::string::npos);
-    CHECK(r.output.find("note: out of core and under MPI missing samples are completed by "
-                        "alternating") != std::string::npos);
     CHECK(r.output.find("pass 1 of 4 (completion start)") != std::string::npos);
     CHECK(r.output.find("ETA") != std::string::npos);
     const TensorTexture a = read_ttex(root / "mem.ttex"), b = read_ttex(root / "ooc.ttex");
@@ -119,6 +118,20 @@ TEST_CASE("btf dataset pack, verify and export, and btf fit streaming it with a 
     CHECK(b.tucker.U_light.isApprox(a.tucker.U_light, 1e-4f));
     CHECK(max_difference(a.tucker.basis, b.tucker.basis) < 1e-3f * float(a.stats.peak));
     CHECK(b.stats.psnr_db == Approx(a.stats.psnr_db).epsilon(1e-3));
+
+    // Streamed with the default held-out choice: between the simple fills, in one pass here
+    // (the budget holds both fills), said so, reported over the measured samples.
+    r = run(fmt::format("fit {} --ranks 5,4 --storage float --memory 300K -o {}", ds.string(),
+                        (root / "heldout.ttex").string()));
+    INFO(r.output);
+    REQUIRE(r.status == 0);
+    CHECK(r.output.find("note: out of core and under MPI the fill is chosen between") !=
+          std::string::npos);
+    CHECK(r.output.find("pass 1 of 4 (completion: choosing the fill)") != std::string::npos);
+    CHECK(r.output.find("pass 4 of 4 (basis)") != std::string::npos);
+    CHECK(r.output.find("over the 76 measured samples") != std::string::npos);
+    CHECK_THAT(r.output, Catch::Contains("filled 2 missing samples (") &&
+                             Catch::Contains("0 completion fits tried"));
 
     // Without a pack, a tensor over the budget is refused with what to do.
     fs::copy(ds / "dataset.yaml", root / "tmp.yaml");
@@ -204,9 +217,10 @@ TEST_CASE("btf fit under mpirun -np 2 gives the single-process model") {
         "-o {}",
         ds.string(), (root / "one.ttex").string()));
     REQUIRE(r.status == 0);
-    const test::BtfRun two = mpirun_btf(
-        fmt::format("fit {} --ranks 5,4 --hooi 1 --completion-iterations 8 --storage float -o {}",
-                    ds.string(), (root / "two.ttex").string()));
+    const test::BtfRun two = mpirun_btf(fmt::format(
+        "fit {} --ranks 5,4 --hooi 1 --completion-iterations 8 --completion alternating "
+        "--storage float -o {}",
+        ds.string(), (root / "two.ttex").string()));
     const std::string& output = two.output;
     INFO(output);
     REQUIRE(two.status == 0);
@@ -220,6 +234,23 @@ TEST_CASE("btf fit under mpirun -np 2 gives the single-process model") {
     CHECK(max_difference(a.tucker.basis, b.tucker.basis) < 1e-3f * float(a.stats.peak));
     CHECK(b.stats.psnr_db == Approx(a.stats.psnr_db).epsilon(1e-4));
     CHECK(b.stats.peak == a.stats.peak);
+
+    // The held-out choice of the fill: the ranks score their pixels of the hidden samples,
+    // sum the errors and gather the fills: the single-process streamed model.
+    r = run(fmt::format("-q fit {} --ranks 5,4 --storage float --memory 300K -o {}", ds.string(),
+                        (root / "one_heldout.ttex").string()));
+    REQUIRE(r.status == 0);
+    const test::BtfRun heldout =
+        mpirun_btf(fmt::format("fit {} --ranks 5,4 --storage float -o {}", ds.string(),
+                               (root / "two_heldout.ttex").string()));
+    INFO(heldout.output);
+    REQUIRE(heldout.status == 0);
+    const TensorTexture c = read_ttex(root / "one_heldout.ttex"),
+                        e = read_ttex(root / "two_heldout.ttex");
+    CHECK(e.stats.completion_fill == c.stats.completion_fill);
+    CHECK(e.stats.completion_change == Approx(c.stats.completion_change).epsilon(1e-6));
+    CHECK(max_difference(c.tucker.basis, e.tucker.basis) < 1e-3f * float(c.stats.peak));
+    CHECK(e.stats.psnr_db == Approx(c.stats.psnr_db).epsilon(1e-4));
 #endif
 }
 
