@@ -1,8 +1,6 @@
 #include "acquisition/capture_runner.h"
 
 #include <fmt/format.h>
-#include <tbb/parallel_pipeline.h>
-#include <tbb/task_arena.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -16,6 +14,7 @@
 #include <optional>
 #include <thread>
 
+#include "acquisition/ordered_pipeline.h"
 #include "acquisition/render_share.h"
 #include "acquisition/sample_writer.h"
 #include "core/atomic_file.h"
@@ -169,21 +168,7 @@ bool capture_in_parallel(const Dataset& d, const std::vector<std::pair<int, int>
     };
 
     try {
-        if (camera.concurrent()) {
-            size_t tokens = 2 * size_t(tbb::this_task_arena::max_concurrency()) + 2;
-            tbb::parallel_pipeline(
-                tokens,
-                tbb::make_filter<void, Sample>(tbb::filter_mode::serial_in_order,
-                                               [&](tbb::flow_control& fc) {
-                                                   std::optional<Sample> s = take();
-                                                   if (!s) fc.stop();
-                                                   return s.value_or(Sample{});
-                                               }) &
-                    tbb::make_filter<Sample, Sample>(tbb::filter_mode::parallel, shoot) &
-                    tbb::make_filter<Sample, void>(tbb::filter_mode::serial_in_order, record));
-        } else {
-            while (std::optional<Sample> s = take()) record(shoot(std::move(*s)));
-        }
+        run_in_order<Sample>(camera.concurrent(), take, shoot, record);
     } catch (...) {
         queue.close();
         storer.join();

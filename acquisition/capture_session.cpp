@@ -242,8 +242,9 @@ CaptureReport run_job(const fs::path& dir, bool resume, const SessionOptions& so
 
 }  // namespace
 
-std::unique_ptr<Camera> camera_of_capture(const fs::path& dir) {
-    return make_camera(read_capture_job(dir).camera, dir);
+CaptureCamera camera_of_capture(const fs::path& dir) {
+    const CaptureJob job = read_capture_job(dir);
+    return {make_camera(job.camera, dir), job.camera_attempts};
 }
 
 CaptureReport start_capture(CaptureJob job, const std::string& source, const fs::path& dir,

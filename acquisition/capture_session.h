@@ -22,9 +22,14 @@ struct SessionOptions {
     RenderShare* share = nullptr;
 };
 
-/// The camera of the capture stored in `dir` (its capture.yaml), as a run of it uses: what
-/// the other processes of a shared render take their pictures with.
-std::unique_ptr<Camera> camera_of_capture(const std::filesystem::path& dir);
+/// The camera of the capture stored in `dir` (its capture.yaml), as a run of it uses, and
+/// how often it is tried per sample: what the other processes of a shared render take their
+/// pictures with.
+struct CaptureCamera {
+    std::unique_ptr<Camera> camera;
+    int attempts = 1;
+};
+CaptureCamera camera_of_capture(const std::filesystem::path& dir);
 
 /// Starts a new capture into `dir` (which must not hold one). `source` is the sampling (a
 /// preset name or ring-list YAML file) for a render-only job, the schedule.yaml otherwise;

@@ -2,8 +2,6 @@
 
 #include <fmt/format.h>
 #include <mpi.h>
-#include <tbb/parallel_pipeline.h>
-#include <tbb/task_arena.h>
 
 #include <chrono>
 #include <cstdint>
@@ -13,6 +11,7 @@
 #include <type_traits>
 
 #include "acquisition/capture_session.h"
+#include "acquisition/ordered_pipeline.h"
 #include "acquisition/sample_writer.h"
 #include "core/error.h"
 
@@ -113,9 +112,10 @@ MpiRenderReport render_share_of_rank(const MpiSession& session, const std::files
     MpiRenderReport report;
     if (messages.empty()) return report;
     const auto t0 = std::chrono::steady_clock::now();
-    std::unique_ptr<Camera> camera = camera_of_capture(dir);
+    CaptureCamera job = camera_of_capture(dir);
+    const std::unique_ptr<Camera>& camera = job.camera;
     CaptureOptions o = options;
-    o.camera_attempts = read_capture_job(dir).camera_attempts;  // as rank 0 retries its own
+    o.camera_attempts = job.attempts;  // as rank 0 retries its own
     const size_t n = size_t(session.size()), me = size_t(session.rank());
     const CaptureLog log = capture_log_or_stderr(options.log);
 
@@ -161,24 +161,13 @@ MpiRenderReport render_share_of_rank(const MpiSession& session, const std::files
             ++report.rendered;
         }
     };
-    if (camera->concurrent()) {
-        tbb::parallel_pipeline(
-            2 * size_t(tbb::this_task_arena::max_concurrency()) + 2,
-            tbb::make_filter<void, Sample>(tbb::filter_mode::serial_in_order,
-                                           [&](tbb::flow_control& fc) {
-                                               if (next >= messages.size()) {
-                                                   fc.stop();
-                                                   return Sample{};
-                                               }
-                                               Sample s{next, {}};
-                                               next += n;
-                                               return s;
-                                           }) &
-                tbb::make_filter<Sample, Sample>(tbb::filter_mode::parallel, shoot) &
-                tbb::make_filter<Sample, void>(tbb::filter_mode::serial_in_order, send));
-    } else {
-        for (; next < messages.size(); next += n) send(shoot(Sample{next, {}}));
-    }
+    const auto take = [&]() -> std::optional<Sample> {
+        if (next >= messages.size()) return std::nullopt;
+        Sample s{next, {}};
+        next += n;
+        return s;
+    };
+    run_in_order<Sample>(camera->concurrent(), take, shoot, send);
     report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return report;
 }
