@@ -194,36 +194,33 @@ TensorTexture fit_streamed(PackedSource& src, int width, int height, int channel
         chosen = choose_simple_fill(src, views, lights, missing);
     }
 
-    src.set_expected_passes(src.passes() + passes_per_fit);
     src.track_peak();
-    FitReport fit;
-    TuckerModel model = fit_tucker(src, options, &fit);
-    const double present_peak = src.max(src.peak());
-    int iterations = 1;
-    double change = 0;
-    std::vector<float> image(P);
-    while (alternate) {
-        double diff = 0, norm = 0;
-        for (auto [v, l] : missing) {
-            model.reconstruct(v, l, image.data());
+    double present_peak = 0;
+    bool first_fit = true;
+    AlternatingCompletion done = alternate_fit_and_refill(
+        alternate ? missing : std::vector<std::pair<int, int>>(), P, options,
+        [&](FloatBuffer recycled, FitReport* report) {
+            src.set_expected_passes(src.passes() + passes_per_fit);
+            TuckerModel m = fit_tucker(src, options, report, std::move(recycled));
+            if (first_fit) present_peak = src.max(src.peak());  // tracked in its first pass
+            first_fit = false;
+            return m;
+        },
+        [&](int v, int l, const std::vector<float>& filled) {
             const std::vector<float>& old = *src.fill(v, l);
+            double diff = 0;
             for (size_t p = 0; p < P; ++p) {
-                const double d = double(image[p]) - old[p];
+                const double d = double(filled[p]) - old[p];
                 diff += d * d;
-                norm += double(image[p]) * image[p];
             }
-            src.set_fill(v, l, image);
-        }
-        change = norm > 0 ? std::sqrt(diff / norm) : std::sqrt(diff);
-        if (options.on_completion_step) options.on_completion_step(iterations, change);
-        if (change < options.completion_tolerance ||
-            iterations >= options.completion_max_iterations)
-            break;
-        check_cancel(options.cancel, "fit");
-        src.set_expected_passes(src.passes() + passes_per_fit);
-        model = fit_tucker(src, options, &fit, std::move(model.basis));
-        ++iterations;
-    }
+            src.set_fill(v, l, filled);
+            return diff;
+        });
+    TuckerModel& model = done.model;
+    const FitReport& fit = done.fit;
+    const int iterations = done.iterations;
+    const double change = done.change;
+    std::vector<float> image(P);
 
     TensorTexture t;
     t.tucker = std::move(model);

@@ -377,6 +377,33 @@ TuckerModel fit_tucker(TensorSource& source, const TuckerOptions& options, FitRe
     return model;
 }
 
+AlternatingCompletion alternate_fit_and_refill(
+    const std::vector<std::pair<int, int>>& missing, size_t pixels, const TuckerOptions& options,
+    const std::function<TuckerModel(FloatBuffer, FitReport*)>& fit,
+    const std::function<double(int, int, const std::vector<float>&)>& refill) {
+    AlternatingCompletion a;
+    a.model = fit(FloatBuffer(), &a.fit);
+    a.iterations = 1;
+    std::vector<float> image(pixels);
+    while (!missing.empty()) {
+        double diff = 0, norm = 0;
+        for (auto [v, l] : missing) {
+            a.model.reconstruct(v, l, image.data());
+            for (float x : image) norm += double(x) * x;
+            diff += refill(v, l, image);
+        }
+        a.change = norm > 0 ? std::sqrt(diff / norm) : std::sqrt(diff);
+        if (options.on_completion_step) options.on_completion_step(a.iterations, a.change);
+        if (a.change < options.completion_tolerance ||
+            a.iterations >= options.completion_max_iterations)
+            break;
+        check_cancel(options.cancel, "fit");
+        a.model = fit(std::move(a.model.basis), &a.fit);
+        ++a.iterations;
+    }
+    return a;
+}
+
 TuckerModel fit_with_completion(DataTensor& D, const TuckerOptions& options, FitReport* report) {
     const int V = D.views(), L = D.lights();
     const size_t P = D.pixels();
@@ -409,39 +436,29 @@ TuckerModel fit_with_completion(DataTensor& D, const TuckerOptions& options, Fit
         D.set_image(v, l, image.data());
     }
 
-    FitReport fit;
-    TuckerModel model = fit_tucker(D, options, &fit);
-    int iterations = 1;
-    double change = 0;
     std::vector<float> old(P);
-    while (!missing.empty()) {
-        double diff = 0, norm = 0;
-        for (auto [v, l] : missing) {
-            model.reconstruct(v, l, image.data());
+    AlternatingCompletion done = alternate_fit_and_refill(
+        missing, P, options,
+        [&](FloatBuffer recycled, FitReport* fit) {
+            return fit_tucker(D, options, fit, std::move(recycled));
+        },
+        [&](int v, int l, const std::vector<float>& filled) {
             D.get_image(v, l, old.data());
+            double diff = 0;
             for (size_t p = 0; p < P; ++p) {
-                const double d = double(image[p]) - old[p];
+                const double d = double(filled[p]) - old[p];
                 diff += d * d;
-                norm += double(image[p]) * image[p];
             }
-            D.set_image(v, l, image.data());
-        }
-        change = norm > 0 ? std::sqrt(diff / norm) : std::sqrt(diff);
-        if (options.on_completion_step) options.on_completion_step(iterations, change);
-        if (change < options.completion_tolerance ||
-            iterations >= options.completion_max_iterations)
-            break;
-        check_cancel(options.cancel, "fit");
-        model = fit_tucker(D, options, &fit, std::move(model.basis));
-        ++iterations;
-    }
+            D.set_image(v, l, filled.data());
+            return diff;
+        });
     if (report) {
-        *report = fit;
+        *report = done.fit;
         report->missing = missing.size();
-        report->completion_iterations = missing.empty() ? 0 : iterations;
-        report->completion_change = change;
+        report->completion_iterations = missing.empty() ? 0 : done.iterations;
+        report->completion_change = done.change;
     }
-    return model;
+    return std::move(done.model);
 }
 
 std::vector<float> TuckerModel::coefficients(const float* a, const float* b) const {

@@ -46,7 +46,7 @@ enum class CompletionMethod {
     /// The fill chosen by held-out error (fitting/completion.h); needs the tensor in memory.
     HeldOut,
     /// Alternating fit and refill until the filled samples change by less than the
-    /// tolerance (fit_with_completion; the out-of-core and MPI fits do this).
+    /// tolerance (fit_with_completion; alternate_fit_and_refill).
     Alternating,
 };
 
@@ -160,6 +160,22 @@ TuckerModel fit_tucker(const DataTensor& D, const TuckerOptions& options,
 /// hold them filled.
 TuckerModel fit_tucker(TensorSource& source, const TuckerOptions& options,
                        FitReport* report = nullptr, FloatBuffer recycled = {});
+
+/// Alternating completion, wherever the tensor lives: `fit(recycled, report)` fits the
+/// tensor with its missing samples as filled now; after each fit every sample of `missing`
+/// is given the model's reconstruction through `refill(view, light, image)`, which stores it
+/// and returns the squared change. Stops when the relative change (of all the filled values)
+/// is below options.completion_tolerance or after options.completion_max_iterations fits.
+struct AlternatingCompletion {
+    TuckerModel model;
+    FitReport fit;
+    int iterations = 0;  ///< fits run
+    double change = 0;   ///< the last relative change
+};
+AlternatingCompletion alternate_fit_and_refill(
+    const std::vector<std::pair<int, int>>& missing, size_t pixels, const TuckerOptions& options,
+    const std::function<TuckerModel(FloatBuffer, FitReport*)>& fit,
+    const std::function<double(int, int, const std::vector<float>&)>& refill);
 
 /// Fits D, first filling its missing samples by iterating fit → reconstruct → refill until
 /// the filled values change by less than the tolerance; D holds the filled values after.
