@@ -16,6 +16,9 @@ option(BTF_BUILD_BENCH "Build the benchmarks" ON)
 option(BTF_WERROR "Treat compiler warnings as errors (CI sets it)" OFF)
 option(BTF_BUILD_PYTHON "Build the btfkit Python module (python/, pybind11)" ON)
 option(BTF_FUZZ "Build the libFuzzer harnesses (clang; scripts/fuzz.sh sets it)" OFF)
+# Multiplies the time limits of the tests that have one; scripts/sanitize.sh raises it (an
+# instrumented build on a loaded machine is several times slower).
+set(BTF_TEST_TIMEOUT_SCALE 1 CACHE STRING "Factor on the tests' time limits")
 
 # Static libraries, position-independent so that a shared module (Python) can link them.
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
@@ -46,6 +49,8 @@ pkg_check_modules(btfkit_oiio REQUIRED IMPORTED_TARGET OpenImageIO)
 
 if(BTF_BUILD_TESTS)
   enable_testing()
+  set(BTF_TEST_TMPDIR ${PROJECT_BINARY_DIR}/test_tmp/tmp)
+  file(MAKE_DIRECTORY ${BTF_TEST_TMPDIR})
   find_package(Catch2 2 REQUIRED)
   include(Catch)
   add_library(btf_catch_main STATIC tests/catch_main.cpp)
@@ -63,7 +68,11 @@ function(btf_add_tests name)
   target_link_libraries(${name} PRIVATE btf_catch_main ${T_LIBS})
   target_compile_definitions(${name} PRIVATE BTF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                              BTF_BINARY_DIR="${PROJECT_BINARY_DIR}")
-  catch_discover_tests(${name} TEST_PREFIX "${name}:" PROPERTIES TIMEOUT 300)
+  # TMPDIR in the build tree: the temporary files of two builds' suites run at once (or of a
+  # developer's and a sanitizer build) never collide.
+  math(EXPR timeout "300 * ${BTF_TEST_TIMEOUT_SCALE}")
+  catch_discover_tests(${name} TEST_PREFIX "${name}:"
+                       PROPERTIES TIMEOUT ${timeout} ENVIRONMENT "TMPDIR=${BTF_TEST_TMPDIR}")
   set_property(GLOBAL APPEND PROPERTY BTF_TEST_BINARIES "$<TARGET_FILE:${name}>")
 endfunction()
 

@@ -39,9 +39,8 @@ TEST_CASE("calibration: too few board views is an input error naming them") {
 }
 
 TEST_CASE("calibration: btf calibrate camera writes camera.yaml, or exits 2 with too few boards") {
-    auto dir = std::filesystem::temp_directory_path() / "btf_calibrate_cli_test";
-    std::filesystem::remove_all(dir);
-    std::filesystem::create_directories(dir);
+    // Under the build tree: two builds' suites running at once must not share it.
+    const auto dir = test::scratch_dir("calibrate_cli");
     const std::string d = dir.string();
     auto r = test::run_btf("calibrate render-board -q --views 6 --seed 4 -o " + d + "/boards");
     REQUIRE(r.status == 0);

@@ -1,10 +1,11 @@
 // out_of_core_bench: the out-of-core fit of an 81 × 81 set (6561 samples) RGB, generated
 // directly into a packed store (a low-rank multilinear signal plus noise), with a memory
-// budget smaller than the tensor. Prints the time to read the store once (sequential pread),
-// the streamed fit at ranks (16, 12), its ratio to (passes × one read) — target ≤ 1.5 — and
-// the fit's peak RSS against the budget plus the model; all twice: from the disk (the store
-// dropped from the page cache, as a store larger than memory is read), and from the page
-// cache. Medians of the reads.
+// budget smaller than the tensor. Prints the time to read the store once (slab by slab, as
+// the fit reads it; just before and just after the fit, the disk's speed drifting), the
+// streamed fit at ranks (16, 12), its ratio to (passes × one read) — target ≤ 1.5 — and the
+// fit's own peak RSS against the budget plus the model; from the disk (direct reads, as for
+// a store larger than memory), and again from the page cache when the store fits in half
+// the machine's memory.
 // Usage: bench_out_of_core [SIZE=128] [MEMORY_MB=256] [DIR=/work/scratch]
 //   SIZE=512 is the Bonn-style full size (10.3 GB as half floats: check `df -h` first).
 #include <fmt/format.h>
@@ -18,6 +19,7 @@
 
 #include "bench/bench_timing.h"
 #include "fitting/packed_fit.h"
+#include "fitting/packed_source.h"
 #include "fitting/packed_tensor.h"
 
 using namespace btf;
@@ -103,21 +105,17 @@ int main(int argc, char** argv) {
     std::printf("generated and packed in %.1f s\n", seconds_since(t0));
 
     const PackedTensor pack(file);
-    // One read of the store, sequential preads into a buffer allocated once; `cold` drops the
-    // store from the page cache first, so the read comes from the disk.
-    const size_t chunk = std::max<size_t>(1, (size_t(64) << 20) / pack.block_bytes());
+    // One read of the store, as the fit reads it: slab-sized reads (direct from the disk, or
+    // through the page cache), into a buffer allocated once. `cold` drops the store from the
+    // page cache first.
+    const size_t chunk = slab_blocks_for(pack, memory);
     const auto read_once = [&](bool cold) {
-        std::vector<double> reads;
-        std::vector<unsigned char> raw;
-        raw.reserve(chunk * pack.block_bytes());
-        for (int i = 0; i < 2; ++i) {
-            if (cold) pack.drop_cached();
-            const auto r0 = Clock::now();
-            for (size_t b = 0; b < pack.block_count(); b += chunk)
-                pack.read_raw(b, std::min(chunk, pack.block_count() - b), raw);
-            reads.push_back(seconds_since(r0));
-        }
-        return median(reads);
+        RawBlocks raw;
+        if (cold) pack.drop_cached();
+        const auto r0 = Clock::now();
+        for (size_t b = 0; b < pack.block_count(); b += chunk)
+            pack.read_blocks(b, std::min(chunk, pack.block_count() - b), raw, cold);
+        return seconds_since(r0);
     };
 
     std::vector<Direction> views, lights;
@@ -131,10 +129,20 @@ int main(int argc, char** argv) {
 
     // The fit from the disk (the store dropped behind every slab, as for a store larger than
     // the machine's memory), then from the page cache (the store read once beforehand).
+    // The page cache holds a store of less than half the machine's memory beside the fit.
+    const bool cacheable = bytes < double(physical_memory()) / 2;
     for (const bool cold : {true, false}) {
-        const double read_s = read_once(cold);
-        std::printf("%s: read the store once (sequential pread): median %.2f s (%.2f GB/s)\n",
-                    cold ? "from disk" : "from the page cache", read_s, bytes / read_s / 1e9);
+        if (!cold && !cacheable) {
+            std::printf(
+                "from the page cache: not measured (%.1f GB does not fit half of the "
+                "machine's %.1f GB beside the fit)\n",
+                bytes / 1e9, double(physical_memory()) / 1e9);
+            continue;
+        }
+        // The read just before the fit and the one just after (the disk is shared and its
+        // speed drifts): their mean is the baseline. From the cache: one read first, to fill it.
+        if (!cold) read_once(cold);
+        std::vector<double> reads = {read_once(cold)};
         if (cold) pack.drop_cached();
         PackedFitOptions fo;
         fo.memory = memory;
@@ -148,6 +156,11 @@ int main(int argc, char** argv) {
         const TensorTexture model = fit_packed(pack, views, lights, to, fo, &rep);
         const double fit_s = seconds_since(t0);
         const double peak_mib = resident_mib("VmHWM");
+        reads.push_back(read_once(cold));
+        const double read_s = median(reads);
+        std::printf("%s: read the store once: %.2f s before the fit, %.2f s after (%.2f GB/s)\n",
+                    cold ? "from disk (O_DIRECT)" : "from the page cache", reads[0], reads[1],
+                    bytes / read_s / 1e9);
         const double model_mib = double(model.tucker.basis.size()) * 4 / 1048576.0;
         std::printf(
             "  out-of-core fit ranks (16,12): %.2f s, %d passes of %zu slabs (%zu blocks "

@@ -13,6 +13,7 @@
 #include "cli/commands.h"
 #include "core/error.h"
 #include "dataset/dataset_inspect.h"
+#include "dataset/image_check.h"
 #include "dataset/npy_export.h"
 #include "fitting/packed_tensor.h"
 
@@ -22,13 +23,19 @@ namespace {
 
 struct DatasetOptions {
     std::string dir, source, npy;
-    bool deep = false, srgb = false, float_pixels = false;
+    bool deep = false, srgb = false, float_pixels = false, no_verify = false;
     std::string name, pixel_format = "half";
     std::string pack_dtype = "half", pack_memory = "1G";
 };
 
 void run_pack(const DatasetOptions& o, const GlobalOptions& g) {
     const Dataset d = read_dataset(o.dir);
+    // The pack is what fits read from then on (checked block by block as they read it): the
+    // images it is made from are checked against the manifest first.
+    if (o.no_verify)
+        fmt::print(stderr, "btf dataset pack: image checksums not checked (--no-verify)\n");
+    else
+        require_intact_images(d, g.quiet, "--no-verify");
     PackOptions po;
     po.dtype = o.pack_dtype == "float" ? PackDtype::Float : PackDtype::Half;
     po.memory = parse_byte_size("--memory", o.pack_memory);
@@ -141,6 +148,8 @@ void setup_dataset(CLI::App& app, const GlobalOptions& g) {
     pk->add_option("--memory", opt->pack_memory,
                    "Decoded images held at once (the transpose's batch), e.g. 1G")
         ->capture_default_str();
+    pk->add_flag("--no-verify", opt->no_verify,
+                 "Pack the images without checking their checksums against the manifest");
     pk->callback([opt, &g] { run_pack(*opt, g); });
 
     CLI::App* exp = ds->add_subcommand("export", "Export a dataset as NumPy .npy files");

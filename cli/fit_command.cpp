@@ -135,9 +135,11 @@ void run_fit(const FitOptions& o, const GlobalOptions& g) {
     const size_t budget =
         o.memory.empty() ? default_memory_budget() : parse_byte_size("--memory", o.memory);
     const Dataset dataset = read_dataset(o.dataset);
+    // From a current pack: its blocks are checked against their checksums as they are read
+    // (the images were checked when it was packed); otherwise the images, here.
     if (o.no_verify)
         fmt::print(stderr, "btf fit: image checksums not checked (--no-verify)\n");
-    else
+    else if (!open_current_pack(dataset))
         require_intact_images(dataset, g.quiet, "--no-verify");
     if (options.ranks)
         for_option("--ranks", [&] {
@@ -205,10 +207,11 @@ void run_fit(const FitOptions& o, const GlobalOptions& g) {
             if (!g.quiet)
                 fmt::print(stderr,
                            "rank {} of {}: blocks [{}, {}), {} passes, allreduce {:.3f} s, "
-                           "gather {:.3f} s, waiting for reads {:.2f} s\n",
+                           "gather {:.3f} s, waiting for reads {:.2f} s; {} of the machine's "
+                           "ranks, {} threads\n",
                            mpi->rank(), mpi->size(), report.blocks_begin, report.blocks_end,
                            report.passes, report.allreduce_seconds, report.gather_seconds,
-                           report.read_wait_seconds);
+                           report.read_wait_seconds, mpi->local_ranks(), mpi->threads());
             return m;
         } catch (const Error& e) {
             // The other ranks would wait in a collective for this one: end them all.

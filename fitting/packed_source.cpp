@@ -97,7 +97,7 @@ void PackedSource::for_each_slab(const char* pass,
         }
         DataTensor& slab = slab_;
         const RawBlocks& raw = raw_[buffer];
-        pack_.unpack(raw.data, raw.size, slab);
+        pack_.unpack(first, raw.data, raw.size, slab);
         bytes_read_ += raw.size;
         if (drop_behind_) pack_.drop_cached(first, count);  // where a direct read was refused
         const size_t p0 = first * pack_.block_pixels();

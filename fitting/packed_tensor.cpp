@@ -521,11 +521,21 @@ DataTensor PackedTensor::slab(size_t first, size_t count) const {
     return s;
 }
 
-void PackedTensor::unpack(const unsigned char* raw, size_t bytes, DataTensor& s) const {
+void PackedTensor::check_block(size_t b, const unsigned char* bytes) const {
+    if (ttex_checksum(bytes, block_bytes()) != sums_[b])
+        throw InputError(file_.string(),
+                         fmt::format("block {} of {} does not match its checksum (damaged): "
+                                     "run `btf dataset pack` again",
+                                     b, blocks_));
+}
+
+void PackedTensor::unpack(size_t first, const unsigned char* raw, size_t bytes,
+                          DataTensor& s) const {
     const size_t count = bytes / block_bytes(), run = block_ * value_bytes(dtype_);
     tbb::parallel_for(size_t(0), count, [&](size_t j) {
         const size_t len = s.block_range(j).size();
         const unsigned char* b = raw + j * block_bytes();
+        check_block(first + j, b);
         for (int v = 0; v < views_; ++v)
             for (int l = 0; l < lights_; ++l)
                 decode(b + (size_t(v) * size_t(lights_) + size_t(l)) * run, len, dtype_,
@@ -549,6 +559,7 @@ DataTensor PackedTensor::load(bool quiet) const {
         for (size_t j = 0; j < count; ++j) {
             const size_t b = first + j, len = D.block_range(b).size();
             const unsigned char* src = raw.data() + j * block_bytes();
+            check_block(b, src);
             for (int v = 0; v < views_; ++v)
                 for (int l = 0; l < lights_; ++l)
                     decode(src + (size_t(v) * size_t(lights_) + size_t(l)) * run, len, dtype_,
@@ -627,7 +638,7 @@ void export_pack_npy(const PackedTensor& pack, const fs::path& file, size_t memo
         const size_t count = std::min(chunk, pack.block_count() - first);
         pack.read_raw(first, count, raw);
         DataTensor s = pack.slab(first, count);
-        pack.unpack(raw, s);
+        pack.unpack(first, raw, s);
         const size_t p0 = first * pack.block_pixels(), n = s.pixels();
         tbb::parallel_for(size_t(0), V * L, [&](size_t i) {
             const int v = int(i / L), l = int(i % L);

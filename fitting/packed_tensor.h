@@ -123,10 +123,11 @@ class PackedTensor {
     /// A DataTensor of blocks [first, first + count) — `block_pixels()` per block, the last
     /// one shorter — for `raw` as read_raw gave it, with the pack's presence mask.
     DataTensor slab(size_t first, size_t count) const;
-    /// Fills `slab` (from slab()) with the `bytes` of whole blocks at `raw`.
-    void unpack(const unsigned char* raw, size_t bytes, DataTensor& slab) const;
-    void unpack(const std::vector<unsigned char>& raw, DataTensor& slab) const {
-        unpack(raw.data(), raw.size(), slab);
+    /// Fills `slab` (from slab()) with the `bytes` of whole blocks at `raw`, blocks `first`
+    /// on, each checked against its checksum first (InputError naming the file and block).
+    void unpack(size_t first, const unsigned char* raw, size_t bytes, DataTensor& slab) const;
+    void unpack(size_t first, const std::vector<unsigned char>& raw, DataTensor& slab) const {
+        unpack(first, raw.data(), raw.size(), slab);
     }
     /// The whole tensor in memory (the layout load_dataset_tensor gives, this pack's blocks).
     DataTensor load(bool quiet = true) const;
@@ -134,6 +135,9 @@ class PackedTensor {
     std::vector<size_t> damaged_blocks() const;
 
   private:
+    /// InputError unless `bytes` (block b as read) match b's checksum.
+    void check_block(size_t b, const unsigned char* bytes) const;
+
     std::filesystem::path file_;
     int fd_ = -1;
     int direct_fd_ = -1;  ///< the file opened with O_DIRECT (-1: the filesystem refused)

@@ -123,6 +123,22 @@ TEST_CASE("packed store: a damaged block, a stale pack and a short file are name
     const PackVerdict bad = verify_pack(d);
     CHECK_FALSE(bad.ok);
     CHECK_THAT(bad.line, Catch::Contains("1 of 2 blocks damaged (first: block 1)"));
+    {
+        // A fit checks the blocks as it reads them: loaded whole, or streamed.
+        const PackedTensor pack(file);
+        const DatasetTensor mem = load_dataset_tensor(d, true);
+        TuckerOptions to;
+        to.ranks = TuckerRanks{2, 2, 0};
+        for (bool stream : {false, true}) {
+            PackedFitOptions fo;
+            fo.quiet = true;
+            fo.force_stream = stream;
+            fo.memory = stream ? 1 : size_t(1) << 30;
+            CHECK_THROWS_WITH(fit_packed(pack, mem.views, mem.lights, to, fo),
+                              Catch::StartsWith(file.string() + ": ") &&
+                                  Catch::Contains("block 1 of 2 does not match its checksum"));
+        }
+    }
     fs::resize_file(file, fs::file_size(file) - 1);
     CHECK_THROWS_WITH(PackedTensor(file),
                       Catch::StartsWith(file.string() + ": ") && Catch::Contains("different size"));

@@ -48,8 +48,8 @@ if(BTF_BUILD_TESTS)
       BTF_BINARY_DIR=${PROJECT_BINARY_DIR}
       BTF_PYTHON_INSTALL_DIR=${BTF_PYTHON_INSTALL_DIR}
       BTF_TEST_TMP=${PROJECT_BINARY_DIR}/test_tmp/python)
-  # Seconds per test file; scripts/sanitize.sh raises it (the instrumented module is slower).
-  set(BTF_PYTHON_TEST_TIMEOUT 300 CACHE STRING "Time limit of each Python test file (s)")
+  # Seconds per test file (times BTF_TEST_TIMEOUT_SCALE).
+  math(EXPR btf_python_timeout "300 * ${BTF_TEST_TIMEOUT_SCALE}")
   file(GLOB btf_python_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_*.py)
   foreach(test_file IN LISTS btf_python_tests)
     get_filename_component(name ${test_file} NAME_WE)
@@ -57,6 +57,6 @@ if(BTF_BUILD_TESTS)
     add_test(NAME python:${name}
              COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${test_file})
     set_tests_properties(python:${name} PROPERTIES ENVIRONMENT "${btf_python_env}"
-                         TIMEOUT ${BTF_PYTHON_TEST_TIMEOUT})
+                         TIMEOUT ${btf_python_timeout})
   endforeach()
 endif()

@@ -26,7 +26,7 @@ if command -v ccache >/dev/null; then
 fi
 
 # Warnings are not errors here: the sanitizers make GCC's flow analysis see (false) things.
-cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=None -DBTF_WERROR=OFF -DBTF_PYTHON_TEST_TIMEOUT=1200 \
+cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=None -DBTF_WERROR=OFF -DBTF_TEST_TIMEOUT_SCALE=4 \
   -DCMAKE_CXX_FLAGS="$cflags" -DCMAKE_C_FLAGS="$cflags" \
   -DCMAKE_EXE_LINKER_FLAGS="$sanitize" -DCMAKE_SHARED_LINKER_FLAGS="$sanitize" \
   -DCMAKE_MODULE_LINKER_FLAGS="$sanitize" "${launcher[@]}" >/dev/null

@@ -2,7 +2,9 @@
 btf_add_tests(render_cli_tests render_cli_test.cpp LIBS btf_core btf_rig)
 add_dependencies(render_cli_tests btf)
 add_test(NAME rig_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/rig_cli_test.sh $<TARGET_FILE:btf>)
-set_tests_properties(rig_cli PROPERTIES TIMEOUT 120)
+math(EXPR btf_script_timeout "120 * ${BTF_TEST_TIMEOUT_SCALE}")
+set_tests_properties(rig_cli PROPERTIES TIMEOUT ${btf_script_timeout}
+                     ENVIRONMENT "TMPDIR=${BTF_TEST_TMPDIR}")
 btf_add_tests(fit_e2e_tests fit_end_to_end_test.cpp LIBS btf_fitting btf_simulator btf_rig)
 if(TARGET fit_e2e_tests)
   add_dependencies(fit_e2e_tests btf)
@@ -38,6 +40,7 @@ foreach(case rig_limits_1e300 rig_accel_1e-300 rig_limits_1e5 rig_range_three_tu
              manifest_angle_1e300 stale_temporaries pipeline_killed_in_heldout)
   add_test(NAME bad_input:${case}
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bad_input_test.sh $<TARGET_FILE:btf> ${case})
-  set_tests_properties(bad_input:${case} PROPERTIES TIMEOUT 120)
+  set_tests_properties(bad_input:${case} PROPERTIES TIMEOUT ${btf_script_timeout}
+                       ENVIRONMENT "TMPDIR=${BTF_TEST_TMPDIR}")
 endforeach()
 btf_add_tests(novel_direction_tests novel_directions_test.cpp LIBS btf_fitting btf_simulator btf_rig)

@@ -1,5 +1,5 @@
-// End-to-end: `btf fit` checks every image against its checksum in the manifest before it
-// learns from it, and says so when told to skip the check.
+// End-to-end: `btf fit` and `btf dataset pack` check every image against its checksum in the
+// manifest before they use it, and say so when told to skip the check.
 #include <fmt/format.h>
 #include <catch2/catch.hpp>
 
@@ -45,4 +45,18 @@ TEST_CASE("btf fit: an image whose checksum differs from the manifest is refused
     INFO(r.output);
     CHECK(r.status == 0);
     CHECK_THAT(r.output, Catch::Contains("image checksums not checked (--no-verify)"));
+
+    // Packing is the gate into the packed store: it checks the images the same way.
+    r = run_btf(fmt::format("-q dataset pack {}", ds.string()));
+    INFO(r.output);
+    CHECK(r.status == 1);
+    CHECK_THAT(r.output, Catch::Contains("v002_l003.exr") && Catch::Contains("--no-verify"));
+    CHECK_FALSE(fs::exists(ds / "tensor.pack"));
+    r = run_btf(fmt::format("-q dataset pack {} --no-verify", ds.string()));
+    CHECK(r.status == 0);
+    CHECK_THAT(r.output, Catch::Contains("image checksums not checked (--no-verify)"));
+    // A fit from a current pack reads (and checks) the pack's blocks, not the images.
+    r = run_btf(fmt::format("-q fit {} --ranks 4,3 -o {}", ds.string(), model));
+    INFO(r.output);
+    CHECK(r.status == 0);
 }
