@@ -126,8 +126,15 @@ std::vector<Image> calibration_views(const CameraModel& camera, const CharucoSpe
     const double deg = std::numbers::pi / 180.0;
     for (int i = 0; i < count; ++i) {
         Rng rng(hash_combine(seed, uint64_t(i)));
-        // Tilts of 15-45 degrees all round, distance about the rig's, the board turned.
-        double theta = (15 + 30 * rng.uniform_double()) * deg;
+        // Every fourth view nearly square-on (tilt under 8 degrees): there the squares' shape
+        // pins the aspect ratio fx / fy, which a tilted view confuses with foreshortening (and
+        // which the plate's pose needs: 0.08 % of aspect error tilts a 10 degree view by
+        // 0.26 degrees). The others tilted 30-55 degrees all round: through a long lens only
+        // strong foreshortening tells the focal length from the distance. At about the rig's
+        // distance, so the board fills the frame and its corners reach the image's edges.
+        const bool square_on = i % 4 == 0;
+        double theta =
+            (square_on ? 8 * rng.uniform_double() : 30 + 25 * rng.uniform_double()) * deg;
         double phi = (360.0 * i / count + 20 * rng.uniform_double()) * deg;
         double dist = camera.rig.camera_distance_mm * (0.9 + 0.3 * rng.uniform_double());
         Eigen::Vector3d centre =

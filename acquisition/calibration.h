@@ -35,8 +35,9 @@ CalibrationResult calibrate_charuco(const std::vector<Image>& images,
 CalibrationResult calibrate_charuco_files(const std::vector<std::filesystem::path>& files,
                                           const CharucoSpec& board, int min_views = 5);
 
-/// `count` simulated linear raw frames of the board held at varied distances, tilts and
-/// rotations in front of `camera` (deterministic in `seed`).
+/// `count` simulated linear raw frames of the board in front of `camera`, at about the rig's
+/// distance and turned all round: every fourth nearly square-on (it fixes the aspect ratio),
+/// the others tilted 30-55 degrees (they fix the focal length). Deterministic in `seed`.
 std::vector<Image> calibration_views(const CameraModel& camera, const CharucoSpec& board, int count,
                                      uint64_t seed);
 

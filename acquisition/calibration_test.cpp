@@ -13,20 +13,27 @@ using namespace btf;
 TEST_CASE("calibration: ChArUco views recover the simulated intrinsics") {
     CameraModel camera = load_camera_model("default");
     CharucoSpec board{7, 5, 20, 14};
-    std::vector<Image> views = calibration_views(camera, board, 10, 3);
-    std::vector<std::string> names;
-    for (size_t i = 0; i < views.size(); ++i) names.push_back("view" + std::to_string(i));
-    CalibrationResult r = calibrate_charuco(views, names, board);
     const Intrinsics& t = camera.intrinsics;
-    std::printf(
-        "calibration: %zu views, RMS %.3f px, fx %.1f (true %.1f, %.3f %%), fy %.1f (%.3f %%), "
-        "cx %.1f (%.1f) cy %.1f (%.1f) k1 %.4f (%.4f) k2 %.4f (%.4f)\n",
-        r.used.size(), r.rms_px, r.intrinsics.fx, t.fx, 100 * (r.intrinsics.fx / t.fx - 1),
-        r.intrinsics.fy, 100 * (r.intrinsics.fy / t.fy - 1), r.intrinsics.cx, t.cx, r.intrinsics.cy,
-        t.cy, r.intrinsics.k1, t.k1, r.intrinsics.k2, t.k2);
-    CHECK(r.rms_px < 0.5);
-    CHECK(std::abs(r.intrinsics.fx / t.fx - 1) < 0.005);
-    CHECK(std::abs(r.intrinsics.fy / t.fy - 1) < 0.005);
+    for (uint64_t seed : {1, 3}) {
+        std::vector<Image> views = calibration_views(camera, board, 10, seed);
+        std::vector<std::string> names;
+        for (size_t i = 0; i < views.size(); ++i) names.push_back("view" + std::to_string(i));
+        CalibrationResult r = calibrate_charuco(views, names, board);
+        const Intrinsics& k = r.intrinsics;
+        const double aspect_error = k.fy / k.fx / (t.fy / t.fx) - 1;
+        std::printf(
+            "calibration (seed %d): %zu views, RMS %.3f px, fx %.1f (true %.1f, %+.3f %%), fy %.1f "
+            "(%+.3f %%), aspect %+.3f %%, cx %.1f (%.1f) cy %.1f (%.1f) k1 %.4f (%.4f)\n",
+            int(seed), r.used.size(), r.rms_px, k.fx, t.fx, 100 * (k.fx / t.fx - 1), k.fy,
+            100 * (k.fy / t.fy - 1), 100 * aspect_error, k.cx, t.cx, k.cy, t.cy, k.k1, t.k1);
+        INFO("seed " << seed);
+        CHECK(r.rms_px < 0.5);
+        CHECK(std::abs(k.fx / t.fx - 1) < 0.005);
+        CHECK(std::abs(k.fy / t.fy - 1) < 0.005);
+        // What the plate's pose needs most: an aspect error e tilts a view at theta by about
+        // e / sin(theta) (0.05 % gives 0.16 degrees at 10 degrees).
+        CHECK(std::abs(aspect_error) < 0.0005);
+    }
 }
 
 TEST_CASE("calibration: too few board views is an input error naming them") {

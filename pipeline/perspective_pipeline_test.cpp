@@ -1,6 +1,7 @@
 #include "pipeline/perspective_pipeline.h"
 
 #include <catch2/catch.hpp>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 
@@ -36,11 +37,12 @@ TEST_CASE(
         r.calibration_rms_px, r.focal_error_percent, r.captured, r.missing, r.mean_view_error_deg,
         r.max_view_error_deg, r.view_rank, r.light_rank, r.ideal_heldout_psnr,
         r.perspective_heldout_psnr);
+    // The issue's figures, with the calibrated (not the true) intrinsics: focal within 0.5 %,
+    // RMS under 0.5 px, every measured view within 0.25 deg of the true (perturbed) pose.
     CHECK(r.calibration_rms_px < 0.5);
+    CHECK(std::abs(r.focal_error_percent) < 0.5);
     CHECK(r.captured >= 16);
-    // With the calibrated (not the true) intrinsics: their small bias shows here; the 0.25 deg
-    // of the issue holds with exact intrinsics (rectification_test).
-    CHECK(r.max_view_error_deg < 1.0);
+    CHECK(r.max_view_error_deg < 0.25);
     CHECK(r.perspective_heldout_psnr > r.ideal_heldout_psnr - 1.0);
     CHECK(std::filesystem::exists(r.report));
     CHECK(std::filesystem::exists(o.out / "raw_frame.png"));

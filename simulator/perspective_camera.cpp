@@ -83,6 +83,8 @@ PerspectiveRenderer::PerspectiveRenderer(const Surface* surface, SamplePlate pla
     : surface_(surface), plate_(std::move(plate)), intrinsics_(intrinsics), options_(options) {
     if (options_.spp < 1 || options_.spp > 1024)
         throw InputError("spp", fmt::format("{} must lie in [1, 1024]", options_.spp));
+    if (options_.frame_spp < 1 || options_.frame_spp > 1024)
+        throw InputError("frame spp", fmt::format("{} must lie in [1, 1024]", options_.frame_spp));
     if (!(options_.defocus_px >= 0 && options_.defocus_px <= 100))
         throw InputError("defocus", fmt::format("{} px must lie in [0, 100]", options_.defocus_px));
     if (surface_) {
@@ -116,29 +118,38 @@ Vector2d PerspectiveRenderer::undistort(double u, double v) const {
 
 Image PerspectiveRenderer::render(const CameraPose& pose, const LampState& lamp,
                                   uint64_t seed) const {
-    const int w = intrinsics_.width, h = intrinsics_.height, spp = options_.spp;
-    const int m = std::max(1, int(std::lround(std::sqrt(double(spp)))));
-    const int n = m * m;
+    const int w = intrinsics_.width, h = intrinsics_.height;
+    // Two stratified grids per pixel: the pixel's integral is the window's part plus the
+    // frame's, each estimated from its own rays (unbiased: a ray counts only for its part).
+    auto side = [](int spp) { return std::max(1, int(std::lround(std::sqrt(double(spp))))); };
+    const int m = side(options_.spp), mf = std::max(m, side(options_.frame_spp));
     Image image(w, h, 3);
     const Eigen::Matrix3d to_plate = pose.rotation.transpose();
     const PlateRect window = plate_.window.value_or(PlateRect{});
+    // Where the ray through sensor point (su, sv) meets the plate plane, and its direction.
+    auto cast = [&](double su, double sv, Vector3d& base, Vector3d& d) {
+        Vector2d xy = undistort(su, sv);
+        d = (to_plate * Vector3d(xy.x(), xy.y(), 1.0)).normalized();
+        if (d.z() >= -1e-9) return false;
+        double t = -pose.centre.z() / d.z();
+        if (t <= 0) return false;
+        base = pose.centre + t * d;
+        return true;
+    };
     tbb::parallel_for(0, h, [&](int v) {
         for (int u = 0; u < w; ++u) {
             Rng rng(hash_combine(seed, uint64_t(v) * uint64_t(w) + uint64_t(u)));
-            double sum[3] = {0, 0, 0};
-            for (int s = 0; s < n; ++s) {
-                double su = u - 0.5 + (s % m + rng.uniform_double()) / m;
-                double sv = v - 0.5 + (s / m + rng.uniform_double()) / m;
-                Vector2d xy = undistort(su, sv);
-                Vector3d d = (to_plate * Vector3d(xy.x(), xy.y(), 1.0)).normalized();
-                if (d.z() >= -1e-9) continue;
-                double t = -pose.centre.z() / d.z();
-                if (t <= 0) continue;
-                Vector3d base = pose.centre + t * d;
-                Vector3d wi = (lamp.position - base).normalized();
-                double e = lamp_irradiance_at(lamp, base);
-                if (surface_ && window.contains(base.x(), base.y())) {
-                    // Inside the window: the periodic heightfield, in texel units.
+            double pixel[3] = {0, 0, 0};
+            Vector3d base, d;
+            if (surface_) {
+                // Inside the window: the periodic heightfield, in texel units.
+                double sum[3] = {0, 0, 0};
+                for (int s = 0; s < m * m; ++s) {
+                    double su = u - 0.5 + (s % m + rng.uniform_double()) / m;
+                    double sv = v - 0.5 + (s / m + rng.uniform_double()) / m;
+                    if (!cast(su, sv, base, d) || !window.contains(base.x(), base.y())) continue;
+                    Vector3d wi = (lamp.position - base).normalized();
+                    double e = lamp_irradiance_at(lamp, base);
                     Vector3f bt(float((base.x() - window.x0) / texel_mm_),
                                 float((base.y() - window.y0) / texel_mm_), 0.0f);
                     Vector3f df = d.cast<float>();
@@ -155,14 +166,22 @@ Image PerspectiveRenderer::render(const CameraPose& pose, const LampState& lamp,
                     Rgb brdf = evaluate_brdf(f.albedo_of(cell), lobe ? &f.lobe(lobe) : nullptr,
                                              hit->normal, wif, -df);
                     for (int c = 0; c < 3; ++c) sum[c] += brdf[size_t(c)] * cos_i * e;
-                } else {
-                    double a = plate_.albedo_at(base.x(), base.y());
-                    double cos_i = wi.z();
-                    if (a <= 0 || cos_i <= 0) continue;
-                    for (double& c : sum) c += a * kInvPi * cos_i * e;
                 }
+                for (int c = 0; c < 3; ++c) pixel[c] += sum[c] / (m * m);
             }
-            for (int c = 0; c < 3; ++c) image.at(u, v, c) = float(sum[c] / n);
+            // The printed frame, Lambertian.
+            double frame = 0;
+            for (int s = 0; s < mf * mf; ++s) {
+                double su = u - 0.5 + (s % mf + rng.uniform_double()) / mf;
+                double sv = v - 0.5 + (s / mf + rng.uniform_double()) / mf;
+                if (!cast(su, sv, base, d) || (surface_ && window.contains(base.x(), base.y())))
+                    continue;
+                double a = plate_.albedo_at(base.x(), base.y());
+                double cos_i = (lamp.position - base).normalized().z();
+                if (a <= 0 || cos_i <= 0) continue;
+                frame += a * kInvPi * cos_i * lamp_irradiance_at(lamp, base);
+            }
+            for (int c = 0; c < 3; ++c) image.at(u, v, c) = float(pixel[c] + frame / (mf * mf));
         }
     });
     if (options_.defocus_px > 0) {

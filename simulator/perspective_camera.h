@@ -2,7 +2,8 @@
 // sensor pixel through the distorted lens (camera_model.h), meet the plate in perspective
 // and are shaded by a point lamp with inverse-square falloff: inside the plate's window the
 // heightfield is traced on Embree with shadows (the renderer's scene), elsewhere the printed
-// frame (markers, white patch) is Lambertian; a defocused lens blurs the result. expose() then
+// frame (markers, white patch) is Lambertian, integrated over the pixel with its own (denser)
+// stratified rays; a defocused lens blurs the result. expose() then
 // applies vignetting, exposure, the dark offset, shot and read noise, clipping at full well,
 // quantisation and the output encoding, as the camera's firmware would.
 #pragma once
@@ -50,6 +51,10 @@ struct PerspectiveRenderOptions {
     bool shadows = true;
     /// A lens out of focus: the image blurred by a Gaussian of this sigma (pixels); 0: sharp.
     double defocus_px = 0;
+    /// Rays per pixel for the printed frame (at least `spp`): a sensor integrates its pixel,
+    /// and the flat print costs little to integrate well, so the marker and chessboard edges
+    /// the pose rests on are not left to the few rays the heightfield can afford.
+    int frame_spp = 16;
 };
 
 class PerspectiveRenderer {
