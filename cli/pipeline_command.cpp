@@ -66,7 +66,7 @@ void setup_pipeline(CLI::App& app, const GlobalOptions& g) {
            "--camera", *camera,
            "ideal: rectified simulated captures; perspective: calibrate on simulated "
            "ChArUco boards, capture with the simulated real camera, rectify/HDR/normalise, "
-           "fit, and compare with ideal captures (writes perspective.html)")
+           "fit, and compare with ideal captures (report.html gets a camera-path section)")
         ->check(CLI::IsMember({"ideal", "perspective"}))
         ->capture_default_str();
     cmd->add_option(

@@ -3,21 +3,24 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 
 #include "acquisition/calibration.h"
 #include "acquisition/capture_runner.h"
 #include "acquisition/perspective_camera.h"
 #include "acquisition/simulated_camera.h"
-#include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/image_ops.h"
 #include "core/sampling.h"
 #include "dataset/dataset.h"
 #include "fitting/dataset_tensor.h"
 #include "fitting/evaluation.h"
 #include "fitting/tensor_texture.h"
+#include "pipeline/report.h"
 #include "rig/rig_model.h"
 #include "simulator/random.h"
+#include "simulator/renderer.h"
 
 namespace btf {
 
@@ -36,6 +39,22 @@ void say(bool quiet, const std::string& what) {
     if (!quiet) fmt::print(stderr, "perspective: {}\n", what);
 }
 
+/// PSNR of `a` against `b` (peak `peak`) over the texels `mask` marks valid.
+double psnr_in_mask(const Image& a, const Image& b, const Image& mask, double peak) {
+    double se = 0;
+    size_t n = 0;
+    for (int y = 0; y < a.height(); ++y)
+        for (int x = 0; x < a.width(); ++x) {
+            if (mask.at(x, y, 0) < 0.5) continue;
+            for (int c = 0; c < a.channels(); ++c) {
+                const double d = a.at(x, y, c) - b.at(x, y, c);
+                se += d * d;
+                ++n;
+            }
+        }
+    return n ? psnr_db(peak, std::sqrt(se / double(n))) : 0;
+}
+
 }  // namespace
 
 PerspectivePipelineReport run_perspective_pipeline(const PerspectivePipelineOptions& o) {
@@ -48,6 +67,13 @@ PerspectivePipelineReport run_perspective_pipeline(const PerspectivePipelineOpti
     const CameraModel truth_camera = load_camera_model(o.camera_model);
     make_surface(o.surface);
     fs::create_directories(o.out);
+    std::vector<StageTime> stages;
+    auto t0 = std::chrono::steady_clock::now();
+    auto stage = [&](const std::string& name) {
+        const auto now = std::chrono::steady_clock::now();
+        stages.push_back({name, std::chrono::duration<double>(now - t0).count()});
+        t0 = now;
+    };
 
     // 1. Calibrate from simulated board images; the captures are processed with the result.
     say(o.quiet, fmt::format("calibrating from {} simulated ChArUco views", o.calibration_views));
@@ -63,6 +89,7 @@ PerspectivePipelineReport run_perspective_pipeline(const PerspectivePipelineOpti
     save_camera_model(o.out / "camera.yaml", calibrated);
     r.calibration_rms_px = cal.rms_px;
     r.focal_error_percent = 100 * (cal.intrinsics.fx / truth_camera.intrinsics.fx - 1);
+    stage("calibrate the camera");
 
     // 2. Capture with the perspective camera and ideally.
     PerspectiveSimOptions po;
@@ -102,17 +129,32 @@ PerspectivePipelineReport run_perspective_pipeline(const PerspectivePipelineOpti
             r.missing_reasons.push_back(
                 fmt::format("view {} light {}: {}", e.view, e.light, e.reason));
 
-    // Measured directions against the truth.
+    // Measured directions against the truth, in capture order.
     std::vector<MeasuredSample> m = persp.measurements();
+    std::sort(m.begin(), m.end(), [](const MeasuredSample& x, const MeasuredSample& y) {
+        return x.sample_index < y.sample_index;
+    });
+    CameraPathSection cam;
+    cam.camera_model = truth_camera.name;
+    cam.board_images = boards.size();
+    cam.board_rms_px = cal.per_view_rms_px;
+    cam.calibration_rms_px = cal.rms_px;
+    cam.focal_error_percent = r.focal_error_percent;
+    const Intrinsics& tk = truth_camera.intrinsics;
+    cam.aspect_error_percent = 100 * (cal.intrinsics.fy / cal.intrinsics.fx / (tk.fy / tk.fx) - 1);
+    cam.principal_point_error_px = std::hypot(cal.intrinsics.cx - tk.cx, cal.intrinsics.cy - tk.cy);
+    cam.missing_reasons = r.missing_reasons;
     double sum = 0;
     for (const MeasuredSample& s : m) {
-        double ev = s.view.angle_to(s.true_view).degrees().value;
+        const double ev = s.view.angle_to(s.true_view).degrees().value;
+        const double el = s.light.angle_to(s.true_light).degrees().value;
         r.max_view_error_deg = std::max(r.max_view_error_deg, ev);
-        r.max_light_error_deg =
-            std::max(r.max_light_error_deg, s.light.angle_to(s.true_light).degrees().value);
+        r.max_light_error_deg = std::max(r.max_light_error_deg, el);
         sum += ev;
+        cam.directions.push_back({s.true_view, ev, el});
     }
     r.mean_view_error_deg = m.empty() ? 0 : sum / double(m.size());
+    stage("capture (perspective, ideal, held-out)");
 
     // 3. Fit both at the same ranks and score on the held-out ideal renders.
     say(o.quiet, "fitting and evaluating");
@@ -127,9 +169,17 @@ PerspectivePipelineReport run_perspective_pipeline(const PerspectivePipelineOpti
     r.view_rank = im.tucker.view_rank();
     r.light_rank = im.tucker.light_rank();
     r.ideal_heldout_psnr = evaluate_model(im, ht, nullptr).methods.at(0).psnr_db;
-    r.perspective_heldout_psnr = evaluate_model(pm, ht, nullptr).methods.at(0).psnr_db;
+    PipelineReport page;
+    page.heldout_eval = evaluate_model(pm, ht, &pt);
+    page.captured_eval = evaluate_model(pm, pt, &pt);
+    page.heldout_pairs = held_s.views.size() * held_s.lights.size();
+    r.perspective_heldout_psnr = page.heldout_eval.methods.at(0).psnr_db;
+    cam.ideal_heldout_psnr = r.ideal_heldout_psnr;
+    cam.perspective_heldout_psnr = r.perspective_heldout_psnr;
+    stage("fit and evaluate");
 
-    // 4. The report: one raw frame with its detection, a rectified capture beside its ideal.
+    // 4. One sample shown: its raw frame with the detection, the rectified result beside the
+    // ideal render of its true directions, and their error.
     CaptureRequest req;
     const size_t shown_view = sampling.views.size() > 1 ? 1 : 0;
     req.view_dir = sampling.views[shown_view].direction;
@@ -139,47 +189,49 @@ PerspectivePipelineReport run_perspective_pipeline(const PerspectivePipelineOpti
     CameraPlacement truth;
     std::vector<ExposureFrame> series;
     ProcessedCapture p = persp.capture_processed(req, &truth, &series);
-    std::string images;
+    cam.shown_view = truth.truth.view;
+    cam.shown_light = truth.truth.light;
+    cam.shown_problem = p.problem;
     if (!series.empty()) {
         const Image& raw = series.back().frame;
-        write_png8(o.out / "raw_frame.png", raw.width(), raw.height(), 3,
+        cam.raw_frame_png = "camera_raw_frame.png";
+        write_png8(o.out / cam.raw_frame_png, raw.width(), raw.height(), 3,
                    draw_detection(raw, p.pose ? &*p.pose : nullptr, 1.0f));
-        images +=
-            "<p><img src=\"raw_frame.png\"> raw frame (longest exposure), detected markers and "
-            "corners drawn</p>\n";
     }
     if (p.problem.empty()) {
-        Image ideal_img = ideal.capture(req);
-        RenderOptions ro2 = ro;
-        Renderer exact(make_surface(o.surface), ro2);
-        Image truth_img = exact.render(truth.truth.view, truth.truth.light, 3);
-        write_preview_png(o.out / "rectified.png", p.texture, 2.0f);
-        write_preview_png(o.out / "ideal.png", truth_img, 2.0f);
-        images +=
-            "<p><img src=\"rectified.png\" width=256> <img src=\"ideal.png\" width=256> rectified, "
-            "normalised capture beside the ideal render of its true directions</p>\n";
+        Renderer exact(make_surface(o.surface), ro);
+        const Image truth_img = exact.render(truth.truth.view, truth.truth.light, 3);
+        double peak = 0;
+        for (float v : truth_img.values()) peak = std::max(peak, double(std::abs(v)));
+        cam.rectified_psnr_db = psnr_in_mask(p.texture, truth_img, p.mask, peak);
+        cam.rectified_png = "camera_rectified.png";
+        cam.ideal_png = "camera_ideal.png";
+        cam.error_png = "camera_error.png";
+        write_preview_png(o.out / cam.rectified_png, p.texture, 2.0f);
+        write_preview_png(o.out / cam.ideal_png, truth_img, 2.0f);
+        write_png8(o.out / cam.error_png, truth_img.width(), truth_img.height(), 3,
+                   error_heatmap(p.texture, truth_img, 0.25 * peak));
     }
-    std::string missing;
-    for (const std::string& s : r.missing_reasons) missing += "<li>" + s + "</li>";
-    std::string html = fmt::format(
-        "<!doctype html><html><head><meta charset=\"utf-8\"><title>btfkit perspective camera "
-        "path</title></head>"
-        "<body><h1>Perspective camera path</h1>\n"
-        "<p>surface {}, sampling {}, {} texels, camera {}</p>\n<h2>Calibration</h2>\n"
-        "<p>{} of {} ChArUco views, RMS reprojection error {:.3f} px, focal error {:+.3f} %</p>\n"
-        "<h2>Captures</h2>\n<p>{} captured, {} missing</p><ul>{}</ul>\n"
-        "<p>measured view direction error: mean {:.3f}°, max {:.3f}°; light direction error max "
-        "{:.3f}°</p>\n"
-        "{}<h2>Fit</h2>\n<p>ranks ({}, {}); held-out PSNR: ideal captures {:.2f} dB, perspective "
-        "path {:.2f} dB "
-        "(difference {:+.2f} dB)</p>\n</body></html>\n",
-        o.surface, o.sampling, o.size, truth_camera.name, cal.used.size(), boards.size(),
-        cal.rms_px, r.focal_error_percent, r.captured, r.missing, missing, r.mean_view_error_deg,
-        r.max_view_error_deg, r.max_light_error_deg, images, r.view_rank, r.light_rank,
-        r.ideal_heldout_psnr, r.perspective_heldout_psnr,
-        r.perspective_heldout_psnr - r.ideal_heldout_psnr);
-    r.report = o.out / "perspective.html";
-    write_file_atomically(r.report, html);
+    stage("report images");
+
+    // 5. The pipeline's report, with the camera path's section.
+    page.surface = o.surface;
+    page.sampling = sampling.name;
+    page.rig = rig.name;
+    page.capture_mode =
+        fmt::format("simulated real camera ({}), processed with the calibrated model camera.yaml",
+                    truth_camera.name);
+    page.width = page.height = o.size;
+    page.spp = o.spp;
+    page.seed = o.seed;
+    page.pairs = sampling.views.size() * sampling.lights.size();
+    page.captured = size_t(r.captured);
+    page.missing = size_t(r.missing);
+    page.view_rank = r.view_rank;
+    page.light_rank = r.light_rank;
+    page.stages = std::move(stages);
+    page.camera_path = std::move(cam);
+    r.report = write_report(o.out, page);
     return r;
 }
 

@@ -2,8 +2,9 @@
 // calibrate the camera from them, capture a sampling with the simulated perspective camera
 // (processed with the calibrated model) and the same sampling ideally (orthographic
 // renders), fit a TensorTexture to each, and score both on held-out ideal renders. Writes
-// DIR/perspective.html with a raw frame (detected markers drawn), a rectified capture beside
-// its ideal render, the measured-direction errors and the calibration residuals.
+// the pipeline's DIR/report.html (pipeline/report.h) with its camera-path section: a raw
+// frame (detected markers drawn), a rectified capture beside its ideal render and their
+// error, the measured-direction errors and the calibration residuals.
 #pragma once
 
 #include <cstdint>

@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <fstream>
 
+#include "core/image.h"
+#include "pipeline/report.h"
 #include "tests/btf_command.h"
 
 using namespace btf;
@@ -44,9 +46,33 @@ TEST_CASE(
     CHECK(r.captured >= 16);
     CHECK(r.max_view_error_deg < 0.25);
     CHECK(r.perspective_heldout_psnr > r.ideal_heldout_psnr - 1.0);
-    CHECK(std::filesystem::exists(r.report));
-    CHECK(std::filesystem::exists(o.out / "raw_frame.png"));
     CHECK(std::filesystem::exists(o.out / "camera.yaml"));
+
+    // One report, the pipeline's, with the camera path's section and every file it links.
+    REQUIRE(r.report == o.out / "report.html");
+    std::ifstream in(r.report);
+    const std::string html((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    CHECK_THAT(html, Catch::Contains("<h2>Real camera path</h2>") &&
+                         Catch::Contains("<h3>Calibration</h3>") &&
+                         Catch::Contains("Measured directions against the true (perturbed) pose"));
+    for (const char* must : {"camera_raw_frame.png", "camera_rectified.png", "camera_ideal.png",
+                             "camera_error.png", "camera_directions.svg", "camera_residuals.svg"}) {
+        INFO(must);
+        CHECK(html.find(std::string("src=\"") + must + "\"") != std::string::npos);
+    }
+    const auto links = linked_files(html);
+    CHECK(links.size() >= 6);
+    for (const auto& l : links) {
+        INFO(l);
+        CHECK(std::filesystem::exists(o.out / l));
+        if (std::filesystem::is_regular_file(o.out / l))
+            CHECK(std::filesystem::file_size(o.out / l) > 0);
+    }
+    const Image raw = read_image(o.out / "camera_raw_frame.png");
+    CHECK(raw.width() == 640);
+    CHECK(read_image(o.out / "camera_rectified.png").width() == o.size);
+    CHECK(html.find("nan") == std::string::npos);
+    CHECK_FALSE(std::filesystem::exists(o.out / "perspective.html"));
 }
 
 TEST_CASE(

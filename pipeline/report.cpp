@@ -1,10 +1,11 @@
-// The pipeline's HTML report and its two error plots.
+// The pipeline's HTML report and its plots.
 #include "pipeline/report.h"
 
 #include <fmt/format.h>
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <regex>
 
 #include "core/atomic_file.h"
@@ -264,6 +265,7 @@ std::string errors_section(const PipelineReport& r) {
          "blended with the model's interpolation weights); "
          "nearest: the closest measured sample; blend: the measured images blended with the "
          "model's interpolation weights.</p>\n";
+    if (r.sweep.empty()) return h;
     h += "<img src=\"rank_plot.svg\" alt=\"error against ranks\"> "
          "<img src=\"storage_plot.svg\" alt=\"error against storage\">\n";
     return h + sweep_table(r);
@@ -293,12 +295,18 @@ std::string examples_section(const PipelineReport& r) {
 }
 
 std::string animation_sections(const PipelineReport& r) {
-    std::string h = fmt::format(
-        "<h2>Orbit animation</h2>\n<p>{} synthesized frames: the view circles at θ = 45°, the "
-        "light turns the other way while rising and falling between 30° and 60°. "
-        "Frames as PNG in <a href=\"{}/\">{}/</a>.</p>\n"
-        "<img class=\"px\" width=\"{}\" src=\"{}\" alt=\"orbit animation\">\n",
-        r.frames, esc(r.frames_dir), esc(r.frames_dir), std::max(256, r.width), esc(r.animation));
+    if (r.frames == 0 && r.shape_animation.empty()) return "";
+    std::string h =
+        r.frames == 0
+            ? std::string()
+            : fmt::format(
+                  "<h2>Orbit animation</h2>\n<p>{} synthesized frames: the view circles at θ = "
+                  "45°, the "
+                  "light turns the other way while rising and falling between 30° and 60°. "
+                  "Frames as PNG in <a href=\"{}/\">{}/</a>.</p>\n"
+                  "<img class=\"px\" width=\"{}\" src=\"{}\" alt=\"orbit animation\">\n",
+                  r.frames, esc(r.frames_dir), esc(r.frames_dir), std::max(256, r.width),
+                  esc(r.animation));
     if (!r.shape_animation.empty())
         h += fmt::format(
             "<h2>On a shape</h2>\n<p>The TensorTexture mapped on a {0} and ray traced "
@@ -311,12 +319,132 @@ std::string animation_sections(const PipelineReport& r) {
     return h;
 }
 
+Chart directions_chart(const CameraPathSection& c) {
+    Chart ch;
+    ch.title = "Measured directions against the true pose";
+    ch.x_label = "captured sample (capture order)";
+    ch.y_label = "angle to the truth (degrees)";
+    ChartSeries view{"view", "#d62728", {}}, light{"light", "#1f77b4", {}},
+        bar{"0.25° (the issue's bar for views)", "#888888", {}, false, true};
+    for (size_t i = 0; i < c.directions.size(); ++i) {
+        view.points.push_back({double(i), c.directions[i].view_error_deg});
+        light.points.push_back({double(i), c.directions[i].light_error_deg});
+    }
+    bar.points = {{0.0, 0.25}, {double(std::max<size_t>(c.directions.size(), 2) - 1), 0.25}};
+    ch.series = {view, light, bar};
+    return ch;
+}
+
+Chart residuals_chart(const CameraPathSection& c) {
+    Chart ch;
+    ch.title = "Calibration residuals";
+    ch.x_label = "board view";
+    ch.y_label = "RMS reprojection error (px)";
+    ChartSeries views{"per board view", "#1f77b4", {}},
+        all{fmt::format("all views: {:.3f} px", c.calibration_rms_px), "#d62728", {}, false, true};
+    for (size_t i = 0; i < c.board_rms_px.size(); ++i)
+        views.points.push_back({double(i + 1), c.board_rms_px[i]});
+    const double last = double(std::max<size_t>(c.board_rms_px.size(), 2));
+    all.points = {{1.0, c.calibration_rms_px}, {last, c.calibration_rms_px}};
+    ch.series = {views, all};
+    ch.y_range = std::pair{0.0, std::max(
+                                    0.5, 1.2 * [&] {
+                                        double m = c.calibration_rms_px;
+                                        for (double v : c.board_rms_px) m = std::max(m, v);
+                                        return m;
+                                    }())};
+    return ch;
+}
+
+/// Mean and max of the measured-direction errors per ring of views (true theta to 5 deg).
+std::string direction_table(const CameraPathSection& c) {
+    struct Ring {
+        size_t n = 0;
+        double sum = 0, max_view = 0, max_light = 0;
+    };
+    std::map<int, Ring> rings;
+    Ring all;
+    for (const MeasuredDirection& d : c.directions) {
+        for (Ring* g : {&rings[int(std::lround(d.true_view.theta_deg().value / 5)) * 5], &all}) {
+            ++g->n;
+            g->sum += d.view_error_deg;
+            g->max_view = std::max(g->max_view, d.view_error_deg);
+            g->max_light = std::max(g->max_light, d.light_error_deg);
+        }
+    }
+    std::string h =
+        "<table><caption>Measured directions against the true (perturbed) pose</caption>"
+        "<tr><th>view θ (to 5°)</th><th>samples</th><th>mean view error (°)</th><th>max view "
+        "error (°)</th><th>max light error (°)</th></tr>\n";
+    auto row = [&](const std::string& name, const Ring& g) {
+        h += fmt::format(
+            "<tr><td>{}</td><td>{}</td><td>{:.3f}</td><td>{:.3f}</td><td>{:.3f}</td></tr>\n", name,
+            g.n, g.n ? g.sum / double(g.n) : 0.0, g.max_view, g.max_light);
+    };
+    for (const auto& [theta, g] : rings) row(fmt::format("{}°", theta), g);
+    row("<b>all</b>", all);
+    return h + "</table>\n";
+}
+
+std::string camera_path_section(const CameraPathSection& c) {
+    std::string h = fmt::format(
+        "<h2>Real camera path</h2>\n<p>The simulated real camera <b>{}</b> (perspective, "
+        "lens distortion, vignetting, sensor noise and clipping, a drifting lamp) photographs "
+        "the sample plate; each capture is an HDR exposure series, rectified through the "
+        "plate's markers with the <i>calibrated</i> intrinsics, normalised by the white "
+        "reference patch and fitted like the ideal captures.</p>\n"
+        "<h3>Calibration</h3>\n<p>{} of {} simulated ChArUco board views used: RMS "
+        "reprojection error <b>{:.3f} px</b>; focal length off by <b>{:+.3f} %</b>, aspect "
+        "ratio fy/fx by {:+.3f} %, principal point by {:.1f} px (against the simulated "
+        "camera).</p>\n<img src=\"camera_residuals.svg\" alt=\"calibration residuals\">\n",
+        esc(c.camera_model), c.board_rms_px.size(), c.board_images, c.calibration_rms_px,
+        c.focal_error_percent, c.aspect_error_percent, c.principal_point_error_px);
+    h += fmt::format("<h3>One capture: view {}, light {}</h3>\n", angles(c.shown_view),
+                     angles(c.shown_light));
+    if (!c.raw_frame_png.empty())
+        h += fmt::format(
+            "<figure><img width=\"480\" src=\"{}\" alt=\"raw frame\"><figcaption>raw frame "
+            "(longest exposure), detected markers (green, ids) and chessboard corners (crosses)"
+            "</figcaption></figure>\n",
+            esc(c.raw_frame_png));
+    if (!c.rectified_png.empty())
+        h += "<div>" + figure(256, c.rectified_png, "rectified", "rectified, normalised capture") +
+             figure(256, c.ideal_png, "ideal", "ideal render of the true directions") +
+             figure(256, c.error_png, "error", "error (white: a quarter of the peak)") +
+             fmt::format(
+                 "</div>\n<p>PSNR of the rectified capture against the ideal render: "
+                 "{} dB inside the valid mask.</p>\n",
+                 db(c.rectified_psnr_db));
+    else
+        h += fmt::format("<p>This sample is missing: {}</p>\n", esc(c.shown_problem));
+    h += "<h3>Measured directions</h3>\n" + direction_table(c);
+    if (!c.directions.empty())
+        h += "<img src=\"camera_directions.svg\" alt=\"measured direction errors\">\n";
+    if (!c.missing_reasons.empty()) {
+        h += "<p>Missing samples:</p><ul>\n";
+        for (const std::string& m : c.missing_reasons) h += "<li>" + esc(m) + "</li>\n";
+        h += "</ul>\n";
+    }
+    h += fmt::format(
+        "<h3>Fit</h3>\n<p>Held-out PSNR of the TensorTexture fitted from the camera path: "
+        "<b>{} dB</b>, against {} dB for one fitted at the same ranks from ideal (orthographic, "
+        "exact-direction) captures of the same surface (difference {:+.2f} dB).</p>\n",
+        db(c.perspective_heldout_psnr), db(c.ideal_heldout_psnr),
+        c.perspective_heldout_psnr - c.ideal_heldout_psnr);
+    return h;
+}
+
 }  // namespace
 
 std::string report_html(const PipelineReport& r) {
-    return header_section(r) + stages_section(r) + schedule_section(r) +
-           captures_and_model_sections(r) + errors_section(r) + examples_section(r) +
-           animation_sections(r) +
+    std::string h = header_section(r);
+    if (!r.stages.empty()) h += stages_section(r);
+    if (!r.schedule_plot.empty()) h += schedule_section(r);
+    if (!r.contact_sheet.empty()) h += captures_and_model_sections(r);
+    if (r.camera_path) h += camera_path_section(*r.camera_path);
+    if (!r.heldout_eval.methods.empty()) h += errors_section(r);
+    if (!r.examples.empty()) h += examples_section(r);
+    return h + animation_sections(r) +
            "<p class=\"note\">Written by <code>btf pipeline</code> (btfkit).</p>\n</body></html>\n";
 }
 
@@ -333,8 +461,17 @@ std::vector<std::string> linked_files(const std::string& html) {
 }
 
 std::filesystem::path write_report(const std::filesystem::path& dir, const PipelineReport& r) {
-    write_file_atomically(dir / "rank_plot.svg", chart_svg(rank_chart(r)));
-    write_file_atomically(dir / "storage_plot.svg", chart_svg(storage_chart(r)));
+    if (!r.sweep.empty()) {
+        write_file_atomically(dir / "rank_plot.svg", chart_svg(rank_chart(r)));
+        write_file_atomically(dir / "storage_plot.svg", chart_svg(storage_chart(r)));
+    }
+    if (r.camera_path) {
+        if (!r.camera_path->directions.empty())
+            write_file_atomically(dir / "camera_directions.svg",
+                                  chart_svg(directions_chart(*r.camera_path)));
+        write_file_atomically(dir / "camera_residuals.svg",
+                              chart_svg(residuals_chart(*r.camera_path)));
+    }
     const auto page = dir / "report.html";
     write_file_atomically(page, report_html(r));
     return page;

@@ -1,12 +1,14 @@
 // The pipeline report: DIR/report.html, one self-contained page (no scripts, no network;
 // images and SVG plots beside it, linked relatively) summarising a `btf pipeline` run — the
 // schedule against the naive order, the captures, the basis, error tables and plots
-// (TensorTexture against PCA at equal storage), held-out ground truth beside synthesis, and
-// the orbit animation.
+// (TensorTexture against PCA at equal storage), held-out ground truth beside synthesis, the
+// orbit animation, and for the real-camera path its calibration, rectification and measured
+// directions.
 #pragma once
 
 #include <cstddef>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -39,7 +41,35 @@ struct HeldoutExample {
     std::string truth_png, synth_png, error_png;
 };
 
-/// Everything the page shows. File names are relative to the report's folder.
+/// One captured sample of the real-camera path: its view as the simulator placed it, and
+/// how far the directions measured from the plate's pose are from the truth.
+struct MeasuredDirection {
+    Direction true_view;
+    double view_error_deg = 0, light_error_deg = 0;
+};
+
+/// The real-camera path (`btf pipeline --camera perspective`): calibration from simulated
+/// ChArUco boards and its residuals, one raw frame with the detected markers drawn, its
+/// rectified result beside the ideal render of the true directions (and their error), the
+/// measured directions against the truth, and the fit against one from ideal captures.
+struct CameraPathSection {
+    std::string camera_model;
+    size_t board_images = 0;
+    std::vector<double> board_rms_px;  ///< per board view used (calibration residuals)
+    double calibration_rms_px = 0, focal_error_percent = 0, aspect_error_percent = 0;
+    double principal_point_error_px = 0;
+    std::string raw_frame_png;                        ///< empty when the shown sample gave no frame
+    std::string rectified_png, ideal_png, error_png;  ///< empty when it was missing
+    std::string shown_problem;                        ///< why the shown sample was missing
+    Direction shown_view, shown_light;
+    double rectified_psnr_db = 0;
+    std::vector<MeasuredDirection> directions;  ///< every captured sample, in capture order
+    std::vector<std::string> missing_reasons;   ///< the first few
+    double ideal_heldout_psnr = 0, perspective_heldout_psnr = 0;
+};
+
+/// Everything the page shows. File names are relative to the report's folder. Sections
+/// without data (no schedule, no rank sweep, no animation: the real-camera path) are left out.
 struct PipelineReport {
     std::string surface, sampling, rig, capture_mode;
     int width = 0, height = 0, spp = 0;
@@ -76,9 +106,13 @@ struct PipelineReport {
     std::string shape, shape_animation, shape_frames_dir;
 
     std::vector<StageTime> stages;
+
+    std::optional<CameraPathSection> camera_path;
 };
 
-/// Writes DIR/rank_plot.svg, DIR/storage_plot.svg and DIR/report.html (atomically).
+/// Writes DIR/report.html and the plots it shows (atomically): DIR/rank_plot.svg and
+/// DIR/storage_plot.svg with a rank sweep, DIR/camera_directions.svg and
+/// DIR/camera_residuals.svg with a camera path.
 /// Returns the report's path.
 std::filesystem::path write_report(const std::filesystem::path& dir, const PipelineReport& r);
 
