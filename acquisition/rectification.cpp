@@ -88,6 +88,11 @@ PoseResult estimate_plate_pose(const Image& frame, const SamplePlate& plate, con
     auto dict = cv::aruco::getPredefinedDictionary(cv::aruco::DICT_4X4_50);
     auto params = cv::aruco::DetectorParameters::create();
     params->cornerRefinementMethod = cv::aruco::CORNER_REFINE_SUBPIX;
+    // The dictionary's full correction capacity (OpenCV's default uses 60 % of it): at grazing
+    // views a marker's cells are 1-2 px across and one misread bit is common (at 75 degrees
+    // the default loses the plate at most turntable angles). A wrong id would put corners
+    // where the plate has none, which the reprojection check below refuses.
+    params->errorCorrectionRate = 1.0;
     std::vector<std::vector<cv::Point2f>> corners;
     std::vector<int> ids;
     cv::aruco::detectMarkers(gray, dict, corners, ids, params);

@@ -67,24 +67,35 @@ double psnr_in_mask(const Image& a, const Image& b, const Image& mask, double* c
 }  // namespace
 
 // The issue asks for 35 dB up to 60 deg. Bicubic lookups under the area filter, corners
-// refined clear of the markers' edges and a converged reference reach 39.1 / 39.4 / 38.0 /
-// 35.3 dB at 0 / 30 / 45 / 60 deg (before: 34.4 / 31.4 / 30.7 / 29.2 with bilinear lookups
-// against a 16-ray reference, 35.5 / 37.8 / 36.5 / 32.6 against this one); 75 deg gives
-// 27.5 dB (its pose, from corners 4 px apart, is the limit: 31.4 dB with the true one).
+// refined clear of the markers' edges, a frame integrated with 16 rays per pixel and a
+// converged reference reach 39.2 / 39.3 / 38.3 / 35.3 dB at 0 / 30 / 45 / 60 deg. At 75 deg
+// (reported, no bar in the issue) the markers' cells are 1-2 px: with the dictionary's full
+// error correction every turntable angle tried finds the plate (the default lost 5 of 6),
+// and the rectified window reaches 25.1 / 28.9 / 29.4 / 30.0 dB (median 29.2; 27.5 before,
+// when found at all), the camera's own resolution across the foreshortened axis (about
+// 1.5 px per texel) being the limit.
 TEST_CASE("rectification: a perspective capture matches the ideal render up to 60 deg") {
     Bench b;
-    for (double theta : {0.0, 30.0, 45.0, 60.0, 75.0}) {
-        AxisPositions cmd = axes_for(theta, 35, 40, 200);
-        uint64_t seed = 7 + uint64_t(theta);
+    struct Case {
+        double theta, tau;
+        uint64_t seed;
+    };
+    std::vector<double> grazing;
+    for (Case c : {Case{0, 35, 7},
+                   {30, 35, 37},
+                   {45, 35, 52},
+                   {60, 35, 67},
+                   {75, 0, 82},
+                   {75, 45, 127},
+                   {75, 90, 172},
+                   {75, 135, 217}}) {
+        AxisPositions cmd = axes_for(c.theta, c.tau, 40, 200);
+        const uint64_t seed = c.seed;
         CameraPlacement truth = place_camera(b.rig, b.camera, cmd, seed);
         SeriesOptions series;
         auto frames = take_series(b.fine_renderer, b.camera, truth, series, seed);
         ProcessedCapture cap = process_capture(frames, b.camera, b.plate, b.rig, cmd, 32, 32);
-        INFO("theta " << theta << ": " << cap.problem);
-        if (theta > 70 && !cap.problem.empty()) {
-            std::printf("rectification theta=75: sample missing: %s\n", cap.problem.c_str());
-            continue;
-        }
+        INFO("theta " << c.theta << " turntable " << c.tau << ": " << cap.problem);
         REQUIRE(cap.problem.empty());
         Image ideal = b.ideal.render(truth.truth.view, truth.truth.light, 3);
         double coverage = 0;
@@ -92,16 +103,24 @@ TEST_CASE("rectification: a perspective capture matches the ideal render up to 6
         double view_err = cap.view.angle_to(truth.truth.view).degrees().value;
         double light_err = cap.light.angle_to(truth.truth.light).degrees().value;
         std::printf(
-            "rectification theta=%g: PSNR %.2f dB in mask (%.0f %% valid), view error %.3f deg, "
-            "light error %.3f deg, %d frames, filter %d^2, marker rms %.3f px\n",
-            theta, psnr, 100 * coverage, view_err, light_err, int(frames.size()),
+            "rectification theta=%g turntable=%g: PSNR %.2f dB in mask (%.0f %% valid), view "
+            "error %.3f deg, light error %.3f deg, %d frames, filter %d^2, marker rms %.3f px\n",
+            c.theta, c.tau, psnr, 100 * coverage, view_err, light_err, int(frames.size()),
             cap.filter_samples, cap.pose->reprojection_rms_px);
         CHECK(view_err < 0.25);
-        if (theta <= 60) {
-            CHECK(psnr >= (theta <= 45 ? 37.0 : 34.8));
+        if (c.theta <= 60) {
+            CHECK(psnr >= (c.theta <= 45 ? 37.0 : 34.8));
             CHECK(coverage > 0.9);
+        } else {
+            grazing.push_back(psnr);
         }
     }
+    std::sort(grazing.begin(), grazing.end());
+    std::printf(
+        "rectification theta=75: PSNR min %.2f median %.2f max %.2f dB over %zu turntable "
+        "angles\n",
+        grazing.front(), 0.5 * (grazing[1] + grazing[2]), grazing.back(), grazing.size());
+    CHECK(grazing.front() > 24.0);
 }
 
 TEST_CASE("radiometry: the white reference removes a 10 % lamp drift") {
@@ -175,11 +194,11 @@ TEST_CASE(
 }
 
 TEST_CASE(
-    "perspective capture: btf capture --camera simulated-perspective fills a dataset, a 75 deg "
+    "perspective capture: btf capture --camera simulated-perspective fills a dataset, an 80 deg "
     "view missing with the reason") {
     auto dir = test::scratch_dir("perspective_capture");
     std::ofstream(dir / "tiny.yaml")
-        << "name: tiny\nviews: [{theta_deg: 30, count: 1}, {theta_deg: 75, count: 1}]\n"
+        << "name: tiny\nviews: [{theta_deg: 30, count: 1}, {theta_deg: 80, count: 1}]\n"
            "lights: [{theta_deg: 40, count: 1}]\n";
     auto r = test::run_btf(
         "capture -q --no-rig --camera simulated-perspective --camera-model default "
@@ -194,6 +213,26 @@ TEST_CASE(
     CHECK_THAT(manifest, Catch::Contains("status: missing") && Catch::Contains("plate not found"));
     Image img = read_image(dir / "ds" / "images" / "v000_l000.exr");
     CHECK(img.width() == 16);
+    // The measured directions are off the nominal ones by the rig's mounting errors: verify
+    // says how far, and warns once that exceeds 1 deg (the fit assumes the sampling grid).
+    r = test::run_btf("dataset verify -q " + (dir / "ds").string());
+    INFO(r.output);
+    CHECK(r.status == 0);
+    CHECK_THAT(r.output, Catch::Contains("achieved vs nominal directions: camera mean"));
+    CHECK_THAT(r.output, !Catch::Contains("warning:"));
+    std::ofstream(dir / "offset.yaml")
+        << "intrinsics: {width: 640, height: 480, fx: 2900, fy: 2894, cx: 322.5, cy: 237.0, "
+           "k1: -0.12, k2: 0.08, p1: 0.0006, p2: -0.0004}\nrig: {tilt_offset_deg: 1.8}\n";
+    r = test::run_btf("capture -q --no-rig --camera simulated-perspective --camera-model " +
+                      (dir / "offset.yaml").string() +
+                      " --surface corn:size=64 --size 16 --spp 1 --camera-attempts 1 --sampling " +
+                      (dir / "tiny.yaml").string() + " -o " + (dir / "ds_offset").string());
+    REQUIRE(r.status == 0);
+    r = test::run_btf("dataset verify -q " + (dir / "ds_offset").string());
+    INFO(r.output);
+    CHECK(r.status == 0);
+    CHECK_THAT(r.output, Catch::Contains("warning: 1 of 1 captured samples were taken more than "
+                                         "1.00 deg from their pair's nominal directions"));
     r = test::run_btf(
         "capture -q --no-rig --camera simulated-perspective --camera-model nope.yaml --sampling " +
         (dir / "tiny.yaml").string() + " -o " + (dir / "ds2").string());

@@ -67,6 +67,12 @@ void run_verify(const DatasetOptions& o, const GlobalOptions& g) {
             s);
     fmt::print("{} captured files checked, {} bad; {} missing, {} excluded of {} pairs\n",
                r.checked, r.problems.size(), r.missing, r.excluded, d.entries.size());
+    if (const DirectionDeviation& dev = r.deviation; dev.samples)
+        fmt::print(
+            "achieved vs nominal directions: camera mean {:.3f} max {:.3f} deg, light mean "
+            "{:.3f} max {:.3f} deg\n",
+            dev.mean_view_deg, dev.max_view_deg, dev.mean_light_deg, dev.max_light_deg);
+    for (const auto& w : r.warnings) fmt::print("warning: {}\n", w);
     if (!inputs.empty())
         throw Error(
             fmt::format("{}: its schedule has {} step(s) that do not point at their "

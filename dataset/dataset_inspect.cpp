@@ -87,6 +87,15 @@ VerifyReport verify_dataset(const Dataset& d, const VerifyOptions& options) {
         };
         ++report.checked;
         bar.advance();
+        DirectionDeviation& dev = report.deviation;
+        const double ov = e.view_achieved.angle_to(e.view_requested).degrees().value,
+                     ol = e.light_achieved.angle_to(e.light_requested).degrees().value;
+        ++dev.samples;
+        dev.mean_view_deg += ov;
+        dev.mean_light_deg += ol;
+        dev.max_view_deg = std::max(dev.max_view_deg, ov);
+        dev.max_light_deg = std::max(dev.max_light_deg, ol);
+        if (std::max(ov, ol) > options.grid_warning_deg) ++dev.over_warning;
         if (std::string off = off_pair(e, options.max_direction_error_deg); !off.empty()) {
             bad(off);
             continue;
@@ -108,6 +117,20 @@ VerifyReport verify_dataset(const Dataset& d, const VerifyOptions& options) {
         }
     }
     bar.finish();
+    DirectionDeviation& dev = report.deviation;
+    if (dev.samples) {
+        dev.mean_view_deg /= double(dev.samples);
+        dev.mean_light_deg /= double(dev.samples);
+    }
+    if (dev.over_warning)
+        report.warnings.push_back(fmt::format(
+            "{} of {} captured samples were taken more than {:.2f} deg from their pair's "
+            "nominal directions (camera up to {:.2f} deg, light up to {:.2f} deg): the fit "
+            "places every sample on the sampling grid, so their directions are wrong by that "
+            "much in the model; correct the rig's offsets (or the camera model's mounting "
+            "errors) and capture again",
+            dev.over_warning, dev.samples, options.grid_warning_deg, dev.max_view_deg,
+            dev.max_light_deg));
     std::error_code ec;
     for (const fs::path& sub : {fs::path(), fs::path("images")})
         for (const fs::path& p : stale_temporaries(d.dir / sub))

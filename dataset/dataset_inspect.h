@@ -17,8 +17,22 @@ struct VerifyOptions {
     bool decode_images = false;
     bool quiet = false;  ///< no progress bar
     /// A captured sample whose achieved camera or light direction is further than this
-    /// (degrees) from its pair's is a problem: taken somewhere else than it is filed under.
-    double max_direction_error_deg = 0.5;
+    /// (degrees) from its pair's is a problem: taken somewhere else than it is filed under
+    /// (the nearest pairs of the built-in samplings are 7.5 degrees or more apart).
+    double max_direction_error_deg = 3.0;
+    /// Beyond this (degrees) it is a warning: the sample was taken where it is filed, but the
+    /// fit, which builds its tensor on the sampling grid (view index x light index), puts it
+    /// at its pair's nominal directions; a measuring camera (the perspective path records the
+    /// directions measured from the plate's pose) shows how far the rig really was off.
+    double grid_warning_deg = 1.0;
+};
+
+/// How far the captured samples' achieved directions are from their pairs' nominal ones
+/// (degrees): mean and max for the camera and the light, and how many samples exceed the
+/// warning threshold.
+struct DirectionDeviation {
+    size_t samples = 0, over_warning = 0;
+    double mean_view_deg = 0, max_view_deg = 0, mean_light_deg = 0, max_light_deg = 0;
 };
 
 /// What verification found; one line per problem, naming the file.
@@ -34,13 +48,17 @@ struct VerifyReport {
     /// DIR/images, relative to DIR: harmless, removed when a capture next opens the folder
     /// (those in images/ are also among stray_files).
     std::vector<std::string> stale_temporaries;
+    DirectionDeviation deviation;
+    /// Not damage: samples further than grid_warning_deg from their pair (one line).
+    std::vector<std::string> warnings;
     bool intact() const { return problems.empty(); }
     bool complete() const { return intact() && missing == 0; }
 };
 
 /// Checks every captured entry: taken at its pair's directions (achieved vs requested), its
-/// file present, checksum equal (and decodable at the manifest's size when asked). Never
-/// throws for a bad sample: it is reported.
+/// file present, checksum equal (and decodable at the manifest's size when asked), and sums
+/// up the deviation of achieved from nominal directions. Never throws for a bad sample: it
+/// is reported.
 VerifyReport verify_dataset(const Dataset& dataset, const VerifyOptions& options = {});
 
 }  // namespace btf

@@ -85,3 +85,36 @@ TEST_CASE("inspect: verify finds a sample taken elsewhere than its pair") {
     e.light_achieved = Direction::from_spherical(Degrees(45.0125), e.light_requested.phi_deg());
     CHECK(verify_dataset(d, vo).intact());
 }
+
+TEST_CASE("inspect: verify sums up achieved against nominal directions and warns past 1 deg") {
+    fs::path dir = test::fresh_dir("deviation");
+    Dataset d = three_captured(dir);
+    VerifyOptions vo;
+    vo.quiet = true;
+    VerifyReport exact = verify_dataset(d, vo);
+    CHECK(exact.deviation.samples == 3);
+    CHECK(exact.deviation.max_view_deg < 1e-6);
+    CHECK(exact.warnings.empty());
+    // A measuring camera: the second sample's camera 0.4 deg off, the third's light 1.5 deg
+    // off (taken where it is filed, but off the grid the fit assumes).
+    DatasetEntry& a = d.entries[1];
+    a.view_achieved = Direction::from_spherical(a.view_requested.theta_deg() + Degrees(0.4),
+                                                a.view_requested.phi_deg());
+    DatasetEntry& b = d.entries[2];
+    b.light_achieved = Direction::from_spherical(b.light_requested.theta_deg() - Degrees(1.5),
+                                                 b.light_requested.phi_deg());
+    VerifyReport r = verify_dataset(d, vo);
+    CHECK(r.intact());
+    CHECK(r.deviation.max_view_deg == Approx(0.4).margin(1e-6));
+    CHECK(r.deviation.mean_view_deg == Approx(0.4 / 3).margin(1e-6));
+    CHECK(r.deviation.max_light_deg == Approx(1.5).margin(1e-6));
+    CHECK(r.deviation.over_warning == 1);
+    REQUIRE(r.warnings.size() == 1);
+    CHECK_THAT(r.warnings[0], Catch::Contains("1 of 3 captured samples") &&
+                                  Catch::Contains("more than 1.00 deg") &&
+                                  Catch::Contains("light up to 1.50 deg"));
+    // Far off is not a warning but a problem: filed under the wrong pair.
+    b.light_achieved = Direction::from_spherical(b.light_requested.theta_deg() - Degrees(4),
+                                                 b.light_requested.phi_deg());
+    CHECK(verify_dataset(d, vo).problems.size() == 1);
+}
