@@ -76,8 +76,13 @@ Eigen::Vector2d project(const Intrinsics& k, const PlatePose& pose, const Eigen:
     return {k.fx * d[0] + k.cx, k.fy * d[1] + k.cy};
 }
 
-PoseResult estimate_plate_pose(const Image& frame, const SamplePlate& plate, const Intrinsics& k,
-                               int min_markers, int min_corners, double max_rms_px) {
+namespace {
+
+/// One attempt at the pose, the markers decoded with `error_correction` of the dictionary's
+/// capacity (OpenCV's errorCorrectionRate).
+PoseResult estimate_with(const Image& frame, const SamplePlate& plate, const Intrinsics& k,
+                         int min_markers, int min_corners, double max_rms_px,
+                         double error_correction) {
     PoseResult result;
     if (frame.width() != k.width || frame.height() != k.height) {
         result.problem = fmt::format("frame is {} x {}, the camera model {} x {}", frame.width(),
@@ -88,11 +93,7 @@ PoseResult estimate_plate_pose(const Image& frame, const SamplePlate& plate, con
     auto dict = cv::aruco::getPredefinedDictionary(cv::aruco::DICT_4X4_50);
     auto params = cv::aruco::DetectorParameters::create();
     params->cornerRefinementMethod = cv::aruco::CORNER_REFINE_SUBPIX;
-    // The dictionary's full correction capacity (OpenCV's default uses 60 % of it): at grazing
-    // views a marker's cells are 1-2 px across and one misread bit is common (at 75 degrees
-    // the default loses the plate at most turntable angles). A wrong id would put corners
-    // where the plate has none, which the reprojection check below refuses.
-    params->errorCorrectionRate = 1.0;
+    params->errorCorrectionRate = error_correction;
     std::vector<std::vector<cv::Point2f>> corners;
     std::vector<int> ids;
     cv::aruco::detectMarkers(gray, dict, corners, ids, params);
@@ -200,6 +201,25 @@ PoseResult estimate_plate_pose(const Image& frame, const SamplePlate& plate, con
     }
     result.pose = std::move(pose);
     return result;
+}
+
+}  // namespace
+
+PoseResult estimate_plate_pose(const Image& frame, const SamplePlate& plate, const Intrinsics& k,
+                               int min_markers, int min_corners, double max_rms_px) {
+    // Markers decoded with OpenCV's default correction (60 % of the dictionary's capacity)
+    // and with the full capacity; the pose on more corners is kept. At grazing views a
+    // marker's cells are 1-2 px across and one misread bit is common (at 75 degrees the
+    // default loses the plate at most turntable angles, or keeps too few corners); full
+    // correction also misreads a marker now and then, putting corners where the plate has
+    // none, which the reprojection check refuses: hence both.
+    PoseResult first = estimate_with(frame, plate, k, min_markers, min_corners, max_rms_px, 0.6);
+    PoseResult second = estimate_with(frame, plate, k, min_markers, min_corners, max_rms_px, 1.0);
+    if (!second.pose) return first;
+    if (!first.pose) return second;
+    const size_t a = first.pose->corners_px.size(), b = second.pose->corners_px.size();
+    if (a != b) return a > b ? first : second;
+    return first.pose->reprojection_rms_px <= second.pose->reprojection_rms_px ? first : second;
 }
 
 Rectified rectify(const Image& frame, const Intrinsics& k, const PlatePose& pose,

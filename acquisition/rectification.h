@@ -47,7 +47,8 @@ struct PoseResult {
 /// Detects the plate's markers and corners in a linear frame (any scale: it is normalised to
 /// its bright end for detection) and estimates the pose. Needs `min_markers` markers,
 /// `min_corners` usable corners and a reprojection RMS under `max_rms_px` (a blurred or
-/// damaged plate shows there).
+/// damaged plate shows there). Markers are decoded with OpenCV's default error correction
+/// and with the dictionary's full capacity (grazing views); the pose on more corners is kept.
 PoseResult estimate_plate_pose(const Image& frame, const SamplePlate& plate, const Intrinsics& k,
                                int min_markers = 3, int min_corners = 8, double max_rms_px = 1.0);
 

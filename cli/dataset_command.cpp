@@ -106,7 +106,9 @@ void setup_dataset(CLI::App& app, const GlobalOptions& g) {
     CLI::App* verify = ds->add_subcommand(
         "verify",
         "Check every captured file against its checksum, and the packed tensor (if any) "
-        "block by block; exit 1 if any is damaged");
+        "block by block; exit 1 if any is damaged. Also prints how far the achieved "
+        "directions are from the nominal ones (mean/max) and warns past 1 deg: the fit "
+        "places every sample on the sampling grid");
     verify->add_option("DIR,--dataset", opt->dir, "Dataset folder")->required();
     verify->add_flag("--deep", opt->deep, "Also decode every image and check its size");
     verify->callback([opt, &g] { run_verify(*opt, g); });

@@ -39,6 +39,12 @@ void say(bool quiet, const std::string& what) {
     if (!quiet) fmt::print(stderr, "perspective: {}\n", what);
 }
 
+double peak_of(const Image& img) {
+    double peak = 0;
+    for (float v : img.values()) peak = std::max(peak, double(std::abs(v)));
+    return peak;
+}
+
 /// PSNR of `a` against `b` (peak `peak`) over the texels `mask` marks valid.
 double psnr_in_mask(const Image& a, const Image& b, const Image& mask, double peak) {
     double se = 0;
@@ -145,13 +151,32 @@ PerspectivePipelineReport run_perspective_pipeline(const PerspectivePipelineOpti
     cam.principal_point_error_px = std::hypot(cal.intrinsics.cx - tk.cx, cal.intrinsics.cy - tk.cy);
     cam.missing_reasons = r.missing_reasons;
     double sum = 0;
+    const Renderer exact(make_surface(o.surface), ro);
     for (const MeasuredSample& s : m) {
         const double ev = s.view.angle_to(s.true_view).degrees().value;
         const double el = s.light.angle_to(s.true_light).degrees().value;
         r.max_view_error_deg = std::max(r.max_view_error_deg, ev);
         r.max_light_error_deg = std::max(r.max_light_error_deg, el);
         sum += ev;
-        cam.directions.push_back({s.true_view, ev, el});
+        MeasuredDirection d{s.true_view,
+                            ev,
+                            el,
+                            s.view.angle_to(s.commanded_view).degrees().value,
+                            s.light.angle_to(s.commanded_light).degrees().value,
+                            0};
+        if (s.sample_index < pd.entries.size()) {
+            // The stored capture (texels the warp did not cover are stored as 0).
+            const DatasetEntry& e = pd.entries[s.sample_index];
+            const Image stored = load_sample_image(pd, e);
+            const Image ideal_img = exact.render(s.true_view, s.true_light, 3);
+            Image covered(stored.width(), stored.height(), 1);
+            for (int y = 0; y < stored.height(); ++y)
+                for (int x = 0; x < stored.width(); ++x)
+                    for (int c = 0; c < stored.channels(); ++c)
+                        if (stored.at(x, y, c) != 0) covered.at(x, y, 0) = 1;
+            d.rectified_psnr_db = psnr_in_mask(stored, ideal_img, covered, peak_of(ideal_img));
+        }
+        cam.directions.push_back(d);
     }
     r.mean_view_error_deg = m.empty() ? 0 : sum / double(m.size());
     stage("capture (perspective, ideal, held-out)");
@@ -199,10 +224,8 @@ PerspectivePipelineReport run_perspective_pipeline(const PerspectivePipelineOpti
                    draw_detection(raw, p.pose ? &*p.pose : nullptr, 1.0f));
     }
     if (p.problem.empty()) {
-        Renderer exact(make_surface(o.surface), ro);
         const Image truth_img = exact.render(truth.truth.view, truth.truth.light, 3);
-        double peak = 0;
-        for (float v : truth_img.values()) peak = std::max(peak, double(std::abs(v)));
+        const double peak = peak_of(truth_img);
         cam.rectified_psnr_db = psnr_in_mask(p.texture, truth_img, p.mask, peak);
         cam.rectified_png = "camera_rectified.png";
         cam.ideal_png = "camera_ideal.png";

@@ -43,7 +43,8 @@ TEST_CASE(
     // RMS under 0.5 px, every measured view within 0.25 deg of the true (perturbed) pose.
     CHECK(r.calibration_rms_px < 0.5);
     CHECK(std::abs(r.focal_error_percent) < 0.5);
-    CHECK(r.captured >= 16);
+    CHECK(r.captured == 18);  // views up to 55 deg: none missing
+    CHECK(r.missing == 0);
     CHECK(r.max_view_error_deg < 0.25);
     CHECK(r.perspective_heldout_psnr > r.ideal_heldout_psnr - 1.0);
     CHECK(std::filesystem::exists(o.out / "camera.yaml"));
@@ -54,7 +55,8 @@ TEST_CASE(
     const std::string html((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
     CHECK_THAT(html, Catch::Contains("<h2>Real camera path</h2>") &&
                          Catch::Contains("<h3>Calibration</h3>") &&
-                         Catch::Contains("Measured directions against the true (perturbed) pose"));
+                         Catch::Contains("Measured directions against the true (perturbed) pose") &&
+                         Catch::Contains("max off nominal") && Catch::Contains("<td>55°</td>"));
     for (const char* must : {"camera_raw_frame.png", "camera_rectified.png", "camera_ideal.png",
                              "camera_error.png", "camera_directions.svg", "camera_residuals.svg"}) {
         INFO(must);

@@ -360,7 +360,8 @@ Chart residuals_chart(const CameraPathSection& c) {
 std::string direction_table(const CameraPathSection& c) {
     struct Ring {
         size_t n = 0;
-        double sum = 0, max_view = 0, max_light = 0;
+        double sum = 0, max_view = 0, max_light = 0, max_nominal = 0;
+        std::vector<double> psnr;
     };
     std::map<int, Ring> rings;
     Ring all;
@@ -370,16 +371,24 @@ std::string direction_table(const CameraPathSection& c) {
             g->sum += d.view_error_deg;
             g->max_view = std::max(g->max_view, d.view_error_deg);
             g->max_light = std::max(g->max_light, d.light_error_deg);
+            g->max_nominal =
+                std::max({g->max_nominal, d.view_off_nominal_deg, d.light_off_nominal_deg});
+            g->psnr.push_back(d.rectified_psnr_db);
         }
     }
     std::string h =
         "<table><caption>Measured directions against the true (perturbed) pose</caption>"
         "<tr><th>view θ (to 5°)</th><th>samples</th><th>mean view error (°)</th><th>max view "
-        "error (°)</th><th>max light error (°)</th></tr>\n";
-    auto row = [&](const std::string& name, const Ring& g) {
+        "error (°)</th><th>max light error (°)</th><th>max off nominal (°)</th><th>rectified "
+        "PSNR, min / median (dB)</th></tr>\n";
+    auto row = [&](const std::string& name, Ring g) {
+        std::sort(g.psnr.begin(), g.psnr.end());
         h += fmt::format(
-            "<tr><td>{}</td><td>{}</td><td>{:.3f}</td><td>{:.3f}</td><td>{:.3f}</td></tr>\n", name,
-            g.n, g.n ? g.sum / double(g.n) : 0.0, g.max_view, g.max_light);
+            "<tr><td>{}</td><td>{}</td><td>{:.3f}</td><td>{:.3f}</td><td>{:.3f}</td><td>{:.3f}"
+            "</td><td>{} / {}</td></tr>\n",
+            name, g.n, g.n ? g.sum / double(g.n) : 0.0, g.max_view, g.max_light, g.max_nominal,
+            g.psnr.empty() ? "–" : db(g.psnr.front()),
+            g.psnr.empty() ? "–" : db(g.psnr[g.psnr.size() / 2]));
     };
     for (const auto& [theta, g] : rings) row(fmt::format("{}°", theta), g);
     row("<b>all</b>", all);
@@ -417,7 +426,11 @@ std::string camera_path_section(const CameraPathSection& c) {
                  db(c.rectified_psnr_db));
     else
         h += fmt::format("<p>This sample is missing: {}</p>\n", esc(c.shown_problem));
-    h += "<h3>Measured directions</h3>\n" + direction_table(c);
+    h += "<h3>Measured directions</h3>\n" + direction_table(c) +
+         "<p class=\"note\">Off nominal: how far the measured directions are from the pair's "
+         "(the fit places every sample on the sampling grid; <code>btf dataset verify</code> "
+         "warns past 1°). Rectified PSNR: each stored capture against the ideal render of its "
+         "true directions, over the texels the warp covered.</p>\n";
     if (!c.directions.empty())
         h += "<img src=\"camera_directions.svg\" alt=\"measured direction errors\">\n";
     if (!c.missing_reasons.empty()) {

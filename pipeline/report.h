@@ -46,6 +46,12 @@ struct HeldoutExample {
 struct MeasuredDirection {
     Direction true_view;
     double view_error_deg = 0, light_error_deg = 0;
+    /// How far the measured view and light are from the pair's nominal ones (what the fit,
+    /// on the sampling grid, assumes: see btf dataset verify).
+    double view_off_nominal_deg = 0, light_off_nominal_deg = 0;
+    /// The stored (rectified, normalised) capture against the ideal render of its true
+    /// directions, over the texels the warp covered.
+    double rectified_psnr_db = 0;
 };
 
 /// The real-camera path (`btf pipeline --camera perspective`): calibration from simulated
