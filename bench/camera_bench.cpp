@@ -1,8 +1,9 @@
 // The real camera path's cost per sample against the simulated capture it processes: the
-// perspective render (Embree, 640 x 480, 4 rays/pixel) and sensor exposures are the
-// "camera"; merging the exposure series, vignetting correction, marker detection and pose,
-// white-reference normalisation and the area-filtered warp to the texture plane are what
-// a real capture adds. Medians over several samples, and their ratio.
+// perspective render (Embree, 640 x 480, 4 rays/pixel in the window, 16 on the printed
+// frame) and sensor exposures are the "camera"; merging the exposure series, vignetting
+// correction, marker detection and pose, white-reference normalisation and the
+// area-filtered warp to the texture plane are what a real capture adds. Medians over
+// several samples, and their ratio.
 #include <fmt/format.h>
 
 #include <chrono>
@@ -50,8 +51,10 @@ int main() {
         process_s.push_back(secs(t3 - t2));
     }
     double r = bench::median(render_s), e = bench::median(expose_s), p = bench::median(process_s);
-    fmt::print("perspective render 640x480 4 spp (coins 256, shadows): median {:.1f} ms\n",
-               1e3 * r);
+    fmt::print(
+        "perspective render 640x480 4 spp, printed frame 16 (coins 256, shadows): median {:.1f} "
+        "ms\n",
+        1e3 * r);
     fmt::print("sensor exposures ({} frames + dark frames): median {:.1f} ms\n", frames, 1e3 * e);
     fmt::print("HDR merge + pose + normalise + rectify to 256x256: median {:.1f} ms\n", 1e3 * p);
     fmt::print("processing / render: {:.2f}x\n", p / r);
