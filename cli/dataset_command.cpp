@@ -74,6 +74,12 @@ void run_verify(const DatasetOptions& o, const GlobalOptions& g) {
             s);
     fmt::print("{} captured files checked, {} bad; {} missing, {} excluded of {} pairs\n",
                r.checked, r.problems.size(), r.missing, r.excluded, d.entries.size());
+    if (const DirectionDeviation& dev = r.deviation; dev.samples)
+        fmt::print(
+            "achieved vs nominal directions: camera mean {:.3f} max {:.3f} deg, light mean "
+            "{:.3f} max {:.3f} deg\n",
+            dev.mean_view_deg, dev.max_view_deg, dev.mean_light_deg, dev.max_light_deg);
+    for (const auto& w : r.warnings) fmt::print("warning: {}\n", w);
     if (!inputs.empty())
         throw Error(
             fmt::format("{}: its schedule has {} step(s) that do not point at their "
@@ -107,7 +113,9 @@ void setup_dataset(CLI::App& app, const GlobalOptions& g) {
     CLI::App* verify = ds->add_subcommand(
         "verify",
         "Check every captured file against its checksum, and the packed tensor (if any) "
-        "block by block; exit 1 if any is damaged");
+        "block by block; exit 1 if any is damaged. Also prints how far the achieved "
+        "directions are from the nominal ones (mean/max) and warns past 1 deg: the fit "
+        "places every sample on the sampling grid");
     verify->add_option("DIR,--dataset", opt->dir, "Dataset folder")->required();
     verify->add_flag("--deep", opt->deep, "Also decode every image and check its size");
     verify->callback([opt, &g] { run_verify(*opt, g); });
