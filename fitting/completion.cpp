@@ -96,6 +96,9 @@ TuckerModel fit_with_heldout_completion(DataTensor& D, const std::vector<Directi
         for (int l = 0; l < L; ++l) (D.present(v, l) ? present : missing).emplace_back(v, l);
     if (present.empty()) throw InputError("", "no captured samples to fit");
     CompletionReport c;
+    // Energy per sample of the measured values, to make the model's departure from the fill
+    // relative to what the truth there is expected to hold (a fill is smoother than it).
+    double sample_energy = 0;
     c.missing = missing.size();
     c.present = present.size();
     c.present_peak = D.max_abs(true);
@@ -129,6 +132,7 @@ TuckerModel fit_with_heldout_completion(DataTensor& D, const std::vector<Directi
             D.get_image(hidden[i].first, hidden[i].second, truth.data() + i * P);
         double truth_energy = 0;
         for (size_t i = 0; i < H; ++i) truth_energy += squared_norm(truth.data() + i * P, P);
+        if (H > 0) sample_energy = truth_energy / double(H);
         pixel_mean_fill(D, known_list, mean.data());
         for (size_t i = 0; i < F; ++i)
             if (!neighbour_fill(D, views, lights, known, filled[i].first, filled[i].second,
@@ -236,6 +240,7 @@ TuckerModel fit_with_heldout_completion(DataTensor& D, const std::vector<Directi
         c.fill = use_mean ? "pixel mean" : "neighbours";
         c.estimated_error = std::min(c.mean_error, c.neighbour_error);
         std::vector<float> chosen = simple;
+        Eigen::VectorXd chosen_weights;
         if (c.completion_error < c.estimated_error) {
             c.fill = "completion", c.estimated_error = c.completion_error;
             chosen = predicted;
@@ -244,14 +249,35 @@ TuckerModel fit_with_heldout_completion(DataTensor& D, const std::vector<Directi
         }
         if (c.blend_error < c.estimated_error) {
             c.fill = "blend", c.estimated_error = c.blend_error;
-            const Eigen::VectorXd w = blend_weights(2);
-            c.blend_weights.assign(w.data(), w.data() + w.size());
+            chosen_weights = blend_weights(2);
+            c.blend_weights.assign(chosen_weights.data(),
+                                   chosen_weights.data() + chosen_weights.size());
             for (size_t i = 0; i < F; ++i)
-                for (size_t p = 0; p < P; ++p) chosen[i * P + p] = blend_value(w, i, p);
+                for (size_t p = 0; p < P; ++p)
+                    chosen[i * P + p] = blend_value(chosen_weights, i, p);
         }
-        // The hidden samples get their measured values back; the missing ones the chosen fill.
+        // The hidden samples get their measured values back; the missing ones the chosen fill,
+        // whose simple parts are computed again from all the measured samples (the hidden
+        // ones were only kept out to score them).
         for (size_t i = 0; i < H; ++i)
             D.set_image(hidden[i].first, hidden[i].second, truth.data() + i * P);
+        if (c.fill != "completion") {
+            for (auto [v, l] : hidden) known[size_t(v) * size_t(L) + size_t(l)] = 1;
+            pixel_mean_fill(D, present, mean.data());
+            for (size_t i = H; i < F; ++i)
+                if (!neighbour_fill(D, views, lights, known, filled[i].first, filled[i].second,
+                                    neighbours.data() + i * P))
+                    std::copy(mean.begin(), mean.end(), neighbours.begin() + ptrdiff_t(i * P));
+            for (size_t i = H; i < F; ++i) {
+                float* out = chosen.data() + i * P;
+                if (c.fill == "pixel mean")
+                    std::copy(mean.begin(), mean.end(), out);
+                else if (c.fill == "neighbours")
+                    std::copy_n(neighbours.data() + i * P, P, out);
+                else
+                    for (size_t p = 0; p < P; ++p) out[p] = blend_value(chosen_weights, i, p);
+            }
+        }
         for (size_t i = H; i < F; ++i)
             D.set_image(filled[i].first, filled[i].second, chosen.data() + i * P);
     }
@@ -299,7 +325,11 @@ TuckerModel fit_with_heldout_completion(DataTensor& D, const std::vector<Directi
         for (size_t i = 0; i < missing.size(); ++i)
             D.set_image(missing[i].first, missing[i].second, current.data() + i * P);
         pushed = std::move(current);
+        const double energy = sample_energy > 0 ? sample_energy * double(missing.size())
+                                                : squared_norm(target.data(), target.size());
+        c.model_gap = energy > 0 ? std::sqrt(best_gap / energy) : 0.0;
     }
+    c.model_error = std::hypot(c.estimated_error, c.model_gap);
     // Present-only figures: the whole tensor's, less the filled samples' share.
     double fill_energy = 0, fill_residual = 0;
     std::vector<float> image(P), recon(P);
@@ -316,7 +346,7 @@ TuckerModel fit_with_heldout_completion(DataTensor& D, const std::vector<Directi
             D.set_image(missing[i].first, missing[i].second, target.data() + i * P);
     fit.missing = missing.size();
     fit.completion_iterations = c.fits;
-    fit.completion_change = c.estimated_error;
+    fit.completion_change = c.model_error;
     if (report) *report = fit;
     if (completion) *completion = c;
     return model;

@@ -10,8 +10,11 @@
 // is fitted to the tensor with the chosen fill, then (options.completion_corrections) refitted
 // with the fill pushed by the gap between the model's prediction at the missing samples and
 // the chosen fill, while that gap shrinks: the model's prediction there follows the chosen
-// fill, not a blur of it through the factors. Its statistics are reported over the present
-// samples only, the chosen fill's hidden-sample error beside them.
+// fill, not a blur of it through the factors. When the chosen fill is a simple one (or a blend
+// of them), its simple parts are computed again from all the measured samples for the final
+// fill. Its statistics are reported over the present samples only, the model's expected error
+// at the missing samples (the fill's hidden-sample error and the model's departure from the
+// fill) beside them.
 #pragma once
 
 #include <string>
@@ -37,6 +40,13 @@ struct CompletionReport {
     /// blend (infinite when not tried); estimated_error is the chosen one's.
     double mean_error = 0, neighbour_error = 0, completion_error = 0, blend_error = 0,
            estimated_error = 0;
+    /// The final model's departure from the chosen fill at the missing samples (RMSE relative
+    /// to the hidden samples' energy per sample): its ranks cannot hold an arbitrary fill.
+    /// model_error, the expected relative error of the model's prediction there, is
+    /// hypot(estimated_error, model_gap) (the departure taken as independent of the fill's error;
+    /// measured on coins at ranks (12, 8): 0.899 expected, 0.866 true). Only at ranks that hold the
+    /// data is the model's prediction as good as the fill.
+    double model_gap = 0, model_error = 0;
     std::vector<double> blend_weights;  ///< of mean, neighbours, completion (fill "blend")
     /// The final fit over the present samples only: ||D||², ||D − D̂||², largest |value|,
     /// sample count.

@@ -25,8 +25,9 @@ struct FitStatistics {
     double psnr_db = 0;                 ///< 20 log10(peak / rmse)
     uint64_t missing = 0;               ///< samples filled by completion
     int32_t completion_iterations = 0;  ///< completion fits tried (fitting/completion.h)
-    /// The fill's estimated relative error: ||fill − truth|| / ||truth|| on present samples
-    /// hidden to choose it (completion.h). Not stored in .ttex files.
+    /// The model's expected relative error ||prediction − truth|| / ||truth|| at the missing
+    /// samples: the fill's error on present samples hidden to choose it, with the model's
+    /// departure from the fill (CompletionReport::model_error). Not stored in .ttex files.
     double completion_change = 0;
     int32_t hooi_sweeps = 0;
     std::string completion_fill;       ///< which fill was kept (empty: none needed / not known)

@@ -1,10 +1,11 @@
 // Novel directions from simulated captures: a flat Lambertian plane fitted on the default
 // 777-pair sampling and synthesized at unsampled directions inside the sampled cap must
 // give ρ/π·cos θ_l (the ring interpolation's job; the triangulation misses by a few %);
-// and samples missing from a coins capture are predicted by the completed model at least
-// as well as by the simple fills, never negative.
+// and samples missing from a coins capture are predicted by the completed model (at ranks
+// that hold its data) at least as well as by the simple fills, never negative.
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <functional>
 #include <numbers>
 #include <random>
 
@@ -100,59 +101,86 @@ TEST_CASE("Completion of a simulated capture beats the simple fills and stays no
             if ((known[size_t(v) * size_t(L) + size_t(l)] = c.tensor.present(v, l) ? 1 : 0))
                 present.emplace_back(v, l);
     const size_t P = c.tensor.pixels();
-    std::vector<float> want(P), mean(P), neighbours(P), got(P);
+    std::vector<float> mean(P);
     pixel_mean_fill(c.tensor, present, mean.data());
+    // Relative error over the missing samples of a prediction of each.
+    auto relative_error = [&](const std::function<void(int, int, float*)>& predict) {
+        std::vector<float> want(P), got(P);
+        double e = 0, energy = 0;
+        for (auto [v, l] : missing) {
+            truth.get_image(v, l, want.data());
+            predict(v, l, got.data());
+            for (size_t p = 0; p < P; ++p)
+                e += std::pow(got[p] - want[p], 2), energy += std::pow(want[p], 2);
+        }
+        return std::sqrt(e / energy);
+    };
+    const double r_mean =
+        relative_error([&](int, int, float* out) { std::copy(mean.begin(), mean.end(), out); });
+    const double r_neighbours = relative_error([&](int v, int l, float* out) {
+        REQUIRE(neighbour_fill(truth, c.views, c.lights, known, v, l, out));
+    });
+    struct Completed {
+        double model = 0, fill = 0;
+        float lowest = 0;
+        FitStatistics stats;
+    };
+    auto complete = [&](const TuckerRanks& ranks) {
+        TuckerOptions o;
+        o.ranks = ranks;
+        o.completion_max_iterations = 20;
+        DataTensor D = c.tensor;
+        const TensorTexture m = fit_tensor_texture(D, c.views, c.lights, o);
+        const Synthesizer synth(m);
+        Completed r;
+        r.stats = m.stats;
+        r.model = relative_error([&](int v, int l, float* out) {
+            synth.render(c.views[size_t(v)], c.lights[size_t(l)], out);
+            for (size_t p = 0; p < P; ++p) r.lowest = std::min(r.lowest, out[p]);
+        });
+        r.fill = relative_error([&](int v, int l, float* out) {
+            D.get_image(v, l, out);  // the fill itself
+            for (size_t p = 0; p < P; ++p) r.lowest = std::min(r.lowest, out[p]);
+        });
+        return r;
+    };
     TuckerOptions o;
     o.ranks = TuckerRanks{12, 8, 0};
     o.completion_max_iterations = 20;
     DataTensor old_style = c.tensor;
     const TuckerModel old_model = fit_with_completion(old_style, o);
-    const TensorTexture m = fit_tensor_texture(c.tensor, c.views, c.lights, o);
-    const Synthesizer synth(m);
-    double e_mean = 0, e_neighbours = 0, e_model = 0, e_old = 0, e_fill = 0, energy = 0;
-    float lowest = 0;
-    for (auto [v, l] : missing) {
-        truth.get_image(v, l, want.data());
-        REQUIRE(neighbour_fill(truth, c.views, c.lights, known, v, l, neighbours.data()));
-        synth.render(c.views[size_t(v)], c.lights[size_t(l)], got.data());
-        old_model.reconstruct(v, l, neighbours.data());
-        for (size_t p = 0; p < P; ++p) e_old += std::pow(neighbours[p] - want[p], 2);
-        REQUIRE(neighbour_fill(truth, c.views, c.lights, known, v, l, neighbours.data()));
-        for (size_t p = 0; p < P; ++p) {
-            e_mean += std::pow(mean[p] - want[p], 2);
-            e_neighbours += std::pow(neighbours[p] - want[p], 2);
-            e_model += std::pow(got[p] - want[p], 2);
-            lowest = std::min(lowest, got[p]);  // the model's prediction, then the fill
-            energy += std::pow(want[p], 2);
-        }
-        c.tensor.get_image(v, l, got.data());  // the fill itself
-        for (size_t p = 0; p < P; ++p) e_fill += std::pow(got[p] - want[p], 2);
-        for (float g : got) lowest = std::min(lowest, g);
-    }
-    const double r_mean = std::sqrt(e_mean / energy),
-                 r_neighbours = std::sqrt(e_neighbours / energy),
-                 r_model = std::sqrt(e_model / energy), r_old = std::sqrt(e_old / energy),
-                 r_fill = std::sqrt(e_fill / energy);
+    const double r_old =
+        relative_error([&](int v, int l, float* out) { old_model.reconstruct(v, l, out); });
+    // At full rank the model holds its data, the fill included: its prediction at the missing
+    // samples is the chosen fill (the candidate that scored best on measured samples hidden
+    // from it, here the blend of pixel mean, neighbours and completion), which is at least as
+    // good as the better simple fill on the truly missing samples (measured: 0.859 against
+    // 0.868 and 0.902).
+    const Completed full = complete(TuckerRanks{V, L, 0});
+    // At ranks (12, 8) the model cannot hold even its measured samples (relative error 0.70
+    // on this aliased 16² capture): its prediction departs from the fill by its truncation
+    // (0.16), which completion estimates beside the fill's own error (measured: the model
+    // 0.866, expected 0.899).
+    const Completed low = complete(TuckerRanks{12, 8, 0});
     INFO("relative error on the missing samples: pixel mean "
-         << r_mean << ", neighbours " << r_neighbours << ", model " << r_model << ", fill "
-         << r_fill << ", alternating fit and fill " << r_old << " (fill " << m.stats.completion_fill
-         << ")");
+         << r_mean << ", neighbours " << r_neighbours << "; full rank: model " << full.model
+         << ", fill " << full.fill << " (" << full.stats.completion_fill
+         << ", expected model error " << full.stats.completion_change << "); ranks (12, 8): model "
+         << low.model << ", fill " << low.fill << " (" << low.stats.completion_fill << ", expected "
+         << low.stats.completion_change << "); alternating fit and fill " << r_old);
+    CHECK(full.fill <= std::min(r_mean, r_neighbours));
+    CHECK(full.model <= std::min(r_mean, r_neighbours));
+    CHECK(full.lowest >= 0.0f);
+    CHECK(full.stats.completion_change == Approx(full.model).epsilon(0.05));
     // Far better than alternating fit and fill to convergence (which overfits), better than
-    // the pixel mean; the rank-(12, 8) model's prediction, which its factors cannot make equal
-    // to the fill, comes within 1 % of the neighbours' interpolation used as a fill directly
-    // (measured: 0.874 against 0.868, old 1.34).
-    CHECK(r_model < 0.75 * r_old);
-    // The completed fill (the candidate that scored best on the measured samples hidden
-    // from it: here the blend of pixel mean, neighbours and completion) is at least as good
-    // as the better simple fill on the truly missing samples (measured: 0.857 against 0.868).
-    CHECK(r_fill <= std::min(r_mean, r_neighbours));
-    CHECK(r_model < r_mean);
-    CHECK(r_model <= 1.01 * std::min(r_mean, r_neighbours));
-    CHECK(lowest >= 0.0f);
-    // Statistics over the present samples: no better than the same ranks without missing data
-    // can do on them by much, and the fill's estimated error beside them.
-    CHECK(m.stats.missing == missing.size());
-    CHECK(m.stats.completion_held_out > 0);
-    CHECK(m.stats.completion_change > 0);
-    CHECK(m.stats.peak == Approx(c.tensor.max_abs(true)));
+    // the pixel mean, non-negative, and the expected error close to the true one.
+    CHECK(low.fill <= std::min(r_mean, r_neighbours));
+    CHECK(low.model < 0.75 * r_old);
+    CHECK(low.model < r_mean);
+    CHECK(low.lowest >= 0.0f);
+    CHECK(low.stats.completion_change == Approx(low.model).epsilon(0.05));
+    // Statistics over the present samples, and the expected error beside them.
+    CHECK(low.stats.missing == missing.size());
+    CHECK(low.stats.completion_held_out > 0);
+    CHECK(low.stats.peak == Approx(c.tensor.max_abs(true)));
 }
