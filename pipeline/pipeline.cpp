@@ -29,6 +29,7 @@
 #include "fitting/synthesis.h"
 #include "fitting/ttex.h"
 #include "pipeline/animate.h"
+#include "pipeline/heldout_examples.h"
 #include "pipeline/svg_chart.h"
 #include "rig/grbl_simulator.h"
 #include "rig/schedule.h"
@@ -436,9 +437,20 @@ void write_heldout_examples(Run& run, const Synthesizer& synth, const Dataset& h
     std::vector<const DatasetEntry*> captured;
     for (const auto& e : held.entries)
         if (e.status == SampleStatus::Captured) captured.push_back(&e);
-    const int n = std::min<int>(run.o.examples, int(captured.size()));
-    for (int i = 0; i < n; ++i) {
-        const DatasetEntry& e = *captured[size_t(i) * captured.size() / size_t(n)];
+    // Under different lights (as far apart as the held-out set allows), one error scale
+    // for all of them, with its legend bar.
+    std::vector<Direction> lights, views;
+    for (const DatasetEntry* e : captured) {
+        lights.push_back(e->light_requested);
+        views.push_back(e->view_requested);
+    }
+    const std::vector<size_t> shown =
+        spread_over_lights(lights, views, size_t(std::max(0, run.o.examples)));
+    run.r.error_scale = error_scale(peak);
+    run.r.error_legend = "error_legend.svg";
+    write_file_atomically(run.out / run.r.error_legend, error_legend_svg(run.r.error_scale));
+    for (size_t i = 0; i < shown.size(); ++i) {
+        const DatasetEntry& e = *captured[shown[i]];
         const Image truth = load_sample_image(held, e);
         const Image img = synth.render(e.view_requested, e.light_requested);
         HeldoutExample ex;
@@ -451,7 +463,7 @@ void write_heldout_examples(Run& run, const Synthesizer& synth, const Dataset& h
         write_preview_png(run.out / ex.truth_png, truth);
         write_preview_png(run.out / ex.synth_png, img);
         write_png8(run.out / ex.error_png, img.width(), img.height(), 3,
-                   error_heatmap(img, truth, 0.25 * peak));
+                   error_heatmap(img, truth, run.r.error_scale));
         run.r.examples.push_back(ex);
     }
 }

@@ -1,6 +1,7 @@
 // End-to-end `btf pipeline` on a reduced setup: every stage for real — the planner, the
 // simulated GRBL board on a pty driven by the capture runner, the Embree camera, the fit,
 // held-out renders, synthesis — and the report with every file it links.
+#include <algorithm>
 #include <catch2/catch.hpp>
 
 #include <unistd.h>
@@ -119,6 +120,33 @@ TEST_CASE("pipeline: reduced run through the pty rig, Embree camera, fit, synthe
                              "storage_plot.svg", "orbit.gif", "heldout_0_error.png"})
         CHECK(html.find(must) != std::string::npos);
     CHECK(html.find("nan") == std::string::npos);
+    // Held-out examples under different lights, each error image on the page, one legend
+    // bar labelled in the images' units, and the tables said in words.
+    REQUIRE(r.examples.size() == 3);
+    const Dataset held = read_dataset(o.out / "heldout");
+    std::vector<Direction> held_lights;
+    for (const auto& e : held.entries)
+        if (std::none_of(held_lights.begin(), held_lights.end(), [&](const Direction& seen) {
+                return seen.angle_to(e.light_requested).value < 1e-6;
+            }))
+            held_lights.push_back(e.light_requested);
+    INFO(held_lights.size() << " held-out lights");
+    size_t distinct = 0;
+    for (size_t i = 0; i < r.examples.size(); ++i) {
+        CHECK(fs::exists(o.out / r.examples[i].error_png));
+        CHECK(html.find("src=\"" + r.examples[i].error_png + "\"") != std::string::npos);
+        bool is_new = true;
+        for (size_t j = 0; j < i; ++j)
+            is_new = is_new && r.examples[i].light.angle_to(r.examples[j].light).value > 1e-6;
+        distinct += is_new;
+    }
+    CHECK(distinct == std::min<size_t>(3, held_lights.size()));
+    CHECK(distinct >= 2);
+    CHECK(r.error_scale > 0);
+    REQUIRE(r.error_legend == "error_legend.svg");
+    CHECK(html.find("src=\"error_legend.svg\"") != std::string::npos);
+    CHECK(slurp(o.out / r.error_legend).find("radiance") != std::string::npos);
+    CHECK(html.find("What the tables show") != std::string::npos);
 
     // Images: the contact sheet and an example decode; the GIF holds every frame.
     const Image sheet = read_image(o.out / "captures.png");

@@ -217,6 +217,9 @@ std::string captures_and_model_sections(const PipelineReport& r) {
 
 std::string sweep_table(const PipelineReport& r) {
     std::string h =
+        "<p>The rank sweep refits the model at smaller and larger ranks to the same completed "
+        "captures and scores each on both sets, beside PCA at the same storage; the reported "
+        "model's row is marked.</p>\n"
         "<table><caption>Rank sweep</caption><tr><th>ranks (view, light)</th><th>stored "
         "values</th><th>captured PSNR</th><th>held-out PSNR</th><th>PCA components</th>"
         "<th>PCA captured PSNR</th><th>PCA held-out PSNR</th></tr>\n";
@@ -251,7 +254,18 @@ std::string heldout_summary(const PipelineReport& r) {
 }
 
 std::string errors_section(const PipelineReport& r) {
-    std::string h = "<h2>Errors</h2>\n";
+    std::string h =
+        "<h2>Errors</h2>\n<p>What the tables show: each row is one way to produce the images of "
+        "a set of direction pairs, scored against the images themselves. <b>tensortexture</b> "
+        "is the model this report is about; <b>pca-K</b> is the best linear model with as many "
+        "stored values (K principal images of the captures); <b>nearest</b> copies the closest "
+        "captured sample and <b>blend</b> mixes the captured images with the model's "
+        "interpolation weights, both storing every capture. The first table scores the "
+        "captured pairs (what the model was fitted to: how much it loses by compression); the "
+        "second scores pairs that were never captured, rendered fresh (how well it predicts "
+        "new directions, which is what it is for). RMSE is over every value in radiance units; "
+        "PSNR is against the peak of the scored images; the worst sample is the single image "
+        "scored lowest.</p>\n";
     h += evaluation_table(r.captured_eval, "On the captured set", true);
     h += evaluation_table(r.heldout_eval,
                           fmt::format("On {} held-out pairs rendered fresh (directions between "
@@ -279,16 +293,24 @@ std::string figure(int width, const std::string& src, const char* alt, const cha
 
 std::string examples_section(const PipelineReport& r) {
     const int tile = std::max(128, std::min(256, r.width));
-    std::string h =
+    std::string h = fmt::format(
         "<h2>Held-out directions: ground truth, synthesis, error</h2>\n"
-        "<p class=\"note\">Error: |synthesis − truth| averaged over channels; black is 0, white "
-        "is a quarter of the peak value.</p>\n";
+        "<p>{} of the held-out pairs, under lights as far apart as the held-out set allows. "
+        "Each row: the fresh render at a direction pair that was not captured, the "
+        "TensorTexture's synthesis there, and their difference |synthesis − truth| (mean over "
+        "channels) in the images' radiance units, on one scale for every row: black is 0, "
+        "white {} and above (the legend below; the peak value of the held-out images is "
+        "{:.4g}).</p>\n",
+        r.examples.size(), fmt::format("{:g}", r.error_scale), r.heldout_eval.peak);
+    if (!r.error_legend.empty())
+        h += fmt::format("<img src=\"{}\" alt=\"error scale: 0 to {:g}\">\n", esc(r.error_legend),
+                         r.error_scale);
     for (const auto& e : r.examples)
         h += fmt::format("<div><p>view {} light {}: PSNR {} dB</p>\n", angles(e.view),
                          angles(e.light), db(e.psnr_db)) +
              figure(tile, e.truth_png, "truth", "ground truth (rendered)") +
              figure(tile, e.synth_png, "synthesis", "TensorTexture synthesis") +
-             figure(tile, e.error_png, "error", "error") + "</div>\n";
+             figure(tile, e.error_png, "error", "|synthesis − truth|") + "</div>\n";
     return h;
 }
 

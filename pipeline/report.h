@@ -68,6 +68,10 @@ struct PipelineReport {
     size_t heldout_pairs = 0;
     std::vector<RankPoint> sweep;
     std::vector<HeldoutExample> examples;
+    /// The error images' scale (white: this |synthesis − truth| and above, radiance units)
+    /// and its legend bar (SVG).
+    double error_scale = 0;
+    std::string error_legend;
 
     std::string animation;  ///< animated GIF
     std::string frames_dir;
