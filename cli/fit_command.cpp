@@ -65,14 +65,14 @@ TuckerRanks choose_ranks_by_cross_validation(const FitOptions& o, const DatasetT
     const CrossValidation cv = for_option(
         "--folds", [&] { return cross_validate(data.tensor, data.views, data.lights, co); });
     const size_t chosen = choose_by_margin(cv, o.auto_margin);
-    double best = cv.rows[0].psnr_db;
-    for (const CrossValidationRow& r : cv.rows) best = std::max(best, r.psnr_db);
+    double best = cv.rows[0].spacing_corrected_psnr_db;
+    for (const CrossValidationRow& r : cv.rows) best = std::max(best, r.spacing_corrected_psnr_db);
     fmt::print("{}", format_cross_validation(cv, chosen));
     const CrossValidationRow& c = cv.rows[chosen];
     fmt::print(
         "--ranks auto: ({}, {}), the smallest storage within {:.2f} dB of the best held-out "
-        "PSNR ({:.2f} dB against {:.2f} dB)\n",
-        c.ranks.view, c.ranks.light, o.auto_margin, c.psnr_db, best);
+        "PSNR at the full sampling's spacing ({:.2f} dB against {:.2f} dB)\n",
+        c.ranks.view, c.ranks.light, o.auto_margin, c.spacing_corrected_psnr_db, best);
     return c.ranks;
 }
 

@@ -161,8 +161,8 @@ CrossValidation cross_validate(const DataTensor& D, const std::vector<Direction>
     const size_t P = R.pixels();
     const std::vector<RingPlace> view_place = ring_places(views, options.every),
                                  light_place = ring_places(lights, options.every);
-    std::vector<double> residual(candidates.size(), 0.0);
-    double values = 0;
+    std::vector<double> residual(candidates.size(), 0.0), fit_residual(candidates.size(), 0.0);
+    double values = 0, fit_values = 0;
     std::vector<float> image(P);
 
     for (int fold = 0; fold < folds; ++fold) {
@@ -196,6 +196,7 @@ CrossValidation cross_validate(const DataTensor& D, const std::vector<Direction>
                     scored.emplace_back(v, l);
         cv.held_out_pairs += scored.size();
         values += double(scored.size()) * double(P);
+        fit_values += double(train_v.size()) * double(train_l.size()) * double(P);
 
         for (size_t c = 0; c < candidates.size(); ++c) {
             check_cancel(options.fit.cancel, "cross-validation");
@@ -203,7 +204,9 @@ CrossValidation cross_validate(const DataTensor& D, const std::vector<Direction>
             o.ranks = TuckerRanks{std::min(candidates[c].view, int(train_v.size())),
                                   std::min(candidates[c].light, int(train_l.size())), 0};
             o.on_completion_step = nullptr;
-            const TuckerModel m = fit_tucker(T, o);
+            FitReport report;
+            const TuckerModel m = fit_tucker(T, o, &report);
+            fit_residual[c] += report.residual_energy;
             const int Rv = m.view_rank(), Rl = m.light_rank();
             const Eigen::MatrixXf A = rows_at(m.U_view, train_v, views, view_interp),
                                   B = rows_at(m.U_light, train_l, lights, light_interp);
@@ -244,6 +247,14 @@ CrossValidation cross_validate(const DataTensor& D, const std::vector<Direction>
         row.ranks = candidates[c];
         row.rmse = std::sqrt(residual[c] / values);
         row.psnr_db = psnr_db(cv.peak, row.rmse);
+        row.fit_rmse = std::sqrt(fit_residual[c] / fit_values);
+        // The interpolation's share of the held-out error, taken to the full sampling's
+        // spacing (half the held-out one): divided by 2^order in mean square.
+        const double fit_ms = row.fit_rmse * row.fit_rmse, held_ms = row.rmse * row.rmse;
+        row.spacing_corrected_rmse =
+            std::sqrt(std::min(held_ms, fit_ms) +
+                      std::max(0.0, held_ms - fit_ms) / std::pow(2.0, options.spacing_order));
+        row.spacing_corrected_psnr_db = psnr_db(cv.peak, row.spacing_corrected_rmse);
         row.storage_bytes = ttex_half_bytes(V, L, D.pixels(), candidates[c]);
         cv.rows.push_back(row);
     }
@@ -253,16 +264,16 @@ CrossValidation cross_validate(const DataTensor& D, const std::vector<Direction>
 std::string format_cross_validation(const CrossValidation& cv, size_t chosen) {
     std::string out = fmt::format(
         "cross-validation: {} held-out pairs over {} fold{}, {}\n"
-        "  ranks        .ttex bytes   held-out RMSE   held-out PSNR\n",
+        "  ranks        .ttex bytes   held-out RMSE   held-out PSNR   at full spacing\n",
         cv.held_out_pairs, cv.folds, cv.folds == 1 ? "" : "s",
         cv.texel_step == 1 ? std::string("all texels")
                            : fmt::format("every {}th texel in x and y", cv.texel_step));
     for (size_t i = 0; i < cv.rows.size(); ++i) {
         const CrossValidationRow& r = cv.rows[i];
-        out +=
-            fmt::format("{} {:<12} {:>11.0f}   {:>13.4g}   {:>10.2f} dB\n", i == chosen ? "*" : " ",
-                        fmt::format("({}, {})", r.ranks.view, r.ranks.light), r.storage_bytes,
-                        r.rmse, r.psnr_db);
+        out += fmt::format("{} {:<12} {:>11.0f}   {:>13.4g}   {:>10.2f} dB   {:>12.2f} dB\n",
+                           i == chosen ? "*" : " ",
+                           fmt::format("({}, {})", r.ranks.view, r.ranks.light), r.storage_bytes,
+                           r.rmse, r.psnr_db, r.spacing_corrected_psnr_db);
     }
     return out;
 }
@@ -270,14 +281,14 @@ std::string format_cross_validation(const CrossValidation& cv, size_t chosen) {
 size_t choose_by_margin(const CrossValidation& cv, double margin_db) {
     if (cv.rows.empty()) throw Error("cross-validation: no candidates");
     double best = -std::numeric_limits<double>::infinity();
-    for (const CrossValidationRow& r : cv.rows) best = std::max(best, r.psnr_db);
+    for (const CrossValidationRow& r : cv.rows) best = std::max(best, r.spacing_corrected_psnr_db);
     size_t chosen = cv.rows.size();
     for (size_t i = 0; i < cv.rows.size(); ++i) {
         const CrossValidationRow& r = cv.rows[i];
-        if (r.psnr_db < best - margin_db) continue;
+        if (r.spacing_corrected_psnr_db < best - margin_db) continue;
         if (chosen == cv.rows.size() || r.storage_bytes < cv.rows[chosen].storage_bytes ||
             (r.storage_bytes == cv.rows[chosen].storage_bytes &&
-             r.psnr_db > cv.rows[chosen].psnr_db))
+             r.spacing_corrected_psnr_db > cv.rows[chosen].spacing_corrected_psnr_db))
             chosen = i;
     }
     return chosen;

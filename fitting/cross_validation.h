@@ -5,7 +5,9 @@
 // held-out light) is predicted by synthesis at its directions from the interpolated factor
 // rows (DirectionInterpolator, as btf synth does) and scored. Missing samples are filled once
 // by the neighbours' interpolation and never scored. PSNR is against the peak of the present
-// samples. Pixels may be subsampled (every s-th texel in x and y) to make it cheap.
+// samples. Pixels may be subsampled (every s-th texel in x and y) to make it cheap. The held-out
+// error is also taken to the full sampling's spacing (see spacing_order), and ranks are chosen
+// by that estimate.
 #pragma once
 
 #include <cstddef>
@@ -29,6 +31,18 @@ struct CrossValidationOptions {
     /// texels a side (a 256² capture: every 4th).
     int texel_step = 0;
     InterpolationScheme interpolation = InterpolationScheme::Auto;
+    /// A held-out sample lies in a gap twice the sampling's spacing; the novel directions of
+    /// the full sampling in gaps of one spacing. The held-out error beyond the fit's own is
+    /// taken as interpolation error shrinking as spacing^order in mean square
+    /// (spacing_corrected_*): 0 leaves it as measured. The default 1 is the rate of
+    /// interpolating across shadow and occlusion edges (the share of directions near an edge
+    /// goes with the spacing), which dominate these images' held-out error; smooth shading
+    /// converges faster. Measured (coins and corn, 64², 37 × 21, bench/novel_directions_bench):
+    /// order 1 picks (26, 15) on coins, 0.01 dB below the best true held-out PSNR, and
+    /// (19, 11) on corn, 0.54 dB below (1.18 and 1.43 dB uncorrected); order 1.5 picks
+    /// (26, 15) on corn too (0.06 dB below) but, on a noise-limited tensor, counts the noise
+    /// its larger ranks fit as interpolation error and picks a rank too large.
+    double spacing_order = 1;
     TuckerOptions fit;  ///< other fit options (HOOI sweeps, cancel); ranks are set per candidate
     /// Called after each candidate is scored on all folds: its index and the candidate count.
     std::function<void(size_t, size_t)> on_candidate;
@@ -40,6 +54,10 @@ struct CrossValidationRow {
     double rmse = 0;           ///< over all held-out values of all folds
     double psnr_db = 0;        ///< 20 log10(peak / rmse)
     double storage_bytes = 0;  ///< the .ttex file (half-float basis) at these ranks, full data
+    double fit_rmse = 0;       ///< the folds' fits on their own training samples
+    /// The held-out error taken to the full sampling's spacing (CrossValidationOptions::
+    /// spacing_order): the fit's mean square plus the rest divided by 2^order.
+    double spacing_corrected_rmse = 0, spacing_corrected_psnr_db = 0;
 };
 
 struct CrossValidation {
@@ -68,8 +86,13 @@ CrossValidation cross_validate(const DataTensor& D, const std::vector<Direction>
 /// `chosen` marked (none when chosen >= rows).
 std::string format_cross_validation(const CrossValidation& cv, size_t chosen);
 
-/// The row with the smallest storage whose PSNR is within `margin_db` of the best row's
-/// (ties: the higher PSNR).
+/// The row with the smallest storage whose PSNR at the full sampling's spacing
+/// (spacing_corrected_psnr_db) is within `margin_db` of the best row's (ties: the higher).
+/// Measured as held out, the PSNR favours small ranks: a held-out sample sits in a gap twice
+/// the sampling's spacing whatever fraction is held out, where the fine factor components
+/// interpolate worse than they would at the real spacing (coins 64², 37 × 21: as measured it
+/// picks (9, 5), 1.18 dB below the best true held-out PSNR; corrected, (26, 15), 0.01 dB
+/// below, bench/novel_directions_bench).
 size_t choose_by_margin(const CrossValidation& cv, double margin_db);
 
 }  // namespace btf

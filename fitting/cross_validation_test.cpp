@@ -1,4 +1,5 @@
 #include "fitting/cross_validation.h"
+#include "fitting/tensor_texture.h"
 
 #include <fmt/format.h>
 
@@ -63,8 +64,10 @@ TEST_CASE("Cross-validation picks the rank of a noisy low-rank tensor") {
     CHECK(cv.held_out_pairs > 0);
     std::string table;
     for (const auto& r : cv.rows)
-        table += fmt::format("({}, {}): {:.2f} dB, {:.0f} bytes\n", r.ranks.view, r.ranks.light,
-                             r.psnr_db, r.storage_bytes);
+        table +=
+            fmt::format("({}, {}): {:.2f} dB (fit {:.2f}, at full spacing {:.2f}), {:.0f} bytes\n",
+                        r.ranks.view, r.ranks.light, r.psnr_db, psnr_db(cv.peak, r.fit_rmse),
+                        r.spacing_corrected_psnr_db, r.storage_bytes);
     INFO(table);
     const size_t chosen = choose_by_margin(cv, 0.25);
     CHECK(cv.rows[chosen].ranks.view == 3);
@@ -77,6 +80,12 @@ TEST_CASE("Cross-validation picks the rank of a noisy low-rank tensor") {
     o.folds = 1;
     o.texel_step = 2;
     const CrossValidation quick = cross_validate(D, views, lights, o);
+    std::string quick_table;
+    for (const auto& r : quick.rows)
+        quick_table += fmt::format("({}, {}): {:.2f} dB (fit {:.2f}, at full spacing {:.2f})\n",
+                                   r.ranks.view, r.ranks.light, r.psnr_db,
+                                   psnr_db(quick.peak, r.fit_rmse), r.spacing_corrected_psnr_db);
+    INFO(quick_table);
     CHECK(quick.folds == 1);
     CHECK(quick.rows[choose_by_margin(quick, 0.25)].ranks.view == 3);
 }

@@ -232,27 +232,35 @@ std::string interpolation_scheme_name(InterpolationScheme s) {
             return "rings";
         case InterpolationScheme::Triangulation:
             return "triangulation";
+        case InterpolationScheme::RingsLinear:
+            return "rings-linear";
     }
     return "auto";
 }
 
 InterpolationScheme parse_interpolation_scheme(const std::string& text, const std::string& option) {
     for (auto s : {InterpolationScheme::Auto, InterpolationScheme::Rings,
-                   InterpolationScheme::Triangulation})
+                   InterpolationScheme::Triangulation, InterpolationScheme::RingsLinear})
         if (text == interpolation_scheme_name(s)) return s;
-    throw InputError(option, fmt::format("'{}' is not one of auto, rings, triangulation", text));
+    throw InputError(
+        option, fmt::format("'{}' is not one of auto, rings, rings-linear, triangulation", text));
 }
 
 DirectionInterpolator::DirectionInterpolator(std::vector<Direction> samples,
                                              InterpolationScheme scheme)
     : triangulation_(std::move(samples)) {
+    const bool linear = scheme == InterpolationScheme::RingsLinear;
     if (scheme != InterpolationScheme::Triangulation)
-        rings_ = RingInterpolation::from_samples(triangulation_.samples());
-    if (scheme == InterpolationScheme::Rings && !rings_)
+        rings_ = RingInterpolation::from_samples(
+            triangulation_.samples(),
+            linear ? RingInterpolation::Order::Linear : RingInterpolation::Order::Cubic);
+    if ((scheme == InterpolationScheme::Rings || linear) && !rings_)
         throw InputError("interpolation",
                          "the sample directions are not rings of constant theta (each ring off "
                          "the pole needs 3 or more samples)");
-    scheme_ = rings_ ? InterpolationScheme::Rings : InterpolationScheme::Triangulation;
+    scheme_ = !rings_  ? InterpolationScheme::Triangulation
+              : linear ? InterpolationScheme::RingsLinear
+                       : InterpolationScheme::Rings;
 }
 
 }  // namespace btf

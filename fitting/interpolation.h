@@ -45,20 +45,22 @@ class SphericalTriangulation {
 std::vector<std::array<int, 3>> delaunay_2d(const std::vector<std::array<double, 2>>& points);
 
 /// Which interpolation a DirectionInterpolator uses: Auto picks Rings where the samples
-/// form rings (RingInterpolation::from_samples), else Triangulation.
-enum class InterpolationScheme { Auto, Rings, Triangulation };
+/// form rings (RingInterpolation::from_samples), else Triangulation. RingsLinear: the rings'
+/// linear order (never negative weights).
+enum class InterpolationScheme { Auto, Rings, Triangulation, RingsLinear };
 
 /// The schemes and what happens outside the sampled cap, for --help texts.
 inline constexpr const char* kInterpolationHelp =
     "How directions between the samples are interpolated: auto (rings where the samples "
     "are rings of constant theta, else triangulation), rings (cubic across rings in theta, "
-    "periodic cubic along each ring in phi), triangulation (barycentric on a Delaunay mesh). "
+    "periodic cubic along each ring in phi), rings-linear (linear across rings and along "
+    "each ring: no overshoot), triangulation (barycentric on a Delaunay mesh). "
     "Outside the sampled cap: beyond the outermost ring the value of that ring at the same "
     "phi (rings), the nearest point of the cap's boundary (triangulation); radiance is "
     "clamped at zero";
 
-/// "auto", "rings", "triangulation"; parse_interpolation_scheme throws InputError naming
-/// `option` for anything else.
+/// "auto", "rings", "triangulation", "rings-linear"; parse_interpolation_scheme throws InputError
+/// naming `option` for anything else.
 std::string interpolation_scheme_name(InterpolationScheme s);
 InterpolationScheme parse_interpolation_scheme(const std::string& text, const std::string& option);
 
@@ -70,7 +72,7 @@ class DirectionInterpolator {
     explicit DirectionInterpolator(std::vector<Direction> samples,
                                    InterpolationScheme scheme = InterpolationScheme::Auto);
 
-    /// Rings or Triangulation: the scheme in use.
+    /// Rings, RingsLinear or Triangulation: the scheme in use.
     InterpolationScheme scheme() const { return scheme_; }
     size_t size() const { return triangulation_.size(); }
     const std::vector<Direction>& samples() const { return triangulation_.samples(); }

@@ -27,14 +27,15 @@ std::array<double, 4> lagrange_weights(const std::array<double, 4>& x, int n, do
 }
 
 std::optional<RingInterpolation> RingInterpolation::from_samples(
-    const std::vector<Direction>& samples) {
-    std::vector<int> order(samples.size());
-    for (size_t i = 0; i < order.size(); ++i) order[i] = int(i);
-    std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+    const std::vector<Direction>& samples, Order order) {
+    std::vector<int> sorted(samples.size());
+    for (size_t i = 0; i < sorted.size(); ++i) sorted[i] = int(i);
+    std::stable_sort(sorted.begin(), sorted.end(), [&](int a, int b) {
         return samples[size_t(a)].theta().value < samples[size_t(b)].theta().value;
     });
     RingInterpolation r;
-    for (int i : order) {
+    r.order_ = order;
+    for (int i : sorted) {
         const double theta = samples[size_t(i)].theta().value;
         if (r.rings_.empty() || theta - r.rings_.back().theta > kRingTolerance)
             r.rings_.push_back({theta, {}, {}});
@@ -93,6 +94,14 @@ void RingInterpolation::add_ring(const Ring& r, double phi, double scale,
         w.add(r.index[size_t((j + 1) % m)], scale);
         return;
     }
+    if (order_ == Order::Linear) {
+        const double a = r.phi[size_t(j)],
+                     b = j + 1 == m ? r.phi[0] + kTwoPi : r.phi[size_t(j) + 1];
+        const double t = (p - a) / (b - a);
+        w.add(r.index[size_t(j)], scale * (1 - t));
+        w.add(r.index[size_t((j + 1) % m)], scale * t);
+        return;
+    }
     std::array<double, 4> x{};
     std::array<int, 4> id{};
     for (int k = 0; k < 4; ++k) {
@@ -148,6 +157,11 @@ InterpolationWeights RingInterpolation::weights(const Direction& d) const {
             add_node(nodes_[size_t(k)], phi, 1, w);
         } else if (nodes_[size_t(k) + 1].theta - theta < kSnap) {
             add_node(nodes_[size_t(k) + 1], phi, 1, w);
+        } else if (order_ == Order::Linear) {
+            const double a = nodes_[size_t(k)].theta, b = nodes_[size_t(k) + 1].theta;
+            const double t = (theta - a) / (b - a);
+            add_node(nodes_[size_t(k)], phi, 1 - t, w);
+            add_node(nodes_[size_t(k) + 1], phi, t, w);
         } else {
             // Cubic through the nodes k-1..k+2; at the last interval through k-2..k+1,
             // unless that reaches the mirrored ring (a long extrapolation with large

@@ -7,7 +7,9 @@
 // at φ = 0/360° and at the pole. The pole is a node in θ (the pole sample, or without one
 // the first two rings' means extrapolated in θ²), with the first ring mirrored through it
 // (θ → −θ, φ → φ + 180°) as the node before it. Directions beyond the outermost ring take
-// that ring's value at their azimuth (clamped in θ).
+// that ring's value at their azimuth (clamped in θ). The linear order instead interpolates
+// linearly along each ring in φ and linearly in θ between neighbouring nodes: weights never
+// negative, so no overshoot at shadow edges, but only exact for linear functions.
 #pragma once
 
 #include <optional>
@@ -27,10 +29,15 @@ class RingInterpolation {
         std::vector<int> index;   ///< sample ids, parallel to phi
     };
 
+    /// Cubic (four-point) or linear (two-point) pieces in θ and φ.
+    enum class Order { Cubic, Linear };
+
     /// The rings of `samples` when they form rings: samples grouped by θ (within 1e-5 rad),
     /// every ring off the pole holding at least 3 samples, and (without a pole sample) the
     /// first two rings at most 28 together; std::nullopt otherwise.
-    static std::optional<RingInterpolation> from_samples(const std::vector<Direction>& samples);
+    static std::optional<RingInterpolation> from_samples(const std::vector<Direction>& samples,
+                                                         Order order = Order::Cubic);
+    Order order() const { return order_; }
 
     const std::vector<Ring>& rings() const { return rings_; }
     /// The outermost ring's polar angle: the edge of the sampled cap.
@@ -49,6 +56,7 @@ class RingInterpolation {
     void add_ring(const Ring& r, double phi, double scale, InterpolationWeights& w) const;
 
     std::vector<Ring> rings_;
+    Order order_ = Order::Cubic;
     std::vector<Node> nodes_;  // θ-spline nodes, ascending; nodes_[1] is the pole
 };
 

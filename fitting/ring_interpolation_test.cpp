@@ -208,3 +208,53 @@ TEST_CASE("Lagrange weights are exact for cubics") {
         CHECK(v == Approx(q(at)).margin(1e-12));
     }
 }
+
+TEST_CASE("The linear ring order: exact at samples, non-negative weights, continuous") {
+    for (const auto& samples : {views_37(), lights_21(), bonn_81(), no_pole()}) {
+        const auto r = RingInterpolation::from_samples(samples, RingInterpolation::Order::Linear);
+        REQUIRE(r);
+        CHECK(r->order() == RingInterpolation::Order::Linear);
+        std::vector<double> f;
+        for (const Direction& d : samples) f.push_back(smooth(d));
+        for (size_t i = 0; i < samples.size(); ++i)
+            CHECK(interpolate(*r, f, samples[i]) == Approx(f[i]).margin(1e-12));
+        std::mt19937 rng(4);
+        std::uniform_real_distribution<double> theta(0, 80), phi(0, 360);
+        double lo = 1e300, hi = -1e300;
+        for (double v : f) lo = std::min(lo, v), hi = std::max(hi, v);
+        for (int i = 0; i < 400; ++i) {
+            const Direction d = Direction::from_spherical(Degrees(theta(rng)), Degrees(phi(rng)));
+            const InterpolationWeights w = r->weights(d);
+            // The pole extrapolated from two rings (no pole sample) may weigh the second
+            // ring negatively; otherwise every weight is a convex one.
+            if (samples.size() != no_pole().size())
+                for (int k = 0; k < w.count; ++k) CHECK(w.weight[size_t(k)] >= -1e-12);
+            const double v = interpolate(*r, f, d);
+            if (samples.size() != no_pole().size()) {
+                CHECK(v >= lo - 1e-9);  // no overshoot: within the samples' range
+                CHECK(v <= hi + 1e-9);
+            }
+            // Continuous: a tiny step in θ and in φ changes the value a tiny bit.
+            const Direction dt =
+                Direction::from_spherical(Radians(d.theta().value + 1e-7), Radians(d.phi().value));
+            const Direction dp =
+                Direction::from_spherical(Radians(d.theta().value), Radians(d.phi().value + 1e-7));
+            CHECK(std::abs(interpolate(*r, f, dt) - v) < 1e-5);
+            CHECK(std::abs(interpolate(*r, f, dp) - v) < 1e-5);
+        }
+        // Across φ = 0/360 on a ring.
+        const Direction a = Direction::from_spherical(Degrees(37), Degrees(359.9999999)),
+                        b = Direction::from_spherical(Degrees(37), Degrees(0.0000001));
+        CHECK(std::abs(interpolate(*r, f, a) - interpolate(*r, f, b)) < 1e-6);
+    }
+    // Through the DirectionInterpolator by name.
+    CHECK(parse_interpolation_scheme("rings-linear", "--interpolation") ==
+          InterpolationScheme::RingsLinear);
+    const DirectionInterpolator di(views_37(), InterpolationScheme::RingsLinear);
+    CHECK(di.scheme() == InterpolationScheme::RingsLinear);
+    REQUIRE(di.rings());
+    CHECK(di.rings()->order() == RingInterpolation::Order::Linear);
+    CHECK_THROWS_AS(
+        DirectionInterpolator(rings({{30, 2, 0}, {60, 2, 0}}), InterpolationScheme::RingsLinear),
+        InputError);
+}

@@ -158,12 +158,13 @@ std::string rank_choice_text(const PipelineReport& r) {
                 : fmt::format(" (cross-validation not possible: {})", esc(r.rank_choice_note)));
     const CrossValidation& cv = r.cross_validation;
     double best = -1e300;
-    for (const auto& row : cv.rows) best = std::max(best, row.psnr_db);
+    for (const auto& row : cv.rows) best = std::max(best, row.spacing_corrected_psnr_db);
     return fmt::format(
-        "chosen by cross-validation: the smallest model whose held-out PSNR is within {:.2f} dB "
-        "of the best candidate's ({} against {} dB; {} held-out pairs, every {}th texel)",
-        r.auto_margin, db(cv.rows[r.cv_chosen].psnr_db), db(best), cv.held_out_pairs,
-        cv.texel_step);
+        "chosen by cross-validation: the smallest model whose held-out PSNR, taken to the full "
+        "sampling's spacing, is within {:.2f} dB of the best candidate's ({} against {} dB; {} "
+        "held-out pairs, every {}th texel)",
+        r.auto_margin, db(cv.rows[r.cv_chosen].spacing_corrected_psnr_db), db(best),
+        cv.held_out_pairs, cv.texel_step);
 }
 
 std::string cross_validation_table(const PipelineReport& r) {
@@ -172,15 +173,21 @@ std::string cross_validation_table(const PipelineReport& r) {
         "<table><caption>Cross-validation on the captures (every 4th sample of each ring of "
         "views and of lights held out, the rest fitted, the held-out pairs synthesized)"
         "</caption><tr><th>ranks (view, light)</th><th>.ttex bytes (half float)</th>"
-        "<th>held-out RMSE</th><th>held-out PSNR (dB)</th></tr>\n";
+        "<th>held-out RMSE</th><th>held-out PSNR (dB)</th><th>at the full spacing (dB)</th>"
+        "</tr>\n";
     for (size_t i = 0; i < r.cross_validation.rows.size(); ++i) {
         const CrossValidationRow& row = r.cross_validation.rows[i];
         h += fmt::format(
-            "<tr{}><td>({}, {}){}</td><td>{:.0f}</td><td>{:.5f}</td><td>{}</td></tr>\n",
+            "<tr{}><td>({}, {}){}</td><td>{:.0f}</td><td>{:.5f}</td><td>{}</td><td>{}</td></tr>\n",
             i == r.cv_chosen ? " class=\"chosen\"" : "", row.ranks.view, row.ranks.light,
-            i == r.cv_chosen ? " chosen" : "", row.storage_bytes, row.rmse, db(row.psnr_db));
+            i == r.cv_chosen ? " chosen" : "", row.storage_bytes, row.rmse, db(row.psnr_db),
+            db(row.spacing_corrected_psnr_db));
     }
-    return h + "</table>\n";
+    return h +
+           "</table><p class=\"note\">A held-out sample lies in a gap twice the sampling's "
+           "spacing, which favours small ranks; the last column takes the error beyond the "
+           "fit's own to the real spacing (halved in mean square, the rate of interpolation across "
+           "shadow edges), and the ranks are chosen by it.</p>\n";
 }
 
 std::string captures_and_model_sections(const PipelineReport& r) {
