@@ -397,7 +397,8 @@ void bind_statistics(py::module_& m) {
         .def_readonly("completion_iterations", &FitStatistics::completion_iterations,
                       "Fits made while filling missing samples (0 without any).")
         .def_readonly("completion_change", &FitStatistics::completion_change,
-                      "The filled samples' last relative change.")
+                      "Held-out completion: the model's expected relative error at the missing "
+                      "samples; alternating completion: the filled samples' last relative change.")
         .def_readonly("hooi_sweeps", &FitStatistics::hooi_sweeps, "HOOI sweeps made.")
         .def_property_readonly(
             "relative_error",
