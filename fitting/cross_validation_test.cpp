@@ -88,6 +88,20 @@ TEST_CASE("Cross-validation picks the rank of a noisy low-rank tensor") {
     INFO(quick_table);
     CHECK(quick.folds == 1);
     CHECK(quick.rows[choose_by_margin(quick, 0.25)].ranks.view == 3);
+    // The estimate at the full spacing: the fits' own mean square plus the rest halved
+    // (order 1); order 0 is the error as measured. It never exceeds the measured error nor
+    // goes below the fits' own.
+    for (const CrossValidationRow& r : cv.rows) {
+        const double fit = r.fit_rmse * r.fit_rmse, held = r.rmse * r.rmse;
+        CHECK(r.spacing_corrected_rmse * r.spacing_corrected_rmse ==
+              Approx(fit < held ? fit + 0.5 * (held - fit) : held).epsilon(1e-9));
+        CHECK(r.spacing_corrected_psnr_db >= r.psnr_db - 1e-9);
+    }
+    o.spacing_order = 0;
+    o.folds = 1;
+    const CrossValidation measured = cross_validate(D, views, lights, o);
+    for (const CrossValidationRow& r : measured.rows)
+        CHECK(r.spacing_corrected_psnr_db == Approx(r.psnr_db));
 }
 
 TEST_CASE("Cross-validation refuses settings that hold nothing out") {
