@@ -121,7 +121,8 @@ void setup_eval(CLI::App& app, const GlobalOptions& g) {
                   "Hold out every K-th sample of each ring of the dataset's views and of its "
                   "lights, fit each rank pair on the rest, predict the held-out pairs by "
                   "interpolating the factor rows, and print a table of ranks, .ttex bytes "
-                  "(half-float basis) and held-out PSNR; no model needed");
+                  "(half-float basis) and held-out PSNR, as measured and taken to the full "
+                  "sampling's spacing; no model needed");
     cmd->add_option("--folds", o->folds,
                     "With --cross-validate: K (every K-th sample of each ring held out; K "
                     "folds, one per offset)")

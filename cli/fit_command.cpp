@@ -289,7 +289,9 @@ void setup_fit(CLI::App& app, const GlobalOptions& g) {
                                   "View,light[,pixel] ranks (default: chosen by --energy), or "
                                   "auto: cross-validate candidate rank pairs (every --folds-th "
                                   "sample of each ring held out) and take the smallest storage "
-                                  "within --auto-margin dB of the best held-out PSNR");
+                                  "within --auto-margin dB of the best held-out PSNR taken to "
+                                  "the full sampling's spacing (a held-out sample sits in a gap "
+                                  "twice as wide; the error beyond the fit's own is halved)");
     cmd->add_option("--energy", o->energy,
                     "Fraction of each mode's energy to keep when choosing ranks")
         ->capture_default_str()

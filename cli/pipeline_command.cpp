@@ -39,10 +39,12 @@ void setup_pipeline(CLI::App& app, const GlobalOptions& g) {
         ->check(CLI::NonNegativeNumber);
     cmd->add_option("--seed", o->seed, "Seed of the planner and the simulated captures")
         ->capture_default_str();
-    cmd->add_option("--ranks", o->ranks,
-                    "Rank choice of the reported model: auto (cross-validation on the captures, "
-                    "as btf fit --ranks auto: smallest storage within --auto-margin dB of the "
-                    "best held-out PSNR) or energy (--energy of each mode's energy kept)")
+    cmd->add_option(
+           "--ranks", o->ranks,
+           "Rank choice of the reported model: auto (cross-validation on the captures, "
+           "as btf fit --ranks auto: smallest storage within --auto-margin dB of the "
+           "best held-out PSNR at the full sampling's spacing) or energy (--energy of each "
+           "mode's energy kept)")
         ->capture_default_str()
         ->check(CLI::IsMember({"auto", "energy"}));
     cmd->add_option("--auto-margin", o->auto_margin,
