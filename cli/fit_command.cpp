@@ -65,14 +65,14 @@ TuckerRanks choose_ranks_by_cross_validation(const FitOptions& o, const DatasetT
     const CrossValidation cv = for_option(
         "--folds", [&] { return cross_validate(data.tensor, data.views, data.lights, co); });
     const size_t chosen = choose_by_margin(cv, o.auto_margin);
-    double best = cv.rows[0].psnr_db;
-    for (const CrossValidationRow& r : cv.rows) best = std::max(best, r.psnr_db);
+    double best = cv.rows[0].spacing_corrected_psnr_db;
+    for (const CrossValidationRow& r : cv.rows) best = std::max(best, r.spacing_corrected_psnr_db);
     fmt::print("{}", format_cross_validation(cv, chosen));
     const CrossValidationRow& c = cv.rows[chosen];
     fmt::print(
         "--ranks auto: ({}, {}), the smallest storage within {:.2f} dB of the best held-out "
-        "PSNR ({:.2f} dB against {:.2f} dB)\n",
-        c.ranks.view, c.ranks.light, o.auto_margin, c.psnr_db, best);
+        "PSNR at the full sampling's spacing ({:.2f} dB against {:.2f} dB)\n",
+        c.ranks.view, c.ranks.light, o.auto_margin, c.spacing_corrected_psnr_db, best);
     return c.ranks;
 }
 
@@ -294,7 +294,9 @@ void setup_fit(CLI::App& app, const GlobalOptions& g) {
                                   "View,light[,pixel] ranks (default: chosen by --energy), or "
                                   "auto: cross-validate candidate rank pairs (every --folds-th "
                                   "sample of each ring held out) and take the smallest storage "
-                                  "within --auto-margin dB of the best held-out PSNR");
+                                  "within --auto-margin dB of the best held-out PSNR taken to "
+                                  "the full sampling's spacing (a held-out sample sits in a gap "
+                                  "twice as wide; the error beyond the fit's own is halved)");
     cmd->add_option("--energy", o->energy,
                     "Fraction of each mode's energy to keep when choosing ranks")
         ->capture_default_str()

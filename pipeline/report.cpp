@@ -159,12 +159,13 @@ std::string rank_choice_text(const PipelineReport& r) {
                 : fmt::format(" (cross-validation not possible: {})", esc(r.rank_choice_note)));
     const CrossValidation& cv = r.cross_validation;
     double best = -1e300;
-    for (const auto& row : cv.rows) best = std::max(best, row.psnr_db);
+    for (const auto& row : cv.rows) best = std::max(best, row.spacing_corrected_psnr_db);
     return fmt::format(
-        "chosen by cross-validation: the smallest model whose held-out PSNR is within {:.2f} dB "
-        "of the best candidate's ({} against {} dB; {} held-out pairs, every {}th texel)",
-        r.auto_margin, db(cv.rows[r.cv_chosen].psnr_db), db(best), cv.held_out_pairs,
-        cv.texel_step);
+        "chosen by cross-validation: the smallest model whose held-out PSNR, taken to the full "
+        "sampling's spacing, is within {:.2f} dB of the best candidate's ({} against {} dB; {} "
+        "held-out pairs, every {}th texel)",
+        r.auto_margin, db(cv.rows[r.cv_chosen].spacing_corrected_psnr_db), db(best),
+        cv.held_out_pairs, cv.texel_step);
 }
 
 std::string cross_validation_table(const PipelineReport& r) {
@@ -173,15 +174,21 @@ std::string cross_validation_table(const PipelineReport& r) {
         "<table><caption>Cross-validation on the captures (every 4th sample of each ring of "
         "views and of lights held out, the rest fitted, the held-out pairs synthesized)"
         "</caption><tr><th>ranks (view, light)</th><th>.ttex bytes (half float)</th>"
-        "<th>held-out RMSE</th><th>held-out PSNR (dB)</th></tr>\n";
+        "<th>held-out RMSE</th><th>held-out PSNR (dB)</th><th>at the full spacing (dB)</th>"
+        "</tr>\n";
     for (size_t i = 0; i < r.cross_validation.rows.size(); ++i) {
         const CrossValidationRow& row = r.cross_validation.rows[i];
         h += fmt::format(
-            "<tr{}><td>({}, {}){}</td><td>{:.0f}</td><td>{:.5f}</td><td>{}</td></tr>\n",
+            "<tr{}><td>({}, {}){}</td><td>{:.0f}</td><td>{:.5f}</td><td>{}</td><td>{}</td></tr>\n",
             i == r.cv_chosen ? " class=\"chosen\"" : "", row.ranks.view, row.ranks.light,
-            i == r.cv_chosen ? " chosen" : "", row.storage_bytes, row.rmse, db(row.psnr_db));
+            i == r.cv_chosen ? " chosen" : "", row.storage_bytes, row.rmse, db(row.psnr_db),
+            db(row.spacing_corrected_psnr_db));
     }
-    return h + "</table>\n";
+    return h +
+           "</table><p class=\"note\">A held-out sample lies in a gap twice the sampling's "
+           "spacing, which favours small ranks; the last column takes the error beyond the "
+           "fit's own to the real spacing (halved in mean square, the rate of interpolation across "
+           "shadow edges), and the ranks are chosen by it.</p>\n";
 }
 
 std::string captures_and_model_sections(const PipelineReport& r) {
@@ -218,6 +225,9 @@ std::string captures_and_model_sections(const PipelineReport& r) {
 
 std::string sweep_table(const PipelineReport& r) {
     std::string h =
+        "<p>The rank sweep refits the model at smaller and larger ranks to the same completed "
+        "captures and scores each on both sets, beside PCA at the same storage; the reported "
+        "model's row is marked.</p>\n"
         "<table><caption>Rank sweep</caption><tr><th>ranks (view, light)</th><th>stored "
         "values</th><th>captured PSNR</th><th>held-out PSNR</th><th>PCA components</th>"
         "<th>PCA captured PSNR</th><th>PCA held-out PSNR</th></tr>\n";
@@ -252,7 +262,18 @@ std::string heldout_summary(const PipelineReport& r) {
 }
 
 std::string errors_section(const PipelineReport& r) {
-    std::string h = "<h2>Errors</h2>\n";
+    std::string h =
+        "<h2>Errors</h2>\n<p>What the tables show: each row is one way to produce the images of "
+        "a set of direction pairs, scored against the images themselves. <b>tensortexture</b> "
+        "is the model this report is about; <b>pca-K</b> is the best linear model with as many "
+        "stored values (K principal images of the captures); <b>nearest</b> copies the closest "
+        "captured sample and <b>blend</b> mixes the captured images with the model's "
+        "interpolation weights, both storing every capture. The first table scores the "
+        "captured pairs (what the model was fitted to: how much it loses by compression); the "
+        "second scores pairs that were never captured, rendered fresh (how well it predicts "
+        "new directions, which is what it is for). RMSE is over every value in radiance units; "
+        "PSNR is against the peak of the scored images; the worst sample is the single image "
+        "scored lowest.</p>\n";
     h += evaluation_table(r.captured_eval, "On the captured set", true);
     h += evaluation_table(r.heldout_eval,
                           fmt::format("On {} held-out pairs rendered fresh (directions between "
@@ -281,16 +302,24 @@ std::string figure(int width, const std::string& src, const char* alt, const cha
 
 std::string examples_section(const PipelineReport& r) {
     const int tile = std::max(128, std::min(256, r.width));
-    std::string h =
+    std::string h = fmt::format(
         "<h2>Held-out directions: ground truth, synthesis, error</h2>\n"
-        "<p class=\"note\">Error: |synthesis − truth| averaged over channels; black is 0, white "
-        "is a quarter of the peak value.</p>\n";
+        "<p>{} of the held-out pairs, under lights as far apart as the held-out set allows. "
+        "Each row: the fresh render at a direction pair that was not captured, the "
+        "TensorTexture's synthesis there, and their difference |synthesis − truth| (mean over "
+        "channels) in the images' radiance units, on one scale for every row: black is 0, "
+        "white {} and above (the legend below; the peak value of the held-out images is "
+        "{:.4g}).</p>\n",
+        r.examples.size(), fmt::format("{:g}", r.error_scale), r.heldout_eval.peak);
+    if (!r.error_legend.empty())
+        h += fmt::format("<img src=\"{}\" alt=\"error scale: 0 to {:g}\">\n", esc(r.error_legend),
+                         r.error_scale);
     for (const auto& e : r.examples)
         h += fmt::format("<div><p>view {} light {}: PSNR {} dB</p>\n", angles(e.view),
                          angles(e.light), db(e.psnr_db)) +
              figure(tile, e.truth_png, "truth", "ground truth (rendered)") +
              figure(tile, e.synth_png, "synthesis", "TensorTexture synthesis") +
-             figure(tile, e.error_png, "error", "error") + "</div>\n";
+             figure(tile, e.error_png, "error", "|synthesis − truth|") + "</div>\n";
     return h;
 }
 
