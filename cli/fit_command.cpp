@@ -207,11 +207,10 @@ void run_fit(const FitOptions& o, const GlobalOptions& g) {
             if (!g.quiet)
                 fmt::print(stderr,
                            "rank {} of {}: blocks [{}, {}), {} passes, allreduce {:.3f} s, "
-                           "gather {:.3f} s, waiting for reads {:.2f} s; {} of the machine's "
-                           "ranks, {} threads\n",
+                           "gather {:.3f} s, waiting for reads {:.2f} s\n",
                            mpi->rank(), mpi->size(), report.blocks_begin, report.blocks_end,
                            report.passes, report.allreduce_seconds, report.gather_seconds,
-                           report.read_wait_seconds, mpi->local_ranks(), mpi->threads());
+                           report.read_wait_seconds);
             return m;
         } catch (const Error& e) {
             // The other ranks would wait in a collective for this one: end them all.

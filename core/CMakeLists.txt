@@ -22,7 +22,7 @@ target_link_libraries(btf_core PUBLIC fmt::fmt yaml-cpp PkgConfig::btfkit_oiio T
 find_package(MPI COMPONENTS CXX QUIET)
 if(MPI_CXX_FOUND)
   add_library(btf_mpi STATIC mpi_session.cpp)
-  target_link_libraries(btf_mpi PUBLIC btf_core MPI::MPI_CXX PRIVATE TBB::tbb)
+  target_link_libraries(btf_mpi PUBLIC btf_core MPI::MPI_CXX)
   target_compile_definitions(btf_mpi PUBLIC BTF_HAVE_MPI=1)
   message(STATUS "btfkit: MPI found (${MPI_CXX_LIBRARIES}): the distributed fit and capture are built")
 else()

@@ -1,11 +1,8 @@
 #include "core/mpi_session.h"
 
 #include <mpi.h>
-#include <tbb/global_control.h>
 
-#include <algorithm>
 #include <cstdlib>
-#include <thread>
 
 #include "core/error.h"
 
@@ -18,10 +15,6 @@ bool launched_by_mpi() {
     return false;
 }
 
-struct MpiSession::ThreadLimit {
-    tbb::global_control control;
-};
-
 MpiSession::MpiSession() {
     int provided = 0;
     MPI_Init_thread(nullptr, nullptr, MPI_THREAD_SERIALIZED, &provided);
@@ -33,22 +26,10 @@ MpiSession::MpiSession() {
     }
     MPI_Comm_rank(MPI_COMM_WORLD, &rank_);
     MPI_Comm_size(MPI_COMM_WORLD, &size_);
-    MPI_Comm node;
-    MPI_Comm_split_type(MPI_COMM_WORLD, MPI_COMM_TYPE_SHARED, rank_, MPI_INFO_NULL, &node);
-    MPI_Comm_size(node, &local_ranks_);
-    MPI_Comm_free(&node);
-    threads_ = threads_per_rank(int(std::thread::hardware_concurrency()), local_ranks_);
-    threads_limit_.reset(new ThreadLimit{
-        tbb::global_control(tbb::global_control::max_allowed_parallelism, size_t(threads_))});
 }
 
 MpiSession::~MpiSession() {
-    threads_limit_.reset();
     MPI_Finalize();
-}
-
-int threads_per_rank(int cores, int local_ranks) {
-    return std::max(1, std::max(1, cores) / std::max(1, local_ranks));
 }
 
 void MpiSession::abort(int code) const {

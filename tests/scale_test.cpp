@@ -8,7 +8,6 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
-#include <thread>
 
 #include "core/sampling.h"
 #include "dataset/checksum.h"
@@ -227,10 +226,6 @@ TEST_CASE("btf fit under mpirun -np 2 gives the single-process model") {
     REQUIRE(two.status == 0);
     CHECK(output.find("rank 0 of 2: blocks [0, 3)") != std::string::npos);
     CHECK(output.find("rank 1 of 2: blocks [3, 6)") != std::string::npos);
-    // Both ranks on this machine: each takes half of its cores for its threads.
-    const int threads = std::max(1, int(std::thread::hardware_concurrency()) / 2);
-    CHECK(output.find(fmt::format("2 of the machine's ranks, {} threads", threads)) !=
-          std::string::npos);
     CHECK(output.find("wrote ") != std::string::npos);
     const TensorTexture a = read_ttex(root / "one.ttex"), b = read_ttex(root / "two.ttex");
     CHECK(a.stats.completion_iterations == b.stats.completion_iterations);
