@@ -101,6 +101,8 @@ void PackedSource::for_each_slab(const char* pass,
         bytes_read_ += raw.size;
         if (drop_behind_) pack_.drop_cached(first, count);  // where a direct read was refused
         const size_t p0 = first * pack_.block_pixels();
+        // The slab is reused from the last pass, which marked the filled samples present.
+        for (const auto& [vl, image] : fills_) slab.set_present(vl.first, vl.second, false);
         if (peak) peak_ = std::max(peak_, slab.max_abs(true));  // the store's samples only
         for (const auto& [vl, image] : fills_) {
             const int v = vl.first, l = vl.second;
