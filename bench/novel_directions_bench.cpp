@@ -6,8 +6,11 @@
 //     same ranks (equal storage);
 //  2. the rank choice: each candidate of the pipeline's grid fitted on all captures and scored
 //     on the held-out set (the truth), beside cross-validation's estimate for several
-//     hold-out settings and the ranks each would choose (--auto-margin 0.25 dB).
-// Usage: bench_novel_directions [--size N] [--surface coins|corn|both] [--spp K]
+//     hold-out settings and the ranks each would choose (--auto-margin 0.25 dB);
+//  3. --ranks auto's default candidates (the grid and the full ranks with the pixel mode
+//     truncated), cross-validated and scored against the truth, and the choice.
+// Usage: bench_novel_directions [--size N] [--surface SPEC|both] [--spp K] [--no-shadows]
+// (SPEC a surface spec, e.g. coins:roughness=3 for highlights blurrier than the sampling)
 #include <fmt/format.h>
 
 #include <cmath>
@@ -45,19 +48,21 @@ DatasetTensor render(const Renderer& renderer, const Sampling& s, uint64_t seed)
     return t;
 }
 
-void run_surface(const std::string& surface, int size, int spp) {
+void run_surface(const std::string& surface, int size, int spp, bool shadows) {
     RenderOptions ro;
     ro.size = size;
     ro.spp = spp;
+    ro.shadows = shadows;
     const Renderer renderer(make_surface(surface), ro);
     const Sampling sampling = load_sampling("tensortextures-777");
     const auto t0 = Clock::now();
     const DatasetTensor train = render(renderer, sampling, 1);
     const DatasetTensor held = render(renderer, heldout_sampling(sampling), 0x5eed000);
-    std::printf("\n== %s, %dx%d, spp %d: %d x %d captures, %d x %d held out (rendered in %.1f s)\n",
-                surface.c_str(), train.tensor.width(), train.tensor.height(), spp,
-                train.tensor.views(), train.tensor.lights(), held.tensor.views(),
-                held.tensor.lights(), seconds_since(t0));
+    std::printf(
+        "\n== %s%s, %dx%d, spp %d: %d x %d captures, %d x %d held out (rendered in %.1f s)\n",
+        surface.c_str(), shadows ? "" : " without shadows", train.tensor.width(),
+        train.tensor.height(), spp, train.tensor.views(), train.tensor.lights(),
+        held.tensor.views(), held.tensor.lights(), seconds_since(t0));
     const int V = train.tensor.views(), L = train.tensor.lights();
     const std::vector<TuckerRanks> grid = default_rank_grid(V, L);
 
@@ -126,22 +131,64 @@ void run_surface(const std::string& surface, int size, int spp) {
         }
         std::fflush(stdout);
     }
+
+    // 3. The default candidates of --ranks auto: the grid and the full ranks with the pixel
+    // mode truncated (pixel_rank_grid), each scored against the truth.
+    CrossValidationOptions jo;
+    jo.candidates = pixel_rank_grid(grid, V, L, train.tensor.pixels());
+    const CrossValidation jcv = cross_validate(train.tensor, train.views, train.lights, jo);
+    const size_t jchosen = choose_by_margin(jcv, 0.25);
+    double jbest = -1e300;
+    std::vector<double> jtruth;
+    std::printf("ranks (view, light, pixel)  .ttex MB  cv at full spacing  true held-out (dB)\n");
+    for (size_t i = 0; i < jcv.rows.size(); ++i) {
+        TuckerOptions o;
+        o.ranks = jo.candidates[i];
+        DataTensor D = train.tensor;
+        const TensorTexture m = fit_tensor_texture(D, train.views, train.lights, o);
+        jtruth.push_back(evaluate_model(m, held, &train, EvaluationOptions{}).methods[0].psnr_db);
+        jbest = std::max(jbest, jtruth.back());
+        std::printf("%s(%2d, %2d, %3d)             %8.2f  %18.2f  %18.2f\n",
+                    i == jchosen ? "* " : "  ", o.ranks->view, o.ranks->light, o.ranks->pixel,
+                    jcv.rows[i].storage_bytes / 1e6, jcv.rows[i].spacing_corrected_psnr_db,
+                    jtruth.back());
+    }
+    std::printf(
+        "joint choice (%d, %d, %d): %.2f MB, true %.2f dB: %.2f below the best, %.2f "
+        "below full rank (%.2f dB, %.2f MB)\n",
+        jo.candidates[jchosen].view, jo.candidates[jchosen].light, jo.candidates[jchosen].pixel,
+        jcv.rows[jchosen].storage_bytes / 1e6, jtruth[jchosen], jbest - jtruth[jchosen],
+        truth_db.back() - jtruth[jchosen], truth_db.back(),
+        ttex_half_bytes(V, L, train.tensor.pixels(), grid.back()) / 1e6);
+    std::fflush(stdout);
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
     int size = 64, spp = 4;
+    bool shadows = true;
     std::string surface = "both";
-    for (int i = 1; i + 1 < argc; i += 2) {
+    for (int i = 1; i < argc; ++i) {
+        if (!std::strcmp(argv[i], "--no-shadows")) {
+            shadows = false;
+            continue;
+        }
+        if (i + 1 == argc) break;
         if (!std::strcmp(argv[i], "--size"))
             size = std::atoi(argv[i + 1]);
         else if (!std::strcmp(argv[i], "--spp"))
             spp = std::atoi(argv[i + 1]);
         else if (!std::strcmp(argv[i], "--surface"))
             surface = argv[i + 1];
+        else
+            continue;
+        ++i;
     }
-    for (const char* s : {"coins", "corn"})
-        if (surface == "both" || surface == s) run_surface(s, size, spp);
+    if (surface == "both") {
+        for (const char* s : {"coins", "corn"}) run_surface(s, size, spp, shadows);
+    } else {
+        run_surface(surface, size, spp, shadows);
+    }
     return 0;
 }

@@ -45,15 +45,17 @@ void run_cross_validation(const EvalOptions& o, const GlobalOptions& g) {
     const Dataset dataset = read_dataset(o.dataset);
     const DatasetTensor data = load_dataset_tensor(dataset, g.quiet);
     if (co.candidates.empty())
-        co.candidates = default_rank_grid(data.tensor.views(), data.tensor.lights());
+        co.candidates =
+            pixel_rank_grid(default_rank_grid(data.tensor.views(), data.tensor.lights()),
+                            data.tensor.views(), data.tensor.lights(), data.tensor.pixels());
     for_option("--ranks-grid", [&] {
         for (const TuckerRanks& r : co.candidates)
             check_ranks(r, data.tensor.views(), data.tensor.lights());
     });
     if (!g.quiet)
         co.on_candidate = [&](size_t i, size_t n) {
-            fmt::print(stderr, "cross-validation: ranks ({}, {}) scored ({} of {})\n",
-                       co.candidates[i].view, co.candidates[i].light, i + 1, n);
+            fmt::print(stderr, "cross-validation: ranks {} scored ({} of {})\n",
+                       rank_text(co.candidates[i]), i + 1, n);
         };
     const CrossValidation cv = for_option(
         "--folds", [&] { return cross_validate(data.tensor, data.views, data.lights, co); });
@@ -135,8 +137,10 @@ void setup_eval(CLI::App& app, const GlobalOptions& g) {
                     "smallest step leaving at most 64 texels a side)")
         ->capture_default_str();
     cmd->add_option("--ranks-grid", o->ranks_grid,
-                    "With --cross-validate: rank pairs \"V,L V,L ...\" (default: about a "
-                    "quarter of each mode to all of it, in five steps)");
+                    "With --cross-validate: ranks \"V,L V,L,P ...\" (P: pixel rank; default: "
+                    "rank pairs from about a quarter of each mode to all of it in five steps, "
+                    "and the full ranks with the pixel mode truncated to 16, 32, 64, ... "
+                    "images while that halves the storage)");
     cmd->callback([o, &g] { run_eval(*o, g); });
 }
 

@@ -36,18 +36,24 @@ struct FitOptions {
     std::string completion = "held-out";
     // --ranks auto: the cross-validation's settings.
     double auto_margin = 0.25;
+    bool whole_basis = false;
     int folds = 4, folds_run = 1, texel_step = 0;
     std::string ranks_grid;
 };
 
-// --ranks auto: cross-validates the candidate rank pairs on the loaded tensor, prints the
-// table and the choice, and returns the smallest storage within the margin of the best.
+// --ranks auto: cross-validates the candidate ranks on the loaded tensor, prints the table
+// and the choice, and returns the smallest storage within the margin of the best.
 TuckerRanks choose_ranks_by_cross_validation(const FitOptions& o, const DatasetTensor& data,
                                              const TuckerOptions& base, bool quiet) {
     CrossValidationOptions co;
-    co.candidates = o.ranks_grid.empty()
-                        ? default_rank_grid(data.tensor.views(), data.tensor.lights())
-                        : parse_rank_grid("--ranks-grid", o.ranks_grid);
+    if (!o.ranks_grid.empty())
+        co.candidates = parse_rank_grid("--ranks-grid", o.ranks_grid);
+    else if (o.whole_basis)
+        co.candidates = default_rank_grid(data.tensor.views(), data.tensor.lights());
+    else
+        co.candidates =
+            pixel_rank_grid(default_rank_grid(data.tensor.views(), data.tensor.lights()),
+                            data.tensor.views(), data.tensor.lights(), data.tensor.pixels());
     for_option("--ranks-grid", [&] {
         for (const TuckerRanks& r : co.candidates)
             check_ranks(r, data.tensor.views(), data.tensor.lights());
@@ -59,8 +65,8 @@ TuckerRanks choose_ranks_by_cross_validation(const FitOptions& o, const DatasetT
     co.fit.cancel = base.cancel;
     if (!quiet)
         co.on_candidate = [&](size_t i, size_t n) {
-            fmt::print(stderr, "cross-validation: ranks ({}, {}) scored ({} of {})\n",
-                       co.candidates[i].view, co.candidates[i].light, i + 1, n);
+            fmt::print(stderr, "cross-validation: ranks {} scored ({} of {})\n",
+                       rank_text(co.candidates[i]), i + 1, n);
         };
     const CrossValidation cv = for_option(
         "--folds", [&] { return cross_validate(data.tensor, data.views, data.lights, co); });
@@ -70,9 +76,9 @@ TuckerRanks choose_ranks_by_cross_validation(const FitOptions& o, const DatasetT
     fmt::print("{}", format_cross_validation(cv, chosen));
     const CrossValidationRow& c = cv.rows[chosen];
     fmt::print(
-        "--ranks auto: ({}, {}), the smallest storage within {:.2f} dB of the best held-out "
+        "--ranks auto: {}, the smallest storage within {:.2f} dB of the best held-out "
         "PSNR at the full sampling's spacing ({:.2f} dB against {:.2f} dB)\n",
-        c.ranks.view, c.ranks.light, o.auto_margin, c.spacing_corrected_psnr_db, best);
+        rank_text(c.ranks), o.auto_margin, c.spacing_corrected_psnr_db, best);
     return c.ranks;
 }
 
@@ -291,7 +297,7 @@ void setup_fit(CLI::App& app, const GlobalOptions& g) {
     cmd->add_option("-o,--out,--output", o->output, "Model file to write (.ttex)")->required();
     auto* ranks = cmd->add_option("--ranks", o->ranks,
                                   "View,light[,pixel] ranks (default: chosen by --energy), or "
-                                  "auto: cross-validate candidate rank pairs (every --folds-th "
+                                  "auto: cross-validate candidate ranks (every --folds-th "
                                   "sample of each ring held out) and take the smallest storage "
                                   "within --auto-margin dB of the best held-out PSNR taken to "
                                   "the full sampling's spacing (a held-out sample sits in a gap "
@@ -321,16 +327,21 @@ void setup_fit(CLI::App& app, const GlobalOptions& g) {
                     "size, relative error <= 2^-11) or float")
         ->capture_default_str()
         ->check(CLI::IsMember({"half", "float"}));
-    cmd->add_option("--completion", o->completion,
-                    "How missing samples are filled: held-out (the fill whose model best "
-                    "predicts some measured samples hidden from it; in memory) or alternating "
-                    "(fit and refill until the fill settles; what out-of-core and MPI fits do)")
+    cmd->add_option(
+           "--completion", o->completion,
+           "How missing samples are filled: held-out (the fill whose model best "
+           "predicts some measured samples hidden from it; in memory) or alternating "
+           "(fit and refill until the fill settles; statistics then cover the filled tensor)")
         ->capture_default_str()
         ->check(CLI::IsMember({"held-out", "alternating"}));
     cmd->add_option("--auto-margin", o->auto_margin,
                     "With --ranks auto: the held-out PSNR margin (dB) within which the "
                     "smallest model is taken")
         ->capture_default_str();
+    cmd->add_flag("--whole-basis", o->whole_basis,
+                  "With --ranks auto and the default grid: only candidates that store the "
+                  "whole basis (by default the full view and light ranks with the pixel mode "
+                  "truncated to 16, 32, 64, ... images are candidates too)");
     cmd->add_option("--folds", o->folds,
                     "With --ranks auto: K (every K-th sample of each ring held out)")
         ->capture_default_str();
@@ -342,8 +353,10 @@ void setup_fit(CLI::App& app, const GlobalOptions& g) {
                     "smallest step leaving at most 64 texels a side)")
         ->capture_default_str();
     cmd->add_option("--ranks-grid", o->ranks_grid,
-                    "With --ranks auto: candidate rank pairs \"V,L V,L ...\" (default: about "
-                    "a quarter of each mode to all of it, in five steps)");
+                    "With --ranks auto: candidate ranks \"V,L V,L,P ...\" (P: pixel rank; "
+                    "default: rank pairs from about a quarter of each mode to all of it in five "
+                    "steps, and the full ranks with the pixel mode truncated to 16, 32, 64, ... "
+                    "images while that halves the storage)");
     cmd->add_flag("--no-verify", o->no_verify,
                   "Use the images without checking their checksums against the manifest");
     cmd->callback([o, &g] { run_fit(*o, g); });

@@ -101,13 +101,12 @@ std::vector<TuckerRanks> parse_rank_grid(std::string_view option, std::string_vi
             text.substr(i, end == std::string_view::npos ? text.npos : end - i);
         if (!item.empty()) {
             const TuckerRanks r = parse_ranks(option, item);
-            if (r.pixel != 0) not_a(option, text, "rank pairs V,L separated by spaces or ';'");
             grid.push_back(r);
         }
         if (end == std::string_view::npos) break;
         i = end + 1;
     }
-    if (grid.empty()) not_a(option, text, "rank pairs V,L separated by spaces or ';'");
+    if (grid.empty()) not_a(option, text, "ranks V,L or V,L,P (pixel) separated by spaces or ';'");
     return grid;
 }
 

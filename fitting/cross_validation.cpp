@@ -121,7 +121,11 @@ double ttex_half_bytes(int views, int lights, size_t pixels, const TuckerRanks& 
     const double header = 8 + 4 + 4 + 3 * 4 + 4 + 3 + 5 * 4;
     const double directions = 16.0 * (views + lights);
     const double factors = 4.0 * (double(views) * ranks.view + double(lights) * ranks.light);
-    const double basis = 2.0 * double(ranks.view) * ranks.light * double(pixels);
+    const double M = double(ranks.view) * ranks.light;
+    // Pixel-truncated: half-float U_pixel, float Z and the pixel spectrum (M values).
+    const bool truncated = ranks.pixel > 0 && ranks.pixel < M;
+    const double basis = truncated ? ranks.pixel * (2.0 * double(pixels) + 4.0 * M) + 8.0 * M
+                                   : 2.0 * M * double(pixels);
     const double spectra = 3 * 4 + 8.0 * (views + lights);
     const double statistics = 6 * 8 + 8 + 4 + 8 + 4 + 8;
     return header + directions + factors + basis + spectra + statistics;
@@ -138,6 +142,18 @@ std::vector<TuckerRanks> default_rank_grid(int views, int lights) {
     return grid;
 }
 
+std::vector<TuckerRanks> pixel_rank_grid(const std::vector<TuckerRanks>& grid, int views,
+                                         int lights, size_t pixels) {
+    std::vector<TuckerRanks> out = grid;
+    const double whole = ttex_half_bytes(views, lights, pixels, {views, lights, 0});
+    for (int rp = 16; 2 * rp <= views * lights; rp *= 2) {
+        const TuckerRanks r{views, lights, rp};
+        if (2 * ttex_half_bytes(views, lights, pixels, r) > whole) break;
+        out.push_back(r);
+    }
+    return out;
+}
+
 CrossValidation cross_validate(const DataTensor& D, const std::vector<Direction>& views,
                                const std::vector<Direction>& lights,
                                const CrossValidationOptions& options) {
@@ -148,7 +164,8 @@ CrossValidation cross_validate(const DataTensor& D, const std::vector<Direction>
     if (options.texel_step < 0)
         throw InputError("texel step", fmt::format("{} is negative", options.texel_step));
     const std::vector<TuckerRanks> candidates =
-        options.candidates.empty() ? default_rank_grid(V, L) : options.candidates;
+        options.candidates.empty() ? pixel_rank_grid(default_rank_grid(V, L), V, L, D.pixels())
+                                   : options.candidates;
     for (const TuckerRanks& r : candidates) check_ranks(r, V, L);
     const int folds = options.folds > 0 ? std::min(options.folds, options.every) : options.every;
 
@@ -201,8 +218,11 @@ CrossValidation cross_validate(const DataTensor& D, const std::vector<Direction>
         for (size_t c = 0; c < candidates.size(); ++c) {
             check_cancel(options.fit.cancel, "cross-validation");
             TuckerOptions o = options.fit;
-            o.ranks = TuckerRanks{std::min(candidates[c].view, int(train_v.size())),
-                                  std::min(candidates[c].light, int(train_l.size())), 0};
+            const int rv = std::min(candidates[c].view, int(train_v.size())),
+                      rl = std::min(candidates[c].light, int(train_l.size()));
+            // A pixel rank at or beyond the fold's basis keeps it whole.
+            const int rp = candidates[c].pixel < rv * rl ? candidates[c].pixel : 0;
+            o.ranks = TuckerRanks{rv, rl, rp};
             o.on_completion_step = nullptr;
             FitReport report;
             const TuckerModel m = fit_tucker(T, o, &report);
@@ -210,8 +230,14 @@ CrossValidation cross_validate(const DataTensor& D, const std::vector<Direction>
             const int Rv = m.view_rank(), Rl = m.light_rank();
             const Eigen::MatrixXf A = rows_at(m.U_view, train_v, views, view_interp),
                                   B = rows_at(m.U_light, train_l, lights, light_interp);
-            const Eigen::Map<const Eigen::MatrixXf> basis(m.basis.data(), Eigen::Index(P),
-                                                          Eigen::Index(Rv) * Rl);
+            Eigen::MatrixXf truncated;  // the basis rebuilt from U_pixel and Z
+            if (m.pixel_truncated())
+                truncated = Eigen::Map<const Eigen::MatrixXf>(m.U_pixel.data(), Eigen::Index(P),
+                                                              m.pixel_rank()) *
+                            m.Z;
+            const Eigen::Map<const Eigen::MatrixXf> basis(
+                m.pixel_truncated() ? truncated.data() : m.basis.data(), Eigen::Index(P),
+                Eigen::Index(Rv) * Rl);
             // Per light: M (P × Rv), column r = sum_s B(l, s) basis(r·Rl + s); then all
             // views at once, M Aᵀ (P × V).
             std::vector<std::vector<std::pair<int, int>>> by_light(lights.size());
@@ -261,19 +287,23 @@ CrossValidation cross_validate(const DataTensor& D, const std::vector<Direction>
     return cv;
 }
 
+std::string rank_text(const TuckerRanks& r) {
+    return r.pixel > 0 ? fmt::format("({}, {}, {})", r.view, r.light, r.pixel)
+                       : fmt::format("({}, {})", r.view, r.light);
+}
+
 std::string format_cross_validation(const CrossValidation& cv, size_t chosen) {
     std::string out = fmt::format(
         "cross-validation: {} held-out pairs over {} fold{}, {}\n"
-        "  ranks        .ttex bytes   held-out RMSE   held-out PSNR   at full spacing\n",
+        "  ranks             .ttex bytes   held-out RMSE   held-out PSNR   at full spacing\n",
         cv.held_out_pairs, cv.folds, cv.folds == 1 ? "" : "s",
         cv.texel_step == 1 ? std::string("all texels")
                            : fmt::format("every {}th texel in x and y", cv.texel_step));
     for (size_t i = 0; i < cv.rows.size(); ++i) {
         const CrossValidationRow& r = cv.rows[i];
-        out += fmt::format("{} {:<12} {:>11.0f}   {:>13.4g}   {:>10.2f} dB   {:>12.2f} dB\n",
-                           i == chosen ? "*" : " ",
-                           fmt::format("({}, {})", r.ranks.view, r.ranks.light), r.storage_bytes,
-                           r.rmse, r.psnr_db, r.spacing_corrected_psnr_db);
+        out += fmt::format("{} {:<17} {:>11.0f}   {:>13.4g}   {:>10.2f} dB   {:>12.2f} dB\n",
+                           i == chosen ? "*" : " ", rank_text(r.ranks), r.storage_bytes, r.rmse,
+                           r.psnr_db, r.spacing_corrected_psnr_db);
     }
     return out;
 }

@@ -12,6 +12,7 @@
 
 #include <cstddef>
 #include <functional>
+#include <string>
 #include <vector>
 
 #include "core/cancel.h"
@@ -23,7 +24,8 @@
 namespace btf {
 
 struct CrossValidationOptions {
-    /// Rank pairs to score (pixel rank 0: untruncated). Empty: default_rank_grid.
+    /// Ranks to score (pixel rank 0: the whole basis; a pixel rank at or beyond a fold's
+    /// Rv·Rl also). Empty: pixel_rank_grid of default_rank_grid.
     std::vector<TuckerRanks> candidates;
     int every = 4;  ///< hold out every k-th sample of each ring (k >= 2)
     int folds = 0;  ///< folds run (offsets 0, 1, ... < every); 0: all `every` of them
@@ -69,18 +71,32 @@ struct CrossValidation {
 };
 
 /// Size in bytes of a .ttex file with a half-float basis for a views × lights model of
-/// `pixels` values per image at `ranks` (pixel rank 0), as write_ttex lays it out.
+/// `pixels` values per image at `ranks` (with a pixel rank: U_pixel in half float, Z in
+/// float), as write_ttex lays it out.
 double ttex_half_bytes(int views, int lights, size_t pixels, const TuckerRanks& ranks);
 
 /// A small default grid: rank pairs in the proportion of views to lights, from about a
 /// quarter of each up to all of them (distinct, ascending).
 std::vector<TuckerRanks> default_rank_grid(int views, int lights);
 
+/// `grid` (rank pairs with the whole basis) and the full view and light ranks with the pixel
+/// mode truncated to 16, 32, 64, ... images while that stores at most half the whole basis
+/// of `pixels` values per image. With the pixel mode truncated, lower view and light ranks
+/// would save only the weights Z (Rp·Rv·Rl floats against Rp·pixels half floats) and lose
+/// accuracy, so they are not candidates. On 64² coins and corn (bench_novel_directions)
+/// (37, 21, 32) scores 0.23 and 0.13 dB above the full-rank model held out in 1/21 of its
+/// storage (truncating the pixel mode drops components that interpolate badly).
+std::vector<TuckerRanks> pixel_rank_grid(const std::vector<TuckerRanks>& grid, int views,
+                                         int lights, size_t pixels);
+
 /// Runs the cross-validation of D (its present samples) sampled at `views` × `lights`.
 /// InputError when a fold leaves nothing held out (too few samples per ring for `every`).
 CrossValidation cross_validate(const DataTensor& D, const std::vector<Direction>& views,
                                const std::vector<Direction>& lights,
                                const CrossValidationOptions& options);
+
+/// "(V, L)", or "(V, L, P)" with a pixel rank.
+std::string rank_text(const TuckerRanks& ranks);
 
 /// The table: one line per candidate (ranks, .ttex bytes, held-out RMSE and PSNR), the row
 /// `chosen` marked (none when chosen >= rows).

@@ -114,3 +114,40 @@ TEST_CASE("Cross-validation refuses settings that hold nothing out") {
     o.every = 1;
     CHECK_THROWS_AS(cross_validate(D, views, lights, o), InputError);
 }
+
+TEST_CASE("Cross-validation scores pixel ranks: enough pixel components hold the signal") {
+    const auto views = rings({{20, 8}, {40, 12}, {60, 16}}), lights = rings({{25, 8}, {55, 12}});
+    // Rank (3, 2): a basis of 6 images, so pixel rank 6 loses nothing and 2 a lot.
+    const DataTensor D = low_rank(views, lights, 0.01);
+    CrossValidationOptions o;
+    o.candidates = {{5, 4, 0}, {5, 4, 2}, {5, 4, 6}};
+    o.every = 4;
+    o.folds = 1;
+    const CrossValidation cv = cross_validate(D, views, lights, o);
+    REQUIRE(cv.rows.size() == 3);
+    CHECK(cv.rows[2].psnr_db == Approx(cv.rows[0].psnr_db).margin(0.3));
+    CHECK(cv.rows[1].psnr_db < cv.rows[0].psnr_db - 6);
+    CHECK(cv.rows[1].fit_rmse > 2 * cv.rows[0].fit_rmse);
+    for (size_t i = 0; i < 3; ++i)
+        CHECK(cv.rows[i].storage_bytes ==
+              ttex_half_bytes(D.views(), D.lights(), D.pixels(), o.candidates[i]));
+    CHECK(format_cross_validation(cv, 2).find("* (5, 4, 6) ") != std::string::npos);
+}
+
+TEST_CASE("pixel_rank_grid adds the full ranks with pixel ranks that halve the storage") {
+    const std::vector<TuckerRanks> grid = {{9, 5, 0}, {37, 21, 0}};
+    const std::vector<TuckerRanks> g = pixel_rank_grid(grid, 37, 21, 64 * 64 * 3);
+    REQUIRE(g.size() == 7);
+    CHECK(g[0].view == 9);
+    CHECK(g[1].pixel == 0);
+    const int expected[] = {16, 32, 64, 128, 256};
+    for (int i = 0; i < 5; ++i) {
+        CHECK(g[size_t(i) + 2].view == 37);
+        CHECK(g[size_t(i) + 2].light == 21);
+        CHECK(g[size_t(i) + 2].pixel == expected[i]);
+        CHECK(2 * ttex_half_bytes(37, 21, 64 * 64 * 3, g[size_t(i) + 2]) <=
+              ttex_half_bytes(37, 21, 64 * 64 * 3, {37, 21, 0}));
+    }
+    // Tiny images: a truncated pixel mode would not halve anything.
+    CHECK(pixel_rank_grid(grid, 37, 21, 64).size() == 2);
+}

@@ -9,6 +9,7 @@
 #include <random>
 
 #include "core/error.h"
+#include "fitting/cross_validation.h"
 
 using namespace btf;
 namespace fs = std::filesystem;
@@ -136,6 +137,8 @@ TEST_CASE("ttex half storage keeps 11 significant bits and halves the pixel imag
         CHECK(write_ttex(hpath, m, TtexStorage::Half) == TtexStorage::Half);
         const FloatBuffer& images = rp ? m.tucker.U_pixel : m.tucker.basis;
         CHECK(fs::file_size(fpath) - fs::file_size(hpath) == images.size() * 2);
+        // The size cross-validation and --ranks auto count, with and without truncation.
+        CHECK(double(fs::file_size(hpath)) == ttex_half_bytes(7, 5, 6 * 4 * 3, {4, 3, rp}));
         const TensorTexture r = read_ttex(hpath);
         const FloatBuffer& back = rp ? r.tucker.U_pixel : r.tucker.basis;
         REQUIRE(back.size() == images.size());

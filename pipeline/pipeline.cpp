@@ -330,7 +330,9 @@ Fitted fit(Run& run, const Dataset& dataset, const Dataset& held) {
     if (run.o.ranks == "auto") {
         run.begin("cross-validate");
         CrossValidationOptions co;
-        co.candidates = default_rank_grid(f.train.tensor.views(), f.train.tensor.lights());
+        co.candidates = pixel_rank_grid(
+            default_rank_grid(f.train.tensor.views(), f.train.tensor.lights()),
+            f.train.tensor.views(), f.train.tensor.lights(), f.train.tensor.pixels());
         co.folds = 1;
         try {
             r.cross_validation = cross_validate(f.train.tensor, f.train.views, f.train.lights, co);
@@ -348,8 +350,8 @@ Fitted fit(Run& run, const Dataset& dataset, const Dataset& held) {
             if (!run.o.quiet)
                 std::fprintf(stderr, "%s",
                              format_cross_validation(r.cross_validation, r.cv_chosen).c_str());
-            run.end(fmt::format("ranks ({}, {}), held-out PSNR {:.2f} dB", c.ranks.view,
-                                c.ranks.light, c.psnr_db));
+            run.end(
+                fmt::format("ranks {}, held-out PSNR {:.2f} dB", rank_text(c.ranks), c.psnr_db));
         }
     }
     run.begin("fit");
@@ -378,8 +380,8 @@ Fitted fit(Run& run, const Dataset& dataset, const Dataset& held) {
     r.fit_psnr = f.model.stats.psnr_db;
     r.basis_sheet = "basis.png";
     write_contact_sheet(run.out / r.basis_sheet, basis_contact_sheet(f.model, 8, 8));
-    run.end(
-        fmt::format("ranks ({}, {}), fit PSNR {:.2f} dB", r.view_rank, r.light_rank, r.fit_psnr));
+    run.end(fmt::format("ranks ({}, {}{}), fit PSNR {:.2f} dB", r.view_rank, r.light_rank,
+                        r.pixel_rank ? fmt::format(", pixel {}", r.pixel_rank) : "", r.fit_psnr));
     return f;
 }
 
@@ -390,7 +392,8 @@ RankPoint sweep_point(const Run& run, const Fitted& f, int rv, int rl,
     RankPoint p;
     p.view_rank = rv;
     p.light_rank = rl;
-    p.chosen = rv == run.r.view_rank && rl == run.r.light_rank;
+    // A pixel-truncated reported model is not one of the sweep's whole-basis points.
+    p.chosen = rv == run.r.view_rank && rl == run.r.light_rank && run.r.pixel_rank == 0;
     const Evaluation* ce = &run.r.captured_eval;
     const Evaluation* he = &run.r.heldout_eval;
     Evaluation ce_k, he_k;

@@ -163,9 +163,19 @@ std::string rank_choice_text(const PipelineReport& r) {
     return fmt::format(
         "chosen by cross-validation: the smallest model whose held-out PSNR, taken to the full "
         "sampling's spacing, is within {:.2f} dB of the best candidate's ({} against {} dB; {} "
-        "held-out pairs, every {}th texel)",
+        "held-out pairs, every {}th texel){}",
         r.auto_margin, db(cv.rows[r.cv_chosen].spacing_corrected_psnr_db), db(best),
-        cv.held_out_pairs, cv.texel_step);
+        cv.held_out_pairs, cv.texel_step,
+        r.pixel_rank > 0
+            ? fmt::format(
+                  ". The pixel mode is truncated: the basis of {} images is stored as {} "
+                  "orthonormal images and their weights. At full view and light ranks such a "
+                  "model is the (uncentred) principal component analysis of the captures with its "
+                  "coefficients interpolated between the sampled directions; truncating the "
+                  "pixel mode drops the components that interpolate worst, so on novel "
+                  "directions it can score above the whole basis",
+                  r.view_rank * r.light_rank, r.pixel_rank)
+            : std::string());
 }
 
 std::string cross_validation_table(const PipelineReport& r) {
@@ -173,14 +183,14 @@ std::string cross_validation_table(const PipelineReport& r) {
     std::string h =
         "<table><caption>Cross-validation on the captures (every 4th sample of each ring of "
         "views and of lights held out, the rest fitted, the held-out pairs synthesized)"
-        "</caption><tr><th>ranks (view, light)</th><th>.ttex bytes (half float)</th>"
+        "</caption><tr><th>ranks (view, light[, pixel])</th><th>.ttex bytes (half float)</th>"
         "<th>held-out RMSE</th><th>held-out PSNR (dB)</th><th>at the full spacing (dB)</th>"
         "</tr>\n";
     for (size_t i = 0; i < r.cross_validation.rows.size(); ++i) {
         const CrossValidationRow& row = r.cross_validation.rows[i];
         h += fmt::format(
-            "<tr{}><td>({}, {}){}</td><td>{:.0f}</td><td>{:.5f}</td><td>{}</td><td>{}</td></tr>\n",
-            i == r.cv_chosen ? " class=\"chosen\"" : "", row.ranks.view, row.ranks.light,
+            "<tr{}><td>{}{}</td><td>{:.0f}</td><td>{:.5f}</td><td>{}</td><td>{}</td></tr>\n",
+            i == r.cv_chosen ? " class=\"chosen\"" : "", rank_text(row.ranks),
             i == r.cv_chosen ? " chosen" : "", row.storage_bytes, row.rmse, db(row.psnr_db),
             db(row.spacing_corrected_psnr_db));
     }
@@ -225,9 +235,13 @@ std::string captures_and_model_sections(const PipelineReport& r) {
 
 std::string sweep_table(const PipelineReport& r) {
     std::string h =
-        "<p>The rank sweep refits the model at smaller and larger ranks to the same completed "
-        "captures and scores each on both sets, beside PCA at the same storage; the reported "
-        "model's row is marked.</p>\n"
+        fmt::format(
+            "<p>The rank sweep refits the model at smaller and larger ranks, each with "
+            "its whole basis, to the same completed captures and scores each on both "
+            "sets, beside PCA at the same storage; {}.</p>\n",
+            r.pixel_rank > 0 ? "the reported model truncates its pixel mode, so it is "
+                               "not one of them (see the tables above)"
+                             : "the reported model's row is marked") +
         "<table><caption>Rank sweep</caption><tr><th>ranks (view, light)</th><th>stored "
         "values</th><th>captured PSNR</th><th>held-out PSNR</th><th>PCA components</th>"
         "<th>PCA captured PSNR</th><th>PCA held-out PSNR</th></tr>\n";

@@ -174,7 +174,8 @@ Heightfield make_coins(const CoinsParams& p) {
     }
 
     std::vector<uint8_t> lobe_ids;
-    for (const Metal& m : kMetals) lobe_ids.push_back(f.add_lobe({m.f0, m.alpha}));
+    for (const Metal& m : kMetals)
+        lobe_ids.push_back(f.add_lobe({m.f0, float(std::min(1.0, m.alpha * p.roughness))}));
 
     const double thickness = 0.012 * n + 0.5;
     for (const Coin& c : coins) {

@@ -48,6 +48,9 @@ struct CoinsParams {
     int size = 256;
     uint64_t seed = 1;
     int count = 14;  ///< coins to place (fewer if they do not fit)
+    /// Scale of the metals' GGX roughness (alpha 0.18–0.26 at 1): larger is blurrier
+    /// highlights, which a sampling of the hemisphere resolves better.
+    double roughness = 1;
 };
 /// A tray of coins of a few sizes at random positions and rotations, each with a raised rim,
 /// a bead ring and an embossed emblem, metallic (GGX lobe over a coloured base), lying on a

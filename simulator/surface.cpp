@@ -119,6 +119,8 @@ Surface from_procedural(SurfaceSpec& spec) {
         p.seed = uint64_t(spec.integer("seed", int(p.seed), 0, 2147483647));
         p.size = spec.integer("size", p.size, 32, kMaxSize);
         p.count = spec.integer("count", p.count, 0, 1000);
+        if (spec.has("roughness"))  // optional: the default spec stays as it was
+            p.roughness = spec.number("roughness", p.roughness, 0.1, 4);
         spec.finish();
         s.field = make_coins(p);
     } else if (name == "corn") {

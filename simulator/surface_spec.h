@@ -25,6 +25,8 @@ class SurfaceSpec {
     int integer(const std::string& key, int fallback, int lo, int hi);
     /// A text parameter ("" when absent and no fallback).
     std::string text(const std::string& key, const std::string& fallback = "");
+    /// Whether the parameter is given (optional parameters then stay out of canonical()).
+    bool has(const std::string& key) const { return find(key) != nullptr; }
     /// A file parameter, resolved against the YAML file's folder; empty when absent.
     std::filesystem::path file(const std::string& key);
     /// Throws InputError for any parameter that no reader asked for.

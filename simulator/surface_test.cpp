@@ -46,6 +46,9 @@ TEST_CASE("SurfaceSpec: parameters, defaults and the canonical spec") {
     Surface again = make_surface(s.spec);
     CHECK(again.field.heights() == s.field.heights());
     CHECK(make_surface("coins").spec == "coins:seed=1,size=256,count=14");
+    CHECK(make_surface("coins:size=32,roughness=3").spec ==
+          "coins:seed=1,size=32,count=14,roughness=3");
+    CHECK_THROWS_WITH(make_surface("coins:roughness=9"), Catch::Contains("roughness"));
 }
 
 TEST_CASE("SurfaceSpec: bad parameters name the key") {

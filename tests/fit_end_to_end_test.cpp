@@ -209,7 +209,36 @@ TEST_CASE("btf eval --cross-validate and btf fit --ranks auto on simulated captu
           std::string::npos);
     CHECK(r.output.find("filled 1 missing samples") != std::string::npos);
 
+    // Pixel ranks: a candidate with the pixel mode truncated is fitted and stored as such (a
+    // smaller file); --whole-basis keeps the default grid to whole bases.
+    const fs::path whole_path = kRoot / "cv_whole.ttex", cut_path = kRoot / "cv_cut.ttex";
+    r = run_btf(fmt::format("fit {} --ranks 8,4 -o {}", dir.string(), whole_path.string()));
+    REQUIRE(r.status == 0);
+    r = run_btf(fmt::format("fit {} --ranks auto --ranks-grid '8,4,8' -o {}", dir.string(),
+                            cut_path.string()));
+    INFO(r.output);
+    REQUIRE(r.status == 0);
+    CHECK(r.output.find("--ranks auto: (8, 4, 8),") != std::string::npos);
+    CHECK(r.output.find("ranks (8, 4, 8)\n") != std::string::npos);
+    const TensorTexture whole = read_ttex(whole_path), cut = read_ttex(cut_path);
+    CHECK_FALSE(whole.tucker.pixel_truncated());
+    CHECK(cut.tucker.pixel_rank() == 8);
+    CHECK(fs::file_size(cut_path) < fs::file_size(whole_path));
+    CHECK(cut.stats.rmse > whole.stats.rmse);  // it really dropped something
+    r = run_btf(
+        fmt::format("eval --cross-validate {} --folds 3 --ranks-grid '8,4 8,4,8'", dir.string()));
+    REQUIRE(r.status == 0);
+    CHECK(r.output.find("  (8, 4, 8) ") != std::string::npos);
+    r = run_btf(
+        fmt::format("fit {} --ranks auto --whole-basis -o {}", dir.string(), cut_path.string()));
+    REQUIRE(r.status == 0);
+    CHECK_FALSE(read_ttex(cut_path).tucker.pixel_truncated());
+
     // Bad settings: one line naming the option, exit 2.
+    r = run_btf(fmt::format("fit {} --ranks auto --ranks-grid 8,4,x -o {}", dir.string(),
+                            cut_path.string()));
+    CHECK(r.status == 2);
+    CHECK(r.output.find("--ranks-grid") != std::string::npos);
     r = run_btf(fmt::format("eval --cross-validate {} --folds 1", dir.string()));
     CHECK(r.status == 2);
     CHECK(r.output.find("--folds") != std::string::npos);
