@@ -2,7 +2,8 @@
 // default 777 = 37 × 21 sampling, 256² RGB, with the ring interpolation (the default for
 // ring samplings) against the synthesis before it (triangulation weights, contraction
 // without the clamp at zero: the old render's steps, rebuilt here), frames interleaved in
-// the same run; at ranks (12, 8), (27, 17) and (12, 8) with a pixel rank of 64. Prints the
+// the same run; at ranks (12, 8), (27, 17), (12, 8) with a pixel rank of 64 and (37, 21, 64)
+// (what --ranks auto picks on the default pipeline). Prints the
 // median wall ms/frame of each and their ratio (new / old).
 #include <cstdio>
 #include <random>
@@ -89,7 +90,7 @@ int main() {
     struct Case {
         int rv, rl, rp;
     };
-    for (const Case c : {Case{12, 8, 0}, Case{27, 17, 0}, Case{12, 8, 64}}) {
+    for (const Case c : {Case{12, 8, 0}, Case{27, 17, 0}, Case{12, 8, 64}, Case{37, 21, 64}}) {
         const TensorTexture tt = random_model(sampling, 256, c.rv, c.rl, c.rp);
         const Synthesizer rings(tt);
         const SphericalTriangulation vt(tt.views), lt(tt.lights);
