@@ -158,6 +158,8 @@ long rss_margin_kib() {
 }  // namespace
 
 TEST_CASE("btf rig status: hostile TCP peers are link faults within the deadline, memory flat") {
+    // The bounds below are loose multiples of the 2 s reply timeout: they catch a link that
+    // hangs on hostile input, not a slow machine (once 10.4 s at load 7 for the stream case).
     // The baseline: a peer that says nothing and hangs up.
     Peer silent([](int) { return false; });
     Finished base = rig_status(silent);
@@ -172,7 +174,7 @@ TEST_CASE("btf rig status: hostile TCP peers are link faults within the deadline
         Finished f = rig_status(stream);
         INFO(f.output);
         CHECK(f.status == 1);
-        CHECK(f.seconds < 10);
+        CHECK(f.seconds < 20);
         CHECK_THAT(f.output, Catch::Contains("btf: error: main: " + stream.address()) &&
                                  Catch::Contains("more than 4096 bytes without a line end") &&
                                  Catch::Contains("not a GRBL controller"));
@@ -191,7 +193,7 @@ TEST_CASE("btf rig status: hostile TCP peers are link faults within the deadline
         Finished f = rig_status(flood);
         INFO(f.output);
         CHECK(f.status == 1);
-        CHECK(f.seconds < 10);
+        CHECK(f.seconds < 20);
         // Which limit is met first depends on how fast the flood comes (a loaded machine):
         // the reply's 1 MiB, or the deadline of the replies themselves.
         CHECK_THAT(f.output, (Catch::Contains("btf: error: main: " + flood.address()) &&
@@ -208,7 +210,7 @@ TEST_CASE("btf rig status: hostile TCP peers are link faults within the deadline
         Finished f = rig_status(trickle);
         INFO(f.output);
         CHECK(f.status == 1);
-        CHECK(f.seconds < 15);
+        CHECK(f.seconds < 25);
         CHECK_THAT(f.output, Catch::Contains("no GRBL controller answers"));
     }
 }
