@@ -18,6 +18,7 @@ add_library(btf_capture
   hdr_merge.cpp
   perspective_camera.cpp
   perspective_capture.cpp
+  plate_alignment.cpp
   radiometry.cpp
   rectification.cpp
   simulated_camera.cpp)

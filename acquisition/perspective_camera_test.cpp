@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "acquisition/calibration.h"
 #include "acquisition/capture_runner.h"
 #include "core/sampling.h"
 #include "dataset/dataset.h"
@@ -197,4 +198,57 @@ TEST_CASE(
     REQUIRE(r.status == 0);
     Dataset d = read_dataset(dir / "ds");
     require_all_missing(d, "the series is overexposed");
+}
+
+// The hardest samples of `btf pipeline --camera perspective` (tensortextures-777 of corn at
+// --size 32, 4 rays per pixel, processed with the model calibrated from 10 simulated board
+// views, seed 1): the pole, where the corners alone left the view up to 0.30 deg off (square
+// on, the plate's tilt shows only through perspective), and the 75 deg samples where one
+// corner pulled by a foreshortened marker edge put it 1.31 and 0.18 deg off. Aligning the
+// whole print measures them within a tenth of a degree (the pole's remaining error is the
+// calibration's).
+TEST_CASE("perspective camera: the pipeline's hardest views are measured within 0.25 deg") {
+    auto dir = test::scratch_dir("perspective_hardest");
+    const CameraModel truth = load_camera_model("default");
+    const CharucoSpec board{7, 5, 20, 14};
+    CalibrationResult cal = calibrate_charuco(calibration_views(truth, board, 10, 1),
+                                              std::vector<std::string>(10, "board"), board);
+    CameraModel calibrated = truth;
+    calibrated.intrinsics = cal.intrinsics;
+    save_camera_model(dir / "camera.yaml", calibrated);
+    PerspectiveSimOptions po;
+    po.surface = "corn:size=64";
+    po.size = 32;
+    po.spp = 4;
+    po.processing_model = (dir / "camera.yaml").string();
+    PerspectiveSimCamera camera(po, load_rig("arm4"));
+    const Sampling s = load_sampling("tensortextures-777");
+    REQUIRE(s.lights.size() == 21);
+    // Sample indices (view * 21 + light) and the old error against the true pose.
+    for (auto [index, before] : {std::pair{uint64_t(2), 0.293},
+                                 {uint64_t(18), 0.220},
+                                 {uint64_t(12), 0.202},
+                                 {uint64_t(722), 1.313},
+                                 {uint64_t(766), 0.182}}) {
+        CaptureRequest r;
+        r.view = int(index / s.lights.size());
+        r.light = int(index % s.lights.size());
+        r.view_dir = s.views[size_t(r.view)].direction;
+        r.light_dir = s.lights[size_t(r.light)].direction;
+        r.seed = 1;
+        r.sample_index = index;
+        CameraPlacement placement;
+        ProcessedCapture p = camera.capture_processed(r, &placement);
+        INFO("sample " << index << " (view " << r.view_dir.to_string() << "): " << p.problem);
+        REQUIRE(p.problem.empty());
+        const double error = p.view.angle_to(placement.truth.view).degrees().value;
+        std::printf(
+            "hardest views: sample %d view theta %.0f: measured %.3f deg off the true view (the "
+            "corners alone: %.3f), sigma %.3f deg, %d edge pixels\n",
+            int(index), r.view_dir.theta_deg().value, error, before, p.pose->view_sigma_deg,
+            p.pose->aligned_pixels);
+        CHECK(error < 0.25);
+        CHECK(p.pose->aligned_pixels > 1000);
+        CHECK(p.pose->view_sigma_deg < 0.05);
+    }
 }

@@ -14,6 +14,7 @@
 #include <opencv2/core/eigen.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "acquisition/plate_alignment.h"
 #include "core/srgb.h"
 
 namespace btf {
@@ -206,20 +207,67 @@ PoseResult estimate_with(const Image& frame, const SamplePlate& plate, const Int
 }  // namespace
 
 PoseResult estimate_plate_pose(const Image& frame, const SamplePlate& plate, const Intrinsics& k,
-                               int min_markers, int min_corners, double max_rms_px) {
+                               const PoseOptions& o) {
     // Markers decoded with OpenCV's default correction (60 % of the dictionary's capacity)
     // and with the full capacity; the pose on more corners is kept. At grazing views a
     // marker's cells are 1-2 px across and one misread bit is common (at 75 degrees the
     // default loses the plate at most turntable angles, or keeps too few corners); full
     // correction also misreads a marker now and then, putting corners where the plate has
     // none, which the reprojection check refuses: hence both.
-    PoseResult first = estimate_with(frame, plate, k, min_markers, min_corners, max_rms_px, 0.6);
-    PoseResult second = estimate_with(frame, plate, k, min_markers, min_corners, max_rms_px, 1.0);
-    if (!second.pose) return first;
-    if (!first.pose) return second;
-    const size_t a = first.pose->corners_px.size(), b = second.pose->corners_px.size();
-    if (a != b) return a > b ? first : second;
-    return first.pose->reprojection_rms_px <= second.pose->reprojection_rms_px ? first : second;
+    PoseResult first =
+        estimate_with(frame, plate, k, o.min_markers, o.min_corners, o.max_rms_px, 0.6);
+    PoseResult second =
+        estimate_with(frame, plate, k, o.min_markers, o.min_corners, o.max_rms_px, 1.0);
+    PoseResult best;
+    if (!second.pose || !first.pose) {
+        best = second.pose ? second : first;
+    } else {
+        const size_t a = first.pose->corners_px.size(), b = second.pose->corners_px.size();
+        best = a != b
+                   ? (a > b ? first : second)
+                   : (first.pose->reprojection_rms_px <= second.pose->reprojection_rms_px ? first
+                                                                                          : second);
+    }
+    if (!best.pose || !o.align) return best;
+    // The corners alone leave the view a few tenths of a degree uncertain square on (the
+    // tilt shows only through perspective) and now and then over a degree off at grazing
+    // views (a corner pulled by a foreshortened marker edge); the whole print fixes both.
+    PoseResult out;
+    std::optional<PlateAlignment> fit = align_plate(frame, plate, k, *best.pose);
+    if (!fit) {
+        out.problem =
+            "the plate's print could not be aligned to the frame (too little of it in "
+            "view, or no fit)";
+        return out;
+    }
+    PlatePose aligned = *best.pose;
+    aligned.rotation = fit->rotation;
+    aligned.translation = fit->translation;
+    aligned.aligned_pixels = fit->pixels;
+    aligned.alignment_iterations = fit->iterations;
+    aligned.alignment_residual = fit->residual_rms;
+    aligned.view_sigma_deg = fit->view_sigma_deg;
+    const double shift = aligned.view().angle_to(best.pose->view()).degrees().value;
+    if (shift > o.max_alignment_shift_deg) {
+        out.problem = fmt::format(
+            "the print's alignment moves the view {:.2f} deg from the corners' pose (over {:.2f}): "
+            "a damaged plate or a wrong marker",
+            shift, o.max_alignment_shift_deg);
+        return out;
+    }
+    if (aligned.view_sigma_deg > o.max_view_sigma_deg) {
+        out.problem = fmt::format(
+            "the view is uncertain to {:.3f} deg (1 sigma, over {:.3f}): too little of the plate "
+            "in view",
+            aligned.view_sigma_deg, o.max_view_sigma_deg);
+        return out;
+    }
+    if (aligned.camera_centre().z() <= 0) {
+        out.problem = "the pose puts the camera below the plate";
+        return out;
+    }
+    out.pose = std::move(aligned);
+    return out;
 }
 
 Rectified rectify(const Image& frame, const Intrinsics& k, const PlatePose& pose,

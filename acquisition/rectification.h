@@ -25,7 +25,11 @@ namespace btf {
 struct PlatePose {
     Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
     Eigen::Vector3d translation = Eigen::Vector3d::Zero();
-    double reprojection_rms_px = 0;
+    double reprojection_rms_px = 0;  ///< of the chessboard corners, at the corners' pose
+    /// The alignment of the whole print that refined the corners' pose (plate_alignment.h):
+    /// edge pixels fitted (0: not refined), its residual and the view's 1-sigma uncertainty.
+    int aligned_pixels = 0, alignment_iterations = 0;
+    double alignment_residual = 0, view_sigma_deg = 0;
     std::vector<int> marker_ids;  ///< the markers detected
     /// Their outlines (4 corners per id, OpenCV order) and the chessboard corners the pose
     /// rests on, in image pixels, for drawings.
@@ -44,13 +48,24 @@ struct PoseResult {
     std::string problem;
 };
 
+/// What a usable pose needs.
+struct PoseOptions {
+    int min_markers = 3, min_corners = 8;
+    /// Largest reprojection RMS of the corners (a blurred or damaged plate shows there).
+    double max_rms_px = 1.0;
+    /// Refine the corners' pose by aligning the whole print (plate_alignment.h); then the
+    /// view's 1-sigma uncertainty must stay under `max_view_sigma_deg` and the aligned pose
+    /// near the corners' (within `max_alignment_shift_deg` of view).
+    bool align = true;
+    double max_view_sigma_deg = 0.05, max_alignment_shift_deg = 2.0;
+};
+
 /// Detects the plate's markers and corners in a linear frame (any scale: it is normalised to
-/// its bright end for detection) and estimates the pose. Needs `min_markers` markers,
-/// `min_corners` usable corners and a reprojection RMS under `max_rms_px` (a blurred or
-/// damaged plate shows there). Markers are decoded with OpenCV's default error correction
+/// its bright end for detection) and estimates the pose: the ChArUco corners' (solvePnP),
+/// refined by aligning the print. Markers are decoded with OpenCV's default error correction
 /// and with the dictionary's full capacity (grazing views); the pose on more corners is kept.
 PoseResult estimate_plate_pose(const Image& frame, const SamplePlate& plate, const Intrinsics& k,
-                               int min_markers = 3, int min_corners = 8, double max_rms_px = 1.0);
+                               const PoseOptions& options = {});
 
 /// Projects a plate point (mm, z = 0 unless given) to distorted pixel coordinates.
 Eigen::Vector2d project(const Intrinsics& k, const PlatePose& pose, const Eigen::Vector3d& p);

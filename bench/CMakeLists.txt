@@ -43,3 +43,6 @@ if(TARGET btf_mpi AND BTF_BENCH_MPIEXEC)
 endif()
 add_executable(bench_novel_directions novel_directions_bench.cpp)
 target_link_libraries(bench_novel_directions PRIVATE btf_fitting btf_simulator btf_rig)
+# The measured view's error per sample on the pipeline's hardest views (the pole, 75 deg).
+add_executable(bench_camera_pose camera_pose_probe.cpp)
+target_link_libraries(bench_camera_pose PRIVATE btf_capture btf_rig)
