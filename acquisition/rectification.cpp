@@ -83,7 +83,7 @@ namespace {
 /// capacity (OpenCV's errorCorrectionRate).
 PoseResult estimate_with(const Image& frame, const SamplePlate& plate, const Intrinsics& k,
                          int min_markers, int min_corners, double max_rms_px,
-                         double error_correction) {
+                         double error_correction, bool marker_fallback) {
     PoseResult result;
     if (frame.width() != k.width || frame.height() != k.height) {
         result.problem = fmt::format("frame is {} x {}, the camera model {} x {}", frame.width(),
@@ -127,10 +127,31 @@ PoseResult estimate_with(const Image& frame, const SamplePlate& plate, const Int
         image.push_back(chess[i]);
         pose.corners_px.push_back({chess[i].x, chess[i].y});
     }
-    if (int(object.size()) < min_corners) {
-        result.problem =
-            fmt::format("{} plate corners found (need {})", object.size(), min_corners);
-        return result;
+    // Too few chessboard corners (at grazing views interpolateCornersCharuco loses most):
+    // the markers' own corners start the pose instead, for the print's alignment to refine
+    // and check (they sit a little off where a foreshortened edge blurs them).
+    const bool from_markers = int(object.size()) < min_corners;
+    if (from_markers) {
+        if (!marker_fallback || int(ids.size()) < std::max(min_markers, 4)) {
+            result.problem =
+                fmt::format("{} plate corners found (need {})", object.size(), min_corners);
+            return result;
+        }
+        for (size_t m = 0; m < ids.size(); ++m) {
+            auto pm = std::find_if(plate.markers.begin(), plate.markers.end(),
+                                   [&](const PlateMarker& q) { return q.id == ids[m]; });
+            if (pm == plate.markers.end()) continue;
+            const PlateRect& b = pm->bounds;
+            // OpenCV's order: the marker's top left, top right, bottom right, bottom left
+            // (the print's top is +y).
+            const std::array<cv::Point3f, 4> outline{
+                cv::Point3f(float(b.x0), float(b.y1), 0), cv::Point3f(float(b.x1), float(b.y1), 0),
+                cv::Point3f(float(b.x1), float(b.y0), 0), cv::Point3f(float(b.x0), float(b.y0), 0)};
+            for (int c = 0; c < 4; ++c) {
+                object.push_back(outline[size_t(c)]);
+                image.push_back(corners[m][size_t(c)] - cv::Point2f(0.5f, 0.5f));
+            }
+        }
     }
     cv::Mat rvec, tvec;
     if (!cv::solvePnP(object, image, K, D, rvec, tvec, false, cv::SOLVEPNP_IPPE) ||
@@ -148,7 +169,7 @@ PoseResult estimate_with(const Image& frame, const SamplePlate& plate, const Int
         }
         return std::sqrt(se / double(points.size()));
     };
-    {
+    if (!from_markers) {
         // Each corner again on the unquantised frame, with a window that stays clear of the
         // markers' edges beside it (seen foreshortened they come within a few pixels, and
         // interpolateCornersCharuco's window then reaches them), and the pose again; kept
@@ -189,11 +210,14 @@ PoseResult estimate_with(const Image& frame, const SamplePlate& plate, const Int
     cv::cv2eigen(R, pose.rotation);
     cv::cv2eigen(tvec, pose.translation);
     pose.reprojection_rms_px = rms_of(image, rvec, tvec);
-    if (pose.reprojection_rms_px > max_rms_px) {
+    pose.from_marker_corners = from_markers;
+    // The markers' corners are looser (a start for the alignment, which checks the result).
+    const double rms_limit = max_rms_px * (from_markers ? 3 : 1);
+    if (pose.reprojection_rms_px > rms_limit) {
         result.problem = fmt::format(
-            "plate corners disagree with the plate (reprojection RMS {:.2f} px over {:.2f}): "
+            "plate {}corners disagree with the plate (reprojection RMS {:.2f} px over {:.2f}): "
             "a blurred or damaged plate",
-            pose.reprojection_rms_px, max_rms_px);
+            from_markers ? "marker " : "", pose.reprojection_rms_px, rms_limit);
         return result;
     }
     if (pose.camera_centre().z() <= 0) {
@@ -215,14 +239,18 @@ PoseResult estimate_plate_pose(const Image& frame, const SamplePlate& plate, con
     // correction also misreads a marker now and then, putting corners where the plate has
     // none, which the reprojection check refuses: hence both.
     PoseResult first =
-        estimate_with(frame, plate, k, o.min_markers, o.min_corners, o.max_rms_px, 0.6);
+        estimate_with(frame, plate, k, o.min_markers, o.min_corners, o.max_rms_px, 0.6, o.align);
     PoseResult second =
-        estimate_with(frame, plate, k, o.min_markers, o.min_corners, o.max_rms_px, 1.0);
+        estimate_with(frame, plate, k, o.min_markers, o.min_corners, o.max_rms_px, 1.0, o.align);
     PoseResult best;
     if (!second.pose || !first.pose) {
         best = second.pose ? second : first;
     } else {
-        const size_t a = first.pose->corners_px.size(), b = second.pose->corners_px.size();
+        // Chessboard corners before marker corners, then more of them.
+        auto rank = [](const PlatePose& q) {
+            return q.from_marker_corners ? q.marker_ids.size() : 1000 + q.corners_px.size();
+        };
+        const size_t a = rank(*first.pose), b = rank(*second.pose);
         best = a != b
                    ? (a > b ? first : second)
                    : (first.pose->reprojection_rms_px <= second.pose->reprojection_rms_px ? first
@@ -253,6 +281,13 @@ PoseResult estimate_plate_pose(const Image& frame, const SamplePlate& plate, con
             "the print's alignment moves the view {:.2f} deg from the corners' pose (over {:.2f}): "
             "a damaged plate or a wrong marker",
             shift, o.max_alignment_shift_deg);
+        return out;
+    }
+    if (aligned.alignment_residual > o.max_alignment_residual) {
+        out.problem = fmt::format(
+            "the plate's print fits the frame only to {:.3f} (over {:.3f}): a blurred or damaged "
+            "plate",
+            aligned.alignment_residual, o.max_alignment_residual);
         return out;
     }
     if (aligned.view_sigma_deg > o.max_view_sigma_deg) {

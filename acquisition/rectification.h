@@ -26,6 +26,9 @@ struct PlatePose {
     Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
     Eigen::Vector3d translation = Eigen::Vector3d::Zero();
     double reprojection_rms_px = 0;  ///< of the chessboard corners, at the corners' pose
+    /// Too few chessboard corners were found: the pose started from the markers' corners
+    /// (and `reprojection_rms_px` is theirs); only an aligned pose of this kind is kept.
+    bool from_marker_corners = false;
     /// The alignment of the whole print that refined the corners' pose (plate_alignment.h):
     /// edge pixels fitted (0: not refined), its residual and the view's 1-sigma uncertainty.
     int aligned_pixels = 0, alignment_iterations = 0;
@@ -54,10 +57,12 @@ struct PoseOptions {
     /// Largest reprojection RMS of the corners (a blurred or damaged plate shows there).
     double max_rms_px = 1.0;
     /// Refine the corners' pose by aligning the whole print (plate_alignment.h); then the
-    /// view's 1-sigma uncertainty must stay under `max_view_sigma_deg` and the aligned pose
-    /// near the corners' (within `max_alignment_shift_deg` of view).
+    /// view's 1-sigma uncertainty must stay under `max_view_sigma_deg`, the aligned pose
+    /// near the corners' (within `max_alignment_shift_deg` of view) and the print's residual
+    /// under `max_alignment_residual` (in albedo; a sharp, intact plate fits to about 0.02).
     bool align = true;
     double max_view_sigma_deg = 0.05, max_alignment_shift_deg = 2.0;
+    double max_alignment_residual = 0.06;
 };
 
 /// Detects the plate's markers and corners in a linear frame (any scale: it is normalised to

@@ -193,9 +193,12 @@ TEST_CASE(
     }
 }
 
+// At 80 deg (the rig's limit) interpolateCornersCharuco finds too few chessboard corners;
+// the markers' own corners start the pose and the print's alignment measures it (it was a
+// missing sample before the alignment).
 TEST_CASE(
     "perspective capture: btf capture --camera simulated-perspective fills a dataset, an 80 deg "
-    "view missing with the reason") {
+    "view measured too") {
     auto dir = test::scratch_dir("perspective_capture");
     std::ofstream(dir / "tiny.yaml")
         << "name: tiny\nviews: [{theta_deg: 30, count: 1}, {theta_deg: 80, count: 1}]\n"
@@ -210,7 +213,7 @@ TEST_CASE(
     std::string manifest((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
     CHECK_THAT(manifest, Catch::Contains("simulated-perspective: corn"));
     CHECK_THAT(manifest, Catch::Contains("status: captured"));
-    CHECK_THAT(manifest, Catch::Contains("status: missing") && Catch::Contains("plate not found"));
+    CHECK_THAT(manifest, Catch::Contains("summary: {captured: 2, missing: 0"));
     Image img = read_image(dir / "ds" / "images" / "v000_l000.exr");
     CHECK(img.width() == 16);
     // The measured directions are off the nominal ones by the rig's mounting errors: verify

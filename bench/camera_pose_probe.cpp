@@ -42,7 +42,8 @@ int render(const fs::path& dir, std::vector<double> thetas) {
     po.spp = 4;
     po.processing_model = (dir / "camera.yaml").string();
     PerspectiveSimCamera cam(po, load_rig("arm4"));
-    const Sampling s = load_sampling("tensortextures-777");
+    const Sampling s = load_sampling(
+        std::getenv("PROBE_SAMPLING") ? std::getenv("PROBE_SAMPLING") : "tensortextures-777");
     std::ofstream list(dir / "samples.txt");
     for (size_t v = 0; v < s.views.size(); ++v) {
         const double th = s.views[v].direction.theta_deg().value;
