@@ -204,9 +204,10 @@ TEST_CASE(
 // --size 32, 4 rays per pixel, processed with the model calibrated from 10 simulated board
 // views, seed 1): the pole, where the corners alone left the view up to 0.30 deg off (square
 // on, the plate's tilt shows only through perspective), and the 75 deg samples where one
-// corner pulled by a foreshortened marker edge put it 1.31 and 0.18 deg off. Aligning the
-// whole print measures them within a tenth of a degree (the pole's remaining error is the
-// calibration's).
+// corner pulled by a foreshortened marker edge put it 1.31 and 0.18 deg off, and one where
+// only 2 chessboard corners were found (missing then; now the markers' corners start the
+// pose). Aligning the whole print measures them within a tenth of a degree (the pole's
+// remaining error is the calibration's).
 TEST_CASE("perspective camera: the pipeline's hardest views are measured within 0.25 deg") {
     auto dir = test::scratch_dir("perspective_hardest");
     const CameraModel truth = load_camera_model("default");
@@ -224,12 +225,14 @@ TEST_CASE("perspective camera: the pipeline's hardest views are measured within 
     PerspectiveSimCamera camera(po, load_rig("arm4"));
     const Sampling s = load_sampling("tensortextures-777");
     REQUIRE(s.lights.size() == 21);
-    // Sample indices (view * 21 + light) and the old error against the true pose.
+    // Sample indices (view * 21 + light) and the old error against the true pose (-1:
+    // missing).
     for (auto [index, before] : {std::pair{uint64_t(2), 0.293},
                                  {uint64_t(18), 0.220},
                                  {uint64_t(12), 0.202},
                                  {uint64_t(722), 1.313},
-                                 {uint64_t(766), 0.182}}) {
+                                 {uint64_t(766), 0.182},
+                                 {uint64_t(737), -1.0}}) {
         CaptureRequest r;
         r.view = int(index / s.lights.size());
         r.light = int(index % s.lights.size());
@@ -250,5 +253,6 @@ TEST_CASE("perspective camera: the pipeline's hardest views are measured within 
         CHECK(error < 0.25);
         CHECK(p.pose->aligned_pixels > 1000);
         CHECK(p.pose->view_sigma_deg < 0.05);
+        if (before < 0) CHECK(p.pose->from_marker_corners);
     }
 }

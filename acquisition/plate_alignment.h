@@ -3,8 +3,9 @@
 // every marker's cells, the white patch, the plate's outline) is predicted as the print's
 // albedo integrated over the pixel's footprint on the plate at the pose, times a smooth
 // illumination (the lamp's falloff across the plate, linear in x and y), and Gauss-Newton
-// moves the pose and the illumination to fit the frame (robust Huber weights, so a damaged
-// marker does not pull). Thousands of edge pixels instead of a few dozen corners: square on,
+// moves the pose and the illumination to fit the frame (then once more without the pixels
+// it leaves far off, so a damaged marker does not pull). Thousands of edge pixels instead of
+// a few dozen corners: square on,
 // a planar target shows its tilt only through perspective (hundredths of a pixel per tenth
 // of a degree at the plate's edge), which the corners alone measure to a few tenths of a
 // degree. The pose's covariance from the fit's Jacobian gives the view direction's
@@ -25,7 +26,7 @@ struct PlateAlignment {
     Eigen::Vector3d translation = Eigen::Vector3d::Zero();
     int pixels = 0;             ///< the edge pixels fitted
     int iterations = 0;         ///< Gauss-Newton steps taken
-    double residual_rms = 0;    ///< of the fit, relative to the frame's brightest paper
+    double residual_rms = 0;    ///< of the fit, in albedo (relative to the illumination)
     double view_sigma_deg = 0;  ///< 1-sigma uncertainty of the view direction (largest axis)
 };
 

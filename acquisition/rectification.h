@@ -1,6 +1,6 @@
 // Rectification of a perspective capture: find the sample plate's ChArUco markers and
 // chessboard corners, estimate the plate's pose with the camera's intrinsics (solvePnP over
-// the corners), and
+// the corners, refined by aligning the whole print: plate_alignment.h), and
 // resample the sample window onto the texture plane at the dataset's size with an area
 // filter (each texel averages a grid of bicubic lookups through the lens, dense enough for
 // its footprint, so a plate seen small at grazing angles does not alias; OpenCV's remap and

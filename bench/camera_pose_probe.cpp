@@ -2,9 +2,11 @@
 // the pipeline's capture (tensortextures-777 of corn, the camera processed with the model
 // calibrated as `btf pipeline --camera perspective` does): the pole and the 75 degree ring
 // by default. `render DIR [THETA...]` renders those samples' HDR-merged frames once into
-// DIR (with the truth); `measure DIR` estimates the pose of each again and prints per sample
-// the view error against the true pose, the corners used and the reprojection RMS, with the
-// calibrated and with the true intrinsics, and per ring the mean and max.
+// DIR (with the truth; --sampling picks another sampling); `measure DIR` estimates the pose
+// of each again and prints per sample the view error against the true pose (the aligned
+// pose's, and the ChArUco corners' alone, or with --true-k the aligned pose's with the true
+// intrinsics), the corners and edge pixels used, the view's sigma and the time, and per ring
+// the mean and max.
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -27,7 +29,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-int render(const fs::path& dir, std::vector<double> thetas) {
+int render(const fs::path& dir, const std::string& sampling, std::vector<double> thetas) {
     fs::create_directories(dir);
     const CameraModel truth = load_camera_model("default");
     const CharucoSpec board{7, 5, 20, 14};
@@ -42,8 +44,7 @@ int render(const fs::path& dir, std::vector<double> thetas) {
     po.spp = 4;
     po.processing_model = (dir / "camera.yaml").string();
     PerspectiveSimCamera cam(po, load_rig("arm4"));
-    const Sampling s = load_sampling(
-        std::getenv("PROBE_SAMPLING") ? std::getenv("PROBE_SAMPLING") : "tensortextures-777");
+    const Sampling s = load_sampling(sampling);
     std::ofstream list(dir / "samples.txt");
     for (size_t v = 0; v < s.views.size(); ++v) {
         const double th = s.views[v].direction.theta_deg().value;
@@ -75,7 +76,7 @@ int render(const fs::path& dir, std::vector<double> thetas) {
     return 0;
 }
 
-int measure(const fs::path& dir) {
+int measure(const fs::path& dir, bool true_k) {
     const CameraModel calibrated = load_camera_model((dir / "camera.yaml").string());
     const CameraModel truth = load_camera_model("default");
     const SamplePlate plate = make_sample_plate();
@@ -88,9 +89,7 @@ int measure(const fs::path& dir) {
         double sum = 0, max = 0, sum_true = 0, max_true = 0;
     };
     std::map<double, Ring> rings;
-    const int stride = std::getenv("PROBE_STRIDE") ? std::atoi(std::getenv("PROBE_STRIDE")) : 1;
-    for (int line = 0; list >> name >> index >> th >> lth >> x >> y >> z >> status; ++line) {
-        if (line % std::max(1, stride) != 0) continue;
+    while (list >> name >> index >> th >> lth >> x >> y >> z >> status) {
         const Image frame = read_image(dir / name);
         const Direction tv(x, y, z);
         const auto t0 = std::chrono::steady_clock::now();
@@ -100,7 +99,7 @@ int measure(const fs::path& dir) {
         corners_only.align = false;
         PoseResult b = estimate_plate_pose(frame, plate, calibrated.intrinsics, corners_only);
         const auto t2 = std::chrono::steady_clock::now();
-        if (std::getenv("PROBE_TRUE_K")) b = estimate_plate_pose(frame, plate, truth.intrinsics);
+        if (true_k) b = estimate_plate_pose(frame, plate, truth.intrinsics);
         const double ms_aligned = std::chrono::duration<double, std::milli>(t1 - t0).count(),
                      ms_corners = std::chrono::duration<double, std::milli>(t2 - t1).count();
         Ring& ring = rings[th];
@@ -140,14 +139,32 @@ int measure(const fs::path& dir) {
 }  // namespace
 
 int main(int argc, char** argv) {
-    const std::vector<std::string> args(argv + 1, argv + argc);
+    std::vector<std::string> args(argv + 1, argv + argc);
+    std::string sampling = "tensortextures-777";
+    bool true_k = false;
+    for (size_t i = 0; i < args.size();) {
+        if (args[i] == "--sampling" && i + 1 < args.size()) {
+            sampling = args[i + 1];
+            args.erase(args.begin() + std::ptrdiff_t(i), args.begin() + std::ptrdiff_t(i) + 2);
+        } else if (args[i] == "--true-k") {
+            true_k = true;
+            args.erase(args.begin() + std::ptrdiff_t(i));
+        } else {
+            ++i;
+        }
+    }
     if (args.size() >= 2 && args[0] == "render") {
         std::vector<double> thetas;
         for (size_t i = 2; i < args.size(); ++i) thetas.push_back(std::atof(args[i].c_str()));
         if (thetas.empty()) thetas = {0, 75};
-        return render(args[1], thetas);
+        return render(args[1], sampling, thetas);
     }
-    if (args.size() == 2 && args[0] == "measure") return measure(args[1]);
-    fmt::print(stderr, "usage: bench_camera_pose render DIR [THETA...] | measure DIR\n");
+    if (args.size() == 2 && args[0] == "measure") return measure(args[1], true_k);
+    fmt::print(stderr,
+               "usage: bench_camera_pose render DIR [--sampling NAME] [THETA...]\n"
+               "       bench_camera_pose measure DIR [--true-k]\n"
+               "measure prints each sample's view error against the true pose: the aligned "
+               "pose's, and the corners' alone (--true-k: the aligned pose's with the true "
+               "intrinsics instead)\n");
     return 2;
 }
