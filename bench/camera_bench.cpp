@@ -3,7 +3,8 @@
 // frame) and sensor exposures are the "camera"; merging the exposure series, vignetting
 // correction, marker detection and pose, white-reference normalisation and the
 // area-filtered warp to the texture plane are what a real capture adds. Medians over
-// several samples, and their ratio.
+// several samples, and their ratio; and the plate pose alone with and without the print's
+// alignment (plate_alignment.h).
 #include <fmt/format.h>
 
 #include <chrono>
@@ -23,7 +24,7 @@ int main() {
     PerspectiveRenderer renderer(&surface, plate, camera.intrinsics, {4, true});
     using clock = std::chrono::steady_clock;
     auto secs = [](clock::duration d) { return std::chrono::duration<double>(d).count(); };
-    std::vector<double> render_s, expose_s, process_s;
+    std::vector<double> render_s, expose_s, process_s, corners_s, aligned_s;
     int frames = 0;
     for (int i = 0; i < 7; ++i) {
         AxisPositions axes;
@@ -45,6 +46,16 @@ int main() {
         ProcessedCapture p = process_capture(series, camera, plate, rig, axes, 256, 256);
         auto t3 = clock::now();
         if (!p.problem.empty()) fmt::print("sample {}: {}\n", i, p.problem);
+        // The pose alone, with and without the print's alignment, on the same merged frame.
+        PoseOptions corners_only;
+        corners_only.align = false;
+        auto t4 = clock::now();
+        estimate_plate_pose(p.hdr.radiance, plate, camera.intrinsics, corners_only);
+        auto t5 = clock::now();
+        estimate_plate_pose(p.hdr.radiance, plate, camera.intrinsics);
+        auto t6 = clock::now();
+        corners_s.push_back(secs(t5 - t4));
+        aligned_s.push_back(secs(t6 - t5));
         frames = int(series.size());
         render_s.push_back(secs(t1 - t0));
         expose_s.push_back(secs(t2 - t1));
@@ -58,4 +69,9 @@ int main() {
     fmt::print("sensor exposures ({} frames + dark frames): median {:.1f} ms\n", frames, 1e3 * e);
     fmt::print("HDR merge + pose + normalise + rectify to 256x256: median {:.1f} ms\n", 1e3 * p);
     fmt::print("processing / render: {:.2f}x\n", p / r);
+    const double c = bench::median(corners_s), a = bench::median(aligned_s);
+    fmt::print(
+        "plate pose: ChArUco corners alone median {:.1f} ms, with the print's alignment {:.1f} "
+        "ms ({:.2f}x)\n",
+        1e3 * c, 1e3 * a, a / c);
 }
