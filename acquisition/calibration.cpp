@@ -108,6 +108,13 @@ CalibrationResult calibrate_charuco(const std::vector<Image>& images,
     return out;
 }
 
+CameraModel with_calibration(CameraModel base, const CalibrationResult& calibration) {
+    base.intrinsics = calibration.intrinsics;
+    base.calibration_rms_px = calibration.rms_px;
+    base.calibration_views = int(calibration.used.size());
+    return base;
+}
+
 CalibrationResult calibrate_charuco_files(const std::vector<std::filesystem::path>& files,
                                           const CharucoSpec& board, int min_views) {
     std::vector<Image> images;

@@ -17,12 +17,19 @@
 
 namespace btf {
 
+/// The calibration board `btf calibrate` prints and renders by default, and the simulated
+/// pipeline uses: 7 × 5 squares of 20 mm, 14 mm markers.
+inline constexpr CharucoSpec kCalibrationBoard{7, 5, 20, 14};
+
 struct CalibrationResult {
     Intrinsics intrinsics;
     double rms_px = 0;
     std::vector<double> per_view_rms_px;
     std::vector<std::string> used, skipped;  ///< image names; skipped with the reason
 };
+
+/// `base` with the calibrated intrinsics and the calibration's figures (RMS, views used).
+CameraModel with_calibration(CameraModel base, const CalibrationResult& calibration);
 
 /// Calibrates from images of `board` (names label them in messages). Needs at least
 /// `min_views` images with at least 8 corners each; throws InputError listing what was

@@ -12,7 +12,7 @@ using namespace btf;
 
 TEST_CASE("calibration: ChArUco views recover the simulated intrinsics") {
     CameraModel camera = load_camera_model("default");
-    CharucoSpec board{7, 5, 20, 14};
+    const CharucoSpec board = kCalibrationBoard;
     const Intrinsics& t = camera.intrinsics;
     for (uint64_t seed : {1, 3}) {
         std::vector<Image> views = calibration_views(camera, board, 10, seed);
@@ -38,7 +38,7 @@ TEST_CASE("calibration: ChArUco views recover the simulated intrinsics") {
 
 TEST_CASE("calibration: too few board views is an input error naming them") {
     CameraModel camera = load_camera_model("default");
-    CharucoSpec board{7, 5, 20, 14};
+    const CharucoSpec board = kCalibrationBoard;
     std::vector<Image> views = calibration_views(camera, board, 2, 3);
     views.push_back(Image(camera.intrinsics.width, camera.intrinsics.height, 3, 0.2f));
     CHECK_THROWS_WITH(calibrate_charuco(views, {"a.exr", "b.exr", "blank.exr"}, board),

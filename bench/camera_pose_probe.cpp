@@ -32,12 +32,10 @@ namespace {
 int render(const fs::path& dir, const std::string& sampling, std::vector<double> thetas) {
     fs::create_directories(dir);
     const CameraModel truth = load_camera_model("default");
-    const CharucoSpec board{7, 5, 20, 14};
-    CalibrationResult cal = calibrate_charuco(calibration_views(truth, board, 10, 1),
-                                              std::vector<std::string>(10, "board"), board);
-    CameraModel calibrated = truth;
-    calibrated.intrinsics = cal.intrinsics;
-    save_camera_model(dir / "camera.yaml", calibrated);
+    const CalibrationResult cal =
+        calibrate_charuco(calibration_views(truth, kCalibrationBoard, 10, 1),
+                          std::vector<std::string>(10, "board"), kCalibrationBoard);
+    save_camera_model(dir / "camera.yaml", with_calibration(truth, cal));
     PerspectiveSimOptions po;
     po.surface = "corn:size=64";
     po.size = 32;

@@ -20,8 +20,8 @@ namespace btf::cli {
 namespace {
 
 struct BoardOptions {
-    int squares_x = 7, squares_y = 5;
-    double square_mm = 20, marker_mm = 14;
+    int squares_x = kCalibrationBoard.squares_x, squares_y = kCalibrationBoard.squares_y;
+    double square_mm = kCalibrationBoard.square_mm, marker_mm = kCalibrationBoard.marker_mm;
     CharucoSpec spec() const {
         if (squares_x < 3 || squares_y < 3)
             throw InputError("--squares",
@@ -68,12 +68,9 @@ void add_board_options(CLI::App* cmd, BoardOptions& b) {
 
 void run_calibrate(const CalibrateOptions& o, const GlobalOptions& g) {
     CharucoSpec board = o.board.spec();
-    CameraModel model = load_camera_model(o.base);
     std::vector<std::filesystem::path> files(o.images.begin(), o.images.end());
     CalibrationResult r = calibrate_charuco_files(files, board, o.min_views);
-    model.intrinsics = r.intrinsics;
-    model.calibration_rms_px = r.rms_px;
-    model.calibration_views = int(r.used.size());
+    CameraModel model = with_calibration(load_camera_model(o.base), r);
     model.name = std::filesystem::path(o.output).stem().string();
     validate(model, o.output);
     save_camera_model(o.output, model);

@@ -83,16 +83,12 @@ PerspectivePipelineReport run_perspective_pipeline(const PerspectivePipelineOpti
 
     // 1. Calibrate from simulated board images; the captures are processed with the result.
     say(o.quiet, fmt::format("calibrating from {} simulated ChArUco views", o.calibration_views));
-    const CharucoSpec board{7, 5, 20, 14};
+    const CharucoSpec board = kCalibrationBoard;
     std::vector<Image> boards = calibration_views(truth_camera, board, o.calibration_views, o.seed);
     std::vector<std::string> names;
     for (size_t i = 0; i < boards.size(); ++i) names.push_back(fmt::format("board {}", i));
     CalibrationResult cal = calibrate_charuco(boards, names, board);
-    CameraModel calibrated = truth_camera;
-    calibrated.intrinsics = cal.intrinsics;
-    calibrated.calibration_rms_px = cal.rms_px;
-    calibrated.calibration_views = int(cal.used.size());
-    save_camera_model(o.out / "camera.yaml", calibrated);
+    save_camera_model(o.out / "camera.yaml", with_calibration(truth_camera, cal));
     r.calibration_rms_px = cal.rms_px;
     r.focal_error_percent = 100 * (cal.intrinsics.fx / truth_camera.intrinsics.fx - 1);
     stage("calibrate the camera");
