@@ -44,10 +44,7 @@ void run_cross_validation(const EvalOptions& o, const GlobalOptions& g) {
     co.interpolation = parse_interpolation_scheme(o.interpolation, "--interpolation");
     const Dataset dataset = read_dataset(o.dataset);
     const DatasetTensor data = load_dataset_tensor(dataset, g.quiet);
-    if (co.candidates.empty())
-        co.candidates =
-            pixel_rank_grid(default_rank_grid(data.tensor.views(), data.tensor.lights()),
-                            data.tensor.views(), data.tensor.lights(), data.tensor.pixels());
+    if (co.candidates.empty()) co.candidates = default_candidates(data.tensor);
     for_option("--ranks-grid", [&] {
         for (const TuckerRanks& r : co.candidates)
             check_ranks(r, data.tensor.views(), data.tensor.lights());

@@ -51,9 +51,7 @@ TuckerRanks choose_ranks_by_cross_validation(const FitOptions& o, const DatasetT
     else if (o.whole_basis)
         co.candidates = default_rank_grid(data.tensor.views(), data.tensor.lights());
     else
-        co.candidates =
-            pixel_rank_grid(default_rank_grid(data.tensor.views(), data.tensor.lights()),
-                            data.tensor.views(), data.tensor.lights(), data.tensor.pixels());
+        co.candidates = default_candidates(data.tensor);
     for_option("--ranks-grid", [&] {
         for (const TuckerRanks& r : co.candidates)
             check_ranks(r, data.tensor.views(), data.tensor.lights());

@@ -154,6 +154,11 @@ std::vector<TuckerRanks> pixel_rank_grid(const std::vector<TuckerRanks>& grid, i
     return out;
 }
 
+std::vector<TuckerRanks> default_candidates(const DataTensor& D) {
+    return pixel_rank_grid(default_rank_grid(D.views(), D.lights()), D.views(), D.lights(),
+                           D.pixels());
+}
+
 CrossValidation cross_validate(const DataTensor& D, const std::vector<Direction>& views,
                                const std::vector<Direction>& lights,
                                const CrossValidationOptions& options) {
@@ -164,8 +169,7 @@ CrossValidation cross_validate(const DataTensor& D, const std::vector<Direction>
     if (options.texel_step < 0)
         throw InputError("texel step", fmt::format("{} is negative", options.texel_step));
     const std::vector<TuckerRanks> candidates =
-        options.candidates.empty() ? pixel_rank_grid(default_rank_grid(V, L), V, L, D.pixels())
-                                   : options.candidates;
+        options.candidates.empty() ? default_candidates(D) : options.candidates;
     for (const TuckerRanks& r : candidates) check_ranks(r, V, L);
     const int folds = options.folds > 0 ? std::min(options.folds, options.every) : options.every;
 

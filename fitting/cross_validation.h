@@ -25,7 +25,7 @@ namespace btf {
 
 struct CrossValidationOptions {
     /// Ranks to score (pixel rank 0: the whole basis; a pixel rank at or beyond a fold's
-    /// Rv·Rl also). Empty: pixel_rank_grid of default_rank_grid.
+    /// Rv·Rl also). Empty: default_candidates.
     std::vector<TuckerRanks> candidates;
     int every = 4;  ///< hold out every k-th sample of each ring (k >= 2)
     int folds = 0;  ///< folds run (offsets 0, 1, ... < every); 0: all `every` of them
@@ -88,6 +88,10 @@ std::vector<TuckerRanks> default_rank_grid(int views, int lights);
 /// storage (truncating the pixel mode drops components that interpolate badly).
 std::vector<TuckerRanks> pixel_rank_grid(const std::vector<TuckerRanks>& grid, int views,
                                          int lights, size_t pixels);
+
+/// The candidates cross-validation scores by default for D: pixel_rank_grid of
+/// default_rank_grid at D's views, lights and pixels.
+std::vector<TuckerRanks> default_candidates(const DataTensor& D);
 
 /// Runs the cross-validation of D (its present samples) sampled at `views` × `lights`.
 /// InputError when a fold leaves nothing held out (too few samples per ring for `every`).

@@ -330,9 +330,7 @@ Fitted fit(Run& run, const Dataset& dataset, const Dataset& held) {
     if (run.o.ranks == "auto") {
         run.begin("cross-validate");
         CrossValidationOptions co;
-        co.candidates = pixel_rank_grid(
-            default_rank_grid(f.train.tensor.views(), f.train.tensor.lights()),
-            f.train.tensor.views(), f.train.tensor.lights(), f.train.tensor.pixels());
+        co.candidates = default_candidates(f.train.tensor);
         co.folds = 1;
         try {
             r.cross_validation = cross_validate(f.train.tensor, f.train.views, f.train.lights, co);

@@ -26,7 +26,7 @@ struct PipelineOptions {
     uint64_t seed = 1;
     /// Rank choice of the reported model: "auto" (cross-validation, as `btf fit --ranks
     /// auto`: the smallest storage within auto_margin dB of the best held-out PSNR over
-    /// pixel_rank_grid(default_rank_grid), one fold of every 4th sample of each ring, every 4th
+    /// default_candidates, one fold of every 4th sample of each ring, every 4th
     /// texel of a 256² capture) or "energy" (the fraction `energy` of each mode's energy kept;
     /// lower than `btf fit`'s 0.999, which keeps every rank of the default coins set).
     std::string ranks = "auto";
