@@ -15,7 +15,6 @@ PerspectiveSimCamera::PerspectiveSimCamera(const PerspectiveSimOptions& o, RigMo
     : options_(o),
       rig_(std::move(rig)),
       camera_(load_camera_model(o.camera_model)),
-      processing_(o.processing_model.empty() ? camera_ : load_camera_model(o.processing_model)),
       surface_(make_surface(o.surface)),
       plate_(make_sample_plate()) {
     if (o.size < 4 || o.size > 4096)
@@ -31,6 +30,9 @@ PerspectiveSimCamera::PerspectiveSimCamera(const PerspectiveSimOptions& o, RigMo
     width_ = o.size;
     height_ = std::max(
         1, int(std::lround(double(o.size) * surface_.field.height() / surface_.field.width())));
+    processor_ = std::make_unique<CaptureProcessor>(
+        o.processing_model.empty() ? camera_ : load_camera_model(o.processing_model), plate_, rig_,
+        width_, height_);
 }
 
 PerspectiveSimCamera::~PerspectiveSimCamera() = default;
@@ -64,7 +66,7 @@ ProcessedCapture PerspectiveSimCamera::capture_processed(
                                      placement.lamp.position.z())};
     }
     std::vector<ExposureFrame> series = take_series(*renderer_, camera_, placement, {}, seed);
-    ProcessedCapture p = process_capture(series, processing_, plate_, rig_, axes, width_, height_);
+    ProcessedCapture p = processor_->process(series, axes);
     if (p.problem.empty()) {
         std::lock_guard lock(mutex_);
         measured_.push_back({r.sample_index, p.view, p.light, placement.truth.view,

@@ -74,10 +74,11 @@ class PerspectiveSimCamera : public Camera {
     mutable std::mutex mutex_;
     mutable std::vector<MeasuredSample> measured_;
     RigModel rig_;
-    CameraModel camera_, processing_;
+    CameraModel camera_;
     Surface surface_;
     SamplePlate plate_;
     std::unique_ptr<PerspectiveRenderer> renderer_;
+    std::unique_ptr<CaptureProcessor> processor_;  // with the processing camera model
     int width_ = 0, height_ = 0;
 };
 

@@ -52,17 +52,32 @@ std::vector<Image> response_series(const CameraModel& camera, const std::vector<
     return frames;
 }
 
+CaptureProcessor::CaptureProcessor(CameraModel camera, SamplePlate plate, RigModel rig, int width,
+                                   int height, const HdrMergeOptions& merge)
+    : camera_(std::move(camera)),
+      plate_(std::move(plate)),
+      rig_(std::move(rig)),
+      width_(width),
+      height_(height),
+      merge_(merge),
+      lens_(camera_.intrinsics) {}
+
 ProcessedCapture process_capture(const std::vector<ExposureFrame>& series,
                                  const CameraModel& camera, const SamplePlate& plate,
                                  const RigModel& rig, const AxisPositions& commanded, int width,
                                  int height, const HdrMergeOptions& merge) {
+    return CaptureProcessor(camera, plate, rig, width, height, merge).process(series, commanded);
+}
+
+ProcessedCapture CaptureProcessor::process(const std::vector<ExposureFrame>& series,
+                                           const AxisPositions& commanded) const {
     ProcessedCapture out;
     // An sRGB camera's codes are linearised with its calibrated response (camera.yaml), or
     // the nominal sRGB curve until it has one.
     const CameraResponse nominal = srgb_response();
-    HdrMergeOptions merge_with = merge;
-    if (camera.sensor.encoding == PixelEncoding::Srgb8 && !merge_with.response)
-        merge_with.response = camera.response.empty() ? &nominal : &camera.response;
+    HdrMergeOptions merge_with = merge_;
+    if (camera_.sensor.encoding == PixelEncoding::Srgb8 && !merge_with.response)
+        merge_with.response = camera_.response.empty() ? &nominal : &camera_.response;
     out.hdr = merge_exposures(series, merge_with);
     if (out.hdr.clipped_fraction > 0.05) {
         out.problem = fmt::format(
@@ -70,8 +85,8 @@ ProcessedCapture process_capture(const std::vector<ExposureFrame>& series,
             100 * out.hdr.clipped_fraction);
         return out;
     }
-    correct_vignetting(out.hdr.radiance, camera);
-    PoseResult pose = estimate_plate_pose(out.hdr.radiance, plate, camera.intrinsics);
+    correct_vignetting(out.hdr.radiance, camera_);
+    PoseResult pose = estimate_plate_pose(out.hdr.radiance, plate_, lens_);
     if (!pose.pose) {
         out.problem = "plate not found: " + pose.problem;
         return out;
@@ -81,24 +96,24 @@ ProcessedCapture process_capture(const std::vector<ExposureFrame>& series,
     // Near the pole the camera's azimuth says nothing about the turntable: trust its axis.
     double turntable = out.view.theta_deg().value < 3
                            ? commanded[Axis::Turntable]
-                           : pose.pose->turntable_deg(rig.camera_azimuth_deg);
+                           : pose.pose->turntable_deg(rig_.camera_azimuth_deg);
     out.light = light_in_plate(commanded, turntable);
     Eigen::Vector3d lamp =
-        camera.rig.lamp_distance_mm * Eigen::Vector3d(out.light.x(), out.light.y(), out.light.z());
+        camera_.rig.lamp_distance_mm * Eigen::Vector3d(out.light.x(), out.light.y(), out.light.z());
     std::string why;
-    auto e0 = white_reference_irradiance(out.hdr.radiance, camera.intrinsics, *pose.pose, plate,
+    auto e0 = white_reference_irradiance(out.hdr.radiance, camera_.intrinsics, *pose.pose, plate_,
                                          lamp, &why);
     if (!e0) {
         out.problem = why;
         return out;
     }
     out.lamp_irradiance = *e0;
-    if (!plate.window) {
+    if (!plate_.window) {
         out.problem = "the plate has no sample window";
         return out;
     }
     Rectified r =
-        rectify(out.hdr.radiance, camera.intrinsics, *pose.pose, *plate.window, width, height);
+        rectify(out.hdr.radiance, camera_.intrinsics, *pose.pose, *plate_.window, width_, height_);
     out.filter_samples = r.samples_per_side;
     double valid = 0;
     for (float m : r.mask.values()) valid += m;
@@ -107,7 +122,7 @@ ProcessedCapture process_capture(const std::vector<ExposureFrame>& series,
                                   100 * valid / double(r.mask.size()));
         return out;
     }
-    normalise_by_lamp(r.image, *plate.window, lamp, *e0);
+    normalise_by_lamp(r.image, *plate_.window, lamp, *e0);
     out.texture = std::move(r.image);
     out.mask = std::move(r.mask);
     return out;

@@ -45,8 +45,30 @@ struct ProcessedCapture {
     std::string problem;
 };
 
-/// Processes a series: needs the plate, camera model, the rig (camera azimuth) and the
-/// commanded light axes. Never throws for a bad capture: `problem` says what is wrong.
+/// Processes the series of one camera (its calibrated model), plate and rig into textures of
+/// width x height texels: the lens' rays are computed once, for every series.
+class CaptureProcessor {
+  public:
+    CaptureProcessor(CameraModel camera, SamplePlate plate, RigModel rig, int width, int height,
+                     const HdrMergeOptions& merge = {});
+
+    /// Needs the commanded light axes (and the rig's camera azimuth). Never throws for a bad
+    /// capture: `problem` says what is wrong. Safe to call from several threads.
+    ProcessedCapture process(const std::vector<ExposureFrame>& series,
+                             const AxisPositions& commanded) const;
+
+    const CameraModel& camera() const { return camera_; }
+
+  private:
+    CameraModel camera_;
+    SamplePlate plate_;
+    RigModel rig_;
+    int width_, height_;
+    HdrMergeOptions merge_;
+    SensorRays lens_;
+};
+
+/// One series on its own (a CaptureProcessor made for it).
 ProcessedCapture process_capture(const std::vector<ExposureFrame>& series,
                                  const CameraModel& camera, const SamplePlate& plate,
                                  const RigModel& rig, const AxisPositions& commanded, int width,

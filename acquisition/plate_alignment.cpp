@@ -9,7 +9,6 @@
 #include <array>
 #include <cmath>
 #include <numbers>
-#include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -71,21 +70,13 @@ struct State {
 }  // namespace
 
 std::optional<PlateAlignment> align_plate(const Image& frame, const SamplePlate& plate,
-                                          const Intrinsics& k, const PlatePose& start,
+                                          const SensorRays& lens, const PlatePose& start,
                                           const PlateAlignmentOptions& o) {
+    const Intrinsics& k = lens.intrinsics();
     const int w = frame.width(), h = frame.height(), ch = std::min(frame.channels(), 3);
     if (w != k.width || h != k.height || plate.albedo.width() == 0) return std::nullopt;
     const Print print{plate, (plate.extent.x1 - plate.extent.x0) / plate.albedo.width()};
     const double scale = 0.5 * (plate.extent.x1 - plate.extent.x0);
-    const cv::Mat K = (cv::Mat_<double>(3, 3) << k.fx, 0, k.cx, 0, k.fy, k.cy, 0, 0, 1);
-    const cv::Mat D = (cv::Mat_<double>(1, 5) << k.k1, k.k2, k.p1, k.p2, k.k3);
-    // The rig's lenses are mild: the fixed-point undistortion converges within a few steps.
-    const cv::TermCriteria exact(cv::TermCriteria::COUNT, 12, 0);
-    auto undistort = [&](const std::vector<cv::Point2d>& px) {
-        std::vector<cv::Point2d> out;
-        if (!px.empty()) cv::undistortPoints(px, out, K, D, cv::noArray(), cv::noArray(), exact);
-        return out;
-    };
     // Where a normalised ray (x, y, 1) meets the plate at a pose, in plate millimetres.
     auto hit = [](const Matrix3d& r, const Vector3d& t, const Vector3d& d, Vector3d* x0) {
         const Vector3d n = r.col(2);
@@ -120,31 +111,24 @@ std::optional<PlateAlignment> align_plate(const Image& frame, const SamplePlate&
     if (bx1 - bx0 < 8 || by1 - by0 < 8) return std::nullopt;
     const int bw = bx1 - bx0 + 1, bh = by1 - by0 + 1;
 
-    // 2. The rays through the box's pixel corners (undistorted once), and between them
-    // bilinearly: the lens is smooth on the scale of a pixel.
-    std::vector<cv::Point2d> grid_px;
-    grid_px.reserve(size_t(bw + 1) * size_t(bh + 1));
-    for (int v = 0; v <= bh; ++v)
-        for (int u = 0; u <= bw; ++u) grid_px.emplace_back(bx0 + u - 0.5, by0 + v - 0.5);
-    const std::vector<cv::Point2d> grid = undistort(grid_px);
+    // 2. The rays through the box's pixels (the lens' grid, bilinear between corners).
     auto ray_at = [&](double su, double sv) {
-        const double fu = std::clamp(su - (bx0 - 0.5), 0.0, bw - 1e-9);
-        const double fv = std::clamp(sv - (by0 - 0.5), 0.0, bh - 1e-9);
-        const int iu = int(fu), iv = int(fv);
-        const double a = fu - iu, b = fv - iv;
-        auto at = [&](int x, int y) { return grid[size_t(y) * size_t(bw + 1) + size_t(x)]; };
-        const cv::Point2d r = (1 - b) * ((1 - a) * at(iu, iv) + a * at(iu + 1, iv)) +
-                              b * ((1 - a) * at(iu, iv + 1) + a * at(iu + 1, iv + 1));
-        return Vector3d(r.x, r.y, 1);
+        const Vector2d r = lens.at(su, sv);
+        return Vector3d(r.x(), r.y(), 1);
     };
+    PlateRect window = plate.window.value_or(PlateRect{1e9, 1e9, -1e9, -1e9});
+    window = {window.x0 - o.window_margin_mm, window.y0 - o.window_margin_mm,
+              window.x1 + o.window_margin_mm, window.y1 + o.window_margin_mm};
     // The print at each pixel centre: pixels with an edge of the print within 2 pixels are
-    // fitted (the flat paper and ink between say nothing of the pose).
-    cv::Mat print_at(bh, bw, CV_32FC1);
+    // fitted (the flat paper and ink between say nothing of the pose); and whether the centre
+    // sees the window.
+    cv::Mat print_at(bh, bw, CV_32FC1), in_window(bh, bw, CV_8UC1);
     for (int j = 0; j < bh; ++j)
         for (int i = 0; i < bw; ++i) {
             const Vector2d p =
                 hit(start.rotation, start.translation, ray_at(bx0 + i, by0 + j), nullptr);
             print_at.at<float>(j, i) = plate.albedo_at(p.x(), p.y());
+            in_window.at<uint8_t>(j, i) = window.contains(p.x(), p.y());
         }
     cv::Mat hi, lo;
     const cv::Mat box = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(5, 5));
@@ -159,39 +143,54 @@ std::optional<PlateAlignment> align_plate(const Image& frame, const SamplePlate&
     };
     const int nu = std::clamp(int(std::ceil(step_mm(1, 0) / print.texel)), 2, 16);
     const int nv = std::clamp(int(std::ceil(step_mm(0, 1) / print.texel)), 2, 16);
-    std::vector<float> lum(size_t(w) * size_t(h));
-    for (size_t i = 0; i < lum.size(); ++i) {
-        float s = 0;
-        for (int c = 0; c < ch; ++c) s += frame.data()[i * size_t(frame.channels()) + size_t(c)];
-        lum[i] = s / float(ch);
-    }
-    std::vector<Pixel> pixels;
-    PlateRect window = plate.window.value_or(PlateRect{1e9, 1e9, -1e9, -1e9});
-    window = {window.x0 - o.window_margin_mm, window.y0 - o.window_margin_mm,
-              window.x1 + o.window_margin_mm, window.y1 + o.window_margin_mm};
+    auto luminance = [&](int x, int y) {
+        const float* px =
+            frame.data() + (size_t(y) * size_t(w) + size_t(x)) * size_t(frame.channels());
+        float sum = 0;
+        for (int c = 0; c < ch; ++c) sum += px[c];
+        return sum / float(ch);
+    };
     const int per_pixel = nu * nv;
     // A pixel's sub-sample rays: bilinear between its corners' (the grid's cell).
     auto cell_ray = [&](const Pixel& p, double a, double b) {
-        auto at = [&](int x, int y) { return grid[size_t(y) * size_t(bw + 1) + size_t(x)]; };
-        const cv::Point2d r = (1 - b) * ((1 - a) * at(p.u, p.v) + a * at(p.u + 1, p.v)) +
-                              b * ((1 - a) * at(p.u, p.v + 1) + a * at(p.u + 1, p.v + 1));
-        return Vector3d(r.x, r.y, 1);
+        const int cu = bx0 + p.u, cv = by0 + p.v;
+        return Vector2d((1 - b) * ((1 - a) * lens.corner(cu, cv) + a * lens.corner(cu + 1, cv)) +
+                        b * ((1 - a) * lens.corner(cu, cv + 1) + a * lens.corner(cu + 1, cv + 1)));
     };
     std::vector<std::array<double, 2>> offsets;  // (a, b) of each sub-sample in its pixel
     for (int b = 0; b < nv; ++b)
         for (int a = 0; a < nu; ++a) offsets.push_back({(a + 0.5) / nu, (b + 0.5) / nv});
+    auto is_edge = [&](int i, int j) { return hi.at<float>(j, i) - lo.at<float>(j, i) >= 0.05f; };
+    // The fit's work is bounded: past `max_samples` print samples per step, only the edge
+    // pixels on every k-th row and column of the box are fitted. Square on, the tilt is
+    // measured to a few thousandths of a degree from every edge pixel, far below the
+    // calibration's own bias; a quarter of them loses nothing that matters and fits four
+    // times as fast.
+    size_t candidates = 0;
     for (int j = 0; j < bh; ++j)
-        for (int i = 0; i < bw; ++i) {
-            if (hi.at<float>(j, i) - lo.at<float>(j, i) < 0.05f) continue;
-            const Pixel p{lum[size_t(by0 + j) * size_t(w) + size_t(bx0 + i)], i, j};
+        for (int i = 0; i < bw; ++i) candidates += is_edge(i, j) && !in_window.at<uint8_t>(j, i);
+    const double load = double(candidates) * per_pixel / std::max(1, o.max_samples);
+    const int stride = load > 1 ? int(std::ceil(std::sqrt(load))) : 1;
+    std::vector<Pixel> pixels;
+    std::vector<Vector2d> rays;     // each pixel's sub-sample rays (x, y, 1), per_pixel apiece
+    std::vector<Vector2d> centres;  // and the ray through its centre
+    std::vector<Vector2d> mine(static_cast<size_t>(per_pixel));
+    for (int j = 0; j < bh; j += stride)
+        for (int i = 0; i < bw; i += stride) {
+            if (!is_edge(i, j) || in_window.at<uint8_t>(j, i)) continue;
+            const Pixel p{luminance(bx0 + i, by0 + j), i, j};
             // Pixels that see the window (or come within the margin) are left out.
             bool clear = true;
             for (size_t q = 0; q < offsets.size() && clear; ++q) {
+                mine[q] = cell_ray(p, offsets[q][0], offsets[q][1]);
                 const Vector2d x = hit(start.rotation, start.translation,
-                                       cell_ray(p, offsets[q][0], offsets[q][1]), nullptr);
+                                       Vector3d(mine[q].x(), mine[q].y(), 1), nullptr);
                 clear = !window.contains(x.x(), x.y());
             }
-            if (clear) pixels.push_back(p);
+            if (!clear) continue;
+            pixels.push_back(p);
+            rays.insert(rays.end(), mine.begin(), mine.end());
+            centres.push_back(cell_ray(p, 0.5, 0.5));
         }
     if (pixels.size() < 200) return std::nullopt;
 
@@ -205,11 +204,10 @@ std::optional<PlateAlignment> align_plate(const Image& frame, const SamplePlate&
         Vec jtr = Vec::Zero();
         double cost = 0, used = 0;
     };
-    std::vector<double> residual(pixels.size());
     std::vector<uint8_t> used(pixels.size(), 1);
-    // The residuals at a state, their cost over the used pixels and, with `sums`, the
-    // normal equations.
-    auto evaluate = [&](const State& st, Sums* sums) {
+    // The residuals of every pixel at a state (into `residual`), their cost over the used
+    // pixels and the normal equations.
+    auto evaluate = [&](const State& st, std::vector<double>& residual) {
         std::vector<Sums> part(chunks);
         tbb::parallel_for(size_t(0), chunks, [&](size_t c) {
             Sums& acc = part[c];
@@ -219,12 +217,13 @@ std::optional<PlateAlignment> align_plate(const Image& frame, const SamplePlate&
             const Eigen::RowVector2d slope(st.light[1] / scale, st.light[2] / scale);
             for (size_t i = c * per_chunk; i < std::min(pixels.size(), (c + 1) * per_chunk); ++i) {
                 const Pixel& p = pixels[i];
-                const bool jacobian = sums && used[i];
+                const bool jacobian = used[i];
                 double model = 0;
                 Eigen::Matrix<double, 1, kParams> jac = Eigen::Matrix<double, 1, kParams>::Zero();
                 Eigen::RowVector2d dmodel_dx = Eigen::RowVector2d::Zero();
+                const Vector2d* ray = &rays[i * size_t(per_pixel)];
                 for (int q = 0; q < per_pixel; ++q) {
-                    const Vector3d d = cell_ray(p, offsets[size_t(q)][0], offsets[size_t(q)][1]);
+                    const Vector3d d(ray[q].x(), ray[q].y(), 1);
                     const double lambda = nt / n.dot(d);
                     const Vector2d x = (rt * (lambda * d - st.translation)).head<2>();
                     Vector2d grad = Vector2d::Zero();
@@ -243,7 +242,7 @@ std::optional<PlateAlignment> align_plate(const Image& frame, const SamplePlate&
                     // The hit point's motion for a small turn w and shift dt of the plate in
                     // the camera frame, dX = -P (dt - [X0]x w) with P projecting along the
                     // ray, taken at the pixel's centre (it varies little across a pixel).
-                    const Vector3d d = cell_ray(p, 0.5, 0.5);
+                    const Vector3d d(centres[i].x(), centres[i].y(), 1);
                     const Vector3d x0 = (nt / n.dot(d)) * d;
                     const Matrix3d proj = Matrix3d::Identity() - d * n.transpose() / n.dot(d);
                     const Eigen::Matrix<double, 2, 3> rp = (rt * proj).topRows<2>();
@@ -256,7 +255,6 @@ std::optional<PlateAlignment> align_plate(const Image& frame, const SamplePlate&
                 if (!used[i]) continue;
                 acc.cost += 0.5 * res * res;
                 acc.used += 1;
-                if (!sums) continue;
                 jac.segment<9>(0) /= per_pixel;
                 jac(9) = 1;
                 acc.jtj += jac.transpose() * jac;
@@ -270,8 +268,7 @@ std::optional<PlateAlignment> align_plate(const Image& frame, const SamplePlate&
             t.cost += q.cost;
             t.used += q.used;
         }
-        if (sums) *sums = t;
-        return t.cost;
+        return t;
     };
     auto apply = [](const State& st, const Vec& d) {
         State next = st;
@@ -287,19 +284,19 @@ std::optional<PlateAlignment> align_plate(const Image& frame, const SamplePlate&
 
     State s{start.rotation, start.translation, {1, 0, 0, 0}};
     PlateAlignment out;
+    // The state's residuals and normal equations, and a trial step's.
+    std::vector<double> residual(pixels.size()), trial(pixels.size());
+    Sums t = evaluate(s, residual);
     // The illumination first: the model is linear in it, so with the pose held one step
     // solves it.
     {
-        Sums t;
-        evaluate(s, &t);
         const Eigen::Vector4d step =
             t.jtj.bottomRightCorner<4, 4>().ldlt().solve(Eigen::Vector4d(t.jtr.tail<4>()));
         for (int i = 0; i < 4; ++i) s.light[size_t(i)] += step(i);
         if (!(s.light[0] > 0)) return std::nullopt;
+        t = evaluate(s, residual);
     }
     auto solve = [&](int iterations) {
-        Sums t;
-        double cost = evaluate(s, &t);
         for (int it = 0; it < iterations; ++it) {
             const Vec step = t.jtj.ldlt().solve(t.jtr);
             if (!step.allFinite()) return false;
@@ -309,25 +306,24 @@ std::optional<PlateAlignment> align_plate(const Image& frame, const SamplePlate&
             bool better = false;
             for (int tries = 0; tries < 6 && !better; ++tries, f *= 0.5) {
                 const State next = apply(s, f * step);
-                Sums tn;
-                const double c = evaluate(next, &tn);
-                if (c <= cost) {
+                const Sums tn = evaluate(next, trial);
+                if (tn.cost <= t.cost) {
                     better = true;
                     s = next;
                     t = tn;
-                    cost = c;
+                    residual.swap(trial);
                 }
             }
             if (!better) break;  // at the bottom, to the residual's precision
             ++out.iterations;
             f *= 2;
-            // Steps below 0.0005 deg and 5 micrometres: done.
-            if (f * step.segment<3>(0).norm() < 1e-5 && f * step.segment<3>(3).norm() < 5e-3) break;
+            // Steps below 0.002 deg and 10 micrometres: done (a fraction of the view's 1 sigma).
+            if (f * step.segment<3>(0).norm() < 3.5e-5 && f * step.segment<3>(3).norm() < 1e-2)
+                break;
         }
         return true;
     };
     if (!solve(o.max_iterations)) return std::nullopt;
-    evaluate(s, nullptr);
     {
         std::vector<double> a(residual.size());
         for (size_t i = 0; i < a.size(); ++i) a[i] = std::abs(residual[i]);
@@ -337,11 +333,12 @@ std::optional<PlateAlignment> align_plate(const Image& frame, const SamplePlate&
         // (the print's edges fit to a few hundredths).
         const double cut = std::max(6 * 1.4826 * *mid, 0.1 * s.light[0]);
         for (size_t i = 0; i < used.size(); ++i) used[i] = std::abs(residual[i]) <= cut;
+        t = evaluate(s, residual);
     }
     if (!solve(4)) return std::nullopt;  // from the solution: a step or two
     // The covariance at the solution, from the normal equations and the residual variance.
-    Sums last;
-    const double cost = evaluate(s, &last);
+    const Sums& last = t;
+    const double cost = last.cost;
     const double variance = 2 * cost / std::max(1.0, last.used - kParams);
     const Mat cov = variance * last.jtj.inverse();
     if (!cov.allFinite() || !(s.light[0] > 0)) return std::nullopt;

@@ -18,6 +18,7 @@
 #include "core/image.h"
 #include "simulator/camera_model.h"
 #include "simulator/sample_plate.h"
+#include "simulator/sensor_rays.h"
 
 namespace btf {
 
@@ -35,12 +36,17 @@ struct PlateAlignmentOptions {
     /// The window (the heightfield, whose look the print cannot predict) is left out with
     /// this margin (mm) around it.
     double window_margin_mm = 0.6;
+    /// The work of a step: past this many print samples (edge pixels times each one's
+    /// sub-samples over its footprint), only the edge pixels on every k-th row and column
+    /// are fitted.
+    int max_samples = 100000;
 };
 
-/// Refines `start` (its rotation and translation) on a linear frame; nullopt when too few
+/// Refines `start` (its rotation and translation) on a linear frame, along the rays of the
+/// calibrated lens; nullopt when too few
 /// edge pixels lie in view or the fit does not converge.
 std::optional<PlateAlignment> align_plate(const Image& frame, const SamplePlate& plate,
-                                          const Intrinsics& k, const PlatePose& start,
+                                          const SensorRays& lens, const PlatePose& start,
                                           const PlateAlignmentOptions& options = {});
 
 }  // namespace btf

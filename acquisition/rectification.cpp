@@ -21,9 +21,14 @@ namespace btf {
 
 namespace {
 
-/// A frame's luminance as 8-bit sRGB, normalised to its 99.5th percentile (markers are
-/// detected on what a display would show).
-cv::Mat to_gray(const Image& frame, bool eight_bit, float exposure_hint = 0) {
+/// What the markers and corners are found on: the frame's luminance as a display would show
+/// it (sRGB, normalised to its 99.5th percentile), in 8 bits for the marker detector and
+/// unquantised for the corners' sub-pixel refinement.
+struct DetectionImages {
+    cv::Mat gray, fine;
+};
+
+DetectionImages detection_images(const Image& frame) {
     const int w = frame.width(), h = frame.height(), ch = frame.channels();
     std::vector<float> lum(frame.pixel_count());
     for (size_t i = 0; i < lum.size(); ++i) {
@@ -31,22 +36,18 @@ cv::Mat to_gray(const Image& frame, bool eight_bit, float exposure_hint = 0) {
         for (int c = 0; c < std::min(ch, 3); ++c) s += frame.data()[i * size_t(ch) + size_t(c)];
         lum[i] = s / float(std::min(ch, 3));
     }
-    float scale = exposure_hint;
-    if (!(scale > 0)) {
-        std::vector<float> sorted = lum;
-        auto k = sorted.begin() + std::ptrdiff_t(double(sorted.size() - 1) * 0.995);
-        std::nth_element(sorted.begin(), k, sorted.end());
-        scale = *k > 0 ? 1.0f / *k : 1.0f;
-    }
-    cv::Mat out(h, w, eight_bit ? CV_8UC1 : CV_32FC1);
+    std::vector<float> sorted = lum;
+    auto k = sorted.begin() + std::ptrdiff_t(double(sorted.size() - 1) * 0.995);
+    std::nth_element(sorted.begin(), k, sorted.end());
+    const float scale = *k > 0 ? 1.0f / *k : 1.0f;
+    DetectionImages out{cv::Mat(h, w, CV_8UC1), cv::Mat(h, w, CV_32FC1)};
     for (int y = 0; y < h; ++y)
         for (int x = 0; x < w; ++x) {
-            float v = 255.0f * linear_to_srgb(std::clamp(
-                                   lum[size_t(y) * size_t(w) + size_t(x)] * scale, 0.0f, 1.0f));
-            if (eight_bit)
-                out.at<uint8_t>(y, x) = uint8_t(std::lround(v));
-            else
-                out.at<float>(y, x) = v;
+            const float v =
+                255.0f * linear_to_srgb(std::clamp(lum[size_t(y) * size_t(w) + size_t(x)] * scale,
+                                                   0.0f, 1.0f));
+            out.fine.at<float>(y, x) = v;
+            out.gray.at<uint8_t>(y, x) = uint8_t(std::lround(v));
         }
     return out;
 }
@@ -81,16 +82,11 @@ namespace {
 
 /// One attempt at the pose, the markers decoded with `error_correction` of the dictionary's
 /// capacity (OpenCV's errorCorrectionRate).
-PoseResult estimate_with(const Image& frame, const SamplePlate& plate, const Intrinsics& k,
-                         int min_markers, int min_corners, double max_rms_px,
+PoseResult estimate_with(const DetectionImages& frame, const SamplePlate& plate,
+                         const Intrinsics& k, int min_markers, int min_corners, double max_rms_px,
                          double error_correction, bool marker_fallback) {
     PoseResult result;
-    if (frame.width() != k.width || frame.height() != k.height) {
-        result.problem = fmt::format("frame is {} x {}, the camera model {} x {}", frame.width(),
-                                     frame.height(), k.width, k.height);
-        return result;
-    }
-    cv::Mat gray = to_gray(frame, true);
+    const cv::Mat& gray = frame.gray;
     auto dict = cv::aruco::getPredefinedDictionary(cv::aruco::DICT_4X4_50);
     auto params = cv::aruco::DetectorParameters::create();
     params->cornerRefinementMethod = cv::aruco::CORNER_REFINE_SUBPIX;
@@ -177,7 +173,7 @@ PoseResult estimate_with(const Image& frame, const SamplePlate& plate, const Int
         // smallest window can lose a corner).
         std::vector<cv::Point2f> refined = image;
         const double gap = (s.square_mm - s.marker_mm) / 2;
-        const cv::Mat fine = to_gray(frame, false);
+        const cv::Mat& fine = frame.fine;
         std::vector<cv::Point3f> around(5);
         std::vector<cv::Point2f> at;
         for (size_t i = 0; i < object.size(); ++i) {
@@ -228,10 +224,13 @@ PoseResult estimate_with(const Image& frame, const SamplePlate& plate, const Int
     return result;
 }
 
-}  // namespace
-
-PoseResult estimate_plate_pose(const Image& frame, const SamplePlate& plate, const Intrinsics& k,
-                               const PoseOptions& o) {
+/// The pose on the markers decoded both ways, refined along `lens` when aligning.
+PoseResult estimate_pose(const Image& frame, const SamplePlate& plate, const Intrinsics& k,
+                         const SensorRays* lens, const PoseOptions& o) {
+    if (frame.width() != k.width || frame.height() != k.height)
+        return {std::nullopt, fmt::format("frame is {} x {}, the camera model {} x {}",
+                                          frame.width(), frame.height(), k.width, k.height)};
+    const DetectionImages images = detection_images(frame);
     // Markers decoded with OpenCV's default correction (60 % of the dictionary's capacity)
     // and with the full capacity; the pose on more corners is kept. At grazing views a
     // marker's cells are 1-2 px across and one misread bit is common (at 75 degrees the
@@ -239,9 +238,9 @@ PoseResult estimate_plate_pose(const Image& frame, const SamplePlate& plate, con
     // correction also misreads a marker now and then, putting corners where the plate has
     // none, which the reprojection check refuses: hence both.
     PoseResult first =
-        estimate_with(frame, plate, k, o.min_markers, o.min_corners, o.max_rms_px, 0.6, o.align);
+        estimate_with(images, plate, k, o.min_markers, o.min_corners, o.max_rms_px, 0.6, o.align);
     PoseResult second =
-        estimate_with(frame, plate, k, o.min_markers, o.min_corners, o.max_rms_px, 1.0, o.align);
+        estimate_with(images, plate, k, o.min_markers, o.min_corners, o.max_rms_px, 1.0, o.align);
     PoseResult best;
     if (!second.pose || !first.pose) {
         best = second.pose ? second : first;
@@ -261,7 +260,7 @@ PoseResult estimate_plate_pose(const Image& frame, const SamplePlate& plate, con
     // tilt shows only through perspective) and now and then over a degree off at grazing
     // views (a corner pulled by a foreshortened marker edge); the whole print fixes both.
     PoseResult out;
-    std::optional<PlateAlignment> fit = align_plate(frame, plate, k, *best.pose);
+    std::optional<PlateAlignment> fit = align_plate(frame, plate, *lens, *best.pose);
     if (!fit) {
         out.problem =
             "the plate's print could not be aligned to the frame (too little of it in "
@@ -303,6 +302,20 @@ PoseResult estimate_plate_pose(const Image& frame, const SamplePlate& plate, con
     }
     out.pose = std::move(aligned);
     return out;
+}
+
+}  // namespace
+
+PoseResult estimate_plate_pose(const Image& frame, const SamplePlate& plate, const Intrinsics& k,
+                               const PoseOptions& o) {
+    if (!o.align) return estimate_pose(frame, plate, k, nullptr, o);
+    const SensorRays lens(k);
+    return estimate_pose(frame, plate, k, &lens, o);
+}
+
+PoseResult estimate_plate_pose(const Image& frame, const SamplePlate& plate, const SensorRays& lens,
+                               const PoseOptions& o) {
+    return estimate_pose(frame, plate, lens.intrinsics(), &lens, o);
 }
 
 Rectified rectify(const Image& frame, const Intrinsics& k, const PlatePose& pose,

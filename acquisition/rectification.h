@@ -18,6 +18,7 @@
 #include "core/image.h"
 #include "simulator/camera_model.h"
 #include "simulator/sample_plate.h"
+#include "simulator/sensor_rays.h"
 
 namespace btf {
 
@@ -69,6 +70,11 @@ struct PoseOptions {
 /// its bright end for detection) and estimates the pose: the ChArUco corners' (solvePnP),
 /// refined by aligning the print. Markers are decoded with OpenCV's default error correction
 /// and with the dictionary's full capacity (grazing views); the pose on more corners is kept.
+/// The alignment fits along `lens`, the calibrated camera's rays: build it once for the
+/// frames of a capture.
+PoseResult estimate_plate_pose(const Image& frame, const SamplePlate& plate, const SensorRays& lens,
+                               const PoseOptions& options = {});
+/// The same for a single frame: builds the lens' rays from `k` for it.
 PoseResult estimate_plate_pose(const Image& frame, const SamplePlate& plate, const Intrinsics& k,
                                const PoseOptions& options = {});
 

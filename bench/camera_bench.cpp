@@ -22,6 +22,9 @@ int main() {
     Surface surface = make_surface("coins:size=256");
     SamplePlate plate = make_sample_plate();
     PerspectiveRenderer renderer(&surface, plate, camera.intrinsics, {4, true});
+    // Made once per capture, as the acquisition does (the lens' rays computed here).
+    const CaptureProcessor processor(camera, plate, rig, 256, 256);
+    const SensorRays lens(camera.intrinsics);
     using clock = std::chrono::steady_clock;
     auto secs = [](clock::duration d) { return std::chrono::duration<double>(d).count(); };
     std::vector<double> render_s, expose_s, process_s, corners_s, aligned_s;
@@ -43,16 +46,16 @@ int main() {
                               expose(black, camera, t, uint64_t(i) * 10 + 2), t});
         }
         auto t2 = clock::now();
-        ProcessedCapture p = process_capture(series, camera, plate, rig, axes, 256, 256);
+        ProcessedCapture p = processor.process(series, axes);
         auto t3 = clock::now();
         if (!p.problem.empty()) fmt::print("sample {}: {}\n", i, p.problem);
         // The pose alone, with and without the print's alignment, on the same merged frame.
         PoseOptions corners_only;
         corners_only.align = false;
         auto t4 = clock::now();
-        estimate_plate_pose(p.hdr.radiance, plate, camera.intrinsics, corners_only);
+        estimate_plate_pose(p.hdr.radiance, plate, lens, corners_only);
         auto t5 = clock::now();
-        estimate_plate_pose(p.hdr.radiance, plate, camera.intrinsics);
+        estimate_plate_pose(p.hdr.radiance, plate, lens);
         auto t6 = clock::now();
         corners_s.push_back(secs(t5 - t4));
         aligned_s.push_back(secs(t6 - t5));

@@ -87,17 +87,18 @@ int measure(const fs::path& dir, bool true_k) {
         double sum = 0, max = 0, sum_true = 0, max_true = 0;
     };
     std::map<double, Ring> rings;
+    const SensorRays lens(calibrated.intrinsics), true_lens(truth.intrinsics);
     while (list >> name >> index >> th >> lth >> x >> y >> z >> status) {
         const Image frame = read_image(dir / name);
         const Direction tv(x, y, z);
         const auto t0 = std::chrono::steady_clock::now();
-        PoseResult a = estimate_plate_pose(frame, plate, calibrated.intrinsics);
+        PoseResult a = estimate_plate_pose(frame, plate, lens);
         const auto t1 = std::chrono::steady_clock::now();
         PoseOptions corners_only;
         corners_only.align = false;
-        PoseResult b = estimate_plate_pose(frame, plate, calibrated.intrinsics, corners_only);
+        PoseResult b = estimate_plate_pose(frame, plate, lens, corners_only);
         const auto t2 = std::chrono::steady_clock::now();
-        if (true_k) b = estimate_plate_pose(frame, plate, truth.intrinsics);
+        if (true_k) b = estimate_plate_pose(frame, plate, true_lens);
         const double ms_aligned = std::chrono::duration<double, std::milli>(t1 - t0).count(),
                      ms_corners = std::chrono::duration<double, std::milli>(t2 - t1).count();
         Ring& ring = rings[th];

@@ -14,6 +14,7 @@ add_library(btf_simulator
   scene.cpp
   shape_scene.cpp
   sensor.cpp
+  sensor_rays.cpp
   surface.cpp
   surface_spec.cpp)
 target_link_libraries(btf_simulator PUBLIC btf_core embree TBB::tbb Eigen3::Eigen

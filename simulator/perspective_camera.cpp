@@ -28,19 +28,6 @@ double radians(double deg) {
     return deg * std::numbers::pi / 180.0;
 }
 
-/// Inverts distort() by fixed-point iteration (converges for the mild lenses of the rig).
-Vector2d undistort_normalised(const Intrinsics& k, double xd, double yd) {
-    double x = xd, y = yd;
-    for (int it = 0; it < 50; ++it) {
-        auto d = distort(k, x, y);
-        double ex = d[0] - xd, ey = d[1] - yd;
-        x -= ex;
-        y -= ey;
-        if (std::abs(ex) + std::abs(ey) < 1e-12) break;
-    }
-    return {x, y};
-}
-
 /// Poisson variate: exact for small means, normal beyond (as simulator/sensor.cpp).
 double poisson(Rng& rng, double mean) {
     if (mean <= 0) return 0;
@@ -80,7 +67,11 @@ double lamp_irradiance_at(const LampState& lamp, const Vector3d& p) {
 PerspectiveRenderer::PerspectiveRenderer(const Surface* surface, SamplePlate plate,
                                          const Intrinsics& intrinsics,
                                          const PerspectiveRenderOptions& options)
-    : surface_(surface), plate_(std::move(plate)), intrinsics_(intrinsics), options_(options) {
+    : surface_(surface),
+      plate_(std::move(plate)),
+      intrinsics_(intrinsics),
+      options_(options),
+      rays_(intrinsics) {
     if (options_.spp < 1 || options_.spp > 1024)
         throw InputError("spp", fmt::format("{} must lie in [1, 1024]", options_.spp));
     if (options_.frame_spp < 1 || options_.frame_spp > 1024)
@@ -92,29 +83,9 @@ PerspectiveRenderer::PerspectiveRenderer(const Surface* surface, SamplePlate pla
         scene_ = std::make_unique<HeightfieldScene>(surface_->field);
         texel_mm_ = (plate_.window->x1 - plate_.window->x0) / surface_->field.width();
     }
-    const int w = intrinsics_.width, h = intrinsics_.height;
-    corner_rays_.resize(size_t(w + 1) * size_t(h + 1));
-    for (int v = 0; v <= h; ++v)
-        for (int u = 0; u <= w; ++u)
-            corner_rays_[size_t(v) * size_t(w + 1) + size_t(u)] =
-                undistort_normalised(intrinsics_, (u - 0.5 - intrinsics_.cx) / intrinsics_.fx,
-                                     (v - 0.5 - intrinsics_.cy) / intrinsics_.fy);
 }
 
 PerspectiveRenderer::~PerspectiveRenderer() = default;
-
-Vector2d PerspectiveRenderer::undistort(double u, double v) const {
-    const int w = intrinsics_.width;
-    // The grid holds pixel corners, at half-integer coordinates (OpenCV's pixel centres are
-    // at integers).
-    double fu = std::clamp(u + 0.5, 0.0, double(w) - 1e-9);
-    double fv = std::clamp(v + 0.5, 0.0, double(intrinsics_.height) - 1e-9);
-    int iu = int(fu), iv = int(fv);
-    double a = fu - iu, b = fv - iv;
-    auto at = [&](int x, int y) { return corner_rays_[size_t(y) * size_t(w + 1) + size_t(x)]; };
-    return (1 - b) * ((1 - a) * at(iu, iv) + a * at(iu + 1, iv)) +
-           b * ((1 - a) * at(iu, iv + 1) + a * at(iu + 1, iv + 1));
-}
 
 Image PerspectiveRenderer::render(const CameraPose& pose, const LampState& lamp,
                                   uint64_t seed) const {
@@ -128,7 +99,7 @@ Image PerspectiveRenderer::render(const CameraPose& pose, const LampState& lamp,
     const PlateRect window = plate_.window.value_or(PlateRect{});
     // Where the ray through sensor point (su, sv) meets the plate plane, and its direction.
     auto cast = [&](double su, double sv, Vector3d& base, Vector3d& d) {
-        Vector2d xy = undistort(su, sv);
+        Vector2d xy = rays_.at(su, sv);
         d = (to_plate * Vector3d(xy.x(), xy.y(), 1.0)).normalized();
         if (d.z() >= -1e-9) return false;
         double t = -pose.centre.z() / d.z();

@@ -18,6 +18,7 @@
 #include "simulator/camera_model.h"
 #include "simulator/sample_plate.h"
 #include "simulator/scene.h"
+#include "simulator/sensor_rays.h"
 #include "simulator/surface.h"
 
 namespace btf {
@@ -71,9 +72,8 @@ class PerspectiveRenderer {
 
     const SamplePlate& plate() const { return plate_; }
     const Intrinsics& intrinsics() const { return intrinsics_; }
-    /// The undistorted normalised ray direction (x/z, y/z) through sensor point (u, v), pixel
-    /// centres at integers (OpenCV's convention).
-    Eigen::Vector2d undistort(double u, double v) const;
+    /// The undistorted rays through the sensor's pixels (the true lens).
+    const SensorRays& rays() const { return rays_; }
 
   private:
     const Surface* surface_;
@@ -82,7 +82,7 @@ class PerspectiveRenderer {
     PerspectiveRenderOptions options_;
     std::unique_ptr<HeightfieldScene> scene_;
     double texel_mm_ = 1;
-    std::vector<Eigen::Vector2d> corner_rays_;  // undistorted rays at pixel corners
+    SensorRays rays_;
 };
 
 /// One frame as the sensor reports it: values in [0, 1] of full scale (linear DN, or the
