@@ -41,6 +41,7 @@ btf_add_tests(acquisition_tests
   command_camera_test.cpp
   grbl_capture_test.cpp
   perspective_camera_test.cpp
+  plate_alignment_test.cpp
   rectification_test.cpp
   LIBS btf_capture btf_test_support)
 if(TARGET acquisition_tests)

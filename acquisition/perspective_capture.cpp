@@ -114,7 +114,7 @@ ProcessedCapture CaptureProcessor::process(const std::vector<ExposureFrame>& ser
     }
     Rectified r =
         rectify(out.hdr.radiance, camera_.intrinsics, *pose.pose, *plate_.window, width_, height_);
-    out.filter_samples = r.samples_per_side;
+    out.filter_samples = r.samples;
     double valid = 0;
     for (float m : r.mask.values()) valid += m;
     if (valid < 0.5 * double(r.mask.size())) {

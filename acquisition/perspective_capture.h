@@ -5,6 +5,7 @@
 // white-reference normalisation and the warp to the texture plane.
 #pragma once
 
+#include <array>
 #include <optional>
 #include <string>
 #include <vector>
@@ -40,7 +41,7 @@ struct ProcessedCapture {
     Direction view, light;  ///< measured (pose) and kinematic light in the measured plate frame
     double lamp_irradiance = 0;
     HdrResult hdr;  ///< the merged frame (sensor space, vignetting corrected) and its stats
-    int filter_samples = 0;
+    std::array<int, 2> filter_samples{0, 0};  ///< the rectification's grid per texel (x, y)
     /// Empty when the capture is usable; else why the sample is missing.
     std::string problem;
 };

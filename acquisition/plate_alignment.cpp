@@ -12,6 +12,8 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "simulator/random.h"
+
 namespace btf {
 
 namespace {
@@ -161,23 +163,26 @@ std::optional<PlateAlignment> align_plate(const Image& frame, const SamplePlate&
     for (int b = 0; b < nv; ++b)
         for (int a = 0; a < nu; ++a) offsets.push_back({(a + 0.5) / nu, (b + 0.5) / nv});
     auto is_edge = [&](int i, int j) { return hi.at<float>(j, i) - lo.at<float>(j, i) >= 0.05f; };
-    // The fit's work is bounded: past `max_samples` print samples per step, only the edge
-    // pixels on every k-th row and column of the box are fitted. Square on, the tilt is
-    // measured to a few thousandths of a degree from every edge pixel, far below the
-    // calibration's own bias; a quarter of them loses nothing that matters and fits four
-    // times as fast.
+    // The fit's work is bounded: past `max_samples` print samples per step, a fixed
+    // pseudo-random 1 in k of the edge pixels is fitted (by a hash of the pixel's place, so
+    // no edge is seen at one phase only, as on every k-th row would be). Square on, the tilt
+    // is measured to a few thousandths of a degree from every edge pixel, well below the
+    // calibration's own bias; a fifth of them costs a fifth and moves the view by a few
+    // hundredths of a degree at most.
     size_t candidates = 0;
     for (int j = 0; j < bh; ++j)
         for (int i = 0; i < bw; ++i) candidates += is_edge(i, j) && !in_window.at<uint8_t>(j, i);
-    const double load = double(candidates) * per_pixel / std::max(1, o.max_samples);
-    const int stride = load > 1 ? int(std::ceil(std::sqrt(load))) : 1;
+    const uint64_t one_in = uint64_t(
+        std::max(1.0, std::ceil(double(candidates) * per_pixel / std::max(1, o.max_samples))));
     std::vector<Pixel> pixels;
     std::vector<Vector2d> rays;     // each pixel's sub-sample rays (x, y, 1), per_pixel apiece
     std::vector<Vector2d> centres;  // and the ray through its centre
     std::vector<Vector2d> mine(static_cast<size_t>(per_pixel));
-    for (int j = 0; j < bh; j += stride)
-        for (int i = 0; i < bw; i += stride) {
+    for (int j = 0; j < bh; ++j)
+        for (int i = 0; i < bw; ++i) {
             if (!is_edge(i, j) || in_window.at<uint8_t>(j, i)) continue;
+            if (one_in > 1 && hash_combine(mix64(uint64_t(bx0 + i)), uint64_t(by0 + j)) % one_in)
+                continue;
             const Pixel p{luminance(bx0 + i, by0 + j), i, j};
             // Pixels that see the window (or come within the margin) are left out.
             bool clear = true;

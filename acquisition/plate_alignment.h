@@ -37,8 +37,8 @@ struct PlateAlignmentOptions {
     /// this margin (mm) around it.
     double window_margin_mm = 0.6;
     /// The work of a step: past this many print samples (edge pixels times each one's
-    /// sub-samples over its footprint), only the edge pixels on every k-th row and column
-    /// are fitted.
+    /// sub-samples over its footprint), a fixed pseudo-random 1 in k of the edge pixels is
+    /// fitted.
     int max_samples = 100000;
 };
 

@@ -321,47 +321,56 @@ PoseResult estimate_plate_pose(const Image& frame, const SamplePlate& plate, con
 Rectified rectify(const Image& frame, const Intrinsics& k, const PlatePose& pose,
                   const PlateRect& region, int width, int height) {
     const double tx = (region.x1 - region.x0) / width, ty = (region.y1 - region.y0) / height;
-    // The supersampling: at most half a pixel between samples over the largest texel
-    // footprint (checked at the region's corners and centre).
-    double extent = 0;
+    // The supersampling: at most half a pixel between samples along each of the texture's
+    // axes (the largest footprint at the region's corners and centre); at grazing views the
+    // foreshortened axis needs a fraction of the other's.
+    double extent_x = 0, extent_y = 0;
     for (double fx : {0.0, 0.5, 1.0})
         for (double fy : {0.0, 0.5, 1.0}) {
             Eigen::Vector3d p(region.x0 + fx * (region.x1 - region.x0),
                               region.y0 + fy * (region.y1 - region.y0), 0);
             Eigen::Vector2d a = project(k, pose, p);
-            extent = std::max({extent, (project(k, pose, p + Eigen::Vector3d(tx, 0, 0)) - a).norm(),
-                               (project(k, pose, p + Eigen::Vector3d(0, ty, 0)) - a).norm()});
+            extent_x =
+                std::max(extent_x, (project(k, pose, p + Eigen::Vector3d(tx, 0, 0)) - a).norm());
+            extent_y =
+                std::max(extent_y, (project(k, pose, p + Eigen::Vector3d(0, ty, 0)) - a).norm());
         }
-    const int n = std::clamp(int(std::ceil(2 * extent)), 1, 32);
-    // Where each sample of the n x n grid per texel falls in the (distorted) frame.
-    const int sw = width * n, sh = height * n;
-    cv::Mat map_x(sh, sw, CV_32FC1), map_y(sh, sw, CV_32FC1);
+    const int nx = std::clamp(int(std::ceil(2 * extent_x)), 1, 32);
+    const int ny = std::clamp(int(std::ceil(2 * extent_y)), 1, 32);
+    // Where each sample of the nx x ny grid per texel falls in the (distorted) frame, and
+    // whether the bicubic interpolation there has its whole 4 x 4 support inside the frame
+    // (with 1/64 px to spare for OpenCV's fixed-point coordinates).
+    const int sw = width * nx, sh = height * ny;
+    cv::Mat map_x(sh, sw, CV_32FC1), map_y(sh, sw, CV_32FC1), inside_f(sh, sw, CV_32FC1);
+    const double fw = frame.width(), fh = frame.height();
     tbb::parallel_for(0, sh, [&](int j) {
         float* mx = map_x.ptr<float>(j);
         float* my = map_y.ptr<float>(j);
+        float* in = inside_f.ptr<float>(j);
         for (int i = 0; i < sw; ++i) {
-            Eigen::Vector3d p(region.x0 + (i + 0.5) / n * tx, region.y1 - (j + 0.5) / n * ty, 0);
+            Eigen::Vector3d p(region.x0 + (i + 0.5) / nx * tx, region.y1 - (j + 0.5) / ny * ty, 0);
             Eigen::Vector2d uv = project(k, pose, p);
             mx[i] = float(uv.x());
             my[i] = float(uv.y());
+            const double m = 1.0 / 64;
+            in[i] = std::floor(uv.x() - m) >= 1 && std::floor(uv.x() + m) <= fw - 3 &&
+                            std::floor(uv.y() - m) >= 1 && std::floor(uv.y() + m) <= fh - 3
+                        ? 1.0f
+                        : 0.0f;
         }
     });
     // Bicubic interpolation keeps the detail a bilinear one blurs away; the area reduction
     // is the box filter over each texel's footprint (no aliasing at grazing angles). A sample
-    // whose interpolation reaches past the frame (the cubic's 4 x 4 support) voids its texel.
+    // whose interpolation reaches past the frame voids its texel.
     const int ch = frame.channels();
     cv::Mat src(frame.height(), frame.width(), CV_32FC(ch), const_cast<float*>(frame.data()));
-    cv::Mat ones(frame.height(), frame.width(), CV_32FC1, cv::Scalar(1));
-    cv::Mat warped, support;
+    cv::Mat warped;
     cv::remap(src, warped, map_x, map_y, cv::INTER_CUBIC, cv::BORDER_CONSTANT, cv::Scalar::all(0));
-    cv::remap(ones, support, map_x, map_y, cv::INTER_CUBIC, cv::BORDER_CONSTANT, cv::Scalar(0));
-    cv::Mat inside = cv::abs(support - 1.0) < 1e-4, inside_f;
-    inside.convertTo(inside_f, CV_32FC1, 1.0 / 255);
     cv::Mat texels, coverage;
     cv::resize(warped, texels, cv::Size(width, height), 0, 0, cv::INTER_AREA);
     cv::resize(inside_f, coverage, cv::Size(width, height), 0, 0, cv::INTER_AREA);
     Rectified out;
-    out.samples_per_side = n;
+    out.samples = {nx, ny};
     out.image = Image(width, height, ch);
     out.mask = Image(width, height, 1);
     for (int j = 0; j < height; ++j) {

@@ -10,6 +10,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
 #include <optional>
 #include <string>
 #include <vector>
@@ -84,7 +85,7 @@ Eigen::Vector2d project(const Intrinsics& k, const PlatePose& pose, const Eigen:
 struct Rectified {
     Image image;  ///< the frame's channels on the texture grid (row 0 at +y)
     Image mask;   ///< 1 channel: 1 where every sample's interpolation lay inside the frame
-    int samples_per_side = 1;  ///< the area filter's grid per texel
+    std::array<int, 2> samples{1, 1};  ///< the area filter's grid per texel (along x, y)
 };
 
 /// Resamples `region` of the plate (the window, or any rectangle) to width x height texels.

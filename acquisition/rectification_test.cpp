@@ -105,9 +105,9 @@ TEST_CASE("rectification: a perspective capture matches the ideal render up to 6
         double light_err = cap.light.angle_to(truth.truth.light).degrees().value;
         std::printf(
             "rectification theta=%g turntable=%g: PSNR %.2f dB in mask (%.0f %% valid), view "
-            "error %.3f deg, light error %.3f deg, %d frames, filter %d^2, marker rms %.3f px\n",
+            "error %.3f deg, light error %.3f deg, %d frames, filter %d x %d, marker rms %.3f px\n",
             c.theta, c.tau, psnr, 100 * coverage, view_err, light_err, int(frames.size()),
-            cap.filter_samples, cap.pose->reprojection_rms_px);
+            cap.filter_samples[0], cap.filter_samples[1], cap.pose->reprojection_rms_px);
         CHECK(view_err < 0.25);
         if (c.theta <= 60) {
             CHECK(psnr >= (c.theta <= 45 ? 37.0 : 34.8));

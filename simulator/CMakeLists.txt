@@ -20,4 +20,4 @@ add_library(btf_simulator
 target_link_libraries(btf_simulator PUBLIC btf_core embree TBB::tbb Eigen3::Eigen
   PRIVATE opencv_core opencv_imgproc opencv_aruco)
 
-btf_add_tests(simulator_tests perspective_camera_test.cpp renderer_test.cpp scene_test.cpp shape_scene_test.cpp sensor_test.cpp surface_test.cpp LIBS btf_simulator)
+btf_add_tests(simulator_tests perspective_camera_test.cpp renderer_test.cpp scene_test.cpp shape_scene_test.cpp sensor_rays_test.cpp sensor_test.cpp surface_test.cpp LIBS btf_simulator)
