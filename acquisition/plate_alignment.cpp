@@ -164,10 +164,10 @@ std::optional<PlateAlignment> align_plate(const Image& frame, const SamplePlate&
         for (int a = 0; a < nu; ++a) offsets.push_back({(a + 0.5) / nu, (b + 0.5) / nv});
     auto is_edge = [&](int i, int j) { return hi.at<float>(j, i) - lo.at<float>(j, i) >= 0.05f; };
     // The fit's work is bounded: past `max_samples` print samples per step, a fixed
-    // pseudo-random 1 in k of the edge pixels is fitted (by a hash of the pixel's place, so
-    // no edge is seen at one phase only, as on every k-th row would be). Square on, the tilt
-    // is measured to a few thousandths of a degree from every edge pixel, well below the
-    // calibration's own bias; a fifth of them costs a fifth and moves the view by a few
+    // pseudo-random 1 in k of the edge pixels is fitted (by a hash of the pixel's place: k
+    // can be any whole number, and the subset is spread over every edge). Square on, the
+    // tilt is measured to a few thousandths of a degree from every edge pixel, well below
+    // the calibration's own bias; a fifth of them costs a fifth and moves the view by a few
     // hundredths of a degree at most.
     size_t candidates = 0;
     for (int j = 0; j < bh; ++j)
