@@ -68,11 +68,11 @@ double psnr_in_mask(const Image& a, const Image& b, const Image& mask, double* c
 
 // The issue asks for 35 dB up to 60 deg. Bicubic lookups under the area filter, the pose
 // aligned on the whole print, a frame integrated with 16 rays per pixel and a converged
-// reference reach 39.2 / 39.3 / 38.3 / 35.6 dB at 0 / 30 / 45 / 60 deg. At 75 deg (reported,
+// reference reach 39.2 / 39.3 / 38.3 / 35.5 dB at 0 / 30 / 45 / 60 deg. At 75 deg (reported,
 // no bar in the issue) the markers' cells are 1-2 px: with the dictionary's full error
 // correction every turntable angle tried finds the plate (the default lost 5 of 6), and the
-// rectified window reaches 29.4 / 31.6 / 30.3 / 28.9 dB at turntable 0 / 45 / 90 / 135
-// (median 29.8; 29.2 with the corners' pose alone, 27.5 before that, when found at all), the
+// rectified window reaches 29.6 / 31.6 / 30.4 / 28.9 dB at turntable 0 / 45 / 90 / 135
+// (median 30.0; 29.2 with the corners' pose alone, 27.5 before that, when found at all), the
 // camera's own resolution across the foreshortened axis (about 1.5 px per texel) being the
 // limit.
 TEST_CASE("rectification: a perspective capture matches the ideal render up to 60 deg") {

@@ -2,7 +2,8 @@
 // perspective render (Embree, 640 x 480, 4 rays/pixel in the window, 16 on the printed
 // frame) and sensor exposures are the "camera"; merging the exposure series, vignetting
 // correction, marker detection and pose, white-reference normalisation and the
-// area-filtered warp to the texture plane are what a real capture adds. Medians over
+// area-filtered warp to the texture plane are what a real capture adds, run as a capture
+// runs them (one CaptureProcessor: the calibrated lens' rays computed once). Medians over
 // several samples, and their ratio; and the plate pose alone with and without the print's
 // alignment (plate_alignment.h).
 #include <fmt/format.h>
