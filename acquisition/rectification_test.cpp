@@ -110,7 +110,7 @@ TEST_CASE("rectification: a perspective capture matches the ideal render up to 6
             cap.filter_samples[0], cap.filter_samples[1], cap.pose->reprojection_rms_px);
         CHECK(view_err < 0.25);
         if (c.theta <= 60) {
-            CHECK(psnr >= (c.theta <= 45 ? 37.0 : 34.8));
+            CHECK(psnr >= (c.theta <= 45 ? 37.0 : 35.0));  // the issue's 35 dB
             CHECK(coverage > 0.9);
         } else {
             grazing.push_back(psnr);
