@@ -31,16 +31,25 @@ struct DatasetOptions {
 void run_pack(const DatasetOptions& o, const GlobalOptions& g) {
     const Dataset d = read_dataset(o.dir);
     // The pack is what fits read from then on (checked block by block as they read it): the
-    // images it is made from are checked against the manifest first.
+    // images it is made from are checked against the manifest, the manifest's own entries
+    // first and each file's bytes as the pack reads them (once). A file that differs stops
+    // the pack (its finished batches kept for a resume); the whole check then names them all.
     if (o.no_verify)
         fmt::print(stderr, "btf dataset pack: image checksums not checked (--no-verify)\n");
     else
-        require_intact_images(d, g.quiet, "--no-verify");
+        require_intact_images(d, g.quiet, "--no-verify", false);
     PackOptions po;
     po.dtype = o.pack_dtype == "float" ? PackDtype::Float : PackDtype::Half;
     po.memory = parse_byte_size("--memory", o.pack_memory);
+    po.checksums = !o.no_verify;
     po.quiet = g.quiet;
-    const PackReport r = pack_dataset(d, po);
+    PackReport r;
+    try {
+        r = pack_dataset(d, po);
+    } catch (const ChecksumMismatch&) {
+        require_intact_images(d, true, "--no-verify");
+        throw;  // changed back meanwhile: the pack's own message
+    }
     if (!r.exact)
         fmt::print(stderr,
                    "note: the images hold float values that half float rounds (relative "

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <unistd.h>
 
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 #include <algorithm>
 #include <cmath>
@@ -83,12 +84,15 @@ ImageInfo read_image_info(const std::filesystem::path& path) {
     return info;
 }
 
-Image read_image(const std::filesystem::path& path, ImageAttributes* attributes) {
-    auto in = open_checked(path);
-    const OIIO::ImageSpec& spec = in->spec();
+namespace {
+
+/// The pixels (and attributes) of an opened image.
+Image read_opened(OIIO::ImageInput& in, const std::filesystem::path& path,
+                  ImageAttributes* attributes) {
+    const OIIO::ImageSpec& spec = in.spec();
     Image image(spec.width, spec.height, spec.nchannels);
-    if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, image.data()))
-        throw InputError(path.string(), "cannot read pixels: " + in->geterror());
+    if (!in.read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, image.data()))
+        throw InputError(path.string(), "cannot read pixels: " + in.geterror());
     if (attributes) {
         for (const auto& p : spec.extra_attribs) {
             std::string name = p.name().string();
@@ -102,8 +106,35 @@ Image read_image(const std::filesystem::path& path, ImageAttributes* attributes)
                 (*attributes)[name] = std::string(p.get<OIIO::ustring>().string());
         }
     }
-    in->close();
+    in.close();
     return image;
+}
+
+}  // namespace
+
+Image read_image(const std::filesystem::path& path, ImageAttributes* attributes) {
+    auto in = open_checked(path);
+    return read_opened(*in, path, attributes);
+}
+
+Image read_image_bytes(const std::filesystem::path& path, std::string_view bytes) {
+    const auto* head = reinterpret_cast<const uint8_t*>(bytes.data());
+    if (is_openexr(head, bytes.size())) {
+        const std::string problem = openexr_header_problem(head, bytes.size(), bytes.size());
+        if (!problem.empty()) throw InputError(path.string(), "cannot read image: " + problem);
+    }
+    // The format's reader by the name's extension; one that cannot read from memory reads
+    // the file itself.
+    auto probe = OIIO::ImageInput::create(path.string());
+    if (!probe || !probe->supports("ioproxy")) return read_image(path);
+    probe.reset();
+    OIIO::Filesystem::IOMemReader memory(bytes.data(), bytes.size());
+    auto in = OIIO::ImageInput::open(path.string(), nullptr, &memory);
+    if (!in) throw InputError(path.string(), "cannot read image: " + OIIO::geterror());
+    const OIIO::ImageSpec& spec = in->spec();
+    const std::string problem = image_size_problem(spec.width, spec.height, spec.nchannels);
+    if (!problem.empty()) throw InputError(path.string(), problem);
+    return read_opened(*in, path, nullptr);
 }
 
 namespace {

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <map>
 #include <string>
+#include <string_view>
 #include <variant>
 #include <vector>
 
@@ -78,6 +79,10 @@ ImageInfo read_image_info(const std::filesystem::path& path);
 /// the file for one it cannot decode or whose header claims a size beyond the limits above
 /// (checked before the pixels are read).
 Image read_image(const std::filesystem::path& path, ImageAttributes* attributes = nullptr);
+
+/// The same for a file's bytes already in memory (read once, e.g. to check their checksum):
+/// `path` names the format (by its extension) and the file in messages.
+Image read_image_bytes(const std::filesystem::path& path, std::string_view bytes);
 
 /// Writes an image atomically (temporary name in the same folder, then rename), so a crash
 /// never leaves a half-written file under `path`. Throws btf::Error naming the file

@@ -104,3 +104,32 @@ TEST_CASE("Image: an 8-bit sRGB preview PNG reads back") {
     CHECK(back.channels() == 1);
     CHECK(back.at(1, 0, 0) == Approx(188 / 255.0));  // stored encoded, read as stored
 }
+
+TEST_CASE("Image: a file's bytes in memory decode as the file does, hostile headers refused") {
+    fs::path dir = temp_dir("bytes");
+    Image img(6, 4, 3);
+    for (size_t i = 0; i < img.size(); ++i) img.data()[i] = float(i) * 0.25f;
+    write_image(dir / "a.exr", img, {}, {PixelFormat::Float, "zip"});
+    write_preview_png(dir / "p.png", img);
+    for (const char* name : {"a.exr", "p.png"}) {
+        std::ifstream in(dir / name, std::ios::binary);
+        const std::string bytes((std::istreambuf_iterator<char>(in)), {});
+        INFO(name);
+        CHECK(read_image_bytes(dir / name, bytes).values() == read_image(dir / name).values());
+        // Cut short: an error naming the file, not a crash.
+        CHECK_THROWS_WITH(read_image_bytes(dir / name, std::string_view(bytes).substr(0, 40)),
+                          Catch::Contains(name));
+    }
+    // The header check runs on the bytes: an attribute claiming 1.9 GB is refused at once.
+    std::ifstream in(dir / "a.exr", std::ios::binary);
+    std::string bytes((std::istreambuf_iterator<char>(in)), {});
+    size_t at = 8;
+    while (bytes[at] != 0) ++at;
+    ++at;
+    while (bytes[at] != 0) ++at;
+    ++at;
+    const int32_t claim = 1946157056;
+    std::memcpy(bytes.data() + at, &claim, 4);
+    CHECK_THROWS_WITH(read_image_bytes(dir / "a.exr", bytes),
+                      Catch::Contains("a.exr") && Catch::Contains("claims 1946157056 bytes"));
+}

@@ -2,6 +2,9 @@
 
 #include <fmt/format.h>
 
+#include <cerrno>
+#include <cstring>
+#include <fstream>
 #include <map>
 #include <optional>
 #include <utility>
@@ -12,6 +15,7 @@
 #include "core/error.h"
 #include "core/yaml_fields.h"
 #include "core/yaml_text.h"
+#include "dataset/checksum.h"
 #include "dataset/manifest_rebuild.h"
 
 namespace btf {
@@ -335,18 +339,59 @@ Dataset read_dataset(const fs::path& dir) {
     return d;
 }
 
-Image load_sample_image(const Dataset& d, const DatasetEntry& e) {
-    std::string where = (d.dir / "dataset.yaml").string();
+namespace {
+
+/// The captured entry's file, or an InputError naming the manifest when it has none.
+fs::path sample_path(const Dataset& d, const DatasetEntry& e) {
     if (e.status != SampleStatus::Captured || e.file.empty())
-        throw InputError(where, fmt::format("view {} light {} is {}, it has no image", e.view,
-                                            e.light, sample_status_name(e.status)));
-    fs::path path = d.dir / e.file;
-    Image img = read_image(path);
+        throw InputError((d.dir / "dataset.yaml").string(),
+                         fmt::format("view {} light {} is {}, it has no image", e.view, e.light,
+                                     sample_status_name(e.status)));
+    return d.dir / e.file;
+}
+
+Image sized(const Dataset& d, const fs::path& path, Image img) {
     if (img.width() != d.width || img.height() != d.height || img.channels() != d.channels)
         throw InputError(path.string(),
                          fmt::format("image is {}x{}x{}, the dataset says {}x{}x{}", img.width(),
                                      img.height(), img.channels(), d.width, d.height, d.channels));
     return img;
+}
+
+}  // namespace
+
+Image load_sample_image(const Dataset& d, const DatasetEntry& e) {
+    const fs::path path = sample_path(d, e);
+    return sized(d, path, read_image(path));
+}
+
+Image load_checked_sample_image(const Dataset& d, const DatasetEntry& e) {
+    const fs::path path = sample_path(d, e);
+    std::ifstream in(path, std::ios::binary);
+    if (!in) {
+        std::error_code ec;
+        if (!fs::exists(path, ec))
+            throw FileError(path.string(), "cannot read image: no such file", FileProblem::Missing);
+        throw FileError(path.string(), fmt::format("cannot open: {}", std::strerror(errno)),
+                        FileProblem::Unusable);
+    }
+    std::error_code ec;
+    const auto size = fs::file_size(path, ec);
+    if (ec)
+        throw FileError(path.string(), "cannot read its size: " + ec.message(),
+                        FileProblem::Unusable);
+    std::string bytes(size_t(size), '\0');
+    in.read(bytes.data(), std::streamsize(bytes.size()));
+    if (size_t(in.gcount()) != bytes.size())
+        throw FileError(path.string(), "read failed (the file shrank, or an I/O error)",
+                        FileProblem::Failed);
+    const std::string sum = bytes_checksum(bytes);
+    if (sum != e.checksum)
+        throw ChecksumMismatch(
+            fmt::format("{} (view {} light {}): checksum {} differs from the "
+                        "manifest's {}",
+                        path.string(), e.view, e.light, sum, e.checksum));
+    return sized(d, path, read_image_bytes(path, bytes));
 }
 
 }  // namespace btf

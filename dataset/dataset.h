@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "core/direction.h"
+#include "core/error.h"
 #include "core/image.h"
 #include "core/sampling.h"
 
@@ -63,6 +64,16 @@ Dataset read_dataset(const std::filesystem::path& dir);
 /// Reads the EXR of a captured entry; InputError if it is not captured, missing, or its size
 /// differs from the dataset's.
 Image load_sample_image(const Dataset& dataset, const DatasetEntry& entry);
+
+/// A captured file whose bytes are not the ones the manifest's checksum records.
+class ChecksumMismatch : public Error {
+  public:
+    using Error::Error;
+};
+
+/// The same, reading the file once: its bytes are checked against the entry's checksum
+/// (ChecksumMismatch naming the file when they differ) and decoded from memory.
+Image load_checked_sample_image(const Dataset& dataset, const DatasetEntry& entry);
 
 /// A new manifest: one Missing entry per (view, light) pair, requested = achieved =
 /// the sampling's directions.

@@ -105,6 +105,7 @@ VerifyReport verify_dataset(const Dataset& d, const VerifyOptions& options) {
             bad("file is missing");
             continue;
         }
+        if (!options.checksums) continue;
         try {
             std::string sum = file_checksum(path);
             if (sum != e.checksum) {

@@ -13,6 +13,9 @@ namespace btf {
 std::string describe_dataset(const Dataset& dataset);
 
 struct VerifyOptions {
+    /// Read every captured file and check its checksum (false: only that it is there; for a
+    /// reader that checks each file's bytes as it reads them, load_checked_sample_image).
+    bool checksums = true;
     /// Also decode every image and check its size against the manifest (slower).
     bool decode_images = false;
     bool quiet = false;  ///< no progress bar

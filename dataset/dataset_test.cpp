@@ -189,3 +189,26 @@ TEST_CASE("dataset: angle text is stable through a Direction") {
     CHECK(format_degrees(Degrees(-0.0)) == "0");
     CHECK(format_degrees(Direction::from_spherical(Degrees(30), Degrees(0)).theta_deg()) == "30");
 }
+
+TEST_CASE("dataset: a checked read decodes the file once read and names one that changed") {
+    fs::path dir = test::fresh_dir("checked_read");
+    Dataset d = captured_dataset(dir);
+    const DatasetEntry& e = *d.find(1, 1);
+    CHECK(load_checked_sample_image(d, e).values() == load_sample_image(d, e).values());
+    // One byte changed: the checksum says so before anything is decoded.
+    {
+        std::fstream f(dir / e.file, std::ios::in | std::ios::out | std::ios::binary);
+        f.seekg(-1, std::ios::end);
+        char c = 0;
+        f.get(c);
+        f.seekp(-1, std::ios::end);
+        f.put(char(c ^ 0x01));
+    }
+    CHECK_THROWS_AS(load_checked_sample_image(d, e), ChecksumMismatch);
+    CHECK_THROWS_WITH(
+        load_checked_sample_image(d, e),
+        Catch::Contains(e.file) && Catch::Contains("differs from the manifest's " + e.checksum));
+    fs::remove(dir / e.file);
+    CHECK_THROWS_WITH(load_checked_sample_image(d, e), Catch::Contains("no such file"));
+    CHECK_THROWS_WITH(load_checked_sample_image(d, *d.find(0, 0)), Catch::Contains("has no image"));
+}

@@ -7,9 +7,11 @@
 
 namespace btf {
 
-size_t require_intact_images(const Dataset& d, bool quiet, const char* skip_option) {
+size_t require_intact_images(const Dataset& d, bool quiet, const char* skip_option,
+                             bool checksums) {
     VerifyOptions vo;
     vo.quiet = quiet;
+    vo.checksums = checksums;
     VerifyReport r = verify_dataset(d, vo);
     if (r.intact()) return r.checked;
     throw Error(

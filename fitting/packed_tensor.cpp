@@ -227,7 +227,8 @@ PackReport pack_dataset(const Dataset& d, const PackOptions& o) {
                 if (!e) {
                     std::fill(out, out + g.P, 0.0f);
                 } else {
-                    const Image image = load_sample_image(d, *e);
+                    const Image image =
+                        o.checksums ? load_checked_sample_image(d, *e) : load_sample_image(d, *e);
                     if (image.width() != d.width || image.height() != d.height ||
                         image.channels() != d.channels)
                         throw InputError(

@@ -41,6 +41,9 @@ struct PackOptions {
     size_t block = DataTensor::kDefaultBlock;
     /// Bytes of decoded images held at once (the transpose's batch); at least one image.
     size_t memory = size_t(1) << 30;
+    /// Check each image's bytes against the manifest's checksum as they are read (each file
+    /// read once; btf::ChecksumMismatch naming the first that differs).
+    bool checksums = false;
     bool quiet = false;
     CancelCheck cancel;
 };

@@ -50,7 +50,10 @@ TEST_CASE("btf fit: an image whose checksum differs from the manifest is refused
     r = run_btf(fmt::format("-q dataset pack {}", ds.string()));
     INFO(r.output);
     CHECK(r.status == 1);
-    CHECK_THAT(r.output, Catch::Contains("v002_l003.exr") && Catch::Contains("--no-verify"));
+    // It checks each file's bytes as it reads them (once); the one that differs stops it and
+    // the whole check names them all.
+    CHECK_THAT(r.output, Catch::Contains("1 of 45 captured images do not match the manifest") &&
+                             Catch::Contains("v002_l003.exr") && Catch::Contains("--no-verify"));
     CHECK_FALSE(fs::exists(ds / "tensor.pack"));
     r = run_btf(fmt::format("-q dataset pack {} --no-verify", ds.string()));
     CHECK(r.status == 0);
