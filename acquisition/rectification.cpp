@@ -224,9 +224,11 @@ PoseResult estimate_with(const DetectionImages& frame, const SamplePlate& plate,
     return result;
 }
 
-/// The pose on the markers decoded both ways, refined along `lens` when aligning.
-PoseResult estimate_pose(const Image& frame, const SamplePlate& plate, const Intrinsics& k,
-                         const SensorRays* lens, const PoseOptions& o) {
+}  // namespace
+
+PoseResult estimate_plate_pose(const Image& frame, const SamplePlate& plate, const SensorRays& lens,
+                               const PoseOptions& o) {
+    const Intrinsics& k = lens.intrinsics();
     if (frame.width() != k.width || frame.height() != k.height)
         return {std::nullopt, fmt::format("frame is {} x {}, the camera model {} x {}",
                                           frame.width(), frame.height(), k.width, k.height)};
@@ -260,7 +262,7 @@ PoseResult estimate_pose(const Image& frame, const SamplePlate& plate, const Int
     // tilt shows only through perspective) and now and then over a degree off at grazing
     // views (a corner pulled by a foreshortened marker edge); the whole print fixes both.
     PoseResult out;
-    std::optional<PlateAlignment> fit = align_plate(frame, plate, *lens, *best.pose);
+    std::optional<PlateAlignment> fit = align_plate(frame, plate, lens, *best.pose);
     if (!fit) {
         out.problem =
             "the plate's print could not be aligned to the frame (too little of it in "
@@ -302,20 +304,6 @@ PoseResult estimate_pose(const Image& frame, const SamplePlate& plate, const Int
     }
     out.pose = std::move(aligned);
     return out;
-}
-
-}  // namespace
-
-PoseResult estimate_plate_pose(const Image& frame, const SamplePlate& plate, const Intrinsics& k,
-                               const PoseOptions& o) {
-    if (!o.align) return estimate_pose(frame, plate, k, nullptr, o);
-    const SensorRays lens(k);
-    return estimate_pose(frame, plate, k, &lens, o);
-}
-
-PoseResult estimate_plate_pose(const Image& frame, const SamplePlate& plate, const SensorRays& lens,
-                               const PoseOptions& o) {
-    return estimate_pose(frame, plate, lens.intrinsics(), &lens, o);
 }
 
 Rectified rectify(const Image& frame, const Intrinsics& k, const PlatePose& pose,

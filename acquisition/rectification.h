@@ -75,9 +75,6 @@ struct PoseOptions {
 /// frames of a capture.
 PoseResult estimate_plate_pose(const Image& frame, const SamplePlate& plate, const SensorRays& lens,
                                const PoseOptions& options = {});
-/// The same for a single frame: builds the lens' rays from `k` for it.
-PoseResult estimate_plate_pose(const Image& frame, const SamplePlate& plate, const Intrinsics& k,
-                               const PoseOptions& options = {});
 
 /// Projects a plate point (mm, z = 0 unless given) to distorted pixel coordinates.
 Eigen::Vector2d project(const Intrinsics& k, const PlatePose& pose, const Eigen::Vector3d& p);
