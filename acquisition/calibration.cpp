@@ -159,4 +159,11 @@ std::vector<Image> calibration_views(const CameraModel& camera, const CharucoSpe
     return out;
 }
 
+CalibrationResult calibrate_simulated(const CameraModel& camera, int count, uint64_t seed) {
+    const std::vector<Image> boards = calibration_views(camera, kCalibrationBoard, count, seed);
+    std::vector<std::string> names;
+    for (size_t i = 0; i < boards.size(); ++i) names.push_back(fmt::format("board {}", i));
+    return calibrate_charuco(boards, names, kCalibrationBoard);
+}
+
 }  // namespace btf

@@ -48,4 +48,8 @@ CalibrationResult calibrate_charuco_files(const std::vector<std::filesystem::pat
 std::vector<Image> calibration_views(const CameraModel& camera, const CharucoSpec& board, int count,
                                      uint64_t seed);
 
+/// The simulated rig's calibration: `count` calibration_views of kCalibrationBoard in front
+/// of `camera` (named "board 0", "board 1", ... in messages), calibrated.
+CalibrationResult calibrate_simulated(const CameraModel& camera, int count, uint64_t seed);
+
 }  // namespace btf

@@ -12,13 +12,9 @@ using namespace btf;
 
 TEST_CASE("calibration: ChArUco views recover the simulated intrinsics") {
     CameraModel camera = load_camera_model("default");
-    const CharucoSpec board = kCalibrationBoard;
     const Intrinsics& t = camera.intrinsics;
     for (uint64_t seed : {1, 3}) {
-        std::vector<Image> views = calibration_views(camera, board, 10, seed);
-        std::vector<std::string> names;
-        for (size_t i = 0; i < views.size(); ++i) names.push_back("view" + std::to_string(i));
-        CalibrationResult r = calibrate_charuco(views, names, board);
+        CalibrationResult r = calibrate_simulated(camera, 10, seed);
         const Intrinsics& k = r.intrinsics;
         const double aspect_error = k.fy / k.fx / (t.fy / t.fx) - 1;
         std::printf(

@@ -211,9 +211,7 @@ TEST_CASE(
 TEST_CASE("perspective camera: the pipeline's hardest views are measured within 0.25 deg") {
     auto dir = test::scratch_dir("perspective_hardest");
     const CameraModel truth = load_camera_model("default");
-    const CalibrationResult cal =
-        calibrate_charuco(calibration_views(truth, kCalibrationBoard, 10, 1),
-                          std::vector<std::string>(10, "board"), kCalibrationBoard);
+    const CalibrationResult cal = calibrate_simulated(truth, 10, 1);
     save_camera_model(dir / "camera.yaml", with_calibration(truth, cal));
     PerspectiveSimOptions po;
     po.surface = "corn:size=64";

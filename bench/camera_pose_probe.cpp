@@ -32,9 +32,7 @@ namespace {
 int render(const fs::path& dir, const std::string& sampling, std::vector<double> thetas) {
     fs::create_directories(dir);
     const CameraModel truth = load_camera_model("default");
-    const CalibrationResult cal =
-        calibrate_charuco(calibration_views(truth, kCalibrationBoard, 10, 1),
-                          std::vector<std::string>(10, "board"), kCalibrationBoard);
+    const CalibrationResult cal = calibrate_simulated(truth, 10, 1);
     save_camera_model(dir / "camera.yaml", with_calibration(truth, cal));
     PerspectiveSimOptions po;
     po.surface = "corn:size=64";

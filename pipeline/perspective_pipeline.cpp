@@ -83,11 +83,7 @@ PerspectivePipelineReport run_perspective_pipeline(const PerspectivePipelineOpti
 
     // 1. Calibrate from simulated board images; the captures are processed with the result.
     say(o.quiet, fmt::format("calibrating from {} simulated ChArUco views", o.calibration_views));
-    const CharucoSpec board = kCalibrationBoard;
-    std::vector<Image> boards = calibration_views(truth_camera, board, o.calibration_views, o.seed);
-    std::vector<std::string> names;
-    for (size_t i = 0; i < boards.size(); ++i) names.push_back(fmt::format("board {}", i));
-    CalibrationResult cal = calibrate_charuco(boards, names, board);
+    const CalibrationResult cal = calibrate_simulated(truth_camera, o.calibration_views, o.seed);
     save_camera_model(o.out / "camera.yaml", with_calibration(truth_camera, cal));
     r.calibration_rms_px = cal.rms_px;
     r.focal_error_percent = 100 * (cal.intrinsics.fx / truth_camera.intrinsics.fx - 1);
@@ -138,7 +134,7 @@ PerspectivePipelineReport run_perspective_pipeline(const PerspectivePipelineOpti
     });
     CameraPathSection cam;
     cam.camera_model = truth_camera.name;
-    cam.board_images = boards.size();
+    cam.board_images = size_t(o.calibration_views);  // calibrate_simulated renders one per view
     cam.board_rms_px = cal.per_view_rms_px;
     cam.calibration_rms_px = cal.rms_px;
     cam.focal_error_percent = r.focal_error_percent;
