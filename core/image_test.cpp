@@ -21,6 +21,20 @@ fs::path temp_dir(const std::string& name) {
     fs::create_directories(p);
     return p;
 }
+
+/// An EXR file's first attribute's size field (after the magic, the version, its name and
+/// type) made to claim 1.9 GB, as a fuzzed file did: OpenEXR would allocate it.
+template <class Bytes>
+void claim_huge_first_attribute(Bytes& bytes) {
+    size_t at = 8;
+    while (bytes[at] != 0) ++at;
+    ++at;
+    while (bytes[at] != 0) ++at;
+    ++at;
+    const int32_t claim = 1946157056;
+    std::memcpy(bytes.data() + at, &claim, 4);
+}
+
 }  // namespace
 
 TEST_CASE("Image: float EXR round trip keeps pixels and header attributes") {
@@ -65,15 +79,7 @@ TEST_CASE("Image: an EXR attribute claiming more bytes than the file is refused 
     in.close();
     REQUIRE(is_openexr(bytes.data(), bytes.size()));
     CHECK(openexr_header_problem(bytes.data(), bytes.size(), bytes.size()).empty());
-    // The first attribute's size field (after the magic, the version, its name and type)
-    // claims 1.9 GB, as a fuzzed file did: OpenEXR would allocate it.
-    size_t at = 8;
-    while (bytes[at] != 0) ++at;
-    ++at;
-    while (bytes[at] != 0) ++at;
-    ++at;
-    const int32_t claim = 1946157056;
-    std::memcpy(bytes.data() + at, &claim, 4);
+    claim_huge_first_attribute(bytes);
     std::ofstream(dir / "b.exr", std::ios::binary)
         .write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
     CHECK_THAT(openexr_header_problem(bytes.data(), bytes.size(), bytes.size()),
@@ -123,13 +129,7 @@ TEST_CASE("Image: a file's bytes in memory decode as the file does, hostile head
     // The header check runs on the bytes: an attribute claiming 1.9 GB is refused at once.
     std::ifstream in(dir / "a.exr", std::ios::binary);
     std::string bytes((std::istreambuf_iterator<char>(in)), {});
-    size_t at = 8;
-    while (bytes[at] != 0) ++at;
-    ++at;
-    while (bytes[at] != 0) ++at;
-    ++at;
-    const int32_t claim = 1946157056;
-    std::memcpy(bytes.data() + at, &claim, 4);
+    claim_huge_first_attribute(bytes);
     CHECK_THROWS_WITH(read_image_bytes(dir / "a.exr", bytes),
                       Catch::Contains("a.exr") && Catch::Contains("claims 1946157056 bytes"));
 }
